@@ -1,0 +1,1 @@
+"""icecore: ice-shedding trajectories and footprint maps."""

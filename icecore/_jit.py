@@ -1,0 +1,41 @@
+"""The one place that decides how kernels are compiled.
+
+Every ``@njit`` in icecore goes through :func:`jit` so that caching, the error model
+and threading are set once.  Environment overrides (read at import time):
+
+``ICECORE_JIT_CACHE``   "0" disables the on-disk cache (default "1").
+``ICECORE_FASTMATH``    "1" enables fastmath (default "0": no benchmark has shown it safe
+                        for the atan2/log terms near panel edges).
+``NUMBA_THREADING_LAYER`` defaults to "omp": it tolerates several Python threads calling a
+                        parallel kernel at once (several Streamlit sessions), where the
+                        ``workqueue`` fallback aborts the process.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
+
+import numba  # noqa: E402
+
+CACHE = os.environ.get("ICECORE_JIT_CACHE", "1") != "0"
+FASTMATH = os.environ.get("ICECORE_FASTMATH", "0") == "1"
+
+
+def jit(*args, parallel: bool = False, **kwargs):
+    """``numba.njit`` with the house settings (``cache``, ``error_model="numpy"``)."""
+    options = dict(cache=CACHE, error_model="numpy", fastmath=FASTMATH, parallel=parallel)
+    options.update(kwargs)
+    if args and callable(args[0]):
+        return numba.njit(**options)(args[0])
+    return numba.njit(*args, **options)
+
+
+prange = numba.prange
+
+
+def set_threads(n: int | None) -> int:
+    """Set the number of kernel threads (``None``: all cores); returns the number in use."""
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    return numba.get_num_threads()
