@@ -1,0 +1,350 @@
+"""Jitted influence kernels of constant-strength quadrilateral source and doublet panels.
+
+Conventions (tested one by one in ``tests/unit/test_flow_kernels.py``):
+
+* A panel is four corners ``c0..c3`` (m), ordered counter-clockwise seen from the side its
+  unit normal ``n`` points to (outside the body).  A repeated corner makes a triangle; edges
+  shorter than ``EDGE_EPS`` are skipped.
+* Per unit strength, at a field point P:
+
+  - doublet potential ``phi_D = -Omega / (4 pi)``, with Omega the solid angle the panel
+    subtends at P, positive on the normal side; so ``phi_D -> -1/2`` just outside the panel
+    and ``+1/2`` just inside, and the sum over a closed outward surface is ``+1`` inside the
+    body and ``0`` outside.  The quad is split into the triangles (c0, c1, c2), (c0, c2, c3):
+    adjacent panels share their straight edges, so the doublet sheet is watertight even when
+    a panel is not planar.
+  - source potential ``phi_S = -(1/4 pi) int dS / r`` (always negative).
+  - doublet velocity = the velocity of a vortex ring of the same strength on the panel edges
+    (Biot-Savart per edge), which is exactly ``grad phi_D``.
+  - source velocity = ``(1/4 pi) [sum_k L_k nu_k + Omega n]``: the Hess-Smith log terms
+    ``L_k = ln((r_k + r_k+1 + d_k) / (r_k + r_k+1 - d_k))`` along the outward in-plane
+    edge normals ``nu_k``, plus the normal jump term.
+
+* Far field: beyond ``far_factor`` panel sizes a panel acts as a point source and a point
+  doublet of the same total strength (thesis eq. 2.29-2.31).
+* Near-edge regularisation for the *field* velocity: a core ``delta = core_ratio * size``
+  smooths the log terms (``r -> sqrt(r^2 + delta^2)``) and the vortex-ring edges
+  (``|r1 x r2|^2 -> |r1 x r2|^2 + delta^2 d^2``), as vortex-lattice codes do, so the
+  velocity stays bounded on edges and at vertices.  With ``core_ratio = 0`` the bare kernel
+  is used and a point exactly on an edge line drops that edge's singular term (as Katz &
+  Plotkin, XFLR5 and VSAERO do): the result is finite, never NaN.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from icecore._jit import jit, prange
+
+FOUR_PI = 4.0 * math.pi
+EDGE_EPS = 1e-10
+
+
+@jit
+def _tri_solid_angle(ax, ay, az, ra, bx, by, bz, rb, cx, cy, cz, rc):
+    """Signed solid angle of triangle (a, b, c) seen from the origin of the vectors a, b, c
+    (van Oosterom & Strackee 1983), positive when the origin is on the side the
+    counter-clockwise normal points to."""
+    num = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+    den = ra * rb * rc + (ax * bx + ay * by + az * bz) * rc + (ax * cx + ay * cy + az * cz) * rb + (bx * cx + by * cy + bz * cz) * ra
+    if num == 0.0 and den <= 0.0:
+        # On the triangle's plane, inside or on an edge: the side is undefined; report 0
+        # (the caller handles collocation points explicitly).
+        return 0.0
+    return -2.0 * math.atan2(num, den)
+
+
+@jit
+def quad_solid_angle(px, py, pz, corners):
+    """Solid angle (sr) that the quad ``corners`` (4, 3) subtends at P, positive on the normal side."""
+    ax = corners[0, 0] - px
+    ay = corners[0, 1] - py
+    az = corners[0, 2] - pz
+    bx = corners[1, 0] - px
+    by = corners[1, 1] - py
+    bz = corners[1, 2] - pz
+    cx = corners[2, 0] - px
+    cy = corners[2, 1] - py
+    cz = corners[2, 2] - pz
+    dx = corners[3, 0] - px
+    dy = corners[3, 1] - py
+    dz = corners[3, 2] - pz
+    ra = math.sqrt(ax * ax + ay * ay + az * az)
+    rb = math.sqrt(bx * bx + by * by + bz * bz)
+    rc = math.sqrt(cx * cx + cy * cy + cz * cz)
+    rd = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return _tri_solid_angle(ax, ay, az, ra, bx, by, bz, rb, cx, cy, cz, rc) + _tri_solid_angle(
+        ax, ay, az, ra, cx, cy, cz, rc, dx, dy, dz, rd
+    )
+
+
+@jit
+def quad_potentials(px, py, pz, corners, centroid, normal):
+    """Exact source and doublet potentials of a unit-strength quad at P.
+
+    Parameters
+    ----------
+    px, py, pz : float
+        Field point, m.
+    corners : (4, 3) float64
+        Panel corners, m, counter-clockwise about ``normal``.
+    centroid, normal : (3,) float64
+        A point of the panel plane (m) and the unit outward normal.
+
+    Returns
+    -------
+    phi_source, phi_doublet : float
+        Potential per unit strength (m for the source, dimensionless for the doublet).
+    """
+    omega = quad_solid_angle(px, py, pz, corners)
+    nx, ny, nz = normal[0], normal[1], normal[2]
+    zloc = (px - centroid[0]) * nx + (py - centroid[1]) * ny + (pz - centroid[2]) * nz
+    acc = 0.0
+    for k in range(4):
+        k1 = (k + 1) % 4
+        ex = corners[k1, 0] - corners[k, 0]
+        ey = corners[k1, 1] - corners[k, 1]
+        ez = corners[k1, 2] - corners[k, 2]
+        d = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if d < EDGE_EPS:
+            continue
+        # outward in-plane edge normal nu = e x n / |e|
+        ux = (ey * nz - ez * ny) / d
+        uy = (ez * nx - ex * nz) / d
+        uz = (ex * ny - ey * nx) / d
+        ax = px - corners[k, 0]
+        ay = py - corners[k, 1]
+        az = pz - corners[k, 2]
+        bx = px - corners[k1, 0]
+        by = py - corners[k1, 1]
+        bz = pz - corners[k1, 2]
+        ra = math.sqrt(ax * ax + ay * ay + az * az)
+        rb = math.sqrt(bx * bx + by * by + bz * bz)
+        den = ra + rb - d
+        s = ax * ux + ay * uy + az * uz
+        if den <= 1e-14 * d or s == 0.0:
+            continue  # on the edge line: the term vanishes (s -> 0 faster than log grows)
+        acc += s * math.log((ra + rb + d) / den)
+    phi_s = (acc + zloc * omega) / FOUR_PI
+    return phi_s, -omega / FOUR_PI
+
+
+@jit
+def quad_velocities(px, py, pz, corners, normal, core):
+    """Source and doublet velocities of a unit-strength quad at P.
+
+    Parameters
+    ----------
+    px, py, pz : float
+        Field point, m.
+    corners : (4, 3) float64
+        Panel corners, m.
+    normal : (3,) float64
+        Unit outward normal.
+    core : float
+        Regularisation core, m (0: bare kernel).
+
+    Returns
+    -------
+    (us, vs, ws, ud, vd, wd) : floats
+        Velocity per unit source strength and per unit doublet strength, 1/m... times
+        strength gives m/s.
+    """
+    core2 = core * core
+    nx, ny, nz = normal[0], normal[1], normal[2]
+    ax = np.empty(4)
+    ay = np.empty(4)
+    az = np.empty(4)
+    r = np.empty(4)
+    rc = np.empty(4)
+    for k in range(4):
+        ax[k] = px - corners[k, 0]
+        ay[k] = py - corners[k, 1]
+        az[k] = pz - corners[k, 2]
+        r2 = ax[k] * ax[k] + ay[k] * ay[k] + az[k] * az[k]
+        r[k] = math.sqrt(r2)
+        rc[k] = math.sqrt(r2 + core2)
+    us = 0.0
+    vs = 0.0
+    ws = 0.0
+    ud = 0.0
+    vd = 0.0
+    wd = 0.0
+    for k in range(4):
+        k1 = (k + 1) % 4
+        ex = corners[k1, 0] - corners[k, 0]
+        ey = corners[k1, 1] - corners[k, 1]
+        ez = corners[k1, 2] - corners[k, 2]
+        d = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if d < EDGE_EPS:
+            continue
+        den = rc[k] + rc[k1] - d
+        if den > 1e-14 * d:
+            lg = math.log((rc[k] + rc[k1] + d) / den) / d
+            us += lg * (ey * nz - ez * ny)
+            vs += lg * (ez * nx - ex * nz)
+            ws += lg * (ex * ny - ey * nx)
+        # vortex segment c_k -> c_k1 seen from P: r1 = P - c_k, r2 = P - c_k1
+        cx = ay[k] * az[k1] - az[k] * ay[k1]
+        cy = az[k] * ax[k1] - ax[k] * az[k1]
+        cz = ax[k] * ay[k1] - ay[k] * ax[k1]
+        c2 = cx * cx + cy * cy + cz * cz + core2 * d * d
+        if c2 <= (1e-12 * d) ** 2 or r[k] == 0.0 or r[k1] == 0.0:
+            continue
+        f = (ex * (ax[k] / r[k] - ax[k1] / r[k1]) + ey * (ay[k] / r[k] - ay[k1] / r[k1]) + ez * (az[k] / r[k] - az[k1] / r[k1])) / c2
+        ud += f * cx
+        vd += f * cy
+        wd += f * cz
+    omega = _tri_solid_angle(-ax[0], -ay[0], -az[0], r[0], -ax[1], -ay[1], -az[1], r[1], -ax[2], -ay[2], -az[2], r[2]) + _tri_solid_angle(
+        -ax[0], -ay[0], -az[0], r[0], -ax[2], -ay[2], -az[2], r[2], -ax[3], -ay[3], -az[3], r[3]
+    )
+    us = (us + omega * nx) / FOUR_PI
+    vs = (vs + omega * ny) / FOUR_PI
+    ws = (ws + omega * nz) / FOUR_PI
+    return us, vs, ws, ud / FOUR_PI, vd / FOUR_PI, wd / FOUR_PI
+
+
+@jit
+def point_panel_potentials(px, py, pz, centroid, normal, area):
+    """Far-field potentials of a unit source and unit doublet of total strength ``area``."""
+    rx = px - centroid[0]
+    ry = py - centroid[1]
+    rz = pz - centroid[2]
+    r2 = rx * rx + ry * ry + rz * rz
+    rr = math.sqrt(r2)
+    rn = rx * normal[0] + ry * normal[1] + rz * normal[2]
+    return -area / (FOUR_PI * rr), -area * rn / (FOUR_PI * r2 * rr)
+
+
+@jit
+def point_panel_velocities(px, py, pz, centroid, normal, area):
+    """Far-field velocities of a unit point source and point doublet of strength ``area``."""
+    rx = px - centroid[0]
+    ry = py - centroid[1]
+    rz = pz - centroid[2]
+    r2 = rx * rx + ry * ry + rz * rz
+    rr = math.sqrt(r2)
+    inv3 = area / (FOUR_PI * r2 * rr)
+    rn = rx * normal[0] + ry * normal[1] + rz * normal[2]
+    inv5 = area / (FOUR_PI * r2 * r2 * rr)
+    return (
+        rx * inv3,
+        ry * inv3,
+        rz * inv3,
+        (3.0 * rn * rx - r2 * normal[0]) * inv5,
+        (3.0 * rn * ry - r2 * normal[1]) * inv5,
+        (3.0 * rn * rz - r2 * normal[2]) * inv5,
+    )
+
+
+@jit(parallel=True)
+def influence_matrices(colloc, self_index, corners, centroids, normals, areas, sizes, far_factor):
+    """Doublet (C) and source (B) potential influence of every panel at every collocation point.
+
+    Parameters
+    ----------
+    colloc : (M, 3) float64
+        Collocation points, m.
+    self_index : (M,) int64
+        Panel on which collocation point i sits (-1: none).  Its doublet self-influence is
+        set to +1/2 (the point is taken just inside the body) and its source term is
+        evaluated in the panel plane.
+    corners : (N, 4, 3); centroids, normals : (N, 3); areas (m²), sizes (m) : (N,)
+        Panel geometry.
+    far_factor : float
+        Point source/doublet beyond this many panel sizes (0: never).
+
+    Returns
+    -------
+    C, B : (M, N) float64
+        Potential per unit doublet strength and per unit source strength (m).
+    """
+    m = colloc.shape[0]
+    n = corners.shape[0]
+    C = np.empty((m, n))
+    B = np.empty((m, n))
+    ff2 = far_factor * far_factor
+    for i in prange(m):
+        px = colloc[i, 0]
+        py = colloc[i, 1]
+        pz = colloc[i, 2]
+        for j in range(n):
+            dx = px - centroids[j, 0]
+            dy = py - centroids[j, 1]
+            dz = pz - centroids[j, 2]
+            if far_factor > 0.0 and dx * dx + dy * dy + dz * dz > ff2 * sizes[j] * sizes[j]:
+                s, dd = point_panel_potentials(px, py, pz, centroids[j], normals[j], areas[j])
+            else:
+                s, dd = quad_potentials(px, py, pz, corners[j], centroids[j], normals[j])
+            if j == self_index[i]:
+                dd = 0.5
+            C[i, j] = dd
+            B[i, j] = s
+    return C, B
+
+
+@jit
+def point_velocity(px, py, pz, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf):
+    """Total velocity (m/s) at one point: free stream plus every panel's source and doublet.
+
+    Parameters
+    ----------
+    px, py, pz : float
+        Field point, m.
+    corners : (N, 4, 3); centroids, normals : (N, 3); areas, sizes : (N,)
+        Panel geometry (body panels and wake panels together), m.
+    sigma, mu : (N,) float64
+        Source (m/s) and doublet (m²/s) strengths; wake panels have ``sigma = 0``.
+    far_factor, core_ratio : float
+        Far-field switch (panel sizes) and regularisation core (fraction of panel size).
+    qinf : (3,) float64
+        Free stream, m/s.
+    """
+    u = qinf[0]
+    v = qinf[1]
+    w = qinf[2]
+    ff2 = far_factor * far_factor
+    for j in range(corners.shape[0]):
+        dx = px - centroids[j, 0]
+        dy = py - centroids[j, 1]
+        dz = pz - centroids[j, 2]
+        if far_factor > 0.0 and dx * dx + dy * dy + dz * dz > ff2 * sizes[j] * sizes[j]:
+            us, vs, ws, ud, vd, wd = point_panel_velocities(px, py, pz, centroids[j], normals[j], areas[j])
+        else:
+            us, vs, ws, ud, vd, wd = quad_velocities(px, py, pz, corners[j], normals[j], core_ratio * sizes[j])
+        s = sigma[j]
+        m = mu[j]
+        u += s * us + m * ud
+        v += s * vs + m * vd
+        w += s * ws + m * wd
+    return u, v, w
+
+
+@jit(parallel=True)
+def field_velocity(points, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf):
+    """Total velocity at many points, (M, 3) m -> (M, 3) m/s; see :func:`point_velocity`."""
+    m = points.shape[0]
+    out = np.empty((m, 3))
+    for i in prange(m):
+        u, v, w = point_velocity(
+            points[i, 0], points[i, 1], points[i, 2], corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf
+        )
+        out[i, 0] = u
+        out[i, 1] = v
+        out[i, 2] = w
+    return out
+
+
+@jit(parallel=True)
+def solid_angle_sum(points, corners):
+    """Sum of the doublet potentials of unit-strength panels: +1 inside a closed outward
+    surface, 0 outside, +1/2 on it (the point-in-body test), (M,)."""
+    m = points.shape[0]
+    out = np.empty(m)
+    for i in prange(m):
+        acc = 0.0
+        for j in range(corners.shape[0]):
+            acc += quad_solid_angle(points[i, 0], points[i, 1], points[i, 2], corners[j])
+        out[i] = -acc / FOUR_PI
+    return out

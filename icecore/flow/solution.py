@@ -1,0 +1,245 @@
+"""The solved flow: surface velocity, Cp, loads, and the velocity anywhere in the field."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from icecore.flow import kernels
+from icecore.geometry.mesh import PanelMesh
+from icecore.specs import FlowSpec, WingSpec
+
+__all__ = ["PanelSet", "FlowSolution"]
+
+
+@dataclass(frozen=True, eq=False)
+class PanelSet:
+    """Plain geometry arrays of a set of panels, as the kernels take them (see
+    :mod:`icecore.flow.kernels` for shapes and units)."""
+
+    corners: np.ndarray
+    centroids: np.ndarray
+    normals: np.ndarray
+    areas: np.ndarray
+    sizes: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.corners.shape[0])
+
+    @classmethod
+    def from_corners(cls, corners: np.ndarray) -> "PanelSet":
+        corners = np.ascontiguousarray(corners, dtype=np.float64).reshape(-1, 4, 3)
+        d1 = corners[:, 2] - corners[:, 0]
+        d2 = corners[:, 3] - corners[:, 1]
+        cr = np.cross(d1, d2)
+        twice = np.linalg.norm(cr, axis=1)
+        normals = cr / np.where(twice > 0, twice, 1.0)[:, None]
+        sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+        return cls(corners, corners.mean(axis=1), normals, 0.5 * twice, sizes)
+
+    @classmethod
+    def from_mesh(cls, mesh: PanelMesh) -> "PanelSet":
+        return cls(mesh.corners, mesh.centroids, mesh.normals, mesh.areas, mesh.sizes)
+
+    @classmethod
+    def concat(cls, *sets: "PanelSet") -> "PanelSet":
+        return cls(*(np.ascontiguousarray(np.concatenate([getattr(s, f) for s in sets])) for f in ("corners", "centroids", "normals", "areas", "sizes")))
+
+
+@dataclass(frozen=True, eq=False)
+class FlowSolution:
+    """Source and doublet strengths of a solved panel problem, and what follows from them.
+
+    Attributes
+    ----------
+    mesh : PanelMesh
+    flow : FlowSpec
+    wing : WingSpec or None
+        The wing that was meshed, if the body was given as a spec.
+    sigma, mu : (N,) float64
+        Body-panel source (m/s) and doublet (m²/s) strengths.
+    wake : PanelSet
+        Kutta wake panels (empty for a non-lifting body), with strengths ``mu_wake``.
+    timings : dict
+        ``assemble_s`` and ``solve_s``.
+    """
+
+    mesh: PanelMesh
+    flow: FlowSpec
+    wing: WingSpec | None
+    sigma: np.ndarray
+    mu: np.ndarray
+    wake: PanelSet
+    mu_wake: np.ndarray
+    timings: dict = field(default_factory=dict)
+
+    # ----------------------------------------------------------------- field velocity
+    @property
+    def qinf(self) -> np.ndarray:
+        return np.asarray(self.flow.freestream, dtype=np.float64)
+
+    @cached_property
+    def panels(self) -> PanelSet:
+        """Body and wake panels together, as the field-velocity kernels take them."""
+        return PanelSet.concat(PanelSet.from_mesh(self.mesh), self.wake)
+
+    @cached_property
+    def strengths(self) -> tuple[np.ndarray, np.ndarray]:
+        """(sigma, mu) over :attr:`panels` (the wake has no source)."""
+        sigma = np.concatenate([self.sigma, np.zeros(self.wake.n)])
+        mu = np.concatenate([self.mu, self.mu_wake])
+        return np.ascontiguousarray(sigma), np.ascontiguousarray(mu)
+
+    def kernel_args(self, core_ratio: float | None = None) -> tuple:
+        """Arguments after the point for :func:`icecore.flow.kernels.point_velocity`."""
+        p = self.panels
+        sigma, mu = self.strengths
+        core = self.flow.core_ratio if core_ratio is None else core_ratio
+        return (p.corners, p.centroids, p.normals, p.areas, p.sizes, sigma, mu, float(self.flow.far_factor), float(core), self.qinf)
+
+    def velocity(self, points, core_ratio: float | None = None) -> np.ndarray:
+        """Total velocity (m/s) at ``points`` (n, 3) m (or one point (3,)).
+
+        Safe everywhere: near edges and vertices the kernel is regularised by the core
+        (``FlowSpec.core_ratio`` × panel size, or ``core_ratio`` here); with a zero core a
+        point exactly on an edge drops that edge's singular term.  Inside a closed body
+        the perturbation potential is zero, so the velocity there is close to the free
+        stream (exactly so for a fine mesh).  Never NaN for finite input.
+        """
+        pts = np.asarray(points, dtype=np.float64)
+        single = pts.ndim == 1
+        pts = np.ascontiguousarray(pts.reshape(-1, 3) if single or pts.ndim == 2 else pts)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ValueError(f"points must have shape (n, 3); got {np.shape(points)}")
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("points must be finite (found NaN or inf)")
+        out = kernels.field_velocity(pts, *self.kernel_args(core_ratio))
+        return out[0] if single else out
+
+    def inside(self, points) -> np.ndarray:
+        """Boolean mask: which points lie inside the closed body (solid-angle test)."""
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        return kernels.solid_angle_sum(pts, self.mesh.corners) > 0.5
+
+    # ----------------------------------------------------------------- surface values
+    @cached_property
+    def surface_velocity(self) -> np.ndarray:
+        """Velocity on each body panel (n, 3) m/s: the tangential free stream minus the
+        surface gradient of mu (least squares over edge neighbours in the panel's tangent
+        plane: central differences on a structured grid, one-sided at its edges)."""
+        m = self.mesh
+        grad = surface_gradient(m, self.mu)
+        q = self.qinf
+        qt = q[None, :] - (m.normals @ q)[:, None] * m.normals
+        return qt - grad
+
+    @cached_property
+    def cp(self) -> np.ndarray:
+        """Pressure coefficient on each body panel, 1 - |V|² / |Q_inf|²."""
+        return 1.0 - np.einsum("ij,ij->i", self.surface_velocity, self.surface_velocity) / self.flow.speed**2
+
+    @cached_property
+    def _reference(self) -> tuple[float, float, np.ndarray]:
+        info = self.mesh.info
+        area = float(info.get("area", 1.0))
+        chord = float(info.get("mean_chord", 1.0))
+        ref = np.asarray(info.get("moment_ref", (0.0, 0.0, 0.0)), dtype=float)
+        return area, chord, ref
+
+    @cached_property
+    def force_coefficients(self) -> np.ndarray:
+        """Pressure force / (q S_ref), body axes (x, y, z)."""
+        area, _, _ = self._reference
+        m = self.mesh
+        return -(self.cp * m.areas) @ m.normals / area
+
+    @property
+    def _axes(self) -> tuple[np.ndarray, np.ndarray]:
+        a = np.radians(self.flow.aoa_deg)
+        drag = np.array([np.cos(a), 0.0, np.sin(a)])
+        lift = np.array([-np.sin(a), 0.0, np.cos(a)])
+        return lift, drag
+
+    @property
+    def cl(self) -> float:
+        """Lift coefficient from integrated panel pressure, on the planform area."""
+        return float(self.force_coefficients @ self._axes[0])
+
+    @property
+    def cdi(self) -> float:
+        """Induced drag coefficient from integrated panel pressure."""
+        return float(self.force_coefficients @ self._axes[1])
+
+    @property
+    def cm(self) -> float:
+        """Pitching moment coefficient about ``moment_ref`` (the root quarter chord for a
+        wing), positive nose-up, on planform area × mean chord."""
+        area, chord, ref = self._reference
+        m = self.mesh
+        f = -(self.cp * m.areas)[:, None] * m.normals
+        mom = np.cross(m.centroids - ref, f).sum(axis=0)
+        return float(mom[1] / (area * chord))
+
+    @property
+    def cdi_trefftz(self) -> float:
+        """Induced drag from the wake's far field (Trefftz plane), a cross-check of
+        :attr:`cdi`: D = (rho/2) sum_s mu_s w_s dy_s, with w the 2D velocity normal to the
+        wake that its own strips induce (each strip is a pair of point vortices), the
+        wake projected on the y axis."""
+        if self.wake.n == 0:
+            return 0.0
+        te = self.mesh.trailing_edge
+        y1, y2 = te.start[:, 1], te.end[:, 1]
+        ym = 0.5 * (y1 + y2)
+        dy1 = y1[None, :] - ym[:, None]
+        dy2 = y2[None, :] - ym[:, None]
+        w = (self.mu_wake[None, :] / (2 * np.pi) * (1.0 / dy2 - 1.0 / dy1)).sum(axis=1)
+        area, _, _ = self._reference
+        return float(np.sum(self.mu_wake * w * (y2 - y1)) / (self.flow.speed**2 * area))
+
+    def section_cp(self, y: float) -> tuple[np.ndarray, np.ndarray]:
+        """Chordwise Cp of the wing strip nearest span station ``y`` (m): returns
+        (x/c of the collocation points, Cp), in the panel order of the section (TE over
+        the upper surface to the LE, then the lower surface back to the TE)."""
+        info = self.mesh.info
+        if "strip_panels" not in info:
+            raise ValueError("section_cp needs a wing mesh")
+        strips = np.asarray(info["strip_panels"])
+        centres = np.asarray(info["strip_y"])
+        s = int(np.argmin(np.abs(centres - y)))
+        idx = strips[s]
+        c = self.mesh.centroids[idx]
+        x_le = c[:, 0].min()
+        chord = float(info["strip_chord"][s])
+        return (c[:, 0] - x_le) / chord, self.cp[idx]
+
+
+def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
+    """Surface gradient (n, 3) of a per-panel quantity by least squares over the panel's
+    edge neighbours, distances measured in its tangent plane."""
+    nb = mesh.neighbours
+    has = nb >= 0
+    j = np.where(has, nb, 0)
+    d = mesh.centroids[j] - mesh.centroids[:, None, :]
+    l = mesh.frames[:, 0]
+    mvec = mesh.frames[:, 1]
+    dl = np.einsum("ikc,ic->ik", d, l)
+    dm = np.einsum("ikc,ic->ik", d, mvec)
+    # unfold the offset into the tangent plane, keeping its length (the surface distance)
+    tang = np.hypot(dl, dm)
+    scale = np.where(tang > 0, np.linalg.norm(d, axis=2) / np.where(tang > 0, tang, 1.0), 0.0)
+    dl = dl * scale * has
+    dm = dm * scale * has
+    dv = (values[j] - values[:, None]) * has
+    a11 = (dl * dl).sum(1)
+    a12 = (dl * dm).sum(1)
+    a22 = (dm * dm).sum(1)
+    b1 = (dl * dv).sum(1)
+    b2 = (dm * dv).sum(1)
+    reg = 1e-12 * (a11 + a22 + 1e-300)
+    det = (a11 + reg) * (a22 + reg) - a12 * a12
+    gl = ((a22 + reg) * b1 - a12 * b2) / det
+    gm = ((a11 + reg) * b2 - a12 * b1) / det
+    return gl[:, None] * l + gm[:, None] * mvec

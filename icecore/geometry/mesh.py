@@ -1,0 +1,208 @@
+"""Quadrilateral panel meshes: geometry arrays, neighbours and the closed/outward check."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["MeshError", "PanelMesh", "TrailingEdge"]
+
+
+class MeshError(ValueError):
+    """A mesh is not usable: not closed, inconsistently or inward oriented, degenerate."""
+
+
+@dataclass(frozen=True, eq=False)
+class TrailingEdge:
+    """The Kutta edge of a lifting surface, one segment per spanwise strip.
+
+    Attributes
+    ----------
+    start, end : (S, 3) float64
+        End points of each strip's trailing-edge segment, m (``start`` at lower y).
+    upper, lower : (S,) int64
+        Body panels on the upper and lower side of each segment: the wake panel shed from
+        it has doublet strength ``mu[upper] - mu[lower]``.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+
+    @property
+    def n_strips(self) -> int:
+        return int(self.upper.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class PanelMesh:
+    """A surface of quadrilateral panels (triangles as quads with a repeated corner).
+
+    Attributes
+    ----------
+    vertices : (V, 3) float64
+        Node coordinates, m.
+    quads : (N, 4) int64
+        Vertex indices of each panel, counter-clockwise seen from outside.
+    corners : (N, 4, 3) float64
+        ``vertices[quads]``, m.
+    centroids, normals : (N, 3) float64
+        Mean of the corners (the collocation point), m; unit outward normal (cross product
+        of the diagonals).
+    areas, sizes : (N,) float64
+        Panel area (half the diagonals' cross product), m²; panel size (longest diagonal),
+        m, which scales the far-field switch and the velocity core.
+    frames : (N, 3, 3) float64
+        Local frame rows (l, m, n): l along the first non-degenerate edge direction
+        projected on the panel plane, m = n x l.
+    neighbours : (N, 4) int64
+        Panel across each edge k (corner k to k+1), -1 where there is none (an open
+        boundary, a degenerate edge, or a cut such as the Kutta trailing edge).
+    trailing_edge : TrailingEdge or None
+        Where a lifting surface sheds its Kutta wake (the wake itself depends on the flow
+        and is built by the solver).
+    """
+
+    vertices: np.ndarray
+    quads: np.ndarray
+    corners: np.ndarray
+    centroids: np.ndarray
+    normals: np.ndarray
+    areas: np.ndarray
+    sizes: np.ndarray
+    frames: np.ndarray
+    neighbours: np.ndarray
+    trailing_edge: TrailingEdge | None = None
+    closed: bool = True
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_panels(self) -> int:
+        return int(self.quads.shape[0])
+
+    @classmethod
+    def from_quads(
+        cls,
+        vertices,
+        quads,
+        *,
+        trailing_edge: TrailingEdge | None = None,
+        require_closed: bool = True,
+        cut_edges=(),
+        merge_tol: float = 1e-12,
+        info: dict | None = None,
+    ) -> "PanelMesh":
+        """Build a mesh from vertices (V, 3) and quads (N, 4) of vertex indices.
+
+        Vertices closer than ``merge_tol`` × the mesh extent are merged first, so a
+        generator may repeat nodes (poles, seams).  ``cut_edges``: vertex-index pairs that
+        are not crossed by the neighbour graph (the Kutta trailing edge).  With
+        ``require_closed`` the mesh must be watertight, consistently oriented and outward
+        (positive enclosed volume), else :class:`MeshError`.
+        """
+        v = np.ascontiguousarray(vertices, dtype=np.float64)
+        q = np.ascontiguousarray(quads, dtype=np.int64)
+        if v.ndim != 2 or v.shape[1] != 3 or q.ndim != 2 or q.shape[1] != 4:
+            raise MeshError(f"vertices must be (V, 3) and quads (N, 4); got {v.shape} and {q.shape}")
+        if q.shape[0] == 0:
+            raise MeshError("mesh has no panels")
+        if not np.all(np.isfinite(v)):
+            raise MeshError("vertices contain NaN or inf")
+        if q.min() < 0 or q.max() >= v.shape[0]:
+            raise MeshError(f"quad vertex indices must lie in [0, {v.shape[0] - 1}]")
+        v, remap = _merge_vertices(v, merge_tol)
+        q = remap[q]
+        cut_edges = [(int(remap[a]), int(remap[b])) for a, b in cut_edges]
+        corners = v[q]
+        d1 = corners[:, 2] - corners[:, 0]
+        d2 = corners[:, 3] - corners[:, 1]
+        cr = np.cross(d1, d2)
+        twice_area = np.linalg.norm(cr, axis=1)
+        extent = float(np.ptp(v, axis=0).max()) or 1.0
+        bad = np.flatnonzero(twice_area <= 1e-14 * extent * extent)
+        if bad.size:
+            raise MeshError(f"{bad.size} panel(s) have zero area (first: panel {bad[0]})")
+        normals = cr / twice_area[:, None]
+        areas = 0.5 * twice_area
+        centroids = corners.mean(axis=1)
+        sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+        frames = _frames(corners, normals)
+        neighbours, boundary, misoriented = _neighbours(q, {tuple(sorted(e)) for e in cut_edges})
+        closed = boundary == 0 and misoriented == 0
+        if require_closed:
+            if boundary:
+                raise MeshError(f"mesh is not closed: {boundary} edge(s) belong to one panel only")
+            if misoriented:
+                raise MeshError(f"mesh is not consistently oriented: {misoriented} edge(s) run the same way in both panels")
+            volume = float(np.sum(np.einsum("ij,ij->i", centroids, normals) * areas) / 3.0)
+            if volume <= 0.0:
+                raise MeshError(f"mesh normals point inward (enclosed volume {volume:.4g} m^3 < 0): reverse the quad order")
+        return cls(
+            vertices=v,
+            quads=q,
+            corners=np.ascontiguousarray(corners),
+            centroids=centroids,
+            normals=normals,
+            areas=areas,
+            sizes=sizes,
+            frames=frames,
+            neighbours=neighbours,
+            trailing_edge=trailing_edge,
+            closed=closed,
+            info=dict(info or {}),
+        )
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume (divergence theorem), m³; meaningful for closed meshes."""
+        return float(np.sum(np.einsum("ij,ij->i", self.centroids, self.normals) * self.areas) / 3.0)
+
+
+def _merge_vertices(v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Merged vertices and the map from old to new indices."""
+    if tol <= 0:
+        return v, np.arange(v.shape[0])
+    extent = float(np.ptp(v, axis=0).max()) or 1.0
+    key = np.round(v / (tol * extent * 1e3)).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return v[first], inverse.reshape(-1)
+
+
+def _frames(corners: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    e = corners[:, 1] - corners[:, 0]
+    alt = corners[:, 2] - corners[:, 1]
+    short = np.linalg.norm(e, axis=1) < 1e-12
+    e[short] = alt[short]
+    e = e - np.einsum("ij,ij->i", e, normals)[:, None] * normals
+    l = e / np.linalg.norm(e, axis=1)[:, None]
+    m = np.cross(normals, l)
+    return np.stack([l, m, normals], axis=1)
+
+
+def _neighbours(q: np.ndarray, cuts: set) -> tuple[np.ndarray, int, int]:
+    n = q.shape[0]
+    owners: dict[tuple[int, int], list[tuple[int, int, bool]]] = {}
+    for p in range(n):
+        for k in range(4):
+            a, b = int(q[p, k]), int(q[p, (k + 1) % 4])
+            if a == b:
+                continue
+            key = (a, b) if a < b else (b, a)
+            owners.setdefault(key, []).append((p, k, a < b))
+    nb = -np.ones((n, 4), dtype=np.int64)
+    boundary = 0
+    misoriented = 0
+    for key, own in owners.items():
+        if len(own) != 2:
+            boundary += 1 if len(own) == 1 else 0
+            misoriented += 1 if len(own) > 2 else 0
+            continue
+        (p0, k0, f0), (p1, k1, f1) = own
+        if f0 == f1:
+            misoriented += 1
+        if key in cuts:
+            continue
+        nb[p0, k0] = p1
+        nb[p1, k1] = p0
+    return nb, boundary, misoriented

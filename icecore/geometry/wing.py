@@ -1,0 +1,147 @@
+"""Wing surface mesh with closed tips (PHYSICS.md section 1, thesis 2.1.7).
+
+Geometry conventions (README "Method"; each is tested in ``tests/unit/test_wing.py``):
+
+* Frame: x downstream along the root chord from the root leading edge, y spanwise from the
+  root (y = 0) to the tip (y = span), z up.
+* Section at station y: chord ``c(y) = c_root (1 - (1 - taper) |y| / span)``; leading edge
+  at ``x = |y| tan(sweep)`` (sweep is of the leading-edge line) and ``z = |y| tan(dihedral)``
+  (positive dihedral raises the tip).  Sections stay parallel to the x-z plane: dihedral
+  shears them up, it does not roll them, and twist does not follow dihedral.
+* Twist varies linearly from 0 at the root to ``twist_deg`` at the tip, positive nose-up,
+  applied to the section about its own quarter-chord point, before the section is placed.
+* ``mirror=True`` adds the image of the surface in y -> -y, one continuous mesh from
+  y = -span to y = +span with no root cap; the tips at +-span are closed.
+* Without mirror both ends (root and tip) are closed when ``close_tips`` is set.
+* Panels: ``n_chord`` around each section (the airfoil's nodes, Selig order: trailing edge
+  over the upper surface to the leading edge and back under the lower surface), ``n_span``
+  per modelled half; end caps as in eq. 2.33-2.34: a row of nodes on the mean line
+  (midpoints of upper and lower nodes at the same x) and panels between it and each surface,
+  triangles at the leading and trailing edges.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from icecore.geometry import airfoil as af
+from icecore.geometry.mesh import PanelMesh, TrailingEdge
+from icecore.specs import WingSpec
+
+__all__ = ["section_airfoil", "span_stations", "wing_mesh"]
+
+
+def section_airfoil(spec: WingSpec) -> "af.Airfoil":
+    """The wing's airfoil resampled to ``n_chord / 2`` panels per surface."""
+    n_half = spec.n_chord // 2
+    if spec.coordinates is not None:
+        pts = np.asarray(spec.coordinates, dtype=float)
+        text = "\n".join(f"{x!r} {z!r}" for x, z in pts)
+        base = af.parse_dat(text, name=spec.airfoil)
+        return af.resample(base, n_half, spec.chord_spacing)
+    if spec.airfoil.lower().endswith(".dat"):
+        return af.resample(af.read_dat(spec.airfoil), n_half, spec.chord_spacing)
+    return af.from_name(spec.airfoil, n_half, spec.chord_spacing)
+
+
+def span_stations(spec: WingSpec) -> np.ndarray:
+    """Section stations y (m), root to tip, or tip to tip with ``mirror``."""
+    s = np.linspace(0.0, 1.0, spec.n_span + 1)
+    if spec.span_spacing == "cosine":
+        s = 0.5 * (1.0 - np.cos(np.pi * s))
+    y = spec.span * s
+    if spec.mirror:
+        y = np.concatenate([-y[:0:-1], y])
+    return y
+
+
+def _section(spec: WingSpec, foil, y: float) -> np.ndarray:
+    """Nodes (n_chord, 3) of the section at station y (the closing trailing-edge node
+    is not repeated)."""
+    eta = abs(y) / spec.span
+    chord = spec.root_chord * (1.0 - (1.0 - spec.taper) * eta)
+    twist = math.radians(spec.twist_deg * eta)
+    x = chord * (np.asarray(foil.x)[:-1] - 0.25)
+    z = chord * np.asarray(foil.z)[:-1]
+    # nose-up rotation about the quarter chord (a rotation about +y)
+    xr = x * math.cos(twist) + z * math.sin(twist) + 0.25 * chord
+    zr = -x * math.sin(twist) + z * math.cos(twist)
+    x_le = abs(y) * math.tan(math.radians(spec.sweep_deg))
+    z_le = abs(y) * math.tan(math.radians(spec.dihedral_deg))
+    return np.stack([xr + x_le, np.full_like(xr, y), zr + z_le], axis=1)
+
+
+def wing_mesh(spec: WingSpec) -> PanelMesh:
+    """Panel the wing described by ``spec``; see the module docstring for conventions."""
+    foil = section_airfoil(spec)
+    nc = spec.n_chord
+    half = nc // 2
+    ys = span_stations(spec)
+    ns = ys.size - 1
+    verts = [_section(spec, foil, y) for y in ys]
+    vertices = np.concatenate(verts)
+
+    def node(k, j):
+        return j * nc + (k % nc)
+
+    quads = []
+    for j in range(ns):
+        for k in range(nc):
+            # contour direction x span direction points into the wing: go the other way
+            quads.append((node(k, j), node(k, j + 1), node(k + 1, j + 1), node(k + 1, j)))
+    strip_panels = [[j * nc + k for k in range(nc)] for j in range(ns)]
+    n_wing = len(quads)
+
+    # j = 0 is the root (or the left tip with mirror), j = ns the tip
+    ends = [(0, -1.0), (ns, +1.0)] if spec.close_tips else []
+    extra = [vertices]
+    next_index = vertices.shape[0]
+    for j, side in ends:
+        # mean-line nodes between upper node i and lower node nc - i (same x)
+        mean_idx = {0: node(0, j), half: node(half, j)}
+        pts = []
+        for i in range(1, half):
+            mean_idx[i] = next_index + len(pts)
+            pts.append(0.5 * (vertices[node(i, j)] + vertices[node(nc - i, j)]))
+        next_index += len(pts)
+        extra.append(np.asarray(pts).reshape(-1, 3))
+        for i in range(half):
+            u0, u1 = node(i, j), node(i + 1, j)
+            l0, l1 = node(nc - i, j), node(nc - i - 1, j)
+            m0, m1 = mean_idx[i], mean_idx[i + 1]
+            for quad in ((u0, u1, m1, m0), (m0, m1, l1, l0)):
+                quads.append(quad)
+    vertices = np.concatenate(extra)
+    quads = np.asarray(quads, dtype=np.int64)
+    # orient every end-cap panel outward (+y at the tip, -y at the root or left tip)
+    cap_side = np.concatenate([np.full(2 * half, side) for _, side in ends]) if ends else np.empty(0)
+    for c, side in enumerate(cap_side):
+        q = quads[n_wing + c]
+        cn = np.cross(vertices[q[2]] - vertices[q[0]], vertices[q[3]] - vertices[q[1]])
+        if cn[1] * side < 0:
+            quads[n_wing + c] = q[::-1]
+
+    te_nodes = np.array([vertices[node(0, j)] for j in range(ns + 1)])
+    trailing_edge = TrailingEdge(
+        start=te_nodes[:-1].copy(),
+        end=te_nodes[1:].copy(),
+        upper=np.array([j * nc for j in range(ns)], dtype=np.int64),
+        lower=np.array([j * nc + nc - 1 for j in range(ns)], dtype=np.int64),
+    )
+    cuts = [(node(0, j), node(0, j + 1)) for j in range(ns)]
+    chords = spec.root_chord * (1.0 - (1.0 - spec.taper) * np.abs(0.5 * (ys[1:] + ys[:-1])) / spec.span)
+    info = {
+        "body": "wing",
+        "span": spec.full_span,
+        "area": spec.area,
+        "mean_chord": spec.mean_chord,
+        "moment_ref": (0.25 * spec.root_chord, 0.0, 0.0),
+        "strip_panels": strip_panels,
+        "strip_y": 0.5 * (ys[1:] + ys[:-1]),
+        "strip_chord": chords,
+        "n_wing_panels": n_wing,
+    }
+    return PanelMesh.from_quads(
+        vertices, quads, trailing_edge=trailing_edge, require_closed=spec.close_tips, cut_edges=cuts, info=info
+    )

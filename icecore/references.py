@@ -1,0 +1,61 @@
+"""Independent reference results the panel method is checked against (used by the tests
+and by ``icecore validate``).  Each is a published closed form or classical method, not
+a result of this code."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "thick_airfoil_lift_slope",
+    "lifting_line_cl",
+    "helmbold_lift_slope",
+    "naca0012_speed_ratio_sq",
+    "KATZ_PLOTKIN_PROGRAM14_CL",
+]
+
+#: Katz & Plotkin (2001), program 14 (3D constant-strength source/doublet, Dirichlet),
+#: printed case: rectangular AR 10 wing with symmetry, alpha = 5 deg, 18 x 3 semispan panels.
+KATZ_PLOTKIN_PROGRAM14_CL = 0.4486
+
+#: Abbott & von Doenhoff (1959), Appendix I, NACA 0012 at zero lift: x/c and (v/V)^2.
+NACA0012_VV2 = np.array(
+    [
+        [0.0, 0.0], [0.005, 0.640], [0.0125, 1.010], [0.025, 1.241], [0.05, 1.378], [0.075, 1.402],
+        [0.10, 1.411], [0.15, 1.411], [0.20, 1.399], [0.25, 1.378], [0.30, 1.350], [0.40, 1.288],
+        [0.50, 1.228], [0.60, 1.166], [0.70, 1.109], [0.80, 1.044], [0.90, 0.956], [0.95, 0.906], [1.0, 0.0],
+    ]
+)
+
+
+def naca0012_speed_ratio_sq(x_over_c):
+    """(v/V)^2 on NACA 0012 at zero lift, interpolated in Abbott & von Doenhoff's table."""
+    return np.interp(x_over_c, NACA0012_VV2[:, 0], NACA0012_VV2[:, 1])
+
+
+def thick_airfoil_lift_slope(thickness_ratio: float) -> float:
+    """2D inviscid lift slope per radian, 2 pi (1 + 0.77 t/c) (Abbott & von Doenhoff 4.3,
+    the thickness correction of thin-airfoil theory)."""
+    return 2.0 * math.pi * (1.0 + 0.77 * thickness_ratio)
+
+
+def lifting_line_cl(aspect_ratio: float, alpha_deg: float, a0: float = 2 * math.pi, n_terms: int = 40) -> float:
+    """CL of a rectangular untwisted wing by Prandtl's lifting line, solved with Glauert's
+    Fourier series (odd terms, collocation at n_terms stations of the half span)."""
+    alpha = math.radians(alpha_deg)
+    theta = (np.arange(1, n_terms + 1) - 0.5) * math.pi / (2 * n_terms)  # 0 < theta <= pi/2
+    n = 2 * np.arange(n_terms) + 1
+    mu = a0 / (4.0 * aspect_ratio)  # a0 c / (4 b) for a rectangular wing, c/b = 1/AR
+    A = np.sin(np.outer(theta, n)) * (mu * n[None, :] + np.sin(theta)[:, None])
+    rhs = mu * alpha * np.sin(theta)
+    coef = np.linalg.solve(A, rhs)
+    return float(math.pi * aspect_ratio * coef[0])
+
+
+def helmbold_lift_slope(aspect_ratio: float, sweep_half_chord_deg: float, a0: float = 2 * math.pi) -> float:
+    """Lift slope per radian of a swept wing by the Helmbold-Diederich formula (DATCOM 4.1.3.2,
+    incompressible): 2 pi A / (2 + sqrt(A^2 / k^2 (1 + tan^2 L) + 4)), k = a0 / (2 pi)."""
+    k = a0 / (2.0 * math.pi)
+    t = math.tan(math.radians(sweep_half_chord_deg))
+    return 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 / k**2 * (1 + t * t) + 4))

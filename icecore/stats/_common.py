@@ -1,0 +1,36 @@
+"""Input checks shared by the statistics modules (private)."""
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def as_1d(samples: npt.ArrayLike, name: str = "samples") -> FloatArray:
+    """Return ``samples`` as a 1-D float64 array (NaN allowed), or raise ``ValueError``."""
+    arr = np.asarray(samples, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
+    return arr
+
+
+def as_finite_1d(samples: npt.ArrayLike, name: str = "samples", min_n: int = 1) -> FloatArray:
+    """Return ``samples`` as a finite 1-D float64 array with at least ``min_n`` values.
+
+    The fitting functions refuse NaN rather than drop it silently: a NaN footprint means a
+    piece that never reached the plane, and whether to drop it is the caller's decision
+    (:func:`icecore.stats.summarize` drops and counts them).
+    """
+    arr = as_1d(samples, name)
+    bad = int(np.count_nonzero(~np.isfinite(arr)))
+    if bad:
+        raise ValueError(
+            f"{name} contains {bad} non-finite value(s); drop pieces that did not cross "
+            "the plane before fitting (e.g. samples[np.isfinite(samples)])"
+        )
+    if arr.size < min_n:
+        raise ValueError(f"{name} needs at least {min_n} value(s), got {arr.size}")
+    return arr

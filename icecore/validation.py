@@ -1,0 +1,142 @@
+"""Flow-solver validation cases: each compares icecore with a reference nobody here wrote.
+
+``icecore validate`` runs them at full resolution and prints the table; the tests in
+``tests/validation`` call the same functions on smaller meshes with stated tolerances.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from icecore import references as ref
+from icecore.flow.solver import solve_flow
+from icecore.geometry import bodies
+from icecore.specs import FlowSpec, WingSpec
+
+__all__ = ["Row", "sphere_case", "ar100_cp_case", "ar100_lift_case", "rectangular_cl_case", "sweep_case",
+           "program14_case", "tip_linearity_case", "run_all"]
+
+UNIT = FlowSpec(speed=1.0, aoa_deg=0.0)
+
+
+@dataclass
+class Row:
+    case: str
+    reference: float
+    icecore: float
+    source: str
+
+    @property
+    def error(self) -> float:
+        """Relative error where the reference is not ~0, else absolute."""
+        if abs(self.reference) > 1e-9:
+            return (self.icecore - self.reference) / abs(self.reference)
+        return self.icecore - self.reference
+
+
+def sphere_case(n_theta: int = 32) -> list[Row]:
+    """Max surface-Cp error and relative surface-speed error on a sphere (Lamb)."""
+    mesh = bodies.sphere(1.0, n_theta, 2 * n_theta)
+    sol = solve_flow(mesh, UNIT)
+    c = mesh.centroids
+    theta = np.arccos(np.clip(c[:, 0] / np.linalg.norm(c, axis=1), -1, 1))
+    cp_err = float(np.abs(sol.cp - (1 - 2.25 * np.sin(theta) ** 2)).max())
+    v_err = float(np.abs(np.linalg.norm(sol.surface_velocity, axis=1) - 1.5 * np.sin(theta)).max() / 1.5)
+    return [
+        Row(f"sphere {mesh.n_panels} panels: max |Cp - exact|", 0.0, cp_err, "Lamb: Cp = 1 - 9/4 sin^2(theta)"),
+        Row(f"sphere {mesh.n_panels} panels: max |V - exact| / Vmax", 0.0, v_err, "Lamb: V = 3/2 U sin(theta)"),
+    ]
+
+
+def _ar100(n_chord: int, n_span: int, aoa: float):
+    wing = WingSpec(span=100.0, root_chord=1.0, n_chord=n_chord, n_span=n_span, span_spacing="cosine")
+    return solve_flow(wing, FlowSpec(speed=10.0, aoa_deg=aoa))
+
+
+def ar100_cp_case(n_chord: int = 80, n_span: int = 12) -> list[Row]:
+    """AR = 100 NACA 0012, alpha = 0: mid-span Cp vs Abbott & von Doenhoff's 2D values."""
+    sol = _ar100(n_chord, n_span, 0.0)
+    x, cp = sol.section_cp(50.0)
+    upper = slice(0, n_chord // 2)
+    xs, cps = x[upper], cp[upper]
+    keep = (xs > 0.02) & (xs < 0.95)
+    cp_ref = 1.0 - ref.naca0012_speed_ratio_sq(xs[keep])
+    return [
+        Row("AR100 NACA0012 a=0: mid-span Cp min", float(1 - ref.NACA0012_VV2[:, 1].max()), float(cps.min()), "Abbott & von Doenhoff App. I"),
+        Row("AR100 NACA0012 a=0: max |Cp - 2D| (0.02<x/c<0.95)", 0.0, float(np.abs(cps[keep] - cp_ref).max()), "Abbott & von Doenhoff App. I"),
+    ]
+
+
+def ar100_lift_case(n_chord: int = 80, n_span: int = 12, aoa: float = 5.86) -> list[Row]:
+    """AR = 100 NACA 0012 at 5.86 deg: CL vs lifting line with the 2D thick-airfoil slope."""
+    sol = _ar100(n_chord, n_span, aoa)
+    a0 = ref.thick_airfoil_lift_slope(0.12)
+    return [Row(f"AR100 NACA0012 a={aoa}: CL", ref.lifting_line_cl(100.0, aoa, a0), sol.cl, "lifting line, a0 = 2pi(1+0.77t/c)")]
+
+
+def rectangular_cl_case(aspect_ratio: float, n_chord: int = 36, n_span: int = 16, aoa: float = 5.0) -> Row:
+    """Rectangular NACA 0012 wing: CL vs Prandtl lifting line (Glauert's series)."""
+    wing = WingSpec(span=aspect_ratio, root_chord=1.0, n_chord=n_chord, n_span=n_span, span_spacing="cosine")
+    sol = solve_flow(wing, FlowSpec(speed=1.0, aoa_deg=aoa))
+    a0 = ref.thick_airfoil_lift_slope(0.12)
+    return Row(f"rect AR{aspect_ratio:g} a={aoa:g}: CL", ref.lifting_line_cl(aspect_ratio, aoa, a0), sol.cl, "lifting line (Glauert)")
+
+
+def sweep_case(sweeps=(0.0, 15.0, 30.0, 45.0), aspect_ratio: float = 5.0, n_chord: int = 24, n_span: int = 10, aoa: float = 5.0) -> list[Row]:
+    """Swept untapered wings (mirrored, so the sweep is a real sweep-back): CL vs the
+    Helmbold-Diederich (DATCOM) lift slope."""
+    rows = []
+    a0 = ref.thick_airfoil_lift_slope(0.12)
+    for s in sweeps:
+        # chord 1 measured streamwise; semi-span AR/2 each side
+        wing = WingSpec(span=aspect_ratio / 2, root_chord=1.0, sweep_deg=s, n_chord=n_chord, n_span=n_span, mirror=True, span_spacing="cosine")
+        sol = solve_flow(wing, FlowSpec(speed=1.0, aoa_deg=aoa))
+        rows.append(Row(f"AR{aspect_ratio:g} sweep {s:g} deg: CL", ref.helmbold_lift_slope(aspect_ratio, s, a0) * math.radians(aoa), sol.cl, "Helmbold-Diederich (DATCOM)"))
+    return rows
+
+
+def program14_case() -> Row:
+    """Katz & Plotkin program 14's printed case: AR 10, symmetry, 18 x 3 semispan, 5 deg."""
+    wing = WingSpec(span=5.0, root_chord=1.0, n_chord=18, n_span=3, mirror=True)
+    sol = solve_flow(wing, FlowSpec(speed=1.0, aoa_deg=5.0))
+    return Row("K&P program 14 (AR10, 18x3 semispan, a=5)", ref.KATZ_PLOTKIN_PROGRAM14_CL, sol.cl, "Katz & Plotkin 2001, program 14")
+
+
+def tip_linearity(close_tips: bool, alphas=(1.0, 5.0, 10.0, 13.0), span: float = 10.0) -> np.ndarray:
+    """CL / alpha (per degree) of the thesis's 3.1.1 wing (AR 10, 18 x 5) at several alphas."""
+    wing = WingSpec(span=span, root_chord=1.0, n_chord=18, n_span=5, close_tips=close_tips)
+    return np.array([solve_flow(wing, FlowSpec(speed=1.0, aoa_deg=a)).cl / a for a in alphas])
+
+
+def tip_linearity_case() -> list[Row]:
+    rows = []
+    for closed in (True, False):
+        slope = tip_linearity(closed)
+        spread = float((slope.max() - slope.min()) / slope.mean())
+        rows.append(Row(f"AR10 18x5 {'closed' if closed else 'open'} tips: spread of CL/alpha, 1-13 deg", 0.0, spread, "linear CL (thesis 3.1.1)"))
+    return rows
+
+
+def run_all(quick: bool = False) -> list[Row]:
+    """Every case, at full resolution (``quick``: the test-suite sizes)."""
+    rows = []
+    rows += sphere_case(16 if quick else 32)
+    rows += ar100_cp_case(*((40, 6) if quick else (80, 12)))
+    rows += ar100_lift_case(*((40, 6) if quick else (80, 12)))
+    for ar in (5.0, 10.0):
+        rows.append(rectangular_cl_case(ar, *((24, 8) if quick else (48, 24))))
+    rows += sweep_case(n_chord=18 if quick else 36, n_span=6 if quick else 16)
+    rows.append(program14_case())
+    rows += tip_linearity_case()
+    return rows
+
+
+def format_table(rows: list[Row]) -> str:
+    head = f"| {'case':<58} | {'reference':>10} | {'icecore':>10} | {'error':>9} | source |\n|{'-' * 60}|{'-' * 12}|{'-' * 12}|{'-' * 11}|--------|"
+    lines = [head]
+    for r in rows:
+        err = f"{100 * r.error:+.2f}%" if abs(r.reference) > 1e-9 else f"{r.error:.2e}"
+        lines.append(f"| {r.case:<58} | {r.reference:>10.4f} | {r.icecore:>10.4f} | {err:>9} | {r.source} |")
+    return "\n".join(lines)

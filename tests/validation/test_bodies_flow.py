@@ -1,0 +1,72 @@
+"""Panel method vs exact potential flow about a sphere and a prolate spheroid."""
+import numpy as np
+import pytest
+
+import icecore.geometry.bodies as bodies
+from icecore.flow.solver import solve_flow
+from icecore.specs import FlowSpec
+
+FLOW = FlowSpec(speed=1.0, aoa_deg=0.0)
+
+
+def _sphere_errors(n_theta):
+    mesh = bodies.sphere(1.0, n_theta, 2 * n_theta)
+    sol = solve_flow(mesh, FLOW)
+    c = mesh.centroids
+    theta = np.arccos(c[:, 0] / np.linalg.norm(c, axis=1))
+    cp_exact = 1.0 - 2.25 * np.sin(theta) ** 2  # Lamb, Hydrodynamics, sphere in uniform flow
+    speed = np.linalg.norm(sol.surface_velocity, axis=1)
+    return sol, np.abs(sol.cp - cp_exact).max(), np.abs(speed - 1.5 * np.sin(theta)).max() / 1.5
+
+
+def test_sphere_surface_cp_converges_second_order():
+    _, cp12, v12 = _sphere_errors(12)
+    sol, cp24, v24 = _sphere_errors(24)
+    order = np.log2(cp12 / cp24)
+    # constant-strength panels with centroid collocation: second order in panel size
+    assert order > 1.7, f"observed order {order:.2f}"
+    assert cp24 < 0.01  # 1152 panels: measured 0.0075
+    assert v24 < 0.01
+    pinned = 0.007523  # regression pin of the max Cp error at 24 x 48
+    assert cp24 == pytest.approx(pinned, rel=0.02)
+
+
+def test_sphere_field_velocity_exact():
+    mesh = bodies.sphere(1.0, 24, 48)
+    sol = solve_flow(mesh, FLOW)
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(300, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    r = rng.uniform(1.2, 4.0, size=300)
+    p = d * r[:, None]
+    u = np.array([1.0, 0.0, 0.0])
+    # exact: U + grad(U R^3 x / (2 r^3))
+    exact = u * (1 + 0.5 / r[:, None] ** 3) - 1.5 * (p @ u)[:, None] * p / r[:, None] ** 5
+    err = np.abs(sol.velocity(p) - exact).max()
+    assert err < 5e-3  # measured 2.7e-3 at 1152 panels, at least 0.2 radius off the surface
+
+
+def test_inside_body_is_free_stream_and_finite():
+    mesh = bodies.sphere(1.0, 16, 32)
+    sol = solve_flow(mesh, FLOW)
+    inner = np.array([[0.0, 0.0, 0.0], [0.5, 0.2, -0.1], [-0.3, 0.0, 0.4]])
+    v = sol.velocity(inner)
+    np.testing.assert_allclose(v, [[1.0, 0.0, 0.0]] * 3, atol=0.02)
+    on = np.vstack([mesh.vertices[:20], mesh.centroids[:20]])
+    assert np.all(np.isfinite(sol.velocity(on)))
+    assert np.all(sol.inside(inner)) and not np.any(sol.inside(inner * 5 + 5))
+
+
+def test_prolate_spheroid_surface_speed():
+    a, b = 2.0, 1.0
+    mesh = bodies.spheroid(a, b, 24, 32)
+    sol = solve_flow(mesh, FLOW)
+    e = np.sqrt(1 - (b / a) ** 2)
+    alpha0 = 2 * (1 - e**2) / e**3 * (0.5 * np.log((1 + e) / (1 - e)) - e)
+    k = alpha0 / (2 - alpha0)  # Lamb's longitudinal added-mass coefficient (art. 373)
+    # on an ellipsoid in uniform flow the surface speed is (1 + k) x tangential part of U
+    n = mesh.normals
+    ut = np.array([1.0, 0.0, 0.0]) - n[:, :1] * n
+    exact = (1 + k) * np.linalg.norm(ut, axis=1)
+    speed = np.linalg.norm(sol.surface_velocity, axis=1)
+    assert np.abs(speed - exact).max() < 0.02 * (1 + k)  # 768 panels: measured below 2%
