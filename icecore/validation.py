@@ -97,11 +97,18 @@ def sweep_case(sweeps=(0.0, 15.0, 30.0, 45.0), aspect_ratio: float = 5.0, n_chor
     return rows
 
 
-def program14_case() -> Row:
-    """Katz & Plotkin program 14's printed case: AR 10, symmetry, 18 x 3 semispan, 5 deg."""
+def program14_case() -> list[Row]:
+    """Katz & Plotkin program 14's printed case: AR 10, symmetry, 18 x 3 semispan, 5 deg.
+
+    At 18 chordwise panels the pressure-integrated CL depends on the surface-gradient
+    stencil by several per cent (the refinement study in the README); the circulation
+    (Kutta-Joukowski) CL does not, so both are shown."""
     wing = WingSpec(span=5.0, root_chord=1.0, n_chord=18, n_span=3, mirror=True)
     sol = solve_flow(wing, FlowSpec(speed=1.0, aoa_deg=5.0))
-    return Row("K&P program 14 (AR10, 18x3 semispan, a=5)", ref.KATZ_PLOTKIN_PROGRAM14_CL, sol.cl, "Katz & Plotkin 2001, program 14")
+    return [
+        Row("K&P program 14 (AR10, 18x3 semispan, a=5): CL pressure", ref.KATZ_PLOTKIN_PROGRAM14_CL, sol.cl, "Katz & Plotkin 2001, program 14"),
+        Row("K&P program 14 (AR10, 18x3 semispan, a=5): CL circulation", ref.KATZ_PLOTKIN_PROGRAM14_CL, sol.cl_kutta_joukowski, "Katz & Plotkin 2001, program 14"),
+    ]
 
 
 def tip_linearity(close_tips: bool, alphas=(1.0, 5.0, 10.0, 13.0), span: float = 10.0) -> np.ndarray:
@@ -128,7 +135,7 @@ def run_all(quick: bool = False) -> list[Row]:
     for ar in (5.0, 10.0):
         rows.append(rectangular_cl_case(ar, *((24, 8) if quick else (48, 24))))
     rows += sweep_case(n_chord=18 if quick else 36, n_span=6 if quick else 16)
-    rows.append(program14_case())
+    rows += program14_case()
     rows += tip_linearity_case()
     return rows
 

@@ -168,6 +168,17 @@ class FlowSolution:
         return float(self.force_coefficients @ self._axes[0])
 
     @property
+    def cl_kutta_joukowski(self) -> float:
+        """Lift coefficient from the wake circulation (Kutta-Joukowski, L = rho U sum Gamma dy),
+        a cross-check of :attr:`cl` that is far less sensitive to coarse chordwise meshes."""
+        if self.wake.n == 0:
+            return 0.0
+        te = self.mesh.trailing_edge
+        dy = te.end[:, 1] - te.start[:, 1]
+        area, _, _ = self._reference
+        return float(2.0 * np.sum(-self.mu_wake * dy) / (self.flow.speed * area))
+
+    @property
     def cdi(self) -> float:
         """Induced drag coefficient from integrated panel pressure."""
         return float(self.force_coefficients @ self._axes[1])
@@ -217,9 +228,15 @@ class FlowSolution:
 
 
 def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
-    """Surface gradient (n, 3) of a per-panel quantity by least squares over the panel's
-    edge neighbours, distances measured in its tangent plane."""
-    nb = mesh.neighbours
+    """Surface gradient (n, 3) of a per-panel quantity by weighted least squares over the
+    panels sharing a vertex with each panel, offsets unfolded into its tangent plane
+    (central differences on a structured grid, one-sided at its edges).
+
+    The stencil leaves out panels across the Kutta cut and panels facing the other way
+    (normals more than 120 degrees apart: the other side of a thin trailing edge), where
+    mu jumps or the surface folds back.
+    """
+    nb = mesh.stencil
     has = nb >= 0
     j = np.where(has, nb, 0)
     d = mesh.centroids[j] - mesh.centroids[:, None, :]
@@ -227,12 +244,14 @@ def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
     mvec = mesh.frames[:, 1]
     dl = np.einsum("ikc,ic->ik", d, l)
     dm = np.einsum("ikc,ic->ik", d, mvec)
-    # unfold the offset into the tangent plane, keeping its length (the surface distance)
+    dist = np.linalg.norm(d, axis=2)
     tang = np.hypot(dl, dm)
-    scale = np.where(tang > 0, np.linalg.norm(d, axis=2) / np.where(tang > 0, tang, 1.0), 0.0)
-    dl = dl * scale * has
-    dm = dm * scale * has
-    dv = (values[j] - values[:, None]) * has
+    # unfold the offset into the tangent plane, keeping its length (the surface distance)
+    scale = np.where(tang > 0, dist / np.where(tang > 0, tang, 1.0), 0.0)
+    wgt = np.where(has & (dist > 0), 1.0 / np.where(dist > 0, dist, 1.0), 0.0)
+    dl = dl * scale * wgt
+    dm = dm * scale * wgt
+    dv = (values[j] - values[:, None]) * wgt
     a11 = (dl * dl).sum(1)
     a12 = (dl * dm).sum(1)
     a22 = (dm * dm).sum(1)

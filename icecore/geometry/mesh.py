@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -48,8 +49,8 @@ class PanelMesh:
     corners : (N, 4, 3) float64
         ``vertices[quads]``, m.
     centroids, normals : (N, 3) float64
-        Mean of the corners (the collocation point), m; unit outward normal (cross product
-        of the diagonals).
+        Mean of the corners (the collocation point, as Katz & Plotkin and the thesis), m;
+        unit outward normal (cross product of the diagonals).
     areas, sizes : (N,) float64
         Panel area (half the diagonals' cross product), m²; panel size (longest diagonal),
         m, which scales the far-field switch and the velocity core.
@@ -128,7 +129,7 @@ class PanelMesh:
         centroids = corners.mean(axis=1)
         sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
         frames = _frames(corners, normals)
-        neighbours, boundary, misoriented = _neighbours(q, {tuple(sorted(e)) for e in cut_edges})
+        neighbours, boundary, misoriented, cut_pairs = _neighbours(q, {tuple(sorted(e)) for e in cut_edges})
         closed = boundary == 0 and misoriented == 0
         if require_closed:
             if boundary:
@@ -150,8 +151,30 @@ class PanelMesh:
             neighbours=neighbours,
             trailing_edge=trailing_edge,
             closed=closed,
-            info=dict(info or {}),
+            info={**(info or {}), "_cut_pairs": cut_pairs},
         )
+
+    @cached_property
+    def stencil(self) -> np.ndarray:
+        """(N, K) panels sharing a vertex with each panel (-1 padded), for surface
+        gradients: without panels across a cut edge (the Kutta trailing edge) or facing
+        the other way (normals more than 120 degrees apart)."""
+        n = self.n_panels
+        by_vertex: dict[int, set[int]] = {}
+        for p in range(n):
+            for v in set(self.quads[p].tolist()):
+                by_vertex.setdefault(v, set()).add(p)
+        cut = self.info.get("_cut_pairs", set())
+        rows = []
+        for p in range(n):
+            near = set().union(*(by_vertex[v] for v in set(self.quads[p].tolist()))) - {p}
+            keep = [q for q in near if (min(p, q), max(p, q)) not in cut and self.normals[p] @ self.normals[q] > -0.5]
+            rows.append(sorted(keep))
+        k = max((len(r) for r in rows), default=0)
+        out = -np.ones((n, max(k, 1)), dtype=np.int64)
+        for p, r in enumerate(rows):
+            out[p, : len(r)] = r
+        return out
 
     @property
     def volume(self) -> float:
@@ -193,6 +216,7 @@ def _neighbours(q: np.ndarray, cuts: set) -> tuple[np.ndarray, int, int]:
     nb = -np.ones((n, 4), dtype=np.int64)
     boundary = 0
     misoriented = 0
+    cut_pairs: set[tuple[int, int]] = set()
     for key, own in owners.items():
         if len(own) != 2:
             boundary += 1 if len(own) == 1 else 0
@@ -202,7 +226,8 @@ def _neighbours(q: np.ndarray, cuts: set) -> tuple[np.ndarray, int, int]:
         if f0 == f1:
             misoriented += 1
         if key in cuts:
+            cut_pairs.add((min(p0, p1), max(p0, p1)))
             continue
         nb[p0, k0] = p1
         nb[p1, k1] = p0
-    return nb, boundary, misoriented
+    return nb, boundary, misoriented, cut_pairs

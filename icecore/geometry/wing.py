@@ -37,8 +37,7 @@ def section_airfoil(spec: WingSpec) -> "af.Airfoil":
     n_half = spec.n_chord // 2
     if spec.coordinates is not None:
         pts = np.asarray(spec.coordinates, dtype=float)
-        text = "\n".join(f"{x!r} {z!r}" for x, z in pts)
-        base = af.parse_dat(text, name=spec.airfoil)
+        base = af.from_coordinates(pts[:, 0], pts[:, 1], name=spec.airfoil)
         return af.resample(base, n_half, spec.chord_spacing)
     if spec.airfoil.lower().endswith(".dat"):
         return af.resample(af.read_dat(spec.airfoil), n_half, spec.chord_spacing)
