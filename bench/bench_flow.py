@@ -90,23 +90,39 @@ def main():
     args_k = sol.kernel_args()
     n_panels = sol.panels.n
     print(f"\n## Field velocity, Table 3.2 wing ({n_panels} panels incl. wake), {n_pts} points\n")
-    print("| threads | far field | evals/s (M) | NumPy evals/s (M) | ratio |\n|---:|---|---:|---:|---:|")
+    print("Panel-point evaluations per second; `edge` is the production kernel (FlowSolution.velocity),")
+    print("`panel` the panel-by-panel sum with and without the far-field switch; NumPy is the same")
+    print("exact kernel vectorised with broadcasting over points x panels.\n")
+    print("| threads | kernel | evals/s (M) | NumPy evals/s (M) | ratio to NumPy |\n|---:|---|---:|---:|---:|")
     p = sol.panels
     sig, mu = sol.strengths
+    core = sol.flow.core_ratio
     n_np = 400
-    t_np = timeit(lambda: numpy_field_velocity(pts[:n_np], p.corners, p.normals, sig, mu, sol.qinf, sol.flow.core_ratio, p.sizes), 2)
+    t_np = timeit(lambda: numpy_field_velocity(pts[:n_np], p.corners, p.normals, sig, mu, sol.qinf, core, p.sizes), 2)
     np_rate = n_np * n_panels / t_np
-    exact_args = args_k[:7] + (0.0,) + args_k[8:]
+    exact_args = (p.corners, p.centroids, p.normals, p.areas, p.sizes, sig, mu, 0.0, core, sol.qinf)
+    far_args = exact_args[:7] + (sol.flow.far_factor,) + exact_args[8:]
     ref = kernels.field_velocity(pts[:n_np], *exact_args)
-    check = numpy_field_velocity(pts[:n_np], p.corners, p.normals, sig, mu, sol.qinf, sol.flow.core_ratio, p.sizes)
+    check = numpy_field_velocity(pts[:n_np], p.corners, p.normals, sig, mu, sol.qinf, core, p.sizes)
     assert np.allclose(ref, check, atol=1e-9), "NumPy and Numba kernels disagree"
+    bare = sol.field_tables(0.0)
+    assert np.allclose(bare.velocity(pts[:n_np]), kernels.field_velocity(pts[:n_np], *(exact_args[:8] + (0.0, sol.qinf))), atol=1e-9)
+    tables = sol.field_tables()
     for threads in (1, 2):
         numba.set_num_threads(threads)
-        for label, a in (("off", exact_args), (f"x{sol.flow.far_factor:g}", args_k)):
-            kernels.field_velocity(pts[:10], *a)
-            t = timeit(lambda: kernels.field_velocity(pts, *a))
+        cases = (
+            ("edge (exact)", lambda: tables.velocity(pts)),
+            ("panel (exact)", lambda: kernels.field_velocity(pts, *exact_args)),
+            (f"panel (far x{sol.flow.far_factor:g})", lambda: kernels.field_velocity(pts, *far_args)),
+        )
+        for label, fn in cases:
+            t = timeit(fn)
             rate = n_pts * n_panels / t
             print(f"| {threads} | {label} | {rate / 1e6:.1f} | {np_rate / 1e6:.2f} | {rate / np_rate:.0f}x |", flush=True)
+    far = kernels.field_velocity(pts, *far_args)
+    exact = kernels.field_velocity(pts, *exact_args)
+    print(f"\nfar-field switch at {sol.flow.far_factor:g} sizes: max |dV| = {np.abs(far - exact).max():.3g} m/s "
+          f"({np.abs(far - exact).max() / sol.flow.speed:.2g} U)")
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     if big is not None:
         print(f"\nlargest case: {big.mesh.n_panels} panels")

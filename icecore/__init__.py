@@ -1,1 +1,55 @@
-"""icecore: ice-shedding trajectories and footprint maps."""
+"""icecore: where ice shed from a wing goes.
+
+A 3D panel method for the flow, Numba-jitted 6-DOF flat-plate trajectories, Monte-Carlo
+footprint statistics.  The public API is re-exported here (see DESIGN.md, "API contract").
+"""
+from __future__ import annotations
+
+from importlib import import_module
+
+from icecore.flow.solution import FlowSolution
+from icecore.flow.solver import solve_flow
+from icecore.geometry import bodies
+from icecore.geometry.mesh import MeshError, PanelMesh
+from icecore.specs import (
+    FlowSpec,
+    InletSpec,
+    PlateSpec,
+    SamplingSpec,
+    ShedSpec,
+    SpecError,
+    StudySpec,
+    WingSpec,
+    load_toml,
+    save_toml,
+)
+
+__version__ = "0.1.0"
+
+# Names whose modules import the particle and Monte-Carlo layers, loaded on first use so
+# `import icecore` stays quick and compiles no kernels.
+_LAZY = {
+    "simulate_trajectory": "icecore.particle.trajectory",
+    "simulate_batch": "icecore.particle.trajectory",
+    "Trajectory": "icecore.particle.trajectory",
+    "run_study": "icecore.montecarlo.runner",
+    "StudyResult": "icecore.montecarlo.runner",
+    "load_study": "icecore.montecarlo.runner",
+    "warmup": "icecore.warmup",
+    "stats": "icecore.stats",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        module = import_module(_LAZY[name])
+        value = module if module.__name__.endswith(name) else getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'icecore' has no attribute {name!r}")
+
+
+__all__ = [
+    "FlowSolution", "solve_flow", "bodies", "MeshError", "PanelMesh", "FlowSpec", "InletSpec", "PlateSpec",
+    "SamplingSpec", "ShedSpec", "SpecError", "StudySpec", "WingSpec", "load_toml", "save_toml", *_LAZY,
+]

@@ -348,3 +348,152 @@ def solid_angle_sum(points, corners):
             acc += quad_solid_angle(points[i, 0], points[i, 1], points[i, 2], corners[j])
         out[i] = -acc / FOUR_PI
     return out
+
+
+# --------------------------------------------------------------------------------------
+# Edge-based field velocity.  Adjacent panels share their edges, so the vortex-ring
+# segments and the source log terms of a solved mesh can be summed per unique edge (net
+# circulation, net source vector) and the corner distances per unique vertex: about half
+# the work of the panel-by-panel sum, with the same result (core 0: to round-off).
+# --------------------------------------------------------------------------------------
+
+
+@jit
+def vertex_offsets(px, py, pz, verts, vcore2, scratch):
+    """Fill ``scratch`` (V, 5) with P - v (3), |P - v| and sqrt(|P - v|² + core²) per vertex."""
+    for v in range(verts.shape[0]):
+        ax = px - verts[v, 0]
+        ay = py - verts[v, 1]
+        az = pz - verts[v, 2]
+        r2 = ax * ax + ay * ay + az * az
+        scratch[v, 0] = ax
+        scratch[v, 1] = ay
+        scratch[v, 2] = az
+        scratch[v, 3] = math.sqrt(r2)
+        scratch[v, 4] = math.sqrt(r2 + vcore2[v])
+
+
+@jit
+def edge_point_velocity(px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf, scratch):
+    """Total velocity (m/s) at P from edge and vertex tables (see ``icecore.flow.field``).
+
+    Parameters
+    ----------
+    verts : (V, 3) float64
+        Unique mesh vertices (body and wake), m.
+    vcore2 : (V,) float64
+        Squared regularisation core at each vertex, m².
+    edges : (E, 2) int64
+        Unique edges as vertex pairs (a -> b).
+    elen, ecore2 : (E,) float64
+        Edge length (m) and squared core × length² (m⁴) for the vortex segment.
+    gamma : (E,) float64
+        Net vortex-ring circulation on each edge, a -> b, m²/s.
+    esrc : (E, 3) float64
+        Net source in-plane vector on each edge: sum over its panels of
+        sigma (e x n) / |e| (m/s per unit length).
+    squads : (S, 4) int64; ssrc : (S, 3) float64
+        Corner vertices of each source panel and sigma × normal (m/s).
+    qinf : (3,) float64
+        Free stream, m/s.
+    scratch : (V, 5) float64
+        Work array (one per thread).
+    """
+    vertex_offsets(px, py, pz, verts, vcore2, scratch)
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    for e in range(edges.shape[0]):
+        ia = edges[e, 0]
+        ib = edges[e, 1]
+        d = elen[e]
+        ax = scratch[ia, 0]
+        ay = scratch[ia, 1]
+        az = scratch[ia, 2]
+        bx = scratch[ib, 0]
+        by = scratch[ib, 1]
+        bz = scratch[ib, 2]
+        ra = scratch[ia, 4]
+        rb = scratch[ib, 4]
+        den = ra + rb - d
+        if den > 1e-14 * d:
+            lg = math.log((ra + rb + d) / den)
+            u += lg * esrc[e, 0]
+            v += lg * esrc[e, 1]
+            w += lg * esrc[e, 2]
+        g = gamma[e]
+        if g != 0.0:
+            cx = ay * bz - az * by
+            cy = az * bx - ax * bz
+            cz = ax * by - ay * bx
+            c2 = cx * cx + cy * cy + cz * cz + ecore2[e]
+            if c2 > (1e-12 * d) ** 2 and ra > 0.0 and rb > 0.0:
+                # r0 = b_vertex - a_vertex = (P - a) - (P - b)
+                ex = ax - bx
+                ey = ay - by
+                ez = az - bz
+                f = g * (ex * (ax / ra - bx / rb) + ey * (ay / ra - by / rb) + ez * (az / ra - bz / rb)) / c2
+                u += f * cx
+                v += f * cy
+                w += f * cz
+    for s in range(squads.shape[0]):
+        i0 = squads[s, 0]
+        i1 = squads[s, 1]
+        i2 = squads[s, 2]
+        i3 = squads[s, 3]
+        # vectors from P to the corners are -(P - c)
+        ax = -scratch[i0, 0]
+        ay = -scratch[i0, 1]
+        az = -scratch[i0, 2]
+        bx = -scratch[i1, 0]
+        by = -scratch[i1, 1]
+        bz = -scratch[i1, 2]
+        cx = -scratch[i2, 0]
+        cy = -scratch[i2, 1]
+        cz = -scratch[i2, 2]
+        dx = -scratch[i3, 0]
+        dy = -scratch[i3, 1]
+        dz = -scratch[i3, 2]
+        ra = scratch[i0, 3]
+        rb = scratch[i1, 3]
+        rc = scratch[i2, 3]
+        rd = scratch[i3, 3]
+        ab = ax * bx + ay * by + az * bz
+        ac = ax * cx + ay * cy + az * cz
+        ad = ax * dx + ay * dy + az * dz
+        bc = bx * cx + by * cy + bz * cz
+        cd = cx * dx + cy * dy + cz * dz
+        n1 = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+        d1 = ra * rb * rc + ab * rc + ac * rb + bc * ra
+        n2 = ax * (cy * dz - cz * dy) + ay * (cz * dx - cx * dz) + az * (cx * dy - cy * dx)
+        d2 = ra * rc * rd + ac * rd + ad * rc + cd * ra
+        if n1 == 0.0 and d1 <= 0.0:
+            n1 = 0.0
+            d1 = 1.0
+        if n2 == 0.0 and d2 <= 0.0:
+            n2 = 0.0
+            d2 = 1.0
+        # the two half-angles add as the arguments of (d1 + i n1)(d2 + i n2): one atan2
+        omega = -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
+        u += omega * ssrc[s, 0]
+        v += omega * ssrc[s, 1]
+        w += omega * ssrc[s, 2]
+    return qinf[0] + u / FOUR_PI, qinf[1] + v / FOUR_PI, qinf[2] + w / FOUR_PI
+
+
+@jit(parallel=True)
+def edge_field_velocity(points, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf):
+    """Total velocity at many points (M, 3) m -> (M, 3) m/s; see :func:`edge_point_velocity`."""
+    m = points.shape[0]
+    out = np.empty((m, 3))
+    nv = verts.shape[0]
+    chunk = 64
+    nchunks = (m + chunk - 1) // chunk
+    for c in prange(nchunks):
+        scratch = np.empty((nv, 5))
+        for i in range(c * chunk, min(m, (c + 1) * chunk)):
+            u, v, w = edge_point_velocity(points[i, 0], points[i, 1], points[i, 2], verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf, scratch)
+            out[i, 0] = u
+            out[i, 1] = v
+            out[i, 2] = w
+    return out

@@ -7,6 +7,7 @@ from functools import cached_property
 import numpy as np
 
 from icecore.flow import kernels
+from icecore.flow.field import FieldTables, build_field_tables
 from icecore.geometry.mesh import PanelMesh
 from icecore.specs import FlowSpec, WingSpec
 
@@ -92,30 +93,39 @@ class FlowSolution:
         mu = np.concatenate([self.mu, self.mu_wake])
         return np.ascontiguousarray(sigma), np.ascontiguousarray(mu)
 
+    def field_tables(self, core_ratio: float | None = None) -> FieldTables:
+        """Edge/vertex tables for the field-velocity kernel (cached per core ratio)."""
+        core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
+        cache = self.__dict__.setdefault("_tables", {})
+        if core not in cache:
+            p = self.panels
+            sigma, mu = self.strengths
+            cache[core] = build_field_tables(p.corners, p.sizes, sigma, mu, self.mesh.n_panels, self.qinf, core)
+        return cache[core]
+
     def kernel_args(self, core_ratio: float | None = None) -> tuple:
-        """Arguments after the point for :func:`icecore.flow.kernels.point_velocity`."""
-        p = self.panels
-        sigma, mu = self.strengths
-        core = self.flow.core_ratio if core_ratio is None else core_ratio
-        return (p.corners, p.centroids, p.normals, p.areas, p.sizes, sigma, mu, float(self.flow.far_factor), float(core), self.qinf)
+        """Arguments after the point (and before the scratch array) of
+        :func:`icecore.flow.kernels.edge_point_velocity`."""
+        return self.field_tables(core_ratio).args()
 
     def velocity(self, points, core_ratio: float | None = None) -> np.ndarray:
         """Total velocity (m/s) at ``points`` (n, 3) m (or one point (3,)).
 
-        Safe everywhere: near edges and vertices the kernel is regularised by the core
-        (``FlowSpec.core_ratio`` × panel size, or ``core_ratio`` here); with a zero core a
-        point exactly on an edge drops that edge's singular term.  Inside a closed body
-        the perturbation potential is zero, so the velocity there is close to the free
-        stream (exactly so for a fine mesh).  Never NaN for finite input.
+        The exact panel sum (no far-field approximation), evaluated edge by edge.  Safe
+        everywhere: near edges and vertices the kernel is regularised by a core
+        (``FlowSpec.core_ratio`` × the local panel size, or ``core_ratio`` here); with a
+        zero core a point exactly on an edge drops that edge's singular term.  Inside a
+        closed body the perturbation potential is zero, so the velocity there is close to
+        the free stream.  Never NaN for finite input.
         """
         pts = np.asarray(points, dtype=np.float64)
         single = pts.ndim == 1
-        pts = np.ascontiguousarray(pts.reshape(-1, 3) if single or pts.ndim == 2 else pts)
+        pts = np.ascontiguousarray(pts.reshape(1, -1) if single else pts)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"points must have shape (n, 3); got {np.shape(points)}")
         if not np.all(np.isfinite(pts)):
             raise ValueError("points must be finite (found NaN or inf)")
-        out = kernels.field_velocity(pts, *self.kernel_args(core_ratio))
+        out = self.field_tables(core_ratio).velocity(pts)
         return out[0] if single else out
 
     def inside(self, points) -> np.ndarray:

@@ -1,0 +1,42 @@
+"""Ice pieces as 6-DOF flat plates flown through the panel flow (PHYSICS.md sections 3-4)."""
+from icecore.particle.plate import (
+    THICKNESS_RATIO_LIMIT,
+    centre_of_pressure,
+    check_plate_for_flow,
+    normal_force_coefficient,
+    parse_cn_table,
+    plate_params,
+)
+from icecore.particle.trajectory import (
+    DEFAULT_DT,
+    OUTCOME_CODES,
+    OUTCOME_NAMES,
+    BatchResult,
+    Crossing,
+    Trajectory,
+    euler_to_quaternion,
+    quaternion_to_euler,
+    simulate_batch,
+    simulate_trajectory,
+    warmup,
+)
+
+__all__ = [
+    "DEFAULT_DT",
+    "OUTCOME_CODES",
+    "OUTCOME_NAMES",
+    "THICKNESS_RATIO_LIMIT",
+    "BatchResult",
+    "Crossing",
+    "Trajectory",
+    "centre_of_pressure",
+    "check_plate_for_flow",
+    "euler_to_quaternion",
+    "normal_force_coefficient",
+    "parse_cn_table",
+    "plate_params",
+    "quaternion_to_euler",
+    "simulate_batch",
+    "simulate_trajectory",
+    "warmup",
+]

@@ -18,10 +18,15 @@ Plate parameters ``p`` (N_PARAMS,) : one float64 vector per piece, laid out by t
 Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the tabulated
 C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
 
-Flow arguments ``corners .. qinf`` : exactly those of
-:func:`icecore.flow.kernels.point_velocity` (zero panels: a uniform free stream).
+Field ``field`` : the tuple of arrays that
+:meth:`icecore.flow.solution.FlowSolution.kernel_args` returns, i.e. the arguments of
+:func:`icecore.flow.kernels.edge_point_velocity` between the point and its scratch array
+(zero vertices and edges: a uniform free stream); ``scratch`` (V, 5) float64 is that
+kernel's work array, one per piece.  :func:`field_velocity_at` is the one place that
+calls the field kernel.
 
-Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake), and
+Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
+``bsph`` (Nb, 4) m : each panel's bounding sphere (centre x, y, z, radius), and
 ``box`` (6,) m : its axis-aligned bounding box ``(xmin, ymin, zmin, xmax, ymax, zmax)``
 already grown by the contact distance (an empty box, min > max, disables strikes).
 
@@ -35,7 +40,7 @@ import math
 import numpy as np
 
 from icecore._jit import jit, prange
-from icecore.flow.kernels import FOUR_PI, point_velocity, quad_solid_angle
+from icecore.flow.kernels import FOUR_PI, edge_point_velocity, quad_solid_angle
 
 # --------------------------------------------------------------------------- layouts
 N_STATE = 13
@@ -82,8 +87,8 @@ VR_EPS = 1e-12
 
 HALF_PI = 0.5 * math.pi
 
-# Bisection steps that locate a strike inside its sub-interval (2^-30 of a step's travel).
-_STRIKE_BISECT = 30
+# Bisection steps that locate a strike inside its sub-interval (2^-20 of it).
+_STRIKE_BISECT = 20
 # Smallest advance (fraction of a step) of the strike search: a path that dips into the
 # contact shell and out again within 1/256 of one step's travel can be missed.
 _STRIKE_MIN_ADVANCE = 1.0 / 256.0
@@ -331,7 +336,16 @@ def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
 
 # --------------------------------------------------------------------------- dynamics
 @jit
-def plate_rhs(y, dy, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g):
+def field_velocity_at(px, py, pz, field, scratch):
+    """Air velocity (m/s) at P from the solved flow's field tables (see the module
+    docstring); the single call site of the flow layer's field kernel."""
+    return edge_point_velocity(
+        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6], field[7], field[8], field[9], scratch
+    )
+
+
+@jit
+def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     """Time derivative of the 13-number state, written into ``dy``.
 
     Parameters
@@ -344,8 +358,10 @@ def plate_rhs(y, dy, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, 
         Plate parameters.
     ta, tb, tcn : arrays
         C_N table.
-    corners .. qinf :
-        Flow arguments of :func:`icecore.flow.kernels.point_velocity`.
+    field : tuple
+        Field-velocity tables (:meth:`FlowSolution.kernel_args`).
+    scratch : (V, 5) float64
+        Work array of the field kernel.
     rho : float
         Air density, kg/m³.
     g : float
@@ -363,7 +379,7 @@ def plate_rhs(y, dy, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, 
     P = y[10]
     Q = y[11]
     R = y[12]
-    ua, va, wa = point_velocity(y[0], y[1], y[2], corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf)
+    ua, va, wa = field_velocity_at(y[0], y[1], y[2], field, scratch)
     rx = ua - y[3]
     ry = va - y[4]
     rz = wa - y[5]
@@ -394,7 +410,7 @@ def plate_rhs(y, dy, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, 
 
 
 @jit
-def rk4_step(y, k1, dt, out, k2, k3, k4, tmp, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g):
+def rk4_step(y, k1, dt, out, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g):
     """One classical RK4 step of :func:`plate_rhs` from ``y`` with ``k1 = f(y)`` given
     (the caller reuses the end-of-step derivative as the next step's k1), the quaternion
     renormalised afterwards.
@@ -405,13 +421,13 @@ def rk4_step(y, k1, dt, out, k2, k3, k4, tmp, p, ta, tb, tcn, corners, centroids
     h = 0.5 * dt
     for j in range(N_STATE):
         tmp[j] = y[j] + h * k1[j]
-    plate_rhs(tmp, k2, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+    plate_rhs(tmp, k2, p, ta, tb, tcn, field, scratch, rho, g)
     for j in range(N_STATE):
         tmp[j] = y[j] + h * k2[j]
-    plate_rhs(tmp, k3, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+    plate_rhs(tmp, k3, p, ta, tb, tcn, field, scratch, rho, g)
     for j in range(N_STATE):
         tmp[j] = y[j] + dt * k3[j]
-    plate_rhs(tmp, k4, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+    plate_rhs(tmp, k4, p, ta, tb, tcn, field, scratch, rho, g)
     c = dt / 6.0
     for j in range(N_STATE):
         out[j] = y[j] + c * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
@@ -553,12 +569,19 @@ def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @jit
-def surface_distance(px, py, pz, body):
+def surface_distance(px, py, pz, body, bsph):
     """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m, each quad split into
     the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits it; inf for
-    no panels."""
+    no panels.  ``bsph`` (Nb, 4) m: each panel's bounding sphere, which lets panels that
+    cannot be nearer than the best so far be skipped."""
     best = np.inf
     for j in range(body.shape[0]):
+        dx = px - bsph[j, 0]
+        dy = py - bsph[j, 1]
+        dz = pz - bsph[j, 2]
+        lower = math.sqrt(dx * dx + dy * dy + dz * dz) - bsph[j, 3]
+        if lower > 0.0 and lower * lower >= best:
+            continue
         c = body[j]
         d = triangle_distance2(px, py, pz, c[0, 0], c[0, 1], c[0, 2], c[1, 0], c[1, 1], c[1, 2], c[2, 0], c[2, 1], c[2, 2])
         if d < best:
@@ -585,11 +608,11 @@ def _in_box(px, py, pz, box):
 
 
 @jit
-def _hit(px, py, pz, body, contact, depth_limit):
+def _hit(px, py, pz, body, bsph, contact, depth_limit):
     """Within ``contact`` of the surface, or inside it.  The (costlier) inside test is run
     only where the point is within ``depth_limit`` of the surface: a point reached from
     outside in one step cannot be deeper than that step's travel."""
-    d = surface_distance(px, py, pz, body)
+    d = surface_distance(px, py, pz, body, bsph)
     if d <= contact:
         return True
     if d <= depth_limit:
@@ -599,7 +622,7 @@ def _hit(px, py, pz, body, contact, depth_limit):
 
 
 @jit
-def strike_fraction(y0, f0, y1, f1, dt, body, contact, path_speed, tmp):
+def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
     """First fraction s in [0, 1] of the step at which the Hermite path comes within
     ``contact`` (m) of ``body`` or enters it; -1 if it stays clear.
 
@@ -611,7 +634,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, contact, path_speed, tmp):
     just within the shell (outside the body unless ``contact`` is 0).
     ``y0, f0, y1, f1`` (13,): the step's ends and their derivatives; ``tmp`` (>= 13,) scratch.
     """
-    d = surface_distance(y0[0], y0[1], y0[2], body)
+    d = surface_distance(y0[0], y0[1], y0[2], body, bsph)
     if d <= contact:
         return 0.0
     if not path_speed > 0.0:
@@ -629,7 +652,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, contact, path_speed, tmp):
         else:
             s = s_lo + ds
         hermite_state(y0, f0, y1, f1, s, dt, tmp)
-        d = surface_distance(tmp[0], tmp[1], tmp[2], body)
+        d = surface_distance(tmp[0], tmp[1], tmp[2], body, bsph)
         hit = d <= contact
         if not hit and not guaranteed and d <= (s - s_lo) * path_speed + contact:
             # a floored advance may have jumped through the shell: check for inside
@@ -639,7 +662,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, contact, path_speed, tmp):
             for _ in range(_STRIKE_BISECT):
                 sm = 0.5 * (s_lo + s_hi)
                 hermite_state(y0, f0, y1, f1, sm, dt, tmp)
-                if _hit(tmp[0], tmp[1], tmp[2], body, contact, (s_hi - s_lo) * path_speed + contact):
+                if _hit(tmp[0], tmp[1], tmp[2], body, bsph, contact, (s_hi - s_lo) * path_speed + contact):
                     s_hi = sm
                 else:
                     s_lo = sm
@@ -677,8 +700,8 @@ def _finite_state(y):
 
 @jit
 def integrate_piece(
-    y_init, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g,
-    body, box, dt, n_steps, plane_x, contact, vmax, record_every, path, ev, work,
+    y_init, p, ta, tb, tcn, field, scratch, rho, g,
+    body, bsph, box, dt, n_steps, plane_x, contact, vmax, record_every, path, ev, work,
 ):
     """Fly one piece with fixed-step RK4 until an event.
 
@@ -686,10 +709,12 @@ def integrate_piece(
     ----------
     y_init : (13,) float64
         Initial state (the quaternion is normalised here).
-    p, ta, tb, tcn, corners .. qinf, rho, g :
+    p, ta, tb, tcn, field, scratch, rho, g :
         As for :func:`plate_rhs`.
     body : (Nb, 4, 3) float64
         Closed wing surface for the strike test, m.
+    bsph : (Nb, 4) float64
+        Its panels' bounding spheres, m.
     box : (6,) float64
         Its bounding box grown by ``contact``, m.
     dt : float
@@ -730,11 +755,11 @@ def integrate_piece(
     _normalise_quaternion(y)
     record = path.shape[0] > 0
     n_path = 0
-    alpha, beta = plate_rhs(y, k1, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+    alpha, beta = plate_rhs(y, k1, p, ta, tb, tcn, field, scratch, rho, g)
     if not _finite_state(y):
         _write_event(ev, 0.0, y)
         return OUTCOME_DIVERGED, 0, n_path
-    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, contact, np.inf):
+    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, bsph, contact, np.inf):
         _write_event(ev, 0.0, y)
         if record:
             _write_path(path, 0, 0.0, y, alpha, beta)
@@ -749,7 +774,7 @@ def integrate_piece(
         if record and i % record_every == 0:
             _write_path(path, n_path, t0, y, alpha, beta)
             n_path += 1
-        rk4_step(y, k1, dt, yn, k2, k3, k4, tmp, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+        rk4_step(y, k1, dt, yn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g)
         wn = math.sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12])
         sp = math.sqrt(yn[3] * yn[3] + yn[4] * yn[4] + yn[5] * yn[5])
         if not _finite_state(yn) or wn * dt > math.pi or sp > vmax:
@@ -757,7 +782,7 @@ def integrate_piece(
             outcome = OUTCOME_DIVERGED
             steps = i
             break
-        alpha, beta = plate_rhs(yn, kn, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+        alpha, beta = plate_rhs(yn, kn, p, ta, tb, tcn, field, scratch, rho, g)
         # ---- crossing of the collection plane, located on the Hermite path
         s_cross = -1.0
         if y[0] < plane_x and yn[0] >= plane_x:
@@ -782,7 +807,7 @@ def integrate_piece(
             and min(y[1], yn[1]) - bow <= box[4] and max(y[1], yn[1]) + bow >= box[1]
             and min(y[2], yn[2]) - bow <= box[5] and max(y[2], yn[2]) + bow >= box[2]
         ):
-            s_strike = strike_fraction(y, k1, yn, kn, dt, body, contact, ell + 4.0 * bow, tmp)
+            s_strike = strike_fraction(y, k1, yn, kn, dt, body, bsph, contact, ell + 4.0 * bow, tmp)
         if s_strike >= 0.0 and (s_cross < 0.0 or s_strike <= s_cross):
             s_event = s_strike
             outcome = OUTCOME_STRUCK
@@ -805,7 +830,7 @@ def integrate_piece(
     if record and n_path < path.shape[0]:
         for j in range(N_STATE):
             tmp[j] = ev[j + 1]
-        a_ev, b_ev = plate_rhs(tmp, kn, p, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g)
+        a_ev, b_ev = plate_rhs(tmp, kn, p, ta, tb, tcn, field, scratch, rho, g)
         if n_path == 0 or path[n_path - 1, 0] < ev[0]:
             _write_path(path, n_path, ev[0], tmp, a_ev, b_ev)
             n_path += 1
@@ -814,8 +839,7 @@ def integrate_piece(
 
 @jit(parallel=True)
 def integrate_batch(
-    states, params, ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf, rho, g,
-    body, box, dt, n_steps, plane_x, contact, vmax, record_every, paths,
+    states, params, ta, tb, tcn, field, rho, g, body, bsph, box, dt, n_steps, plane_x, contact, vmax, record_every, paths,
 ):
     """Fly many pieces in parallel (one ``prange`` iteration per piece).
 
@@ -825,7 +849,7 @@ def integrate_batch(
         Initial states.
     params : (n, N_PARAMS) float64
         Per-piece plate parameters.
-    ta, tb, tcn, corners .. qinf, rho, g, body, box, dt, n_steps, plane_x, contact :
+    ta, tb, tcn, field, rho, g, body, bsph, box, dt, n_steps, plane_x, contact :
         As for :func:`integrate_piece` (shared by all pieces).
     vmax : (n,) float64
         Divergence speed per piece, m/s.
@@ -850,9 +874,9 @@ def integrate_batch(
     n_path = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
+        scratch = np.empty((field[0].shape[0], 5))
         o, st, npth = integrate_piece(
-            states[i], params[i], ta, tb, tcn, corners, centroids, normals, areas, sizes, sigma, mu, far_factor, core_ratio, qinf,
-            rho, g, body, box, dt, n_steps, plane_x, contact, vmax[i], record_every, paths[i], events[i], work,
+            states[i], params[i], ta, tb, tcn, field, scratch, rho, g, body, bsph, box, dt, n_steps, plane_x, contact, vmax[i], record_every, paths[i], events[i], work,
         )
         outcome[i] = o
         steps[i] = st

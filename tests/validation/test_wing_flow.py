@@ -34,9 +34,13 @@ def test_ar100_lift_at_586_deg_matches_thick_airfoil_theory():
 @pytest.mark.parametrize("ar, pin", [(5.0, 0.3814), (10.0, 0.4640)])
 def test_rectangular_wing_cl_vs_lifting_line(ar, pin):
     row = val.rectangular_cl_case(ar, 24, 8)
-    # Lifting line neglects chordwise loading and overpredicts CL at moderate AR by a
-    # few per cent (more at AR 5 than 10; cf. Katz & Plotkin fig. 12.16): 6 % / 4 %.
-    assert row.icecore == pytest.approx(row.reference, rel=0.06 if ar == 5 else 0.04)
+    # Lifting line (with the 2D thick-airfoil slope) overpredicts CL at moderate AR: it
+    # ignores chordwise loading, and the 0.77 t/c thickness increment of 2D theory is only
+    # partly realised on a finite wing.  The converged panel result (48 x 24 panels,
+    # `icecore validate`) lies 8.1 % (AR 5) and 4.3 % (AR 10) below it; this 24 x 8 mesh
+    # 4.8 % and 2.0 %.  Tolerances: 9 % and 5 % (the converged gap plus 1 %).
+    assert row.icecore < row.reference
+    assert row.icecore == pytest.approx(row.reference, rel=0.09 if ar == 5 else 0.05)
     assert row.icecore == pytest.approx(pin, rel=2e-3)
 
 
@@ -45,7 +49,9 @@ def test_sweep_trend_matches_datcom():
     cl = np.array([r.icecore for r in rows])
     refs = np.array([r.reference for r in rows])
     assert np.all(np.diff(cl) < 0)  # lift falls with sweep
-    np.testing.assert_allclose(cl, refs, rtol=0.04)  # Helmbold-Diederich is a +-3-5 % correlation
+    # Helmbold-Diederich with the thick-airfoil a0: the converged panel CL is 6.7 % below
+    # it unswept and 1.7 % below at 45 deg (`icecore validate`); 8 % (see the AR test)
+    np.testing.assert_allclose(cl, refs, rtol=0.08)
     # the relative loss from 0 to 45 deg matches DATCOM within 4 points
     assert cl[-1] / cl[0] == pytest.approx(refs[-1] / refs[0], abs=0.04)
 

@@ -1,0 +1,116 @@
+"""Edge and vertex tables of a solved flow, for the fast exact field-velocity kernel.
+
+A constant-strength doublet panel is a vortex ring on its edges, and the source's in-plane
+velocity is a sum of log terms along its edges; both depend only on the edge's end points.
+Summing the strengths of the panels that share an edge (including the Kutta wake, whose
+trailing-edge segment cancels the body's there) leaves one log and one Biot-Savart segment
+per unique edge, plus one solid angle per source panel.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from icecore.flow import kernels
+
+__all__ = ["FieldTables", "build_field_tables"]
+
+
+@dataclass(frozen=True, eq=False)
+class FieldTables:
+    """Arrays for :func:`icecore.flow.kernels.edge_point_velocity`, in its argument order."""
+
+    verts: np.ndarray
+    vcore2: np.ndarray
+    edges: np.ndarray
+    elen: np.ndarray
+    ecore2: np.ndarray
+    gamma: np.ndarray
+    esrc: np.ndarray
+    squads: np.ndarray
+    ssrc: np.ndarray
+    qinf: np.ndarray
+
+    def args(self) -> tuple:
+        return (self.verts, self.vcore2, self.edges, self.elen, self.ecore2, self.gamma, self.esrc, self.squads, self.ssrc, self.qinf)
+
+    def velocity(self, points: np.ndarray) -> np.ndarray:
+        return kernels.edge_field_velocity(np.ascontiguousarray(points, dtype=np.float64), *self.args())
+
+
+def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray, mu: np.ndarray, n_body: int,
+                       qinf: np.ndarray, core_ratio: float) -> FieldTables:
+    """Merge panels into unique vertices and edges with net strengths.
+
+    Parameters
+    ----------
+    corners : (N, 4, 3) float64
+        Body panels first (``n_body`` of them), then wake panels, m.
+    sizes : (N,) float64
+        Panel sizes, m (the core is ``core_ratio`` × the mean size of the body panels at a
+        vertex; vertices that only the wake touches take the median body panel size).
+    sigma, mu : (N,) float64
+        Source (m/s) and doublet (m²/s) strengths.
+    """
+    n = corners.shape[0]
+    pts = corners.reshape(-1, 3)
+    extent = float(np.ptp(pts[: 4 * n_body], axis=0).max()) if n_body else float(np.ptp(pts, axis=0).max())
+    key = np.round(pts / (1e-9 * max(extent, 1e-12))).astype(np.int64)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    verts = np.ascontiguousarray(pts[first])
+    quads = inv.reshape(n, 4)
+
+    # vertex cores from the body panels around each vertex
+    size_sum = np.zeros(len(verts))
+    count = np.zeros(len(verts))
+    for k in range(4):
+        np.add.at(size_sum, quads[:n_body, k], sizes[:n_body])
+        np.add.at(count, quads[:n_body, k], 1.0)
+    fallback = float(np.median(sizes[:n_body])) if n_body else float(np.median(sizes))
+    vsize = np.where(count > 0, size_sum / np.maximum(count, 1), fallback)
+    vcore = core_ratio * vsize
+
+    a = quads
+    b = np.roll(quads, -1, axis=1)
+    ea = a.reshape(-1)
+    eb = b.reshape(-1)
+    panel = np.repeat(np.arange(n), 4)
+    keep = ea != eb
+    ea, eb, panel = ea[keep], eb[keep], panel[keep]
+    lo = np.minimum(ea, eb)
+    hi = np.maximum(ea, eb)
+    sign = np.where(ea == lo, 1.0, -1.0)
+    pair, eidx = np.unique(np.stack([lo, hi], axis=1), axis=0, return_inverse=True)
+    eidx = eidx.reshape(-1)
+    ne = len(pair)
+    gamma = np.zeros(ne)
+    np.add.at(gamma, eidx, sign * mu[panel])
+    evec = verts[eb] - verts[ea]  # traversal direction of each panel's edge
+    d_trav = np.linalg.norm(evec, axis=1)
+    d1 = corners[:, 2] - corners[:, 0]
+    d2 = corners[:, 3] - corners[:, 1]
+    cr = np.cross(d1, d2)
+    normals = cr / np.maximum(np.linalg.norm(cr, axis=1), 1e-300)[:, None]
+    nu = np.cross(evec, normals[panel]) / np.maximum(d_trav, 1e-300)[:, None]
+    esrc = np.zeros((ne, 3))
+    np.add.at(esrc, eidx, sigma[panel][:, None] * nu)
+    elen = np.linalg.norm(verts[pair[:, 1]] - verts[pair[:, 0]], axis=1)
+    ecore = 0.5 * (vcore[pair[:, 0]] + vcore[pair[:, 1]])
+    # drop edges that carry nothing (the Kutta edge's circulation cancels with the wake's)
+    scale = max(float(np.abs(mu).max(initial=0.0)), 1e-300)
+    live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
+    live &= elen >= kernels.EDGE_EPS
+    src = np.flatnonzero(sigma != 0.0)
+    return FieldTables(
+        verts=verts,
+        vcore2=np.ascontiguousarray(vcore**2),
+        edges=np.ascontiguousarray(pair[live].astype(np.int64)),
+        elen=np.ascontiguousarray(elen[live]),
+        ecore2=np.ascontiguousarray((ecore[live] * elen[live]) ** 2),
+        gamma=np.ascontiguousarray(gamma[live]),
+        esrc=np.ascontiguousarray(esrc[live]),
+        squads=np.ascontiguousarray(quads[src].astype(np.int64)),
+        ssrc=np.ascontiguousarray(sigma[src][:, None] * normals[src]),
+        qinf=np.ascontiguousarray(qinf, dtype=np.float64),
+    )

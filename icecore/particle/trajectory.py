@@ -1,0 +1,514 @@
+"""Ice-piece trajectories through the panel flow: the public API over the jitted kernels.
+
+:func:`simulate_trajectory` flies one piece and keeps its path; :func:`simulate_batch`
+flies many in parallel and keeps one event record per piece (optionally decimated paths).
+``flow`` is a solved :class:`~icecore.flow.solution.FlowSolution` (panel flow about the
+wing, which the pieces can strike) or a bare :class:`~icecore.specs.FlowSpec` (a uniform
+free stream with no body).
+
+Outcomes (int8 codes, :data:`OUTCOME_NAMES`):
+
+=====  ==========  ===============================================================
+code   name        meaning / where the event record is
+=====  ==========  ===============================================================
+1      crossed     the centroid crossed x = plane_x going downstream; the record is
+                   the crossing, located inside the step on the cubic Hermite path
+2      struck      the centroid came within ``contact_distance`` of the wing or
+                   entered it; the record is the first point within the contact
+                   shell (located inside the step), i.e. at the surface, not inside
+3      timeout     t_end reached first; the record is the final state
+4      diverged    non-finite state, |omega| dt > pi, or speed above
+                   10 U_inf + |v_0| + g t_end; the record is the last finite state
+=====  ==========  ===============================================================
+
+Units: SI; Euler angles (roll, pitch, yaw; aerospace Z-Y-X) and alpha, beta in degrees;
+body rates ``omega = (P, Q, R)`` in rad/s; quaternions scalar first, body -> inertial.
+"""
+from __future__ import annotations
+
+import math
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Union
+
+import numba
+import numpy as np
+
+from icecore.particle import kernels as K
+from icecore.particle.plate import cn_table_arrays, plate_params
+from icecore.specs import FlowSpec, PlateSpec, SpecError
+
+__all__ = [
+    "DEFAULT_DT",
+    "OUTCOME_NAMES",
+    "OUTCOME_CODES",
+    "Crossing",
+    "Trajectory",
+    "BatchResult",
+    "simulate_trajectory",
+    "simulate_batch",
+    "euler_to_quaternion",
+    "quaternion_to_euler",
+    "warmup",
+]
+
+# Default time step, from bench/dt_study.py on the Table 3.2 case (see its docstring).
+DEFAULT_DT = 1e-4
+
+OUTCOME_NAMES = ("none", "crossed", "struck", "timeout", "diverged")
+OUTCOME_CODES = {name: code for code, name in enumerate(OUTCOME_NAMES)}
+MAX_STEPS = 5_000_000
+MAX_PATH_ROWS = 50_000_000  # rows of 16 float64 kept for paths (6.4 GB): refuse beyond
+
+FlowLike = Union[FlowSpec, "FlowSolution"]  # noqa: F821
+
+
+# --------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Crossing:
+    """Where a piece crossed the collection plane.
+
+    Attributes
+    ----------
+    t : float
+        Time, s.
+    y, z : float
+        Crossing point, m (x = plane_x).
+    velocity : (3,) float64
+        Inertial velocity, m/s.
+    quaternion : (4,) float64
+        Attitude, scalar first, body -> inertial.
+    omega : (3,) float64
+        Body rates (P, Q, R), rad/s.
+    """
+
+    t: float
+    y: float
+    z: float
+    velocity: np.ndarray
+    quaternion: np.ndarray
+    omega: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One piece's path (every ``record_every``-th step, plus the event point last).
+
+    Attributes
+    ----------
+    t : (m,) float64
+        Time, s.
+    position, velocity : (m, 3) float64
+        Inertial position (m) and velocity (m/s).
+    quaternion : (m, 4) float64
+        Attitude, scalar first, body -> inertial.
+    omega : (m, 3) float64
+        Body rates (P, Q, R), rad/s.
+    alpha, beta : (m,) float64
+        Local angles of the relative wind (eq. 2.40), deg.
+    outcome : str
+        One of ``crossed``, ``struck``, ``timeout``, ``diverged``.
+    crossing : Crossing or None
+        The plane crossing, None if the piece did not cross.
+    steps : int
+        RK4 steps taken.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    quaternion: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    outcome: str
+    crossing: Crossing | None
+    steps: int
+
+    @property
+    def euler_deg(self) -> np.ndarray:
+        """(m, 3) roll, pitch, yaw, deg."""
+        return quaternion_to_euler(self.quaternion)
+
+    @property
+    def final_position(self) -> np.ndarray:
+        """(3,) position at the event (crossing, strike, timeout or last finite state), m."""
+        return self.position[-1]
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """One record per piece of :func:`simulate_batch`.
+
+    Attributes
+    ----------
+    outcome : (n,) int8
+        Outcome codes (:data:`OUTCOME_NAMES`).
+    t, y, z : (n,) float64
+        Crossing time (s) and point (m); NaN where the piece did not cross.
+    velocity : (n, 3) float64
+        Velocity at the crossing, m/s (NaN if not crossed).
+    quaternion : (n, 4) float64
+        Attitude at the crossing (NaN if not crossed).
+    omega : (n, 3) float64
+        Body rates at the crossing, rad/s (NaN if not crossed).
+    final_t : (n,) float64
+        Time of every piece's event (crossing, strike, timeout, last finite state), s.
+    final_position, final_velocity : (n, 3) float64
+        Position (m) and velocity (m/s) at that event, for every piece.
+    final_state : (n, 13) float64
+        Whole state at that event.
+    steps : (n,) int64
+        RK4 steps taken.
+    paths : (n, M, 16) float64 or None
+        With ``paths=True``: rows ``t, state(13), alpha, beta`` (alpha, beta in rad), every
+        ``record_every``-th step and the event last; ``path_length`` rows are valid.
+    path_length : (n,) int64 or None
+    """
+
+    outcome: np.ndarray
+    t: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    velocity: np.ndarray
+    quaternion: np.ndarray
+    omega: np.ndarray
+    final_t: np.ndarray
+    final_position: np.ndarray
+    final_velocity: np.ndarray
+    final_state: np.ndarray
+    steps: np.ndarray
+    paths: np.ndarray | None = None
+    path_length: np.ndarray | None = None
+
+    outcome_codes = OUTCOME_CODES
+
+    @property
+    def n(self) -> int:
+        return int(self.outcome.shape[0])
+
+    @property
+    def outcome_names(self) -> np.ndarray:
+        """(n,) outcome names (str)."""
+        return np.asarray(OUTCOME_NAMES, dtype=object)[self.outcome]
+
+    @property
+    def crossed(self) -> np.ndarray:
+        """(n,) bool: which pieces crossed the plane."""
+        return self.outcome == OUTCOME_CODES["crossed"]
+
+    def fractions(self) -> dict[str, float]:
+        """Fraction of pieces with each outcome (crossed, struck, timeout, diverged)."""
+        return {name: float(np.mean(self.outcome == code)) if self.n else 0.0 for name, code in OUTCOME_CODES.items() if code}
+
+    def path(self, i: int) -> np.ndarray:
+        """Valid path rows (k, 16) of piece ``i``."""
+        if self.paths is None:
+            raise ValueError("paths were not recorded: call simulate_batch(..., paths=True)")
+        return self.paths[i, : int(self.path_length[i])]
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """Flat columns (one row per piece), e.g. for a DataFrame."""
+        out = {
+            "outcome": self.outcome,
+            "t": self.t,
+            "y": self.y,
+            "z": self.z,
+            "u": self.velocity[:, 0],
+            "v": self.velocity[:, 1],
+            "w": self.velocity[:, 2],
+        }
+        for k, name in enumerate(("qw", "qx", "qy", "qz")):
+            out[name] = self.quaternion[:, k]
+        for k, name in enumerate(("p", "q", "r")):
+            out[name] = self.omega[:, k]
+        out["final_t"] = self.final_t
+        for k, name in enumerate(("final_x", "final_y", "final_z")):
+            out[name] = self.final_position[:, k]
+        out["steps"] = self.steps
+        return out
+
+
+# --------------------------------------------------------------------------- attitude
+def euler_to_quaternion(euler_deg) -> np.ndarray:
+    """Quaternions (..., 4), scalar first, body -> inertial, of aerospace Z-Y-X Euler
+    angles (..., 3) = (roll, pitch, yaw) in degrees (``q = q_z(yaw) q_y(pitch) q_x(roll)``)."""
+    e = np.radians(np.asarray(euler_deg, dtype=np.float64))
+    hr, hp, hy = 0.5 * e[..., 0], 0.5 * e[..., 1], 0.5 * e[..., 2]
+    cr, sr, cp, sp, cy, sy = np.cos(hr), np.sin(hr), np.cos(hp), np.sin(hp), np.cos(hy), np.sin(hy)
+    return np.stack(
+        [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=-1
+    )
+
+
+def quaternion_to_euler(q) -> np.ndarray:
+    """Roll, pitch, yaw (..., 3) deg of quaternions (..., 4) (inverse of
+    :func:`euler_to_quaternion`; pitch in [-90, 90])."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.degrees(np.stack([roll, pitch, yaw], axis=-1))
+
+
+# --------------------------------------------------------------------------- packing
+@dataclass(frozen=True, eq=False)
+class _Flow:
+    spec: FlowSpec
+    field: tuple  # the field kernel's tables (FlowSolution.kernel_args())
+    body: np.ndarray  # (Nb, 4, 3) strike surface, m
+    bsph: np.ndarray  # (Nb, 4) bounding sphere of each of its panels, m
+    lo: np.ndarray  # (3,) its bounding box, m
+    hi: np.ndarray
+
+
+def _empty_field(flow: FlowSpec) -> tuple:
+    """Field tables of a free stream with no body (the layout of
+    :class:`icecore.flow.field.FieldTables`, with zero vertices, edges and panels)."""
+    f = np.zeros
+    return (f((0, 3)), f(0), f((0, 2), dtype=np.int64), f(0), f(0), f(0), f((0, 3)), f((0, 4), dtype=np.int64), f((0, 3)),
+            np.asarray(flow.freestream, dtype=np.float64))
+
+
+def _pack_flow(flow) -> _Flow:
+    if isinstance(flow, FlowSpec):
+        return _Flow(flow, _empty_field(flow), np.zeros((0, 4, 3)), np.zeros((0, 4)), np.full(3, np.inf), np.full(3, -np.inf))
+    if not (hasattr(flow, "kernel_args") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
+        raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
+    field = tuple(np.ascontiguousarray(a) if isinstance(a, np.ndarray) else a for a in flow.kernel_args())
+    body = np.ascontiguousarray(flow.mesh.corners, dtype=np.float64)
+    centre = body.mean(axis=1)
+    radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
+    bsph = np.ascontiguousarray(np.concatenate([centre, radius[:, None] * (1.0 + 1e-12)], axis=1))
+    pts = body.reshape(-1, 3)
+    return _Flow(flow.flow, field, body, bsph, pts.min(axis=0), pts.max(axis=0))
+
+
+def _as_rows(name: str, value, n: int | None, width: int) -> np.ndarray:
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 1 and a.shape[0] == width and n in (None, 1):
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != width or (n is not None and a.shape[0] != n):
+        want = f"({'n' if n is None else n}, {width})"
+        raise ValueError(f"{name} must have shape {want}; got {np.shape(value)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite (found NaN or inf)")
+    return a
+
+
+def _check_settings(dt, t_end, plane_x, contact_distance, record_every) -> int:
+    for name, v in (("dt", dt), ("t_end", t_end)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r}: must be a finite number > 0 s")
+    if not (isinstance(plane_x, (int, float)) and math.isfinite(plane_x)):
+        raise ValueError(f"plane_x = {plane_x!r}: must be a finite number (m)")
+    if not (isinstance(contact_distance, (int, float)) and math.isfinite(contact_distance) and contact_distance >= 0):
+        raise ValueError(f"contact_distance = {contact_distance!r}: must be >= 0 m")
+    if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
+        raise ValueError(f"record_every = {record_every!r}: must be an integer >= 1")
+    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    if n_steps > MAX_STEPS:
+        raise ValueError(f"t_end / dt = {n_steps} steps: the limit is {MAX_STEPS}")
+    return max(n_steps, 1)
+
+
+@contextmanager
+def _threads(n: int | None):
+    if n is None:
+        yield
+        return
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ValueError(f"threads = {n!r}: must be an integer >= 1 or None")
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
+
+
+def _run(flow, plate, positions, velocities, euler_deg, omegas, dt, t_end, plane_x, contact_distance, threads, sizes, masses, paths, record_every):
+    if not isinstance(plate, PlateSpec):
+        raise TypeError(f"plate must be a PlateSpec, not {type(plate).__name__}")
+    n_steps = _check_settings(dt, t_end, plane_x, contact_distance, record_every)
+    fl = _pack_flow(flow)
+    pos = _as_rows("positions", positions, None, 3)
+    n = pos.shape[0]
+    vel = _as_rows("velocities", velocities, n, 3)
+    eul = _as_rows("euler_deg", euler_deg, n, 3)
+    om = np.zeros((n, 3)) if omegas is None else _as_rows("omegas", omegas, n, 3)
+    params = plate_params(plate, fl.spec, n, sizes=sizes, masses=masses)
+    ta, tb, tcn = cn_table_arrays(plate)
+    states = np.empty((n, K.N_STATE))
+    states[:, 0:3] = pos
+    states[:, 3:6] = vel
+    states[:, 6:10] = euler_to_quaternion(eul)
+    states[:, 10:13] = om
+    g = float(fl.spec.gravity)
+    vmax = np.ascontiguousarray(10.0 * fl.spec.speed + np.linalg.norm(vel, axis=1) + g * n_steps * dt)
+    c = float(contact_distance)
+    box = np.concatenate([fl.lo - c, fl.hi + c])
+    m = n_steps // int(record_every) + 2 if paths else 0
+    if n * m > MAX_PATH_ROWS:
+        raise ValueError(f"paths for {n} pieces x {m} rows exceed {MAX_PATH_ROWS} rows: raise record_every")
+    path_buf = np.zeros((n, m, K.N_PATH))
+    with _threads(threads):
+        events, outcome, steps, n_path = K.integrate_batch(
+            np.ascontiguousarray(states), params, ta, tb, tcn, fl.field, float(fl.spec.density), g,
+            fl.body, fl.bsph, box, float(dt), n_steps, float(plane_x), c, vmax, int(record_every), path_buf,
+        )
+    return events, outcome, steps, (path_buf, n_path) if paths else None
+
+
+# --------------------------------------------------------------------------- API
+def simulate_trajectory(
+    flow,
+    plate: PlateSpec,
+    position,
+    velocity,
+    euler_deg,
+    omega=(0.0, 0.0, 0.0),
+    dt: float = DEFAULT_DT,
+    t_end: float = 1.0,
+    plane_x: float = 6.5,
+    contact_distance: float = 0.002,
+    record_every: int = 1,
+) -> Trajectory:
+    """Fly one ice piece and keep its path.
+
+    Parameters
+    ----------
+    flow : FlowSolution or FlowSpec
+        Panel flow about the wing, or a bare free stream (no body, nothing to strike).
+        Density and gravity come from its FlowSpec.
+    plate : PlateSpec
+        Size, mass and aerodynamic laws.
+    position : (3,) m
+        Initial centroid position.
+    velocity : (3,) m/s
+        Initial inertial velocity.
+    euler_deg : (3,) deg
+        Initial roll, pitch, yaw (aerospace Z-Y-X).
+    omega : (3,) rad/s
+        Initial body rates (P, Q, R).
+    dt : float
+        RK4 step, s.
+    t_end : float
+        Time-out, s.
+    plane_x : float
+        Collection plane x, m.
+    contact_distance : float
+        Strike margin around the wing surface, m.
+    record_every : int
+        Keep every k-th step of the path (the event point is always kept, last).
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    SpecError
+        A plate the spin law cannot take in this flow (see
+        :func:`icecore.particle.plate.check_plate_for_flow`).
+    ValueError
+        Bad shapes, non-finite input or settings out of range.
+    """
+    events, outcome, steps, (buf, n_path) = _run(
+        flow, plate, position, velocity, euler_deg, omega, dt, t_end, plane_x, contact_distance, None, None, None, True, record_every
+    )
+    rows = buf[0, : int(n_path[0])]
+    code = int(outcome[0])
+    crossing = None
+    if code == OUTCOME_CODES["crossed"]:
+        ev = events[0]
+        crossing = Crossing(float(ev[0]), float(ev[2]), float(ev[3]), ev[4:7].copy(), ev[7:11].copy(), ev[11:14].copy())
+    return Trajectory(
+        t=rows[:, 0].copy(),
+        position=rows[:, 1:4].copy(),
+        velocity=rows[:, 4:7].copy(),
+        quaternion=rows[:, 7:11].copy(),
+        omega=rows[:, 11:14].copy(),
+        alpha=np.degrees(rows[:, 14]),
+        beta=np.degrees(rows[:, 15]),
+        outcome=OUTCOME_NAMES[code],
+        crossing=crossing,
+        steps=int(steps[0]),
+    )
+
+
+def simulate_batch(
+    flow,
+    plate: PlateSpec,
+    positions,
+    velocities,
+    euler_deg,
+    omegas=None,
+    dt: float = DEFAULT_DT,
+    t_end: float = 1.0,
+    plane_x: float = 6.5,
+    contact_distance: float = 0.002,
+    threads: int | None = None,
+    *,
+    sizes=None,
+    masses=None,
+    paths: bool = False,
+    record_every: int = 10,
+) -> BatchResult:
+    """Fly many ice pieces in parallel; one event record per piece.
+
+    Parameters
+    ----------
+    flow : FlowSolution or FlowSpec
+        As for :func:`simulate_trajectory`.
+    plate : PlateSpec
+        Aerodynamic laws and (unless ``sizes``/``masses`` are given) size and mass.
+    positions, velocities, euler_deg : (n, 3)
+        Initial centroid (m), velocity (m/s) and roll, pitch, yaw (deg) per piece.
+    omegas : (n, 3), optional
+        Initial body rates, rad/s (default 0).
+    dt, t_end, plane_x, contact_distance :
+        As for :func:`simulate_trajectory`.
+    threads : int, optional
+        Kernel threads for this call (default: numba's current setting).
+    sizes : (n, 3), optional
+        Per-piece (length, width, thickness), m (a randomised plate size); the mass follows
+        the spec's density unless ``masses`` (n,) kg is given.
+    paths : bool
+        Also keep each piece's path, every ``record_every``-th step.
+
+    Returns
+    -------
+    BatchResult
+        Results are independent of ``threads``: each piece is integrated alone.
+    """
+    events, outcome, steps, rec = _run(
+        flow, plate, positions, velocities, euler_deg, omegas, dt, t_end, plane_x, contact_distance, threads, sizes, masses, paths,
+        record_every,
+    )
+    crossed = outcome == OUTCOME_CODES["crossed"]
+    cross = np.where(crossed[:, None], events, np.nan)
+    return BatchResult(
+        outcome=outcome,
+        t=cross[:, 0].copy(),
+        y=cross[:, 2].copy(),
+        z=cross[:, 3].copy(),
+        velocity=cross[:, 4:7].copy(),
+        quaternion=cross[:, 7:11].copy(),
+        omega=cross[:, 11:14].copy(),
+        final_t=events[:, 0].copy(),
+        final_position=events[:, 1:4].copy(),
+        final_velocity=events[:, 4:7].copy(),
+        final_state=events[:, 1:14].copy(),
+        steps=steps,
+        paths=rec[0] if rec else None,
+        path_length=rec[1] if rec else None,
+    )
+
+
+def warmup() -> None:
+    """Compile (or load from the cache) the trajectory kernels with a tiny batch, so no
+    caller compiles in a hot path."""
+    simulate_batch(FlowSpec(), PlateSpec(), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), dt=1e-3, t_end=2e-3, plane_x=1.0)
