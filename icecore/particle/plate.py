@@ -102,6 +102,9 @@ def parse_cn_table(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r) and not r[0].strip().startswith("#")]
     if len(rows) < 2:
         raise _table_error("need a header row of beta (deg) and at least one row of alpha (deg), C_N values")
+    widths = {len(r) for r in rows[1:]}
+    if widths != {len(rows[0])}:
+        raise _table_error(f"every row needs alpha and {len(rows[0]) - 1} C_N values (the header has {len(rows[0]) - 1} beta values)")
     try:
         beta = np.array([float(c) for c in rows[0][1:]], dtype=np.float64)
         body = np.array([[float(c) for c in r] for r in rows[1:]], dtype=np.float64)
