@@ -304,6 +304,9 @@ class StudySpec(_Spec):
         w = self.wing
         if self.shed.span_y > w.span:
             _fail("StudySpec", "shed.span_y", self.shed.span_y, f"must be within the wing: 0 <= span_y <= span ({w.span})")
+        jit = self.sampling.span_jitter
+        if jit and not (0.0 <= self.shed.span_y - jit and self.shed.span_y + jit <= w.span):
+            _fail("StudySpec", "sampling.span_jitter", jit, f"must keep span_y +- span_jitter within the wing [0, {w.span}] (span_y = {self.shed.span_y})")
         x_shed = self.shed.span_y * math.tan(math.radians(w.sweep_deg)) - self.shed.offset
         if self.plane_x <= x_shed:
             _fail("StudySpec", "plane_x", self.plane_x, f"must be downstream of the shed point (x > {x_shed:.4g} m)")

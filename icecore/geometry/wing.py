@@ -29,7 +29,7 @@ from icecore.geometry import airfoil as af
 from icecore.geometry.mesh import PanelMesh, TrailingEdge
 from icecore.specs import WingSpec
 
-__all__ = ["section_airfoil", "span_stations", "wing_mesh"]
+__all__ = ["leading_edge", "section_airfoil", "span_stations", "wing_mesh"]
 
 
 def section_airfoil(spec: WingSpec) -> "af.Airfoil":
@@ -69,6 +69,14 @@ def _section(spec: WingSpec, foil, y: float) -> np.ndarray:
     x_le = abs(y) * math.tan(math.radians(spec.sweep_deg))
     z_le = abs(y) * math.tan(math.radians(spec.dihedral_deg))
     return np.stack([xr + x_le, np.full_like(xr, y), zr + z_le], axis=1)
+
+
+def leading_edge(spec: WingSpec, y: float) -> np.ndarray:
+    """The leading-edge point (3,) of the section at span station ``y`` (m): the
+    most upstream point of the twisted section (x = |y| tan(sweep) without twist)."""
+    foil = section_airfoil(spec)
+    sec = _section(spec, foil, float(y))
+    return sec[int(np.argmin(sec[:, 0]))]
 
 
 def wing_mesh(spec: WingSpec) -> PanelMesh:

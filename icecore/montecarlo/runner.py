@@ -1,0 +1,272 @@
+"""Monte-Carlo footprint studies: solve the flow once, release the pieces chunk by chunk.
+
+Chunks run one after another, each in parallel over its pieces (the kernels' ``prange``);
+between chunks the runner reports progress, checks for cancellation and, with a results
+folder, writes the finished chunk to disk so that a killed run can be resumed.  Every piece
+is a row of :attr:`StudyResult.footprints`, whatever its outcome.
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from icecore.flow.solution import FlowSolution
+from icecore.flow.solver import solve_flow
+from icecore.montecarlo.sampling import InitialConditions, sample
+from icecore.particle.trajectory import OUTCOME_NAMES, simulate_batch
+from icecore.specs import SpecError, StudySpec, dumps_toml, loads_toml
+from icecore.store import atomic_write_bytes, read_parquet, write_parquet
+
+__all__ = ["StudyResult", "run_study", "load_study", "flow_for", "footprint_frame"]
+
+Progress = Callable[[int, int], None]
+
+#: The footprint table's columns, in order (one row per released piece).
+COLUMNS = [
+    "piece", "outcome", "x", "y", "z", "t", "u", "v", "w", "qw", "qx", "qy", "qz", "p", "q", "r", "steps",
+    "x0", "y0", "z0", "u0", "v0", "w0", "roll0", "pitch0", "yaw0", "p0", "q0", "r0", "length", "width", "thickness", "mass",
+]
+
+_FLOW_CACHE: dict[str, FlowSolution] = {}
+_FLOW_LOCK = threading.Lock()
+
+
+def flow_for(spec: StudySpec) -> FlowSolution:
+    """The flow solution of a study's wing and flow (solved once per process and cached)."""
+    key = spec.wing.model_dump_json() + spec.flow.model_dump_json()
+    with _FLOW_LOCK:
+        sol = _FLOW_CACHE.get(key)
+        if sol is None:
+            sol = solve_flow(spec.wing, spec.flow)
+            if len(_FLOW_CACHE) > 16:
+                _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
+            _FLOW_CACHE[key] = sol
+    return sol
+
+
+def footprint_frame(ic: InitialConditions, batch) -> pd.DataFrame:
+    """One row per piece: its event (crossing, strike, time-out, last finite state) and its
+    initial conditions.  ``x, y, z, t, u .. r`` are at the event, so a crossed piece has
+    ``x = plane_x`` and its crossing point in ``y, z``; ``outcome`` says which event."""
+    st = batch.final_state
+    data = {
+        "piece": ic.piece,
+        "outcome": pd.Categorical.from_codes(batch.outcome.astype(np.int64), categories=list(OUTCOME_NAMES)),
+        "x": st[:, 0], "y": st[:, 1], "z": st[:, 2], "t": batch.final_t,
+        "u": st[:, 3], "v": st[:, 4], "w": st[:, 5],
+        "qw": st[:, 6], "qx": st[:, 7], "qy": st[:, 8], "qz": st[:, 9],
+        "p": st[:, 10], "q": st[:, 11], "r": st[:, 12],
+        "steps": batch.steps.astype(np.int64),
+        "x0": ic.position[:, 0], "y0": ic.position[:, 1], "z0": ic.position[:, 2],
+        "u0": ic.velocity[:, 0], "v0": ic.velocity[:, 1], "w0": ic.velocity[:, 2],
+        "roll0": ic.euler_deg[:, 0], "pitch0": ic.euler_deg[:, 1], "yaw0": ic.euler_deg[:, 2],
+        "p0": ic.omega[:, 0], "q0": ic.omega[:, 1], "r0": ic.omega[:, 2],
+        "length": ic.sizes[:, 0], "width": ic.sizes[:, 1], "thickness": ic.sizes[:, 2], "mass": ic.masses,
+    }
+    return pd.DataFrame(data, columns=COLUMNS)
+
+
+def run_chunk(spec: StudySpec, start: int, stop: int, flow: FlowSolution | None = None, threads: int | None = None) -> pd.DataFrame:
+    """Footprints of pieces ``start .. stop - 1`` (the unit of work of every runner)."""
+    flow = flow or flow_for(spec)
+    ic = sample(spec, start, stop)
+    batch = simulate_batch(
+        flow, spec.plate, ic.position, ic.velocity, ic.euler_deg, ic.omega,
+        dt=spec.dt, t_end=spec.t_end, plane_x=spec.plane_x, contact_distance=spec.contact_distance,
+        threads=threads, sizes=ic.sizes, masses=ic.masses,
+    )
+    return footprint_frame(ic, batch)
+
+
+@dataclass
+class StudyResult:
+    """A finished (or cancelled) study.
+
+    Attributes
+    ----------
+    spec : StudySpec
+    footprints : pandas.DataFrame
+        One row per released piece, in piece order (:data:`COLUMNS`).
+    complete : bool
+        False when the run was cancelled before every piece flew.
+    timings : dict
+        ``flow_s``, ``trajectories_s``, ``total_s``.
+    flow : FlowSolution or None
+        The flow the pieces flew through (not saved).
+    """
+
+    spec: StudySpec
+    footprints: pd.DataFrame
+    complete: bool = True
+    timings: dict = field(default_factory=dict)
+    flow: FlowSolution | None = None
+
+    @property
+    def crossed(self) -> pd.DataFrame:
+        """Rows of the pieces that crossed the plane."""
+        return self.footprints[self.footprints["outcome"] == "crossed"]
+
+    def outcome_counts(self) -> dict[str, int]:
+        counts = self.footprints["outcome"].value_counts()
+        return {name: int(counts.get(name, 0)) for name in OUTCOME_NAMES[1:]}
+
+    def plane_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Crossing y and z in piece order, NaN where a piece did not cross (the form the
+        statistics take: the first N pieces are a study of N)."""
+        f = self.footprints
+        hit = (f["outcome"] == "crossed").to_numpy()
+        return np.where(hit, f["y"].to_numpy(), np.nan), np.where(hit, f["z"].to_numpy(), np.nan)
+
+    def stats(self, ns=(50, 200, 500, 1000, 5000), eps: float = 0.01) -> dict:
+        """Fits, KS tests, convergence tables and ingestion (:func:`icecore.stats.summarize`)."""
+        from icecore.stats import summarize
+
+        y, z = self.plane_coordinates()
+        return summarize(y, z, ns=ns, eps=eps, inlet=self.spec.inlet)
+
+    def save(self, path: str | Path) -> Path:
+        """Write ``footprints.parquet`` and ``meta.json`` (with the spec as TOML) into the
+        folder ``path``, atomically; :func:`load_study` reads them back exactly."""
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        write_parquet(self.footprints, path / "footprints.parquet")
+        meta = {"format": "icecore-study-1", "spec_toml": dumps_toml(self.spec), "complete": self.complete, "timings": self.timings}
+        atomic_write_bytes(path / "meta.json", json.dumps(meta, indent=1).encode())
+        return path
+
+
+def load_study(path: str | Path) -> StudyResult:
+    """Read a study saved by :meth:`StudyResult.save` (never executes or unpickles anything)."""
+    path = Path(path)
+    meta_path = path / "meta.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{path}: no meta.json (not an icecore study folder)")
+    if meta_path.stat().st_size > 10_000_000:
+        raise SpecError(f"{meta_path}: larger than 10 MB, not an icecore study")
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SpecError(f"{meta_path}: not valid JSON ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != "icecore-study-1":
+        raise SpecError(f"{meta_path}: unknown format {meta.get('format') if isinstance(meta, dict) else None!r}")
+    spec = loads_toml(meta["spec_toml"], StudySpec)
+    footprints = read_parquet(path / "footprints.parquet", COLUMNS)
+    footprints["outcome"] = pd.Categorical(footprints["outcome"].astype(str), categories=list(OUTCOME_NAMES))
+    return StudyResult(spec, footprints, bool(meta.get("complete", True)), dict(meta.get("timings", {})))
+
+
+def default_chunk_size(n: int, threads: int | None = None) -> int:
+    """Chunks big enough to keep both cores busy (>= 64 pieces), small enough to report
+    progress about every few per cent."""
+    return int(min(max(64, math.ceil(n / 20)), 2048))
+
+
+def _chunk_dir(results_dir: Path) -> Path:
+    return results_dir / "chunks"
+
+
+def _prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, resume: bool) -> tuple[int, dict[int, Path]]:
+    results_dir.mkdir(parents=True, exist_ok=True)
+    manifest = results_dir / "run.json"
+    done: dict[int, Path] = {}
+    if manifest.exists():
+        info = json.loads(manifest.read_text(encoding="utf-8"))
+        if not resume:
+            raise SpecError(f"{results_dir} already holds a run; pass resume=True (icecore run --resume) or choose another folder")
+        saved = loads_toml(info["spec_toml"], StudySpec)
+        if saved != spec:
+            raise SpecError(f"{results_dir}: the saved run has a different spec; resume needs the same spec")
+        chunk_size = int(info["chunk_size"])
+        for f in sorted(_chunk_dir(results_dir).glob("chunk-*.parquet")):
+            start = int(f.stem.split("-")[1])
+            done[start] = f
+    else:
+        atomic_write_bytes(manifest, json.dumps({"spec_toml": dumps_toml(spec), "chunk_size": chunk_size}).encode())
+    _chunk_dir(results_dir).mkdir(exist_ok=True)
+    return chunk_size, done
+
+
+def run_study(
+    spec: StudySpec,
+    progress: Progress | None = None,
+    *,
+    threads: int | None = None,
+    chunk_size: int | None = None,
+    cancel: threading.Event | Callable[[], bool] | None = None,
+    results_dir: str | Path | None = None,
+    resume: bool = False,
+    flow: FlowSolution | None = None,
+) -> StudyResult:
+    """Run a Monte-Carlo footprint study.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    progress : callable(done, total), optional
+        Called after the flow solve (``done = 0``) and after every chunk.
+    threads : int, optional
+        Kernel threads (default: all cores).  Results do not depend on it.
+    chunk_size : int, optional
+        Pieces per chunk (default :func:`default_chunk_size`).  Results do not depend on it.
+    cancel : threading.Event or callable, optional
+        Checked between chunks; when set, the run stops and returns the finished pieces
+        with ``complete=False``.
+    results_dir : path, optional
+        Write each finished chunk there (atomically) and the final study at the end;
+        with ``resume=True`` chunks already there are read back instead of re-run.
+    flow : FlowSolution, optional
+        A flow already solved for ``spec.wing`` and ``spec.flow``.
+    """
+    t0 = time.perf_counter()
+    n = spec.n_trajectories
+    chunk = int(chunk_size or default_chunk_size(n, threads))
+    if chunk < 1:
+        raise SpecError(f"chunk_size = {chunk}: must be >= 1")
+    done: dict[int, Path] = {}
+    rdir = Path(results_dir) if results_dir is not None else None
+    if rdir is not None:
+        chunk, done = _prepare_results_dir(spec, rdir, chunk, resume)
+    flow = flow or flow_for(spec)
+    t_flow = time.perf_counter() - t0
+    is_cancelled = cancel.is_set if isinstance(cancel, threading.Event) else (cancel or (lambda: False))
+    frames: list[pd.DataFrame] = []
+    finished = 0
+    if progress:
+        progress(0, n)
+    complete = True
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        if start in done:
+            frame = read_parquet(done[start], COLUMNS)
+            frame["outcome"] = pd.Categorical(frame["outcome"].astype(str), categories=list(OUTCOME_NAMES))
+        else:
+            if is_cancelled():
+                complete = False
+                break
+            frame = run_chunk(spec, start, stop, flow, threads)
+            if rdir is not None:
+                write_parquet(frame, _chunk_dir(rdir) / f"chunk-{start:010d}.parquet")
+        frames.append(frame)
+        finished = stop
+        if progress:
+            progress(finished, n)
+    footprints = pd.concat(frames, ignore_index=True) if frames else footprint_frame(sample(spec, 0, 0), _empty_batch())
+    total = time.perf_counter() - t0
+    result = StudyResult(spec, footprints, complete, {"flow_s": t_flow, "trajectories_s": total - t_flow, "total_s": total}, flow)
+    if rdir is not None and complete:
+        result.save(rdir)
+    return result
+
+
+def _empty_batch():
+    from types import SimpleNamespace
+
+    return SimpleNamespace(final_state=np.empty((0, 13)), outcome=np.empty(0, np.int8), final_t=np.empty(0), steps=np.empty(0, np.int64))
