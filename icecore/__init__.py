@@ -43,7 +43,7 @@ _LAZY = {
 def __getattr__(name: str):
     if name in _LAZY:
         module = import_module(_LAZY[name])
-        value = module if module.__name__.endswith(name) else getattr(module, name)
+        value = getattr(module, name) if hasattr(module, name) and name != "stats" else module
         globals()[name] = value
         return value
     raise AttributeError(f"module 'icecore' has no attribute {name!r}")
