@@ -40,7 +40,7 @@ class FieldTables:
 
 
 def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray, mu: np.ndarray, n_body: int,
-                       qinf: np.ndarray, core_ratio: float) -> FieldTables:
+                       qinf: np.ndarray, core_ratio: float, include: np.ndarray | None = None) -> FieldTables:
     """Merge panels into unique vertices and edges with net strengths.
 
     Parameters
@@ -52,6 +52,9 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
         vertex; vertices that only the wake touches take the median body panel size).
     sigma, mu : (N,) float64
         Source (m/s) and doublet (m²/s) strengths.
+    include : (N,) bool, optional
+        Only these panels contribute (the cores still come from every body panel), so the
+        tables of complementary subsets add up to the whole.
     """
     n = corners.shape[0]
     pts = corners.reshape(-1, 3)
@@ -71,11 +74,18 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
     vsize = np.where(count > 0, size_sum / np.maximum(count, 1), fallback)
     vcore = core_ratio * vsize
 
-    a = quads
-    b = np.roll(quads, -1, axis=1)
+    if include is not None:
+        keep_p = np.asarray(include, dtype=bool)
+        sigma = np.where(keep_p, sigma, 0.0)
+        mu = np.where(keep_p, mu, 0.0)
+    else:
+        keep_p = np.ones(n, dtype=bool)
+    a = quads[keep_p]
+    b = np.roll(quads, -1, axis=1)[keep_p]
+    panel_ids = np.flatnonzero(keep_p)
     ea = a.reshape(-1)
     eb = b.reshape(-1)
-    panel = np.repeat(np.arange(n), 4)
+    panel = np.repeat(panel_ids, 4)
     keep = ea != eb
     ea, eb, panel = ea[keep], eb[keep], panel[keep]
     lo = np.minimum(ea, eb)
@@ -102,15 +112,19 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
     live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
     live &= elen >= kernels.EDGE_EPS
     src = np.flatnonzero(sigma != 0.0)
+    # keep only the vertices these edges and source panels use
+    used = np.unique(np.concatenate([pair[live].ravel(), quads[src].ravel()]))
+    renum = -np.ones(len(verts), dtype=np.int64)
+    renum[used] = np.arange(len(used))
     return FieldTables(
-        verts=verts,
-        vcore2=np.ascontiguousarray(vcore**2),
-        edges=np.ascontiguousarray(pair[live].astype(np.int64)),
+        verts=np.ascontiguousarray(verts[used]),
+        vcore2=np.ascontiguousarray(vcore[used] ** 2),
+        edges=np.ascontiguousarray(renum[pair[live]].astype(np.int64)),
         elen=np.ascontiguousarray(elen[live]),
         ecore2=np.ascontiguousarray((ecore[live] * elen[live]) ** 2),
         gamma=np.ascontiguousarray(gamma[live]),
         esrc=np.ascontiguousarray(esrc[live]),
-        squads=np.ascontiguousarray(quads[src].astype(np.int64)),
+        squads=np.ascontiguousarray(renum[quads[src]].astype(np.int64)),
         ssrc=np.ascontiguousarray(sigma[src][:, None] * normals[src]),
         qinf=np.ascontiguousarray(qinf, dtype=np.float64),
     )

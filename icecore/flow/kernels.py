@@ -497,3 +497,134 @@ def edge_field_velocity(points, verts, vcore2, edges, elen, ecore2, gamma, esrc,
             out[i, 1] = v
             out[i, 2] = w
     return out
+
+
+# --------------------------------------------------------------------------------------
+# Tabulated perturbation velocity (the "fast" field): Catmull-Rom tricubic interpolation
+# on nested uniform grids, the exact sum in cells flagged as too close to the body.
+# --------------------------------------------------------------------------------------
+
+
+@jit
+def _cr_weights(t):
+    t2 = t * t
+    t3 = t2 * t
+    return (0.5 * (-t3 + 2.0 * t2 - t), 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0), 0.5 * (-3.0 * t3 + 4.0 * t2 + t), 0.5 * (t3 - t2))
+
+
+@jit
+def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags):
+    """Interpolated perturbation velocity at P from the finest grid level that holds it.
+
+    Parameters
+    ----------
+    origin : (L, 3) float64; h : (L,) float64; shape : (L, 3) int64
+        Level l's node (i, j, k) sits at ``origin[l] + h[l] * (i, j, k)``, finest level first.
+    node_off, cell_off : (L,) int64
+        Offsets of each level's nodes in ``values`` and cells in ``flags``.
+    values : (total nodes, 3) float64
+        Perturbation velocity at the nodes (m/s), C order (i, j, k).
+    flags : (total cells,) uint8
+        1 where the interpolation does not meet the tolerance (use the exact sum).
+
+    Returns
+    -------
+    (found, u, v, w) : (bool, float, float, float)
+        ``found`` is False when no level holds P with a clean cell: evaluate exactly.
+    """
+    for lev in range(origin.shape[0]):
+        hh = h[lev]
+        fx = (px - origin[lev, 0]) / hh
+        fy = (py - origin[lev, 1]) / hh
+        fz = (pz - origin[lev, 2]) / hh
+        nx = shape[lev, 0]
+        ny = shape[lev, 1]
+        nz = shape[lev, 2]
+        # the 4-node stencil needs i-1 .. i+2 inside the level
+        if not (fx >= 1.0 and fy >= 1.0 and fz >= 1.0 and fx < nx - 2.0 and fy < ny - 2.0 and fz < nz - 2.0):
+            continue
+        i = int(fx)
+        j = int(fy)
+        k = int(fz)
+        cell = cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k
+        if flags[cell] != 0:
+            return False, 0.0, 0.0, 0.0
+        wx0, wx1, wx2, wx3 = _cr_weights(fx - i)
+        wy0, wy1, wy2, wy3 = _cr_weights(fy - j)
+        wz0, wz1, wz2, wz3 = _cr_weights(fz - k)
+        u = 0.0
+        v = 0.0
+        w = 0.0
+        base = node_off[lev]
+        for a in range(4):
+            wa = wx0 if a == 0 else (wx1 if a == 1 else (wx2 if a == 2 else wx3))
+            for b in range(4):
+                wb = wy0 if b == 0 else (wy1 if b == 1 else (wy2 if b == 2 else wy3))
+                wab = wa * wb
+                row = base + ((i - 1 + a) * ny + (j - 1 + b)) * nz + (k - 1)
+                for c in range(4):
+                    wc = wz0 if c == 0 else (wz1 if c == 1 else (wz2 if c == 2 else wz3))
+                    wt = wab * wc
+                    u += wt * values[row + c, 0]
+                    v += wt * values[row + c, 1]
+                    w += wt * values[row + c, 2]
+        return True, u, v, w
+    return False, 0.0, 0.0, 0.0
+
+
+@jit
+def fast_point_velocity(px, py, pz, origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf, body_scratch, wake_scratch):
+    """Total velocity at P: free stream + tabulated body perturbation (or the exact body sum
+    in flagged cells and outside the grids) + the exact Kutta-wake sum.
+
+    ``body`` and ``wake`` are the argument tuples of :func:`edge_point_velocity` (after the
+    point, before the scratch array) for the body panels and the wake panels alone, each
+    with a zero free stream."""
+    found, u, v, w = grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
+    if not found:
+        u, v, w = edge_point_velocity(px, py, pz, body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8], body[9], body_scratch)
+    uw, vw, ww = edge_point_velocity(px, py, pz, wake[0], wake[1], wake[2], wake[3], wake[4], wake[5], wake[6], wake[7], wake[8], wake[9], wake_scratch)
+    return qinf[0] + u + uw, qinf[1] + v + vw, qinf[2] + w + ww
+
+
+@jit(parallel=True)
+def fast_field_velocity(points, origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf):
+    """:func:`fast_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
+    m = points.shape[0]
+    out = np.empty((m, 3))
+    nb = body[0].shape[0]
+    nw = wake[0].shape[0]
+    chunk = 64
+    for c in prange((m + chunk - 1) // chunk):
+        bs = np.empty((nb, 5))
+        ws = np.empty((nw, 5))
+        for i in range(c * chunk, min(m, (c + 1) * chunk)):
+            u, v, w = fast_point_velocity(points[i, 0], points[i, 1], points[i, 2], origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf, bs, ws)
+            out[i, 0] = u
+            out[i, 1] = v
+            out[i, 2] = w
+    return out
+
+
+@jit(parallel=True)
+def grid_cell_errors(origin, h, shape, node_off, values, body, lev, cell_count):
+    """Max-norm interpolation error at each cell centre of level ``lev`` against the exact
+    body sum, (cells,) m/s (cells without a full stencil get +inf)."""
+    nx = shape[lev, 0]
+    ny = shape[lev, 1]
+    nz = shape[lev, 2]
+    err = np.full(cell_count, np.inf)
+    nb = body[0].shape[0]
+    flags = np.zeros(cell_count, dtype=np.uint8)
+    o1 = np.zeros(1, dtype=np.int64)
+    for i in prange(1, nx - 2):
+        scratch = np.empty((nb, 5))
+        for j in range(1, ny - 2):
+            for k in range(1, nz - 2):
+                px = origin[lev, 0] + h[lev] * (i + 0.5)
+                py = origin[lev, 1] + h[lev] * (j + 0.5)
+                pz = origin[lev, 2] + h[lev] * (k + 0.5)
+                ok, u, v, w = grid_lookup(px, py, pz, origin[lev:lev + 1], h[lev:lev + 1], shape[lev:lev + 1], node_off[lev:lev + 1], o1, values, flags)
+                ue, ve, we = edge_point_velocity(px, py, pz, body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8], body[9], scratch)
+                err[(i * (ny - 1) + j) * (nz - 1) + k] = max(abs(u - ue), max(abs(v - ve), abs(w - we)))
+    return err

@@ -108,6 +108,26 @@ class FlowSolution:
         :func:`icecore.flow.kernels.edge_point_velocity`."""
         return self.field_tables(core_ratio).args()
 
+    def fast_field(self, plane_x: float | None = None, tol: float = 1e-3):
+        """The tabulated fast field (:mod:`icecore.flow.fastfield`), built once per
+        (plane_x, tol) and cached on this solution."""
+        from icecore.flow.fastfield import build_fast_field
+
+        cache = self.__dict__.setdefault("_fast", {})
+        key = (None if plane_x is None else float(plane_x), float(tol))
+        if key not in cache:
+            cache[key] = build_fast_field(self, plane_x=plane_x, tol=tol)
+        return cache[key]
+
+    def exact_field(self):
+        """The exact panel sum in the fast path's layout (see :func:`~icecore.flow.fastfield.exact_field`)."""
+        from icecore.flow.fastfield import exact_field
+
+        cache = self.__dict__.setdefault("_fast", {})
+        if "exact" not in cache:
+            cache["exact"] = exact_field(self)
+        return cache["exact"]
+
     def velocity(self, points, core_ratio: float | None = None) -> np.ndarray:
         """Total velocity (m/s) at ``points`` (n, 3) m (or one point (3,)).
 
