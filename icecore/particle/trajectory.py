@@ -29,14 +29,13 @@ from __future__ import annotations
 import math
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Union
 
 import numba
 import numpy as np
 
 from icecore.particle import kernels as K
 from icecore.particle.plate import cn_table_arrays, plate_params
-from icecore.specs import FlowSpec, PlateSpec, SpecError
+from icecore.specs import FlowSpec, PlateSpec
 
 __all__ = [
     "DEFAULT_DT",
@@ -52,19 +51,24 @@ __all__ = [
     "warmup",
 ]
 
-# Default time step, from bench/dt_study.py on the Table 3.2 case (see its docstring).
-DEFAULT_DT = 1e-4
+# Default time step (s), from bench/dt_study.py on the Table 3.2 case (N = 1000, dt from
+# 1e-3 down to 1e-5): the coarsest dt whose crossing statistics (mean and std of y, z,
+# crossed fraction) lie within one standard error of dt = 1e-5 and whose median per-piece
+# crossing difference is below 1 cm (6.8 mm; 3.3 cm at 1e-3).  Per piece the crossing
+# converges only at first order (about 2x per halving), not fourth: the linear spin law's
+# sign(P), sign(Q) and the |sin beta|, |cos beta| of the chord c are not smooth, so RK4 is
+# locally first order wherever a rate or an in-plane wind component changes sign
+# (PHYSICS.md section 4; on a smooth case the tests show the full fourth order).
+DEFAULT_DT = 2e-4
 
 OUTCOME_NAMES = ("none", "crossed", "struck", "timeout", "diverged")
 OUTCOME_CODES = {name: code for code, name in enumerate(OUTCOME_NAMES)}
 MAX_STEPS = 5_000_000
 MAX_PATH_ROWS = 50_000_000  # rows of 16 float64 kept for paths (6.4 GB): refuse beyond
 
-FlowLike = Union[FlowSpec, "FlowSolution"]  # noqa: F821
-
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Crossing:
     """Where a piece crossed the collection plane.
 
