@@ -75,7 +75,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"kernels ready in {t:.1f} s", flush=True)
     cb, close = _progress_bar("trajectories")
     try:
-        res = run_study(spec, progress=cb, threads=args.threads, results_dir=out, resume=args.resume)
+        res = run_study(spec, progress=cb, threads=args.threads, chunk_size=args.chunk_size, results_dir=out, resume=args.resume)
     finally:
         close()
     counts = res.outcome_counts()
@@ -125,6 +125,93 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------- sweep
+def _sweep_base(args: argparse.Namespace):
+    from icecore.specs import SpecError, StudySpec, load_toml
+
+    if args.spec:
+        try:
+            spec = load_toml(args.spec, StudySpec)
+        except OSError as exc:
+            raise SpecError(f"cannot read spec file {args.spec!r}: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise SpecError(f"spec file {args.spec!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    else:
+        spec = StudySpec()
+    changes = {k: v for k, v in (("seed", args.seed), ("dt", args.dt)) if v is not None}
+    return spec.replace(**changes) if changes else spec
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    """``icecore sweep``: every AOA x sweep x N case on a Dask cluster, one results folder
+    per case and ``summary.csv``."""
+    from pathlib import Path
+
+    from icecore.specs import SpecError
+
+    base = _sweep_base(args)
+    if args.workers < 1:
+        raise SpecError(f"--workers = {args.workers}: must be >= 1")
+    if not args.connect_timeout > 0:
+        raise SpecError(f"--connect-timeout = {args.connect_timeout}: must be > 0 s")
+    from icecore.montecarlo import distributed as dist
+
+    aoas = args.aoa if args.aoa else [base.flow.aoa_deg]
+    sweeps = args.sweep if args.sweep else [base.wing.sweep_deg]
+    ns = args.n if args.n else [base.n_trajectories]
+    out = Path(args.out)
+    where = args.scheduler or f"a local cluster of {args.workers} worker(s) on 127.0.0.1"
+    print(f"icecore sweep: AOA {' '.join(f'{a:g}' for a in aoas)} deg x sweep {' '.join(f'{s:g}' for s in sweeps)} deg "
+          f"x N {' '.join(str(n) for n in ns)}, dt {base.dt:g} s on {where} -> {out}", flush=True)
+    cb, close = _progress_bar("trajectories")
+    try:
+        if args.scheduler:
+            client = dist.connect(args.scheduler, timeout=args.connect_timeout)
+        else:
+            client = None
+        try:
+            results = dist.run_sweep(base, aoas, sweeps, ns, client, progress=cb, chunk_size=args.chunk_size,
+                                     n_workers=args.workers, out_dir=out, resume=args.resume, flow_on=args.flow_on)
+        finally:
+            if client is not None:
+                client.close()
+    except OSError as exc:  # the scheduler is unreachable or went away; a folder cannot be written
+        raise SpecError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
+    finally:
+        close()
+    import pandas as pd
+
+    summary = dist.sweep_summary(results)
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(summary.drop(columns=["folder"]).to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    print(f"{len(results)} cases in {out}/ (one folder per case: footprints.parquet, meta.json; summary.csv)")
+    return 0
+
+
+def _add_sweep_parser(sub) -> None:
+    s = sub.add_parser("sweep", help="run a study for every AOA x sweep x N on a Dask cluster (one folder per case + summary.csv)",
+                       description="Run the study of a TOML spec (or the Table 3.2 defaults) for every angle of attack x "
+                                   "sweep x N on a Dask cluster: a local cluster on 127.0.0.1 (--workers), or a running "
+                                   "scheduler (--scheduler tcp://host:8786). N shares pieces: max(N) pieces fly once per "
+                                   "(AOA, sweep) and the case of N takes the first N.")
+    s.add_argument("spec", nargs="?", help="StudySpec TOML file (default: thesis Table 3.2 case)")
+    s.add_argument("--aoa", type=float, nargs="+", metavar="DEG", help="angles of attack, deg (default: the spec's)")
+    s.add_argument("--sweep", type=float, nargs="+", metavar="DEG", help="leading-edge sweeps, deg (default: the spec's)")
+    s.add_argument("-n", "--n", type=int, nargs="+", metavar="N", help="numbers of pieces (default: the spec's)")
+    s.add_argument("--seed", type=int)
+    s.add_argument("--dt", type=float, help="time step, s")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, tcp://host:8786, or its scheduler file "
+                                                           "(default: start a local cluster)")
+    s.add_argument("--workers", type=int, default=2, help="local-cluster worker processes, one thread each (default 2)")
+    s.add_argument("--chunk-size", type=int, help="pieces per task (default: ~8 tasks per worker, 64 .. 1024)")
+    s.add_argument("--flow-on", choices=["client", "workers"], default="client",
+                   help="solve the flow here and broadcast it (default), or on each worker")
+    s.add_argument("--connect-timeout", type=float, default=30.0, help="seconds to wait for --scheduler (default 30)")
+    s.add_argument("--out", default="sweep", help="results folder (default: sweep)")
+    s.add_argument("--resume", action="store_true", help="finish a sweep that was interrupted in --out")
+    s.set_defaults(func=_sweep)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="icecore", description="Ice-shedding trajectories and footprint maps.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -142,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--dt", type=float, help="time step, s")
     r.add_argument("--threads", type=int, help="kernel threads (default: all cores)")
     r.add_argument("--resume", action="store_true", help="finish a run that was interrupted in --out")
+    r.add_argument("--chunk-size", type=int, help="pieces per chunk written to --out (default: the runner's; a resumed run keeps its own)")
     r.add_argument("--no-figures", action="store_true")
     r.set_defaults(func=_run)
 
@@ -150,6 +238,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="N = 500 / 100 instead of 5000 / 500 (a smoke test)")
     rp.add_argument("--no-png", action="store_true", help="HTML figures only")
     rp.set_defaults(func=_reproduce)
+
+    _add_sweep_parser(sub)
     return p
 
 

@@ -294,10 +294,10 @@ class StudySpec(_Spec):
     plane_x: float = Field(6.5, le=1e4)
     n_trajectories: int = Field(500, ge=1, le=MAX_TRAJECTORIES)
     seed: int = Field(1, ge=0, lt=2**63)
-    dt: float = Field(1e-4, gt=0, le=0.01)
+    dt: float = Field(2e-4, gt=0, le=0.01)
     t_end: float = Field(1.0, gt=0, le=100.0)
     contact_distance: float = Field(0.002, ge=0.0, le=1.0)
-    velocity_model: Literal["exact", "fast"] = "exact"
+    velocity_model: Literal["fast", "exact"] = "fast"
 
     @model_validator(mode="after")
     def _check(self) -> "StudySpec":

@@ -57,6 +57,12 @@ class FastField:
         return (self.origin, self.h, self.shape, self.node_off, self.cell_off, self.values, self.flags,
                 self.body.args(), self.wake.args(), self.qinf)
 
+    def flat_args(self) -> tuple:
+        """:meth:`args` flattened into 28 arrays (grid levels, body tables, wake tables, free
+        stream), the form the trajectory kernels take."""
+        return (self.origin, self.h, self.shape, self.node_off, self.cell_off, self.values, self.flags,
+                *self.body.args(), *self.wake.args(), self.qinf)
+
     def velocity(self, points) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         return kernels.fast_field_velocity(pts, *self.args())

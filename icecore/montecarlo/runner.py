@@ -81,7 +81,7 @@ def run_chunk(spec: StudySpec, start: int, stop: int, flow: FlowSolution | None 
     batch = simulate_batch(
         flow, spec.plate, ic.position, ic.velocity, ic.euler_deg, ic.omega,
         dt=spec.dt, t_end=spec.t_end, plane_x=spec.plane_x, contact_distance=spec.contact_distance,
-        threads=threads, sizes=ic.sizes, masses=ic.masses,
+        threads=threads, sizes=ic.sizes, masses=ic.masses, velocity_model=spec.velocity_model,
     )
     return footprint_frame(ic, batch)
 

@@ -18,12 +18,13 @@ Plate parameters ``p`` (N_PARAMS,) : one float64 vector per piece, laid out by t
 Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the tabulated
 C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
 
-Field ``field`` : the tuple of arrays that
-:meth:`icecore.flow.solution.FlowSolution.kernel_args` returns, i.e. the arguments of
-:func:`icecore.flow.kernels.edge_point_velocity` between the point and its scratch array
-(zero vertices and edges: a uniform free stream); ``scratch`` (V, 5) float64 is that
-kernel's work array, one per piece.  :func:`field_velocity_at` is the one place that
-calls the field kernel.
+Field ``field`` : ``FastField.flat_args()``, the arguments of
+:func:`icecore.flow.kernels.fast_point_velocity` flattened into one tuple of 28 arrays
+(a parallel loop cannot take nested tuples): the grid levels (7; none for the exact
+velocity model), the body's edge tables (10), the wake's (10; both empty: a uniform free
+stream) and the free stream; ``scratch`` (Vb + Vw, 5) float64 is the field kernel's work
+array, one per piece.  :func:`field_velocity_at` is the one place
+that calls the field kernel.
 
 Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
 ``bsph`` (Nb, 4) m : each panel's bounding sphere (centre x, y, z, radius), and
@@ -40,7 +41,7 @@ import math
 import numpy as np
 
 from icecore._jit import jit, prange
-from icecore.flow.kernels import FOUR_PI, edge_point_velocity, quad_solid_angle
+from icecore.flow.kernels import FOUR_PI, fast_point_velocity, quad_solid_angle
 
 # --------------------------------------------------------------------------- layouts
 N_STATE = 13
@@ -337,10 +338,14 @@ def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
 # --------------------------------------------------------------------------- dynamics
 @jit
 def field_velocity_at(px, py, pz, field, scratch):
-    """Air velocity (m/s) at P from the solved flow's field tables (see the module
-    docstring); the single call site of the flow layer's field kernel."""
-    return edge_point_velocity(
-        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6], field[7], field[8], field[9], scratch
+    """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
+    layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
+    nb = field[7].shape[0]
+    body = (field[7], field[8], field[9], field[10], field[11], field[12], field[13], field[14], field[15], field[16])
+    wake = (field[17], field[18], field[19], field[20], field[21], field[22], field[23], field[24], field[25], field[26])
+    return fast_point_velocity(
+        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6], body, wake, field[27],
+        scratch[:nb], scratch[nb:],
     )
 
 
@@ -874,7 +879,7 @@ def integrate_batch(
     n_path = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
-        scratch = np.empty((field[0].shape[0], 5))
+        scratch = np.empty((field[7].shape[0] + field[17].shape[0], 5))
         o, st, npth = integrate_piece(
             states[i], params[i], ta, tb, tcn, field, scratch, rho, g, body, bsph, box, dt, n_steps, plane_x, contact, vmax[i], record_every, paths[i], events[i], work,
         )

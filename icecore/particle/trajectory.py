@@ -261,27 +261,33 @@ def quaternion_to_euler(q) -> np.ndarray:
 @dataclass(frozen=True, eq=False)
 class _Flow:
     spec: FlowSpec
-    field: tuple  # the field kernel's tables (FlowSolution.kernel_args())
+    field: tuple  # the field kernel's arguments (FastField.flat_args())
     body: np.ndarray  # (Nb, 4, 3) strike surface, m
     bsph: np.ndarray  # (Nb, 4) bounding sphere of each of its panels, m
     lo: np.ndarray  # (3,) its bounding box, m
     hi: np.ndarray
 
 
+VELOCITY_MODELS = ("fast", "exact")
+
+
 def _empty_field(flow: FlowSpec) -> tuple:
-    """Field tables of a free stream with no body (the layout of
-    :class:`icecore.flow.field.FieldTables`, with zero vertices, edges and panels)."""
+    """Field of a free stream with no body: the layout of ``FastField.args()`` with no grid
+    levels and empty body and wake tables."""
     f = np.zeros
-    return (f((0, 3)), f(0), f((0, 2), dtype=np.int64), f(0), f(0), f(0), f((0, 3)), f((0, 4), dtype=np.int64), f((0, 3)),
-            np.asarray(flow.freestream, dtype=np.float64))
+    tables = (f((0, 3)), f(0), f((0, 2), dtype=np.int64), f(0), f(0), f(0), f((0, 3)), f((0, 4), dtype=np.int64), f((0, 3)), f(3))
+    return (f((0, 3)), f(0), f((0, 3), dtype=np.int64), f(0, dtype=np.int64), f(0, dtype=np.int64), f((0, 3)), f(0, dtype=np.uint8),
+            *tables, *tables, np.asarray(flow.freestream, dtype=np.float64))
 
 
-def _pack_flow(flow) -> _Flow:
+def _pack_flow(flow, velocity_model: str = "fast", plane_x: float | None = None) -> _Flow:
+    if velocity_model not in VELOCITY_MODELS:
+        raise ValueError(f"velocity_model = {velocity_model!r}: must be one of {VELOCITY_MODELS}")
     if isinstance(flow, FlowSpec):
         return _Flow(flow, _empty_field(flow), np.zeros((0, 4, 3)), np.zeros((0, 4)), np.full(3, np.inf), np.full(3, -np.inf))
     if not (hasattr(flow, "kernel_args") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
         raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
-    field = tuple(np.ascontiguousarray(a) if isinstance(a, np.ndarray) else a for a in flow.kernel_args())
+    field = (flow.fast_field(plane_x) if velocity_model == "fast" else flow.exact_field()).flat_args()
     body = np.ascontiguousarray(flow.mesh.corners, dtype=np.float64)
     centre = body.mean(axis=1)
     radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
@@ -333,11 +339,12 @@ def _threads(n: int | None):
         numba.set_num_threads(old)
 
 
-def _run(flow, plate, positions, velocities, euler_deg, omegas, dt, t_end, plane_x, contact_distance, threads, sizes, masses, paths, record_every):
+def _run(flow, plate, positions, velocities, euler_deg, omegas, dt, t_end, plane_x, contact_distance, threads, sizes, masses, paths, record_every,
+         velocity_model="fast"):
     if not isinstance(plate, PlateSpec):
         raise TypeError(f"plate must be a PlateSpec, not {type(plate).__name__}")
     n_steps = _check_settings(dt, t_end, plane_x, contact_distance, record_every)
-    fl = _pack_flow(flow)
+    fl = _pack_flow(flow, velocity_model, float(plane_x))
     pos = _as_rows("positions", positions, None, 3)
     n = pos.shape[0]
     vel = _as_rows("velocities", velocities, n, 3)
@@ -379,6 +386,7 @@ def simulate_trajectory(
     plane_x: float = 6.5,
     contact_distance: float = 0.002,
     record_every: int = 1,
+    velocity_model: str = "fast",
 ) -> Trajectory:
     """Fly one ice piece and keep its path.
 
@@ -407,6 +415,9 @@ def simulate_trajectory(
         Strike margin around the wing surface, m.
     record_every : int
         Keep every k-th step of the path (the event point is always kept, last).
+    velocity_model : {"fast", "exact"}
+        "fast": the tabulated field, within 1e-3 U of the exact panel sum everywhere
+        outside the contact margin (:mod:`icecore.flow.fastfield`); "exact": the panel sum.
 
     Returns
     -------
@@ -421,7 +432,8 @@ def simulate_trajectory(
         Bad shapes, non-finite input or settings out of range.
     """
     events, outcome, steps, (buf, n_path) = _run(
-        flow, plate, position, velocity, euler_deg, omega, dt, t_end, plane_x, contact_distance, None, None, None, True, record_every
+        flow, plate, position, velocity, euler_deg, omega, dt, t_end, plane_x, contact_distance, None, None, None, True, record_every,
+        velocity_model,
     )
     rows = buf[0, : int(n_path[0])]
     code = int(outcome[0])
@@ -460,6 +472,7 @@ def simulate_batch(
     masses=None,
     paths: bool = False,
     record_every: int = 10,
+    velocity_model: str = "fast",
 ) -> BatchResult:
     """Fly many ice pieces in parallel; one event record per piece.
 
@@ -482,6 +495,8 @@ def simulate_batch(
         the spec's density unless ``masses`` (n,) kg is given.
     paths : bool
         Also keep each piece's path, every ``record_every``-th step.
+    velocity_model : {"fast", "exact"}
+        As for :func:`simulate_trajectory`.
 
     Returns
     -------
@@ -490,7 +505,7 @@ def simulate_batch(
     """
     events, outcome, steps, rec = _run(
         flow, plate, positions, velocities, euler_deg, omegas, dt, t_end, plane_x, contact_distance, threads, sizes, masses, paths,
-        record_every,
+        record_every, velocity_model,
     )
     crossed = outcome == OUTCOME_CODES["crossed"]
     cross = np.where(crossed[:, None], events, np.nan)

@@ -1,0 +1,658 @@
+"""Monte-Carlo studies and parameter sweeps on a Dask cluster.
+
+:func:`run_study` runs one footprint study and :func:`run_sweep` an AOA x sweep x N grid
+on a ``dask.distributed`` cluster.  Every chunk of pieces is one task that calls
+:func:`icecore.montecarlo.runner.run_chunk` on a worker with one kernel thread, so the
+footprints are **bitwise identical** to the in-process
+:func:`icecore.montecarlo.runner.run_study` for the same spec and seed, whatever the
+number of workers or the chunk size (each piece draws from its own ``SeedSequence``
+stream and is integrated alone).
+
+How it works
+------------
+* **Client.**  ``client=None`` starts a private ``LocalCluster`` on the loopback interface
+  (``n_workers`` processes, one thread each, no dashboard) and closes it afterwards; a
+  ``distributed.Client`` runs on that cluster; a string is a scheduler address
+  (``"tcp://host:8786"``) or the path of a scheduler file (``.json``).
+* **Kernels.**  Before the first task every worker runs :func:`icecore.warmup` through a
+  worker plugin (:class:`WarmupPlugin`, also run on workers that join later): one worker
+  per host first, so that it writes numba's on-disk cache, then the rest, which load it.
+  Kernels are compiled (or loaded) once per worker process, never inside a task.
+* **Flow.**  ``flow_on="client"`` (default) solves the panel flow once in this process
+  (:func:`~icecore.montecarlo.runner.flow_for`) and broadcasts the ``FlowSolution``
+  (~100 kB pickled for the thesis wing) to every worker; ``flow_on="workers"`` lets each
+  worker solve it itself, once (``flow_for`` caches it per process).  Both give the same
+  footprints; ``bench/bench_distributed.py`` times them.
+* **Tasks.**  Chunks of >= 64 pieces (a task costs ~2 ms of scheduling, a 64-piece chunk
+  ~100 ms of flying at dt = 1e-3), about eight per worker for load balance, at most 1024.
+  At most ``3 x (worker threads)`` chunks are in flight: results are gathered as they
+  finish (``as_completed``), so neither the workers nor the scheduler hold a large study.
+* **Memory.**  Only footprints are kept: one row of 33 numbers per piece (~265 bytes);
+  no paths are recorded.  10^6 pieces hold ~265 MB on the client.
+* **Results folder.**  With ``results_dir`` every finished chunk is written there as it
+  arrives (``chunks/chunk-XXXXXXXXXX.parquet``, atomically), in exactly the layout of the
+  in-process runner: a run killed half-way is finished by ``run_study(...,
+  resume=True)`` here, by ``icecore run --resume`` or by the in-process runner, and the
+  final footprints are identical to an uninterrupted run.
+* **Sweeps share N.**  :func:`run_sweep` flies ``max(n)`` pieces once per (aoa, sweep)
+  pair and gives the case of ``n`` pieces the first ``n`` rows: piece *i* is the same
+  piece in every study of the same seed, so the first ``n`` pieces of a study of N *are*
+  the study of n (bitwise).  All cases' chunks share one task queue, so small cases do not
+  leave workers idle.
+* **Trust.**  Dask moves tasks and results between the client and the workers with
+  pickle: connect only to a scheduler you control (use TLS, ``tls://``, on a shared
+  network).  Files are never unpickled: results folders are Parquet and JSON, specs TOML.
+
+Running on an existing Dask cluster
+-----------------------------------
+Every machine needs the same Python environment with icecore installed
+(``pip install -e ".[dask]"`` or a wheel); nothing else is shipped to the workers.
+
+By hand (one scheduler, any number of workers; give each worker one thread, icecore's
+tasks are single-threaded numba kernels, and as many worker processes as cores)::
+
+    dask-scheduler --host 0.0.0.0 --port 8786                  # on the head node
+    dask-worker tcp://HEAD:8786 --nworkers 16 --nthreads 1     # on each compute node
+    icecore sweep spec.toml --aoa 0 5 10 --sweep 0 30 --n 5000 \\
+        --scheduler tcp://HEAD:8786 --out sweep-results
+
+or from Python::
+
+    from distributed import Client
+    from icecore.montecarlo.distributed import run_study, run_sweep
+    with Client("tcp://HEAD:8786") as client:
+        res = run_study(spec, client=client, results_dir="run1")
+        cases = run_sweep(spec, aoa_deg=[0, 5, 10], sweep_deg=[0, 30], n=[500, 5000],
+                          client=client, out_dir="sweep1")
+
+On a Slurm cluster with ``dask-jobqueue`` (``pip install dask-jobqueue``)::
+
+    from dask_jobqueue import SLURMCluster
+    from distributed import Client
+    cluster = SLURMCluster(cores=16, processes=16, memory="32GB", walltime="02:00:00",
+                           job_extra_directives=["--partition=compute"],
+                           job_script_prologue=["source ~/venvs/icecore/bin/activate",
+                                                "export NUMBA_CACHE_DIR=$TMPDIR/numba"])
+    cluster.scale(jobs=4)                      # 4 nodes x 16 single-threaded workers
+    with Client(cluster) as client:
+        cases = run_sweep(spec, aoa_deg=[0, 5, 10], sweep_deg=[0, 30], n=[5000],
+                          client=client, out_dir="sweep1")
+
+(``processes == cores`` gives one thread per worker.)  A node-local ``NUMBA_CACHE_DIR``
+avoids many nodes writing one cache on a shared file system.  With ``results_dir`` /
+``out_dir`` on a shared disk a job that hits its wall time is finished by running the same
+call again with ``resume=True`` (``icecore sweep ... --resume``).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import threading
+import time
+from collections import defaultdict
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Iterator, Literal
+
+import numpy as np
+import pandas as pd
+
+try:
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.diagnostics.plugin import WorkerPlugin
+except ImportError as exc:  # pragma: no cover - dask is an optional dependency
+    raise ImportError("icecore.montecarlo.distributed needs dask.distributed: pip install 'icecore[dask]'") from exc
+
+from icecore.flow.solution import FlowSolution
+from icecore.montecarlo import runner as _runner
+from icecore.montecarlo.runner import COLUMNS, StudyResult, flow_for, footprint_frame, run_chunk
+from icecore.montecarlo.sampling import sample
+from icecore.particle.trajectory import OUTCOME_NAMES
+from icecore.specs import SpecError, StudySpec, dumps_toml
+from icecore.store import read_parquet, write_parquet
+
+__all__ = [
+    "run_study",
+    "run_sweep",
+    "local_client",
+    "connect",
+    "warm_workers",
+    "WarmupPlugin",
+    "sweep_summary",
+    "case_name",
+    "default_chunk_size",
+]
+
+Progress = Callable[[int, int], None]
+
+MIN_CHUNK = 64
+MAX_CHUNK = 1024
+CONNECT_TIMEOUT_S = 30.0
+
+
+# ==================================================================== clients and workers
+@contextmanager
+def local_client(n_workers: int = 2, **cluster_kwargs) -> Iterator[Client]:
+    """A client on a private ``LocalCluster`` bound to 127.0.0.1: ``n_workers`` processes
+    with one thread each, no dashboard.  Closed on exit."""
+    n_workers = int(n_workers)
+    if n_workers < 1:
+        raise SpecError(f"n_workers = {n_workers}: must be >= 1")
+    from icecore.warmup import warmup
+
+    warmup()  # fill numba's on-disk cache here, so the workers load it rather than race to write it
+    opts = dict(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    opts.update(cluster_kwargs)
+    with LocalCluster(**opts) as cluster, Client(cluster) as client:
+        yield client
+
+
+def connect(address: str, timeout: float = CONNECT_TIMEOUT_S) -> Client:
+    """A client on a running scheduler: ``"tcp://host:port"`` (or ``tls://``...) or the
+    path of a scheduler file written by ``dask-scheduler --scheduler-file``.
+
+    Raises
+    ------
+    OSError
+        The scheduler cannot be reached within ``timeout`` seconds (the message names it).
+    """
+    if not isinstance(address, str) or not address.strip():
+        raise SpecError(f"scheduler = {address!r}: must be an address like tcp://host:8786 or a scheduler file")
+    address = address.strip()
+    is_file = address.endswith(".json") and "://" not in address
+    if is_file and not Path(address).is_file():
+        raise FileNotFoundError(f"scheduler file {address!r} does not exist")
+    try:
+        if is_file:
+            return Client(scheduler_file=address, timeout=timeout)
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise OSError(f"cannot reach the Dask scheduler at {address!r} within {timeout:g} s ({type(exc).__name__}: {exc})") from None
+    except ValueError as exc:  # malformed address ("unknown address scheme", ...)
+        raise SpecError(f"scheduler = {address!r}: not a Dask scheduler address ({exc})") from None
+
+
+@contextmanager
+def _client_for(client, n_workers: int, timeout: float = CONNECT_TIMEOUT_S) -> Iterator[Client]:
+    if client is None:
+        with local_client(n_workers) as c:
+            yield c
+    elif isinstance(client, str):
+        c = connect(client, timeout)
+        try:
+            yield c
+        finally:
+            c.close()
+    else:
+        yield client
+
+
+_WORKER_WARMUP_S: float | None = None
+
+
+def _warm_here() -> float:
+    """Run :func:`icecore.warmup` in this (worker) process; remember how long it took."""
+    global _WORKER_WARMUP_S
+    from icecore.warmup import warmup
+
+    seconds = warmup()
+    if _WORKER_WARMUP_S is None:
+        _WORKER_WARMUP_S = seconds
+    return seconds
+
+
+def _warm_report() -> float | None:
+    return _WORKER_WARMUP_S
+
+
+class WarmupPlugin(WorkerPlugin):
+    """Runs :func:`icecore.warmup` when a worker starts (or when the plugin is registered),
+    so no task ever compiles a kernel."""
+
+    name = "icecore-warmup"
+
+    def setup(self, worker) -> None:
+        _warm_here()
+
+
+def warm_workers(client: Client) -> dict[str, float]:
+    """Compile (or load from numba's cache) the kernels on every worker, and on workers that
+    join later.  One worker per host goes first, so a cold cache is written once per host.
+    Returns the first warm-up time (s) of each worker, keyed by worker address."""
+    workers = client.scheduler_info(n_workers=-1)["workers"] if _takes_n_workers(client) else client.scheduler_info()["workers"]
+    first_per_host: dict[str, str] = {}
+    for addr, info in workers.items():
+        first_per_host.setdefault(str(info.get("host", addr)), addr)
+    if first_per_host:
+        client.run(_warm_here, workers=list(first_per_host.values()))
+    client.register_plugin(WarmupPlugin(), name=WarmupPlugin.name)
+    return {k: float(v) for k, v in client.run(_warm_report).items() if v is not None}
+
+
+def _takes_n_workers(client: Client) -> bool:
+    import inspect
+
+    try:
+        return "n_workers" in inspect.signature(client.scheduler_info).parameters
+    except (TypeError, ValueError):  # pragma: no cover
+        return False
+
+
+def _worker_threads(client: Client) -> int:
+    try:
+        return max(1, int(sum(client.nthreads().values())))
+    except Exception:  # pragma: no cover - a scheduler hiccup must not stop a run
+        return 1
+
+
+def default_chunk_size(n: int, workers: int) -> int:
+    """About eight chunks per worker, >= :data:`MIN_CHUNK` pieces (task overhead under 2 %)
+    and <= :data:`MAX_CHUNK` (memory, progress, cancellation)."""
+    return int(min(max(MIN_CHUNK, math.ceil(n / (8 * max(1, workers)))), MAX_CHUNK))
+
+
+# ==================================================================== tasks
+def _chunk_task(spec: StudySpec, start: int, stop: int, flow: FlowSolution | None) -> pd.DataFrame:
+    """One task: the footprints of pieces ``start .. stop - 1`` on one kernel thread."""
+    return run_chunk(spec, start, stop, flow if flow is not None else flow_for(spec), threads=1)
+
+
+def _spec_token(spec: StudySpec) -> str:
+    return hashlib.sha1(dumps_toml(spec).encode()).hexdigest()[:16]
+
+
+@dataclass
+class _Case:
+    """One study being run: its spec, chunking, finished chunks and optional results folder."""
+
+    spec: StudySpec
+    chunk: int
+    rdir: Path | None
+    flow: FlowSolution | None = None
+    flow_ref: object = None  # what the tasks get: a Future of the scattered flow, or None
+    frames: dict[int, pd.DataFrame] = field(default_factory=dict)
+    token: str = ""
+    flow_s: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return self.spec.n_trajectories
+
+    def starts(self) -> range:
+        return range(0, self.n, self.chunk)
+
+    def stop(self, start: int) -> int:
+        return min(self.n, start + self.chunk)
+
+    def prefix(self) -> tuple[pd.DataFrame, bool]:
+        """Footprints of the finished chunks from piece 0 on, and whether that is all."""
+        parts = []
+        for start in self.starts():
+            f = self.frames.get(start)
+            if f is None:
+                break
+            parts.append(f)
+        complete = len(parts) == len(self.starts())
+        if parts:
+            return pd.concat(parts, ignore_index=True), complete
+        return footprint_frame(sample(self.spec, 0, 0), _runner._empty_batch()), complete
+
+
+def _read_chunk(path: Path, start: int, stop: int) -> pd.DataFrame:
+    """A chunk file written by a runner, checked: the right pieces, known outcomes, the
+    columns of :data:`COLUMNS` as numbers (a damaged or foreign file raises SpecError)."""
+    try:
+        frame = read_parquet(path, COLUMNS)
+    except SpecError:
+        raise
+    except Exception as exc:  # pyarrow errors on damaged files; ValueError for missing columns
+        raise SpecError(f"{path}: not a readable chunk of this run ({type(exc).__name__}: {exc}); delete it to re-run those pieces") from None
+    pieces = frame["piece"].to_numpy()
+    if len(frame) != stop - start or pieces.dtype.kind not in "iu" or not np.array_equal(pieces, np.arange(start, stop)):
+        raise SpecError(f"{path}: holds {len(frame)} rows, not pieces {start} .. {stop - 1} of this run; delete it to re-run them")
+    outcome = frame["outcome"].astype(str)
+    bad = ~outcome.isin(OUTCOME_NAMES[1:])
+    if bad.any():
+        raise SpecError(f"{path}: unknown outcome {outcome[bad].iloc[0]!r}; delete it to re-run those pieces")
+    for c in COLUMNS:
+        if c not in ("piece", "outcome") and frame[c].dtype.kind not in "fiu":
+            raise SpecError(f"{path}: column {c!r} is {frame[c].dtype}, not numeric; delete it to re-run those pieces")
+    frame["outcome"] = pd.Categorical(outcome, categories=list(OUTCOME_NAMES))
+    return frame
+
+
+def _open_results_dir(spec: StudySpec, rdir: Path, chunk: int, resume: bool) -> tuple[int, dict[int, pd.DataFrame]]:
+    """The runner's results-folder protocol (same run.json and chunk files), with damaged
+    files reported as :class:`SpecError` naming the file."""
+    try:
+        chunk, done = _runner._prepare_results_dir(spec, rdir, chunk, resume)
+    except SpecError:
+        raise
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise SpecError(f"{rdir / 'run.json'}: not a readable icecore run manifest ({type(exc).__name__}: {exc})") from None
+    if not isinstance(chunk, int) or chunk < 1:
+        raise SpecError(f"{rdir / 'run.json'}: chunk_size = {chunk!r} must be an integer >= 1")
+    frames = {}
+    n = spec.n_trajectories
+    for start, path in done.items():
+        if start % chunk == 0 and 0 <= start < n:
+            frames[start] = _read_chunk(path, start, min(n, start + chunk))
+    return chunk, frames
+
+
+def _execute(
+    client: Client,
+    cases: list[_Case],
+    progress: Progress | None,
+    cancel: Callable[[], bool],
+) -> bool:
+    """Run every missing chunk of every case on the cluster; False if cancelled."""
+    for c in cases:  # flow_on = "client" (or a flow given): solved here, broadcast once
+        if c.flow is not None and c.flow_ref is None and any(s not in c.frames for s in c.starts()):
+            c.flow_ref = client.scatter(c.flow, broadcast=True, hash=False)
+    todo = [(c, s) for c in cases for s in c.starts() if s not in c.frames]
+    total = sum(c.n for c in cases)
+    done = sum(len(f) for c in cases for f in c.frames.values())
+    if progress:
+        progress(done, total)
+    queue = iter(todo)
+    ac = as_completed([], with_results=True, raise_errors=False)
+    in_flight: dict[object, tuple[_Case, int]] = {}
+    limit, checked = 3 * _worker_threads(client), time.monotonic()
+
+    def submit_more() -> None:
+        nonlocal limit, checked
+        if time.monotonic() - checked > 2.0:  # adaptive clusters grow and shrink
+            limit, checked = 3 * _worker_threads(client), time.monotonic()
+        while len(in_flight) < max(4, limit):
+            item = next(queue, None)
+            if item is None:
+                return
+            c, s = item
+            key = f"icecore-chunk-{c.token}-{s:010d}-{c.stop(s)}"
+            fut = client.submit(_chunk_task, c.spec, s, c.stop(s), c.flow_ref, key=key, pure=False)
+            in_flight[fut] = item
+            ac.add(fut)
+
+    try:
+        if cancel():
+            return False
+        submit_more()
+        for fut, frame in ac:
+            c, s = in_flight.pop(fut)
+            if fut.status != "finished":
+                fut.result()  # re-raises the task's exception (SpecError travels intact)
+                raise RuntimeError(f"chunk {s} of a study ended as {fut.status}")  # pragma: no cover
+            del fut
+            c.frames[s] = frame
+            if c.rdir is not None:
+                write_parquet(frame, _runner._chunk_dir(c.rdir) / f"chunk-{s:010d}.parquet")
+            done += len(frame)
+            if progress:
+                progress(done, total)
+            if cancel():
+                return False
+            submit_more()
+        return True
+    finally:
+        if in_flight:
+            client.cancel(list(in_flight))
+            in_flight.clear()
+        for c in cases:
+            if c.flow_ref is not None and hasattr(c.flow_ref, "release"):
+                c.flow_ref.release()
+                c.flow_ref = None
+
+
+def _cancel_fn(cancel) -> Callable[[], bool]:
+    if cancel is None:
+        return lambda: False
+    if isinstance(cancel, threading.Event):
+        return cancel.is_set
+    if callable(cancel):
+        return lambda: bool(cancel())
+    raise SpecError(f"cancel = {cancel!r}: must be a threading.Event or a callable")
+
+
+def _check_flow_on(flow_on: str) -> str:
+    if flow_on not in ("client", "workers"):
+        raise SpecError(f"flow_on = {flow_on!r}: must be 'client' or 'workers'")
+    return flow_on
+
+
+def _check_chunk(chunk_size) -> int | None:
+    if chunk_size is None:
+        return None
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise SpecError(f"chunk_size = {chunk_size!r}: must be an integer >= 1")
+    return int(chunk_size)
+
+
+def _prepare_case(spec: StudySpec, chunk: int, rdir: Path | None, resume: bool, flow: FlowSolution | None, flow_on: str) -> _Case:
+    frames: dict[int, pd.DataFrame] = {}
+    if rdir is not None:
+        chunk, frames = _open_results_dir(spec, rdir, chunk, resume)
+    case = _Case(spec, chunk, rdir, frames=frames, token=_spec_token(spec))
+    if flow_on == "client" or flow is not None:
+        t0 = time.perf_counter()
+        case.flow = flow or flow_for(spec)
+        case.flow_s = time.perf_counter() - t0
+    return case
+
+
+# ==================================================================== public API
+def run_study(
+    spec: StudySpec,
+    client: "Client | str | None" = None,
+    *,
+    progress: Progress | None = None,
+    chunk_size: int | None = None,
+    n_workers: int = 2,
+    results_dir: str | Path | None = None,
+    resume: bool = False,
+    cancel: threading.Event | Callable[[], bool] | None = None,
+    flow: FlowSolution | None = None,
+    flow_on: Literal["client", "workers"] = "client",
+) -> StudyResult:
+    """Run a footprint study on a Dask cluster (same result as the in-process runner).
+
+    Parameters
+    ----------
+    spec : StudySpec
+    client : distributed.Client, str or None
+        The cluster: a client, a scheduler address / scheduler-file path, or None for a
+        private ``LocalCluster`` on 127.0.0.1 with ``n_workers`` single-threaded workers.
+    progress : callable(done, total), optional
+        Called with ``done = `` pieces finished (those read back from ``results_dir``
+        included) before the first task and after each chunk.
+    chunk_size : int, optional
+        Pieces per task (default :func:`default_chunk_size`).  Results do not depend on it;
+        a resumed run keeps the chunk size it was started with.
+    results_dir, resume :
+        As for :func:`icecore.montecarlo.runner.run_study` (same folder layout, so either
+        runner can resume the other's run).
+    cancel : threading.Event or callable, optional
+        Checked after every chunk; when set the run stops (tasks in flight are cancelled)
+        and returns the finished pieces from piece 0 on with ``complete=False``; finished
+        chunks beyond them stay in ``results_dir`` for a resume.
+    flow : FlowSolution, optional
+        A flow already solved for ``spec``; broadcast to the workers.
+    flow_on : "client" or "workers"
+        Solve the flow here and broadcast it, or once on each worker.
+
+    Returns
+    -------
+    StudyResult
+        Footprints in piece order; ``timings`` has ``flow_s``, ``trajectories_s``,
+        ``total_s``, ``warmup_s`` (slowest worker) and ``workers``.
+    """
+    if not isinstance(spec, StudySpec):
+        raise SpecError(f"spec must be a StudySpec, got {type(spec).__name__}")
+    t0 = time.perf_counter()
+    flow_on = _check_flow_on(flow_on)
+    chunk_size = _check_chunk(chunk_size)
+    is_cancelled = _cancel_fn(cancel)
+    rdir = Path(results_dir) if results_dir is not None else None
+    with _client_for(client, n_workers) as cl:
+        warm = warm_workers(cl)
+        workers = max(1, len(warm) or _worker_threads(cl))
+        chunk = chunk_size or default_chunk_size(spec.n_trajectories, _worker_threads(cl))
+        case = _prepare_case(spec, chunk, rdir, resume, flow, flow_on)
+        t1 = time.perf_counter()
+        _execute(cl, [case], progress, is_cancelled)
+    footprints, complete = case.prefix()
+    total = time.perf_counter() - t0
+    timings = {"flow_s": case.flow_s, "trajectories_s": time.perf_counter() - t1, "total_s": total,
+               "warmup_s": max(warm.values(), default=0.0), "workers": workers}
+    result = StudyResult(spec, footprints, complete, timings, case.flow)
+    if rdir is not None and complete:
+        result.save(rdir)
+    return result
+
+
+def case_name(aoa_deg: float, sweep_deg: float, n: int) -> str:
+    """Folder name of a sweep case, e.g. ``aoa5_sweep30_n200``."""
+    return f"aoa{float(aoa_deg):.12g}_sweep{float(sweep_deg):.12g}_n{int(n)}"
+
+
+def _unique(values, what: str, cast) -> list:
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        values = [values]
+    out = []
+    for v in values:
+        if isinstance(v, bool):
+            raise SpecError(f"{what} = {v!r}: must be a number")
+        try:
+            c = cast(v)
+        except (TypeError, ValueError, OverflowError):
+            raise SpecError(f"{what} = {v!r}: must be a number") from None
+        if cast is int and c != v:
+            raise SpecError(f"{what} = {v!r}: must be an integer")
+        if c not in out:
+            out.append(c)
+    if not out:
+        raise SpecError(f"{what}: give at least one value")
+    return out
+
+
+def run_sweep(
+    base: StudySpec,
+    aoa_deg=None,
+    sweep_deg=None,
+    n=None,
+    client: "Client | str | None" = None,
+    *,
+    progress: Progress | None = None,
+    chunk_size: int | None = None,
+    n_workers: int = 2,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    cancel: threading.Event | Callable[[], bool] | None = None,
+    flow_on: Literal["client", "workers"] = "client",
+) -> dict[tuple[float, float, int], StudyResult]:
+    """Run ``base`` for every (angle of attack, sweep, number of pieces) on a Dask cluster.
+
+    Parameters
+    ----------
+    base : StudySpec
+        Everything but the swept values (wing, plate, seed, dt, ...).
+    aoa_deg, sweep_deg : float or list of float, optional
+        ``FlowSpec.aoa_deg`` and ``WingSpec.sweep_deg`` values (default: the base's).
+    n : int or list of int, optional
+        Study sizes (default: ``base.n_trajectories``).  ``max(n)`` pieces fly once per
+        (aoa, sweep); the case of ``n`` pieces is their first ``n`` (bitwise the study of
+        ``n``: piece i is the same piece in every study of one seed).
+    client, chunk_size, n_workers, cancel, flow_on :
+        As for :func:`run_study`; all cases' chunks share one task queue.
+    progress : callable(done, total), optional
+        Pieces finished over all (aoa, sweep) pairs (``total = pairs x max(n)``).
+    out_dir : path, optional
+        One results folder per case, :func:`case_name` (``aoa5_sweep30_n200``), readable
+        with :func:`icecore.load_study`, and ``summary.csv`` (:func:`sweep_summary`).  The
+        ``max(n)`` folder of each pair is also its run folder (chunks written as they
+        finish); ``resume=True`` finishes an interrupted sweep.
+
+    Returns
+    -------
+    dict
+        ``(aoa_deg, sweep_deg, n) -> StudyResult``, in grid order (aoa, then sweep, then n).
+        With ``cancel`` set, only the cases whose pieces all flew.
+
+    Raises
+    ------
+    SpecError
+        A grid value out of range (checked for every case before anything runs).
+    """
+    if not isinstance(base, StudySpec):
+        raise SpecError(f"base must be a StudySpec, got {type(base).__name__}")
+    t0 = time.perf_counter()
+    aoas = _unique(base.flow.aoa_deg if aoa_deg is None else aoa_deg, "aoa_deg", float)
+    sweeps = _unique(base.wing.sweep_deg if sweep_deg is None else sweep_deg, "sweep_deg", float)
+    ns = sorted(_unique(base.n_trajectories if n is None else n, "n", int))
+    n_max = ns[-1]
+    flow_on = _check_flow_on(flow_on)
+    chunk_size = _check_chunk(chunk_size)
+    is_cancelled = _cancel_fn(cancel)
+    specs: dict[tuple[float, float], StudySpec] = {}
+    for a in aoas:
+        for s in sweeps:
+            data = base.model_dump(exclude_none=True)
+            data["flow"]["aoa_deg"] = a
+            data["wing"]["sweep_deg"] = s
+            data["n_trajectories"] = n_max
+            specs[(a, s)] = StudySpec(**data)  # validates every case first
+            for k in ns[:-1]:
+                StudySpec(**{**data, "n_trajectories": k})
+    names = [case_name(a, s, k) for a in aoas for s in sweeps for k in ns]
+    if len(set(names)) != len(names):
+        raise SpecError("aoa_deg / sweep_deg values too close to tell apart in folder names (12 significant digits)")
+    out = Path(out_dir) if out_dir is not None else None
+    with _client_for(client, n_workers) as cl:
+        warm = warm_workers(cl)
+        chunk = chunk_size or default_chunk_size(n_max * len(specs), _worker_threads(cl))
+        cases = {key: _prepare_case(sp, chunk, out / case_name(*key, n_max) if out else None, resume, None, flow_on)
+                 for key, sp in specs.items()}
+        t1 = time.perf_counter()
+        _execute(cl, list(cases.values()), progress, is_cancelled)
+    elapsed = time.perf_counter() - t1
+    results: dict[tuple[float, float, int], StudyResult] = {}
+    for (a, s), case in cases.items():
+        footprints, complete = case.prefix()
+        for k in ns:
+            if len(footprints) < k:
+                continue
+            sp = case.spec if k == n_max else case.spec.replace(n_trajectories=k)
+            fp = footprints if k == n_max else footprints.iloc[:k].reset_index(drop=True)
+            timings = {"flow_s": case.flow_s, "trajectories_s": elapsed, "total_s": time.perf_counter() - t0,
+                       "warmup_s": max(warm.values(), default=0.0), "workers": len(warm), "shared_with_n": n_max}
+            res = StudyResult(sp, fp, True, timings, case.flow)
+            results[(a, s, k)] = res
+            if out is not None:
+                res.save(out / case_name(a, s, k))
+    if out is not None and results:
+        from icecore.store import atomic_write_bytes
+
+        atomic_write_bytes(out / "summary.csv", sweep_summary(results).to_csv(index=False).encode())
+    return results
+
+
+def sweep_summary(results: dict[tuple[float, float, int], StudyResult]) -> pd.DataFrame:
+    """One row per case: ``aoa_deg, sweep_deg, n``, the outcome counts, and the mean and
+    standard deviation (ddof = 1; NaN with fewer than two crossings) of the crossing y and
+    z, m, and the case folder name."""
+    rows = []
+    for (a, s, k), res in results.items():
+        crossed = res.crossed
+        y, z = crossed["y"].to_numpy(), crossed["z"].to_numpy()
+        row = {"aoa_deg": a, "sweep_deg": s, "n": k, **res.outcome_counts()}
+        row.update({
+            "mean_y": float(y.mean()) if y.size else math.nan,
+            "std_y": float(y.std(ddof=1)) if y.size > 1 else math.nan,
+            "mean_z": float(z.mean()) if z.size else math.nan,
+            "std_z": float(z.std(ddof=1)) if z.size > 1 else math.nan,
+            "folder": case_name(a, s, k),
+        })
+        rows.append(row)
+    cols = ["aoa_deg", "sweep_deg", "n", *OUTCOME_NAMES[1:], "mean_y", "std_y", "mean_z", "std_z", "folder"]
+    return pd.DataFrame(rows, columns=cols)
