@@ -40,7 +40,7 @@ class FieldTables:
 
 
 def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray, mu: np.ndarray, n_body: int,
-                       qinf: np.ndarray, core_ratio: float, include: np.ndarray | None = None) -> FieldTables:
+                       qinf: np.ndarray, core_ratio: float, include: np.ndarray | None = None, compact: bool = True) -> FieldTables:
     """Merge panels into unique vertices and edges with net strengths.
 
     Parameters
@@ -55,6 +55,9 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
     include : (N,) bool, optional
         Only these panels contribute (the cores still come from every body panel), so the
         tables of complementary subsets add up to the whole.
+    compact : bool
+        Keep only the vertices these panels use (False: every vertex, so that tables of
+        different subsets share one vertex numbering).
     """
     n = corners.shape[0]
     pts = corners.reshape(-1, 3)
@@ -113,7 +116,7 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
     live &= elen >= kernels.EDGE_EPS
     src = np.flatnonzero(sigma != 0.0)
     # keep only the vertices these edges and source panels use
-    used = np.unique(np.concatenate([pair[live].ravel(), quads[src].ravel()]))
+    used = np.unique(np.concatenate([pair[live].ravel(), quads[src].ravel()])) if compact else np.arange(len(verts))
     renum = -np.ones(len(verts), dtype=np.int64)
     renum[used] = np.arange(len(used))
     return FieldTables(

@@ -374,36 +374,13 @@ def vertex_offsets(px, py, pz, verts, vcore2, scratch):
 
 
 @jit
-def edge_point_velocity(px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf, scratch):
-    """Total velocity (m/s) at P from edge and vertex tables (see ``icecore.flow.field``).
-
-    Parameters
-    ----------
-    verts : (V, 3) float64
-        Unique mesh vertices (body and wake), m.
-    vcore2 : (V,) float64
-        Squared regularisation core at each vertex, m².
-    edges : (E, 2) int64
-        Unique edges as vertex pairs (a -> b).
-    elen, ecore2 : (E,) float64
-        Edge length (m) and squared core × length² (m⁴) for the vortex segment.
-    gamma : (E,) float64
-        Net vortex-ring circulation on each edge, a -> b, m²/s.
-    esrc : (E, 3) float64
-        Net source in-plane vector on each edge: sum over its panels of
-        sigma (e x n) / |e| (m/s per unit length).
-    squads : (S, 4) int64; ssrc : (S, 3) float64
-        Corner vertices of each source panel and sigma × normal (m/s).
-    qinf : (3,) float64
-        Free stream, m/s.
-    scratch : (V, 5) float64
-        Work array (one per thread).
-    """
-    vertex_offsets(px, py, pz, verts, vcore2, scratch)
+def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
+    """Sum over edges e0 .. e1-1 of the source log terms and vortex segments, times 4 pi
+    (m/s); ``scratch`` holds the vertex offsets of :func:`vertex_offsets`."""
     u = 0.0
     v = 0.0
     w = 0.0
-    for e in range(edges.shape[0]):
+    for e in range(e0, e1):
         ia = edges[e, 0]
         ib = edges[e, 1]
         d = elen[e]
@@ -436,7 +413,16 @@ def edge_point_velocity(px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, e
                 u += f * cx
                 v += f * cy
                 w += f * cz
-    for s in range(squads.shape[0]):
+    return u, v, w
+
+
+@jit
+def source_sum(scratch, squads, ssrc, s0, s1):
+    """Sum over source panels s0 .. s1-1 of solid angle x sigma n, times 4 pi (m/s)."""
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    for s in range(s0, s1):
         i0 = squads[s, 0]
         i1 = squads[s, 1]
         i2 = squads[s, 2]
@@ -478,7 +464,39 @@ def edge_point_velocity(px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, e
         u += omega * ssrc[s, 0]
         v += omega * ssrc[s, 1]
         w += omega * ssrc[s, 2]
-    return qinf[0] + u / FOUR_PI, qinf[1] + v / FOUR_PI, qinf[2] + w / FOUR_PI
+    return u, v, w
+
+
+@jit
+def edge_point_velocity(px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf, scratch):
+    """Total velocity (m/s) at P from edge and vertex tables (see ``icecore.flow.field``).
+
+    Parameters
+    ----------
+    verts : (V, 3) float64
+        Unique mesh vertices (body and wake), m.
+    vcore2 : (V,) float64
+        Squared regularisation core at each vertex, m².
+    edges : (E, 2) int64
+        Unique edges as vertex pairs (a -> b).
+    elen, ecore2 : (E,) float64
+        Edge length (m) and squared core × length² (m⁴) for the vortex segment.
+    gamma : (E,) float64
+        Net vortex-ring circulation on each edge, a -> b, m²/s.
+    esrc : (E, 3) float64
+        Net source in-plane vector on each edge: sum over its panels of
+        sigma (e x n) / |e| (m/s per unit length).
+    squads : (S, 4) int64; ssrc : (S, 3) float64
+        Corner vertices of each source panel and sigma × normal (m/s).
+    qinf : (3,) float64
+        Free stream, m/s.
+    scratch : (V, 5) float64
+        Work array (one per thread).
+    """
+    vertex_offsets(px, py, pz, verts, vcore2, scratch)
+    u, v, w = edge_sum(scratch, edges, elen, ecore2, gamma, esrc, 0, edges.shape[0])
+    us, vs, ws = source_sum(scratch, squads, ssrc, 0, squads.shape[0])
+    return qinf[0] + (u + us) / FOUR_PI, qinf[1] + (v + vs) / FOUR_PI, qinf[2] + (w + ws) / FOUR_PI
 
 
 @jit(parallel=True)
@@ -573,33 +591,72 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
 
 
 @jit
-def fast_point_velocity(px, py, pz, origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf, body_scratch, wake_scratch):
-    """Total velocity at P: free stream + tabulated body perturbation (or the exact body sum
-    in flagged cells and outside the grids) + the exact Kutta-wake sum.
+def body_velocity(px, py, pz, field, scratch):
+    """Perturbation velocity of the body panels at P from a fast-field tuple (m/s).
 
-    ``body`` and ``wake`` are the argument tuples of :func:`edge_point_velocity` (after the
-    point, before the scratch array) for the body panels and the wake panels alone, each
-    with a zero free stream."""
-    found, u, v, w = grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
-    if not found:
-        u, v, w = edge_point_velocity(px, py, pz, body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8], body[9], body_scratch)
-    uw, vw, ww = edge_point_velocity(px, py, pz, wake[0], wake[1], wake[2], wake[3], wake[4], wake[5], wake[6], wake[7], wake[8], wake[9], wake_scratch)
-    return qinf[0] + u + uw, qinf[1] + v + vw, qinf[2] + w + ww
+    ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
+    whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
+    levels per cluster (14), the clusters' exact tables on shared vertices with their edge
+    and source-panel offsets (15-25), the wake tables (26-35) and the free stream (36).
+    The whole-body grid answers where it is clean; elsewhere each panel cluster answers from
+    its own grid or, next to its own panels, with its exact sum.
+    """
+    found, u, v, w = grid_lookup(px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6])
+    if found:
+        return u, v, w
+    clevels = field[14][0]
+    e_off = field[24]
+    s_off = field[25]
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    offsets_ready = False
+    for c in range(e_off.shape[0] - 1):
+        ok = False
+        if clevels > 0:
+            l0 = c * clevels
+            l1 = l0 + clevels
+            ok, uc, vc, wc = grid_lookup(px, py, pz, field[7][l0:l1], field[8][l0:l1], field[9][l0:l1], field[10][l0:l1], field[11][l0:l1], field[12], field[13])
+        if ok:
+            u += uc
+            v += vc
+            w += wc
+            continue
+        if not offsets_ready:
+            vertex_offsets(px, py, pz, field[15], field[16], scratch)
+            offsets_ready = True
+        ue, ve, we = edge_sum(scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1])
+        us, vs, ws = source_sum(scratch, field[22], field[23], s_off[c], s_off[c + 1])
+        u += (ue + us) / FOUR_PI
+        v += (ve + vs) / FOUR_PI
+        w += (we + ws) / FOUR_PI
+    return u, v, w
+
+
+@jit
+def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
+    """Total velocity at P (m/s): free stream + body part (:func:`body_velocity`) + the
+    exact Kutta-wake sum.  ``body_scratch`` (Vb, 5), ``wake_scratch`` (Vw, 5)."""
+    u, v, w = body_velocity(px, py, pz, field, body_scratch)
+    uw, vw, ww = edge_point_velocity(px, py, pz, field[26], field[27], field[28], field[29], field[30], field[31], field[32], field[33], field[34],
+                                     field[35], wake_scratch)
+    q = field[36]
+    return q[0] + u + uw, q[1] + v + vw, q[2] + w + ww
 
 
 @jit(parallel=True)
-def fast_field_velocity(points, origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf):
+def fast_field_velocity(points, field):
     """:func:`fast_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
     m = points.shape[0]
     out = np.empty((m, 3))
-    nb = body[0].shape[0]
-    nw = wake[0].shape[0]
+    nb = field[15].shape[0]
+    nw = field[26].shape[0]
     chunk = 64
     for c in prange((m + chunk - 1) // chunk):
         bs = np.empty((nb, 5))
         ws = np.empty((nw, 5))
         for i in range(c * chunk, min(m, (c + 1) * chunk)):
-            u, v, w = fast_point_velocity(points[i, 0], points[i, 1], points[i, 2], origin, h, shape, node_off, cell_off, values, flags, body, wake, qinf, bs, ws)
+            u, v, w = fast_point_velocity(points[i, 0], points[i, 1], points[i, 2], field, bs, ws)
             out[i, 0] = u
             out[i, 1] = v
             out[i, 2] = w

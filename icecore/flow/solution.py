@@ -120,7 +120,7 @@ class FlowSolution:
         return cache[key]
 
     def exact_field(self):
-        """The exact panel sum in the fast path's layout (see :func:`~icecore.flow.fastfield.exact_field`)."""
+        """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`)."""
         from icecore.flow.fastfield import exact_field
 
         cache = self.__dict__.setdefault("_fast", {})

@@ -135,14 +135,17 @@ CONNECT_TIMEOUT_S = 30.0
 @contextmanager
 def local_client(n_workers: int = 2, **cluster_kwargs) -> Iterator[Client]:
     """A client on a private ``LocalCluster`` bound to 127.0.0.1: ``n_workers`` processes
-    with one thread each, no dashboard.  Closed on exit."""
+    with one thread each, no dashboard.  Closed on exit.  ``cluster_kwargs`` go to
+    ``LocalCluster`` (e.g. ``memory_limit``)."""
     n_workers = int(n_workers)
     if n_workers < 1:
         raise SpecError(f"n_workers = {n_workers}: must be >= 1")
     from icecore.warmup import warmup
 
     warmup()  # fill numba's on-disk cache here, so the workers load it rather than race to write it
-    opts = dict(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+    # No dashboard; the scheduler's small HTTP server (health, metrics) on a free loopback port.
+    opts = dict(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     opts.update(cluster_kwargs)
     with LocalCluster(**opts) as cluster, Client(cluster) as client:
         yield client

@@ -18,12 +18,11 @@ Plate parameters ``p`` (N_PARAMS,) : one float64 vector per piece, laid out by t
 Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the tabulated
 C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
 
-Field ``field`` : ``FastField.flat_args()``, the arguments of
-:func:`icecore.flow.kernels.fast_point_velocity` flattened into one tuple of 28 arrays
-(a parallel loop cannot take nested tuples): the grid levels (7; none for the exact
-velocity model), the body's edge tables (10), the wake's (10; both empty: a uniform free
-stream) and the free stream; ``scratch`` (Vb + Vw, 5) float64 is the field kernel's work
-array, one per piece.  :func:`field_velocity_at` is the one place
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of 37 arrays (a parallel loop
+cannot take nested tuples) laid out as :func:`icecore.flow.kernels.body_velocity` says:
+grids (none for the exact velocity model), the body's and the wake's edge tables (empty
+for a uniform free stream with no body) and the free stream; ``scratch`` (Vb + Vw, 5)
+float64 is the field kernel's work array, one per piece.  :func:`field_velocity_at` is the one place
 that calls the field kernel.
 
 Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
@@ -340,13 +339,8 @@ def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
 def field_velocity_at(px, py, pz, field, scratch):
     """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
     layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
-    nb = field[7].shape[0]
-    body = (field[7], field[8], field[9], field[10], field[11], field[12], field[13], field[14], field[15], field[16])
-    wake = (field[17], field[18], field[19], field[20], field[21], field[22], field[23], field[24], field[25], field[26])
-    return fast_point_velocity(
-        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6], body, wake, field[27],
-        scratch[:nb], scratch[nb:],
-    )
+    nb = field[15].shape[0]
+    return fast_point_velocity(px, py, pz, field, scratch[:nb], scratch[nb:])
 
 
 @jit
@@ -879,7 +873,7 @@ def integrate_batch(
     n_path = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
-        scratch = np.empty((field[7].shape[0] + field[17].shape[0], 5))
+        scratch = np.empty((field[15].shape[0] + field[26].shape[0], 5))
         o, st, npth = integrate_piece(
             states[i], params[i], ta, tb, tcn, field, scratch, rho, g, body, bsph, box, dt, n_steps, plane_x, contact, vmax[i], record_every, paths[i], events[i], work,
         )

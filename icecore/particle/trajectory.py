@@ -272,12 +272,15 @@ VELOCITY_MODELS = ("fast", "exact")
 
 
 def _empty_field(flow: FlowSpec) -> tuple:
-    """Field of a free stream with no body: the layout of ``FastField.args()`` with no grid
-    levels and empty body and wake tables."""
+    """Field of a free stream with no body: ``FastField.flat_args()``'s layout with no
+    grids, no panels and no wake."""
+    from icecore.flow.fastfield import Grids
+
     f = np.zeros
-    tables = (f((0, 3)), f(0), f((0, 2), dtype=np.int64), f(0), f(0), f(0), f((0, 3)), f((0, 4), dtype=np.int64), f((0, 3)), f(3))
-    return (f((0, 3)), f(0), f((0, 3), dtype=np.int64), f(0, dtype=np.int64), f(0, dtype=np.int64), f((0, 3)), f(0, dtype=np.uint8),
-            *tables, *tables, np.asarray(flow.freestream, dtype=np.float64))
+    tables = (f((0, 3)), f(0), f((0, 2), dtype=np.int64), f(0), f(0), f(0), f((0, 3)), f((0, 4), dtype=np.int64), f((0, 3)))
+    offsets = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64))
+    return (*Grids.empty().args(), *Grids.empty().args(), np.zeros(1, dtype=np.int64), *tables, *offsets, *tables, f(3),
+            np.asarray(flow.freestream, dtype=np.float64))
 
 
 def _pack_flow(flow, velocity_model: str = "fast", plane_x: float | None = None) -> _Flow:

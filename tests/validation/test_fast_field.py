@@ -29,14 +29,15 @@ def test_error_contract(name, wing, flow):
     sol = solve_flow(wing, flow)
     fast = sol.fast_field(plane_x=6.5, tol=TOL)
     rng = np.random.default_rng(42)
-    lo, hi = fast.origin[-1], fast.origin[-1] + fast.h[-1] * (fast.shape[-1] - 1)
+    g = fast.grid
+    lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
     far = lo + (hi - lo) * rng.random((30000, 3))
     pts = np.vstack([far, _near_surface(sol.mesh, rng, 5000)])
     pts = pts[~sol.inside(pts)]
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / flow.speed
     assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U"
     # and the grid really serves most of the flight domain (else it would not be fast)
-    assert np.mean(fast.flags[fast.cell_off[-1]:]) < 0.1
+    assert np.mean(g.flags[g.cell_off[-1]:]) < 0.1
 
 
 def test_cached_and_invalidated_with_the_solution():

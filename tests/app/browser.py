@@ -1,0 +1,242 @@
+"""Drive the real app in Debian's chromium, with nothing but the standard library and the
+``websockets`` package: the Chrome DevTools protocol over a websocket (no playwright, no
+downloaded browser).
+
+* :class:`AppServer` runs ``streamlit run streamlit_app.py`` on 127.0.0.1 and a free port
+  and waits for ``/_stcore/health`` to answer ``ok``.
+* :class:`Browser` starts ``/usr/bin/chromium --headless`` with a private profile and a
+  DevTools port, and talks to its page: navigate, evaluate JavaScript, wait for a
+  condition, click an element with real mouse events (``Input.dispatchMouseEvent`` at the
+  element's centre) and take screenshots.
+
+Used by ``tests/app/test_browser.py``; ``python tests/app/browser.py`` runs the same
+check by hand and prints its timings.
+"""
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--disable-extensions", "--disable-dev-shm-usage", "--mute-audio",
+    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",  # software WebGL for the 3D plots
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _get(url: str, timeout: float = 2.0) -> str:
+    with urllib.request.urlopen(url, timeout=timeout) as r:  # noqa: S310 - loopback only
+        return r.read().decode()
+
+
+class AppServer:
+    """``streamlit run`` on loopback; a context manager.  ``env`` adds variables."""
+
+    def __init__(self, script: str = "streamlit_app.py", env: dict | None = None, log: Path | None = None):
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.script = script
+        self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
+        self.log = log
+        self.proc: subprocess.Popen | None = None
+        self.started_s = 0.0
+
+    def __enter__(self) -> "AppServer":
+        cmd = [sys.executable, "-m", "streamlit", "run", self.script, "--server.headless", "true", "--server.address", "127.0.0.1",
+               "--server.port", str(self.port), "--browser.gatherUsageStats", "false", "--server.fileWatcherType", "none"]
+        out = open(self.log, "wb") if self.log else subprocess.DEVNULL
+        t0 = time.perf_counter()
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=self.env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"streamlit exited with {self.proc.returncode} (log: {self.log})")
+            try:
+                if _get(self.url + "/_stcore/health").strip() == "ok":
+                    self.started_s = time.perf_counter() - t0
+                    return self
+            except OSError:
+                pass
+            time.sleep(0.2)
+        self.__exit__(None, None, None)
+        raise TimeoutError("streamlit did not answer /_stcore/health within 60 s")
+
+    def __exit__(self, *exc) -> None:
+        if self.proc and self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(5)
+
+
+class Browser:
+    """Headless chromium driven over the DevTools protocol; a context manager."""
+
+    def __init__(self, width: int = 1400, height: int = 1000):
+        self.width, self.height = width, height
+        self.profile = tempfile.mkdtemp(prefix="icecore-chromium-")
+        self.proc: subprocess.Popen | None = None
+        self.ws = None
+        self._id = 0
+
+    def __enter__(self) -> "Browser":
+        from websockets.sync.client import connect
+
+        cmd = [CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={self.profile}", "--remote-debugging-port=0",
+               "--remote-debugging-address=127.0.0.1", f"--window-size={self.width},{self.height}", "about:blank"]
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        port_file = Path(self.profile) / "DevToolsActivePort"
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (port_file.exists() and port_file.read_text().strip()):
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"chromium exited with {self.proc.returncode}")
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        pages = []
+        while time.monotonic() < deadline and not pages:
+            pages = [t for t in json.loads(_get(f"http://127.0.0.1:{port}/json/list")) if t.get("type") == "page"]
+            time.sleep(0.1)
+        self.ws = connect(pages[0]["webSocketDebuggerUrl"], max_size=64 * 2**20, open_timeout=10)
+        self.send("Page.enable")
+        self.send("Runtime.enable")
+        self.resize(self.width, self.height)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            if self.ws is not None:
+                self.ws.close()
+        finally:
+            if self.proc and self.proc.poll() is None:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+                try:
+                    self.proc.wait(10)
+                except subprocess.TimeoutExpired:
+                    os.killpg(self.proc.pid, signal.SIGKILL)
+            shutil.rmtree(self.profile, ignore_errors=True)
+
+    # -- protocol ---------------------------------------------------------------------
+    def send(self, method: str, params: dict | None = None, timeout: float = 30.0) -> dict:
+        self._id += 1
+        mid = self._id
+        self.ws.send(json.dumps({"id": mid, "method": method, "params": params or {}}))
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(f"no answer to {method} in {timeout} s")
+            msg = json.loads(self.ws.recv(timeout=left))
+            if msg.get("id") == mid:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg.get("result", {})
+
+    def resize(self, width: int, height: int) -> None:
+        self.send("Emulation.setDeviceMetricsOverride", {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False})
+
+    def navigate(self, url: str) -> None:
+        self.send("Page.navigate", {"url": url})
+
+    def evaluate(self, js: str):
+        r = self.send("Runtime.evaluate", {"expression": js, "returnByValue": True, "awaitPromise": True})
+        if "exceptionDetails" in r:
+            raise RuntimeError(f"JavaScript error: {r['exceptionDetails'].get('text')}: {js[:80]}")
+        return r.get("result", {}).get("value")
+
+    def wait_for(self, js: str, timeout: float = 60.0, interval: float = 0.05, what: str = ""):
+        """Poll a JavaScript expression until it is truthy; returns its value."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            v = self.evaluate(js)
+            if v:
+                return v
+            time.sleep(interval)
+        raise TimeoutError(f"timed out after {timeout} s waiting for {what or js[:80]}")
+
+    def click(self, js_element: str) -> None:
+        """Real mouse click (press + release) at the centre of the element ``js_element``
+        (a JavaScript expression giving one element), scrolled into view first."""
+        box = self.evaluate(f"(() => {{ const e = {js_element}; if (!e) return null; e.scrollIntoView({{block: 'center'}});"
+                            "const r = e.getBoundingClientRect(); return [r.left + r.width / 2, r.top + r.height / 2]; })()")
+        if not box:
+            raise RuntimeError(f"no element for {js_element}")
+        x, y = box
+        self.send("Input.dispatchMouseEvent", {"type": "mouseMoved", "x": x, "y": y})
+        self.send("Input.dispatchMouseEvent", {"type": "mousePressed", "x": x, "y": y, "button": "left", "clickCount": 1})
+        self.send("Input.dispatchMouseEvent", {"type": "mouseReleased", "x": x, "y": y, "button": "left", "clickCount": 1})
+
+    def screenshot(self, path: Path) -> Path:
+        data = self.send("Page.captureScreenshot", {"format": "png"}, timeout=60)["data"]
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(base64.b64decode(data))
+        return path
+
+
+# JavaScript snippets for the Streamlit page
+BUTTON = "[...document.querySelectorAll('button')].find(b => b.innerText.trim().endsWith({label!r}))"
+PLOT_TITLED = ("[...document.querySelectorAll('.js-plotly-plot .gtitle')].some(t => t.textContent.startsWith({prefix!r}))")
+RUNNING = "!!document.querySelector('[data-testid=\"stStatusWidget\"]')"
+EXCEPTIONS = "document.querySelectorAll('[data-testid=\"stException\"]').length"
+
+
+def run_footprint(server: AppServer, browser: Browser, n: int, shot: Path | None = None, timeout: float = 180.0) -> dict:
+    """Open the footprint page with ``?n=<n>``, click "Run study" for real and wait for the
+    footprint figure; returns timings (s) and what the page showed."""
+    t0 = time.perf_counter()
+    browser.navigate(f"{server.url}/footprints?n={n}")
+    browser.wait_for(BUTTON.format(label="Run study"), timeout=timeout, what="the Run study button")
+    t_loaded = time.perf_counter() - t0
+    # let the first script run finish (kernels, sidebar) before clicking
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the first run to finish")
+    t1 = time.perf_counter()
+    browser.click(BUTTON.format(label="Run study"))
+    browser.wait_for(PLOT_TITLED.format(prefix="Footprint at x"), timeout=timeout, interval=0.02, what="the footprint figure")
+    t_footprint = time.perf_counter() - t1
+    browser.wait_for(f"!({RUNNING}) && document.querySelectorAll('.js-plotly-plot').length >= 3", timeout=timeout,
+                     what="all figures")
+    time.sleep(1.0)  # let plotly finish drawing (WebGL surface) before the screenshot
+    title = browser.evaluate("[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.textContent)")
+    metrics = browser.evaluate("[...document.querySelectorAll('[data-testid=\"stMetric\"]')].map(m => m.innerText.replace(/\\n/g, ' '))")
+    errors = browser.evaluate(EXCEPTIONS)
+    if shot is not None:
+        browser.screenshot(shot)
+    return {"page_load_s": t_loaded, "click_to_footprint_s": t_footprint, "titles": title, "metrics": metrics, "exceptions": errors}
+
+
+if __name__ == "__main__":  # pragma: no cover - a manual check with timings
+    import argparse
+
+    p = argparse.ArgumentParser(description="serve the app, run the footprint page in chromium, print timings")
+    p.add_argument("-n", type=int, default=500)
+    p.add_argument("--repeat", type=int, default=2, help="clicks after the first (cached) ")
+    p.add_argument("--shot", default=str(ROOT / "artifacts" / "footprint_page.png"))
+    p.add_argument("--height", type=int, default=2200)
+    a = p.parse_args()
+    with AppServer(log=ROOT / "artifacts" / "streamlit.log") as srv, Browser(1400, a.height) as br:
+        print(f"server up in {srv.started_s:.1f} s")
+        r = run_footprint(srv, br, a.n, Path(a.shot))
+        print(json.dumps(r, indent=1))
+        for _ in range(a.repeat):
+            r = run_footprint(srv, br, a.n, None)
+            print("again (same spec, cached study):", {k: r[k] for k in ("page_load_s", "click_to_footprint_s")})
