@@ -9,14 +9,37 @@ and threading are set once.  Environment overrides (read at import time):
 ``NUMBA_THREADING_LAYER`` defaults to "omp": it tolerates several Python threads calling a
                         parallel kernel at once (several Streamlit sessions), where the
                         ``workqueue`` fallback aborts the process.
+``NUMBA_CACHE_DIR``     defaults to ``~/.cache/icecore/numba/<hash>``, the hash taken over
+                        every ``kernels.py`` and this file.  Numba checks only the source
+                        file of the function it loads from its cache, so a trajectory kernel
+                        that inlines a field kernel from another file would otherwise keep
+                        running stale code after that file changed.
 """
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 
+
+def _kernel_hash() -> str:
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(root.glob("*/kernels.py")) + [Path(__file__).resolve()]:
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+if "NUMBA_CACHE_DIR" not in os.environ:
+    _cache_root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "icecore" / "numba"
+    os.environ["NUMBA_CACHE_DIR"] = str(_cache_root / _kernel_hash())
+
 import numba  # noqa: E402
+
+# numba may have been imported (and read its config) before us
+numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 CACHE = os.environ.get("ICECORE_JIT_CACHE", "1") != "0"
 FASTMATH = os.environ.get("ICECORE_FASTMATH", "0") == "1"
