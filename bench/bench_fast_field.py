@@ -1,0 +1,64 @@
+"""Fast vs exact field velocity for trajectories (issue 7), Table 3.2 case.
+
+    python bench/bench_fast_field.py [--n 1000]
+
+Prints: fast-field set-up time and memory; trajectories per second at the default dt for
+1 and 2 threads, fast and exact in the same run; the measured error of the fast field on
+the points the trajectories actually visit; and the N = 5,000 study end to end.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numba
+import numpy as np
+
+from icecore.flow.fastfield import build_fast_field
+from icecore.montecarlo.runner import flow_for, run_study
+from icecore.montecarlo.sampling import sample
+from icecore.particle.trajectory import simulate_batch
+from icecore.specs import StudySpec
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=1000)
+    args = ap.parse_args()
+    spec = StudySpec(n_trajectories=args.n)
+    sol = flow_for(spec)
+    build_fast_field(sol, spec.plane_x)  # compile
+    t = time.perf_counter()
+    fast = build_fast_field(sol, spec.plane_x)
+    setup = time.perf_counter() - t
+    sol.__dict__.setdefault("_fast", {})[(float(spec.plane_x), 1e-3)] = fast
+    print(f"fast field: set-up {setup:.2f} s, {fast.nbytes / 1e6:.1f} MB, {fast.info['nodes']} + {fast.info.get('cluster_nodes', 0)} nodes, "
+          f"{fast.info['clusters']} clusters, flagged cells per level {[round(f, 3) for f in fast.info['flagged_fraction']]}")
+    run_study(spec.replace(n_trajectories=8))
+    run_study(spec.replace(n_trajectories=8, velocity_model="exact"))
+    print(f"\n| threads | model | trajectories/s (dt = {spec.dt:g} s, N = {args.n}) | fast / exact |\n|---:|---|---:|---:|")
+    for threads in (1, 2):
+        rates = {}
+        for model in ("exact", "fast"):
+            t = time.perf_counter()
+            run_study(spec.replace(velocity_model=model), threads=threads)
+            rates[model] = args.n / (time.perf_counter() - t)
+        for model in ("exact", "fast"):
+            ratio = f"{rates['fast'] / rates['exact']:.1f}x" if model == "fast" else ""
+            print(f"| {threads} | {model} | {rates[model]:.0f} | {ratio} |", flush=True)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    ic = sample(spec, 0, 200)
+    b = simulate_batch(sol, spec.plate, ic.position, ic.velocity, ic.euler_deg, ic.omega, dt=spec.dt, paths=True, record_every=1)
+    pts = np.vstack([b.path(i)[:, 1:4] for i in range(b.n)])
+    pts = pts[~sol.inside(pts)]
+    err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
+    print(f"\nerror on {len(pts)} trajectory points: max {err.max():.2e} U, median {np.median(err):.1e} U (contract {fast.tol:g} U)")
+    big = spec.replace(n_trajectories=5000)
+    t = time.perf_counter()
+    res = run_study(big)
+    print(f"\nTable 3.2 study, N = 5000, dt = {big.dt:g} s, fast field, 2 threads: {time.perf_counter() - t:.1f} s end to end "
+          f"(flow {res.timings['flow_s']:.2f} s); outcomes {res.outcome_counts()}")
+
+
+if __name__ == "__main__":
+    main()
