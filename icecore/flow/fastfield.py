@@ -162,6 +162,21 @@ def _level(lo: np.ndarray, hi: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
     return lo - h, n
 
 
+def _needs_check(origin, h, shape, lev) -> np.ndarray:
+    """(cells,) uint8: 1 for the cells of level ``lev`` whose centre no finer level serves."""
+    n = shape[lev] - 1
+    centres = [origin[lev, d] + h[lev] * (np.arange(n[d]) + 0.5) for d in range(3)]
+    inside = np.ones(tuple(n), dtype=bool)
+    covered = np.zeros(tuple(n), dtype=bool)
+    for finer in range(lev):
+        masks = []
+        for d in range(3):
+            f = (centres[d] - origin[finer, d]) / h[finer]
+            masks.append((f >= 1.0) & (f < shape[finer, d] - 2.0))
+        covered |= masks[0][:, None, None] & masks[1][None, :, None] & masks[2][None, None, :]
+    return np.ascontiguousarray((inside & ~covered).ravel().astype(np.uint8))
+
+
 def _tabulate(levels, hs, tables: FieldTables, limit: float) -> Grids:
     """Tabulate ``tables`` on the levels and flag the cells that miss ``limit`` (m/s)."""
     values, node_off, cell_off = [], [], []
@@ -184,7 +199,7 @@ def _tabulate(levels, hs, tables: FieldTables, limit: float) -> Grids:
     flags = []
     for lev in range(len(levels)):
         ncell = int(np.prod(shape[lev] - 1))
-        err = kernels.grid_cell_errors(origin, h, shape, node_off, values, tables.args(), lev, ncell)
+        err = kernels.grid_cell_errors(origin, h, shape, node_off, values, tables.args(), lev, ncell, _needs_check(origin, h, shape, lev))
         # cells without a full stencil (err = inf) are never used: leave them out
         bad = (np.isfinite(err) & (err > limit)).reshape(tuple(shape[lev] - 1))
         grown = bad.copy()

@@ -664,9 +664,10 @@ def fast_field_velocity(points, field):
 
 
 @jit(parallel=True)
-def grid_cell_errors(origin, h, shape, node_off, values, body, lev, cell_count):
+def grid_cell_errors(origin, h, shape, node_off, values, body, lev, cell_count, todo):
     """Max-norm interpolation error at each cell centre of level ``lev`` against the exact
-    body sum, (cells,) m/s (cells without a full stencil get +inf)."""
+    body sum, (cells,) m/s; cells without a full stencil get +inf, cells with
+    ``todo == 0`` (served by a finer level) get 0."""
     nx = shape[lev, 0]
     ny = shape[lev, 1]
     nz = shape[lev, 2]
@@ -681,7 +682,11 @@ def grid_cell_errors(origin, h, shape, node_off, values, body, lev, cell_count):
                 px = origin[lev, 0] + h[lev] * (i + 0.5)
                 py = origin[lev, 1] + h[lev] * (j + 0.5)
                 pz = origin[lev, 2] + h[lev] * (k + 0.5)
+                cell = (i * (ny - 1) + j) * (nz - 1) + k
+                if todo[cell] == 0:
+                    err[cell] = 0.0
+                    continue
                 ok, u, v, w = grid_lookup(px, py, pz, origin[lev:lev + 1], h[lev:lev + 1], shape[lev:lev + 1], node_off[lev:lev + 1], o1, values, flags)
                 ue, ve, we = edge_point_velocity(px, py, pz, body[0], body[1], body[2], body[3], body[4], body[5], body[6], body[7], body[8], body[9], scratch)
-                err[(i * (ny - 1) + j) * (nz - 1) + k] = max(abs(u - ue), max(abs(v - ve), abs(w - we)))
+                err[cell] = max(abs(u - ue), max(abs(v - ve), abs(w - we)))
     return err
