@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -137,6 +137,26 @@ def _wing_mesh3d(sol, color: str | np.ndarray | None = "cp", opacity: float = 1.
         intensity=cell, intensitymode="cell", colorscale="RdBu_r", cmin=-span, cmax=span,
         colorbar=dict(title=dict(text=title), len=0.75), hovertemplate=f"{title} %{{intensity:.3f}}<extra></extra>", **common,
     )
+
+
+def _equal_scene(points: np.ndarray, pad: float = 0.04, min_frac: float = 0.25) -> dict:
+    """Scene axes at one scale (m) around ``points`` (n, 3): explicit ranges, each at least
+    ``min_frac`` of the largest (a flat wing still gets a box to sit in), and an aspect ratio
+    proportional to them with the largest axis 1 (Plotly's "data" mode normalises
+    differently and puts the camera inside a 5:1 wing's box)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    size = hi - lo
+    big = float(size.max()) if size.size and size.max() > 0 else 1.0
+    want = np.maximum(size, min_frac * big) * (1.0 + 2.0 * pad)
+    mid = 0.5 * (lo + hi)
+    ranges = [[float(m - 0.5 * w), float(m + 0.5 * w)] for m, w in zip(mid, want)]
+    ratio = want / want.max()
+    return dict(aspectmode="manual", aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
+                xaxis=dict(range=ranges[0], title=dict(text="x, downstream (m)")),
+                yaxis=dict(range=ranges[1], title=dict(text="y, spanwise (m)")),
+                zaxis=dict(range=ranges[2], title=dict(text="z, up (m)")))
 
 
 def _wing_spec_of(obj: Any):
@@ -267,10 +287,9 @@ def wing_figure(sol, color: str | np.ndarray | None = "cp", *, edges: bool = Tru
     if isinstance(color, str) and color == "cp":
         title += f", coloured by Cp (AOA {sol.flow.aoa_deg:g}°)"
     _layout(fig, title, height=520)
-    fig.update_layout(scene=dict(
-        aspectmode="data", xaxis_title="x, downstream (m)", yaxis_title="y, spanwise (m)", zaxis_title="z, up (m)",
-        camera=dict(eye=dict(x=-1.2, y=-1.6, z=0.9), up=dict(x=0, y=0, z=1)),
-    ), margin=dict(l=0, r=0, t=60, b=0))
+    scene = _equal_scene(np.asarray(mesh.vertices), min_frac=0.15)
+    scene["camera"] = dict(eye=dict(x=-0.62, y=-0.8, z=0.62), up=dict(x=0, y=0, z=1), center=dict(x=0.0, y=0.0, z=-0.08))
+    fig.update_layout(scene=scene, margin=dict(l=0, r=0, t=60, b=0))
     return fig
 
 
@@ -332,18 +351,22 @@ def cl_alpha_figure(alphas_deg: Sequence[float], cls: Sequence[float], reference
     if a.shape != c.shape:
         raise ValueError(f"alphas_deg and cls differ in length ({a.size} and {c.size})")
     fig = go.Figure()
-    label = "panel method"
-    if a.size >= 2 and np.ptp(a) > 0:
-        slope = np.polyfit(np.radians(a), c, 1)[0]
-        label += f" (dCL/dα = {slope:.3f} /rad)"
-    fig.add_trace(go.Scatter(x=a, y=c, mode="lines+markers", name=label, line=dict(color=SERIES_COLORS[0], width=3), marker=dict(size=8)))
     refs: dict[str, Any] = {}
     if reference is not None:
         refs = dict(reference) if isinstance(reference, Mapping) else {"reference": reference}
     for k, (name, (ra, rc)) in enumerate(refs.items()):
-        fig.add_trace(go.Scatter(x=np.asarray(ra, float), y=np.asarray(rc, float), mode="lines", name=name,
-                                 line=dict(color=_series_color(k + 2), width=2, dash="dash")))
+        ra, rc = np.asarray(ra, float), np.asarray(rc, float)
+        if ra.size >= 2 and np.ptp(ra) > 0:
+            name += f" ({np.polyfit(np.radians(ra), rc, 1)[0]:.3f} /rad)"
+        fig.add_trace(go.Scatter(x=ra, y=rc, mode="lines", name=name, line=dict(color=_series_color(k + 2), width=7, dash="dot"),
+                                 opacity=0.55))
+    label = "panel method"
+    if a.size >= 2 and np.ptp(a) > 0:
+        slope = np.polyfit(np.radians(a), c, 1)[0]
+        label += f" (dCL/dα = {slope:.3f} /rad)"
+    fig.add_trace(go.Scatter(x=a, y=c, mode="lines+markers", name=label, line=dict(color=SERIES_COLORS[0], width=2.5), marker=dict(size=8)))
     _layout(fig, "Lift curve", height=420)
+    fig.update_layout(legend=dict(x=0.01, y=0.99, xanchor="left", yanchor="top"))
     fig.update_xaxes(title="angle of attack α (deg)", zeroline=True, zerolinecolor="#999")
     fig.update_yaxes(title="CL", zeroline=True, zerolinecolor="#999")
     return fig
@@ -396,6 +419,16 @@ def trajectories_figure(sol, batch, view: str = "3d", max_paths: int = 50, *, pl
     names = list(batch.outcome_names)
     n = min(int(batch.n), int(max_paths))
     fig = go.Figure()
+    start = batch.paths[0, 0, 1:4] if n else np.zeros(3)
+    if view == "xz":  # the wing first, so that the paths and markers are drawn over it
+        outline = _section_outline_xz(sol, float(start[1]))
+        if outline is not None:
+            fig.add_trace(go.Scatter(x=outline[0], y=outline[1], mode="lines", fill="toself", fillcolor="rgba(214,39,40,0.25)",
+                                     line=dict(color=WING_COLOR, width=2), name=f"wing section (y ≈ {start[1]:.3g} m)",
+                                     hoverinfo="name", legendrank=10))
+    elif view == "yz":
+        _add_wing_outline(fig, sol)
+    rank = {name: k + 1 for k, name in enumerate(OUTCOME_COLORS)}
     shown: set[str] = set()
     ends: dict[str, list[np.ndarray]] = {}
     for i in range(n):
@@ -413,22 +446,23 @@ def trajectories_figure(sol, batch, view: str = "3d", max_paths: int = 50, *, pl
         hover = f"piece {i}: {name}<extra></extra>"
         if view == "3d":
             fig.add_trace(go.Scatter3d(x=x, y=y, z=z, mode="lines", line=line, name=legend, legendgroup=name, showlegend=first,
-                                       hovertemplate=hover))
+                                       hovertemplate=hover, legendrank=rank.get(name, 9)))
         else:
             h = x if view == "xz" else y
             fig.add_trace(go.Scatter(x=h, y=z, mode="lines", line=line, name=legend, legendgroup=name, showlegend=first,
-                                     hovertemplate=hover, opacity=0.8))
+                                     hovertemplate=hover, opacity=0.8, legendrank=rank.get(name, 9)))
         ends.setdefault(name, []).append(rows[-1, 1:4])
     for name, pts in ends.items():
         p = np.asarray(pts)
-        marker = dict(color=OUTCOME_COLORS.get(name, "#444"), size=4 if view == "3d" else 7, symbol="x" if name == "struck" else "circle")
+        struck = name == "struck"
+        marker = dict(color=OUTCOME_COLORS.get(name, "#444"), symbol="x" if struck else "circle",
+                      size=(6 if struck else 4) if view == "3d" else (10 if struck else 7), line=dict(width=0 if view == "3d" else 1, color="white"))
         if view == "3d":
             fig.add_trace(go.Scatter3d(x=p[:, 0], y=p[:, 1], z=p[:, 2], mode="markers", marker=marker, legendgroup=name,
                                        showlegend=False, hoverinfo="skip"))
         else:
             h = p[:, 0] if view == "xz" else p[:, 1]
             fig.add_trace(go.Scatter(x=h, y=p[:, 2], mode="markers", marker=marker, legendgroup=name, showlegend=False, hoverinfo="skip"))
-    start = batch.paths[0, 0, 1:4] if n else np.zeros(3)
     if view == "3d":
         fig.add_trace(_wing_mesh3d(sol, color="#9a9a9a", opacity=0.85))
         if plane_x is not None:
@@ -437,23 +471,20 @@ def trajectories_figure(sol, batch, view: str = "3d", max_paths: int = 50, *, pl
             z0, z1 = yz[:, 1].min() - 0.5, yz[:, 1].max() + 0.5
             fig.add_trace(go.Mesh3d(x=[plane_x] * 4, y=[y0, y1, y1, y0], z=[z0, z0, z1, z1], i=[0, 0], j=[1, 2], k=[2, 3],
                                     color="#2ca02c", opacity=0.12, name=f"plane x = {plane_x:g} m", hoverinfo="name", showlegend=True))
-        fig.update_layout(scene=dict(aspectmode="data", xaxis_title="x, downstream (m)", yaxis_title="y, spanwise (m)",
-                                     zaxis_title="z, up (m)", camera=dict(eye=dict(x=-1.4, y=-1.4, z=0.8))))
+        pts = [np.asarray(sol.mesh.vertices)] + [batch.paths[i, : int(batch.path_length[i]), 1:4] for i in range(n)]
+        scene = _equal_scene(np.concatenate(pts), min_frac=0.2)
+        scene["camera"] = dict(eye=dict(x=-1.3, y=-1.5, z=0.9), up=dict(x=0, y=0, z=1))
+        fig.update_layout(scene=scene)
         title = f"Trajectories of {n} pieces (3D)"
         _layout(fig, title, height=560)
         fig.update_layout(margin=dict(l=0, r=0, t=60, b=0))
         return fig
     if view == "xz":
-        outline = _section_outline_xz(sol, float(start[1]))
-        if outline is not None:
-            fig.add_trace(go.Scatter(x=outline[0], y=outline[1], mode="lines", fill="toself", fillcolor="rgba(214,39,40,0.25)",
-                                     line=dict(color=WING_COLOR, width=2), name=f"wing section (y ≈ {start[1]:.3g} m)", hoverinfo="name"))
         if plane_x is not None:
             fig.add_vline(x=plane_x, line=dict(color=INLET_COLOR, dash="dash", width=2), annotation_text=f"plane x = {plane_x:g} m",
                           annotation_position="top left")
         title, xt = f"Side view (XZ) of {n} trajectories", "x, downstream (m)"
     else:
-        _add_wing_outline(fig, sol)
         title, xt = f"Front view (YZ) of {n} trajectories", "y, spanwise (m)"
     _layout(fig, title, height=460)
     fig.update_xaxes(title=xt)
@@ -576,8 +607,8 @@ def density_figure(y, z, kind: str = "heatmap", *, wing=None, grid_shape: tuple[
     zz = np.asarray(z, dtype=float).ravel()
     ok = np.isfinite(yy) & np.isfinite(zz)
     Y, Z, D = kde_2d(yy[ok], zz[ok], grid_shape=grid_shape)
-    title = f"Footprint density P(Y, Z), {int(ok.sum())} crossings"
-    cbar = dict(title=dict(text="P(Y, Z)<br>(1/m²)"))
+    title = f"Density P(Y, Z) of {int(ok.sum())} crossings"
+    cbar = dict(title=dict(text="P(Y, Z)<br>(1/m²)"), len=0.8)
     if kind == "heatmap":
         fig = go.Figure(go.Heatmap(x=Y[0], y=Z[:, 0], z=D, colorscale="Viridis", colorbar=cbar,
                                    hovertemplate="y %{x:.2f} m<br>z %{y:.2f} m<br>P %{z:.3f} /m²<extra></extra>"))
@@ -588,12 +619,25 @@ def density_figure(y, z, kind: str = "heatmap", *, wing=None, grid_shape: tuple[
         fig.update_yaxes(title="Z, vertical (m)")
         fig.update_layout(legend=dict(x=0.01, y=0.99))
         _equal_axes(fig)
+        # shrink the plot area rather than pad the ranges: no blank bands around the map
+        outline = _wing_plane_outline(wing) if wing is not None else None
+        y_lo, y_hi = float(Y.min()), float(Y.max())
+        if outline is not None:
+            y_lo, y_hi = min(y_lo, float(outline[0].min())), max(y_hi, float(outline[0].max()))
+        fig.update_xaxes(constrain="domain", range=[y_lo, y_hi])
+        fig.update_yaxes(constrain="domain", range=[float(Z.min()), float(Z.max())])
         return fig
     fig = go.Figure(go.Surface(x=Y, y=Z, z=D, colorscale="Viridis", colorbar=cbar,
                                hovertemplate="y %{x:.2f} m<br>z %{y:.2f} m<br>P %{z:.3f} /m²<extra></extra>"))
     _layout(fig, title, height=520)
-    fig.update_layout(scene=dict(xaxis_title="Y (m)", yaxis_title="Z (m)", zaxis_title="P(Y, Z) (1/m²)",
-                                 camera=dict(eye=dict(x=-1.5, y=-1.5, z=1.0))), margin=dict(l=0, r=0, t=60, b=0))
+    axis = dict(nticks=6, tickfont=dict(size=12, color="#333"))
+    fig.update_layout(scene=dict(
+        xaxis=dict(title=dict(text="Y (m)"), **axis),
+        yaxis=dict(title=dict(text="Z (m)"), **axis),
+        zaxis=dict(title=dict(text="P (1/m²)"), **axis),
+        aspectmode="manual", aspectratio=dict(x=1.0, y=1.0, z=0.6),
+        camera=dict(eye=dict(x=-1.35, y=-1.55, z=0.9), center=dict(x=0, y=0, z=-0.12)),
+    ), margin=dict(l=0, r=0, t=60, b=0))
     return fig
 
 
@@ -666,8 +710,9 @@ def pdf_figure(samples, axis: str = "y", fit: bool = True, *, bandwidth: str | f
         except ValueError as exc:
             skipped.append(f"fit: {exc}")
     coord = axis.upper()
-    _layout(fig, f"P({coord}): kernel density estimates" + (" and fit" if fit else ""), height=460)
+    _layout(fig, f"P({coord})" + (", KDE and " + ("normal" if axis == "y" else "binormal") + " fit" if fit else ", KDE"), height=460)
     fig.update_xaxes(title=f"{coord}, {'spanwise' if axis == 'y' else 'vertical'} (m)")
+    fig.update_xaxes(nticks=10)
     fig.update_yaxes(title="probability density (1/m)", rangemode="tozero")
     if skipped:
         fig.add_annotation(text="too few crossings: " + ", ".join(skipped), xref="paper", yref="paper", x=0, y=1.02,
@@ -733,12 +778,12 @@ def ecdf_figure(samples, cdf_fit, ks_result=None, axis_label: str = "Y (m)") -> 
     fig.add_trace(go.Scatter(x=[x[i], x[i]], y=[f[i], top], mode="lines+markers", line=dict(color=WING_COLOR, width=3),
                              marker=dict(size=6), name=f"largest difference {dev[i]:.4f}"))
     lines = _ks_lines(ks_result)
-    title = "Empirical and fitted CDF"
+    title = "ECDF and fitted CDF"
     if lines:
         title += "<br><span style='font-size:13px'>" + "<br>".join(lines) + "</span>"
     _layout(fig, title, height=460 + 18 * max(0, len(lines) - 1))
     fig.update_layout(margin=dict(t=70 + 20 * len(lines)), legend=dict(x=0.01, y=0.99, xanchor="left", yanchor="top"))
-    fig.update_xaxes(title=axis_label)
+    fig.update_xaxes(title=axis_label, nticks=10)
     fig.update_yaxes(title="cumulative probability", range=[-0.02, 1.02])
     return fig
 
@@ -794,8 +839,13 @@ def convergence_figure(table: pd.DataFrame, quantity: str = "mean", *, coordinat
     of = f" of {coordinate}" if coordinate else ""
     _layout(fig, f"Convergence of the {word}{of}", height=430)
     ns = table["N"].to_numpy()
-    log = ns.size and ns.min() > 0 and ns.max() / ns.min() >= 10
-    fig.update_xaxes(title="N, pieces simulated", type="log" if log else "linear")
+    log = bool(ns.size and ns.min() > 0 and ns.max() / ns.min() >= 10)
+    ticks = None
+    if log:
+        nice = np.array([a * 10**e for e in range(0, 8) for a in (1, 2, 5)])
+        ticks = nice[(nice >= ns.min()) & (nice <= ns.max())]
+    fig.update_xaxes(title="N, pieces simulated", type="log" if log else "linear",
+                     tickvals=ticks if ticks is not None and ticks.size >= 2 else None)
     fig.update_yaxes(title=f"{word}{of} ({unit})")
     return fig
 

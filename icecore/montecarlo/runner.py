@@ -98,7 +98,8 @@ class StudyResult:
     complete : bool
         False when the run was cancelled before every piece flew.
     timings : dict
-        ``flow_s``, ``trajectories_s``, ``total_s``.
+        ``flow_s`` (panel solution), ``field_s`` (fast-field set-up), ``trajectories_s``,
+        ``total_s``.
     flow : FlowSolution or None
         The flow the pieces flew through (not saved).
     """
@@ -211,7 +212,8 @@ def run_study(
     ----------
     spec : StudySpec
     progress : callable(done, total), optional
-        Called after the flow solve (``done = 0``) and after every chunk.
+        Called after the flow solve and the fast field's set-up (``done = 0``) and after
+        every chunk.
     threads : int, optional
         Kernel threads (default: all cores).  Results do not depend on it.
     chunk_size : int, optional
@@ -236,6 +238,9 @@ def run_study(
         chunk, done = _prepare_results_dir(spec, rdir, chunk, resume)
     flow = flow or flow_for(spec)
     t_flow = time.perf_counter() - t0
+    if spec.velocity_model == "fast":
+        flow.fast_field(spec.plane_x)  # built once per flow and plane, cached on the flow
+    t_field = time.perf_counter() - t0 - t_flow
     is_cancelled = cancel.is_set if isinstance(cancel, threading.Event) else (cancel or (lambda: False))
     frames: list[pd.DataFrame] = []
     finished = 0
@@ -260,7 +265,8 @@ def run_study(
             progress(finished, n)
     footprints = pd.concat(frames, ignore_index=True) if frames else footprint_frame(sample(spec, 0, 0), _empty_batch())
     total = time.perf_counter() - t0
-    result = StudyResult(spec, footprints, complete, {"flow_s": t_flow, "trajectories_s": total - t_flow, "total_s": total}, flow)
+    timings = {"flow_s": t_flow, "field_s": t_field, "trajectories_s": total - t_flow - t_field, "total_s": total}
+    result = StudyResult(spec, footprints, complete, timings, flow)
     if rdir is not None and complete:
         result.save(rdir)
     return result

@@ -116,7 +116,7 @@ class Browser:
         while time.monotonic() < deadline and not pages:
             pages = [t for t in json.loads(_get(f"http://127.0.0.1:{port}/json/list")) if t.get("type") == "page"]
             time.sleep(0.1)
-        self.ws = connect(pages[0]["webSocketDebuggerUrl"], max_size=64 * 2**20, open_timeout=10)
+        self.ws = connect(pages[0]["webSocketDebuggerUrl"], max_size=64 * 2**20, open_timeout=10).__enter__()
         self.send("Page.enable")
         self.send("Runtime.enable")
         self.resize(self.width, self.height)
@@ -196,32 +196,44 @@ class Browser:
 # JavaScript snippets for the Streamlit page
 BUTTON = "[...document.querySelectorAll('button')].find(b => b.innerText.trim().endsWith({label!r}))"
 PLOT_TITLED = ("[...document.querySelectorAll('.js-plotly-plot .gtitle')].some(t => t.textContent.startsWith({prefix!r}))")
+NAV_LINK = "document.querySelector('a[href$=\"/{path}\"]')"
 RUNNING = "!!document.querySelector('[data-testid=\"stStatusWidget\"]')"
 EXCEPTIONS = "document.querySelectorAll('[data-testid=\"stException\"]').length"
 
 
 def run_footprint(server: AppServer, browser: Browser, n: int, shot: Path | None = None, timeout: float = 180.0) -> dict:
-    """Open the footprint page with ``?n=<n>``, click "Run study" for real and wait for the
-    footprint figure; returns timings (s) and what the page showed."""
+    """Open the app with ``?n=<n>``, go to the footprint page with a real click on its
+    navigation link, click "Run study" for real and wait for the footprint figure; returns
+    timings (s) and what the page showed.
+
+    The app is opened at its root, not at ``/footprints``: with a ``pages/`` folder next to
+    the entry point, Streamlit 1.68 answers the very first request of a fresh server on a
+    deep link with a spurious "Page not found" dialog (it still shows the right page).
+    """
     t0 = time.perf_counter()
-    browser.navigate(f"{server.url}/footprints?n={n}")
-    browser.wait_for(BUTTON.format(label="Run study"), timeout=timeout, what="the Run study button")
+    browser.navigate(f"{server.url}/?n={n}")
+    browser.wait_for("!!" + NAV_LINK.format(path="footprints"), timeout=timeout, what="the footprint page's link")
+    browser.wait_for(f"!({RUNNING}) && document.querySelectorAll('.js-plotly-plot').length >= 1", timeout=timeout,
+                     what="the first page (kernels compiled, flow solved)")
     t_loaded = time.perf_counter() - t0
-    # let the first script run finish (kernels, sidebar) before clicking
-    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the first run to finish")
+    browser.click(NAV_LINK.format(path="footprints"))
+    browser.wait_for("!!" + BUTTON.format(label="Run study"), timeout=timeout, what="the Run study button")
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the footprint page to settle")
     t1 = time.perf_counter()
     browser.click(BUTTON.format(label="Run study"))
     browser.wait_for(PLOT_TITLED.format(prefix="Footprint at x"), timeout=timeout, interval=0.02, what="the footprint figure")
     t_footprint = time.perf_counter() - t1
     browser.wait_for(f"!({RUNNING}) && document.querySelectorAll('.js-plotly-plot').length >= 3", timeout=timeout,
                      what="all figures")
-    time.sleep(1.0)  # let plotly finish drawing (WebGL surface) before the screenshot
-    title = browser.evaluate("[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.textContent)")
+    time.sleep(1.0)  # let plotly finish drawing (the WebGL surface) before the screenshot
+    titles = browser.evaluate("[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.textContent)")
     metrics = browser.evaluate("[...document.querySelectorAll('[data-testid=\"stMetric\"]')].map(m => m.innerText.replace(/\\n/g, ' '))")
+    dialogs = browser.evaluate("[...document.querySelectorAll('[role=\"dialog\"]')].map(d => d.innerText)")
     errors = browser.evaluate(EXCEPTIONS)
     if shot is not None:
         browser.screenshot(shot)
-    return {"page_load_s": t_loaded, "click_to_footprint_s": t_footprint, "titles": title, "metrics": metrics, "exceptions": errors}
+    return {"page_load_s": t_loaded, "click_to_footprint_s": t_footprint, "titles": titles, "metrics": metrics,
+            "exceptions": errors, "dialogs": dialogs}
 
 
 if __name__ == "__main__":  # pragma: no cover - a manual check with timings
@@ -229,14 +241,19 @@ if __name__ == "__main__":  # pragma: no cover - a manual check with timings
 
     p = argparse.ArgumentParser(description="serve the app, run the footprint page in chromium, print timings")
     p.add_argument("-n", type=int, default=500)
-    p.add_argument("--repeat", type=int, default=2, help="clicks after the first (cached) ")
     p.add_argument("--shot", default=str(ROOT / "artifacts" / "footprint_page.png"))
     p.add_argument("--height", type=int, default=2200)
+    p.add_argument("--cold", action="store_true", help="serve with an empty NUMBA_CACHE_DIR (kernels compile on first load)")
     a = p.parse_args()
-    with AppServer(log=ROOT / "artifacts" / "streamlit.log") as srv, Browser(1400, a.height) as br:
-        print(f"server up in {srv.started_s:.1f} s")
+    env = {"NUMBA_CACHE_DIR": tempfile.mkdtemp(prefix="numba-cold-")} if a.cold else {}
+    with AppServer(env=env, log=ROOT / "artifacts" / "streamlit.log") as srv, Browser(1400, a.height) as br:
+        print(f"server up in {srv.started_s:.1f} s" + (f" (cold numba cache {env['NUMBA_CACHE_DIR']})" if a.cold else ""))
         r = run_footprint(srv, br, a.n, Path(a.shot))
-        print(json.dumps(r, indent=1))
-        for _ in range(a.repeat):
-            r = run_footprint(srv, br, a.n, None)
-            print("again (same spec, cached study):", {k: r[k] for k in ("page_load_s", "click_to_footprint_s")})
+        print(f"1. fresh server, N = {a.n}: first page {r['page_load_s']:.1f} s; click -> footprint {r['click_to_footprint_s']:.2f} s "
+              "(flow-field tabulation + trajectories)")
+        print("   ", r["titles"][0], "|", " | ".join(r["metrics"]))
+        r = run_footprint(srv, br, a.n, None)
+        print(f"2. new session, same spec (cached study): first page {r['page_load_s']:.1f} s; click -> footprint {r['click_to_footprint_s']:.2f} s")
+        r = run_footprint(srv, br, a.n + 1, None)
+        print(f"3. new session, N = {a.n + 1} (new study, warm kernels and field): click -> footprint {r['click_to_footprint_s']:.2f} s")
+        print("   ", " | ".join(r["metrics"]))
