@@ -204,8 +204,9 @@ def _add_sweep_parser(sub) -> None:
                                                            "(default: start a local cluster)")
     s.add_argument("--workers", type=int, default=2, help="local-cluster worker processes, one thread each (default 2)")
     s.add_argument("--chunk-size", type=int, help="pieces per task (default: ~8 tasks per worker, 64 .. 1024)")
-    s.add_argument("--flow-on", choices=["client", "workers"], default="client",
-                   help="solve the flow here and broadcast it (default), or on each worker")
+    s.add_argument("--flow-on", choices=["client", "cluster", "workers"], default="client",
+                   help="solve the flow (and its velocity tables) here and broadcast it (default), in one task per case "
+                        "on the cluster, or on each worker")
     s.add_argument("--connect-timeout", type=float, default=30.0, help="seconds to wait for --scheduler (default 30)")
     s.add_argument("--out", default="sweep", help="results folder (default: sweep)")
     s.add_argument("--resume", action="store_true", help="finish a sweep that was interrupted in --out")
@@ -248,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ValueError as exc:  # SpecError and friends: a clear message, no traceback
+    except (ValueError, OSError) as exc:  # SpecError, AirfoilError, a missing file: one clear line
         print(f"icecore: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -26,10 +26,14 @@ __all__ = [
     "InletSpec",
     "StudySpec",
     "load_toml",
+    "loads_toml",
+    "dumps_toml",
     "save_toml",
 ]
 
 MAX_TRAJECTORIES = 10_000_000
+#: Dense influence matrices (two N x N float64) must fit in memory: 6,000 panels ~ 0.6 GB.
+MAX_PANELS = 6000
 
 
 class SpecError(ValueError):
@@ -62,7 +66,7 @@ class _Spec(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    def __init__(self, **data: Any) -> None:
+    def __init__(self, /, **data: Any) -> None:
         try:
             super().__init__(**data)
         except ValidationError as exc:
@@ -138,6 +142,10 @@ class WingSpec(_Spec):
     def _check(self) -> "WingSpec":
         if self.n_chord % 2:
             _fail("WingSpec", "n_chord", self.n_chord, "must be even (upper + lower surface)")
+        n_panels = self.n_chord * self.n_span * (2 if self.mirror else 1) + (2 * self.n_chord if self.close_tips else 0)
+        if n_panels > MAX_PANELS:
+            _fail("WingSpec", "n_chord x n_span", f"{self.n_chord} x {self.n_span}{' x 2 (mirror)' if self.mirror else ''}",
+                  f"gives {n_panels} panels; the limit is {MAX_PANELS} (dense influence matrices)")
         if self.coordinates is not None and len(self.coordinates) < 10:
             _fail("WingSpec", "coordinates", f"{len(self.coordinates)} points", "need >= 10 points")
         return self
@@ -339,12 +347,16 @@ MAX_TOML_BYTES = 1_000_000
 
 def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
     """Parse TOML text made by :func:`save_toml` (or written by hand) into a spec."""
+    if not isinstance(text, str):
+        raise SpecError(f"TOML must be text (str), not {type(text).__name__}")
     if len(text) > MAX_TOML_BYTES:
         raise SpecError(f"TOML text is {len(text)} bytes: the limit is {MAX_TOML_BYTES}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError("not valid TOML for a spec: nested too deeply") from None
     kinds = {k.__name__: k for k in (WingSpec, FlowSpec, PlateSpec, ShedSpec, SamplingSpec, InletSpec, StudySpec)}
     if kind is None:
         names = [k for k in data if k in kinds]

@@ -35,15 +35,46 @@ def write_parquet(frame, path: Path) -> None:
     atomic_write_bytes(Path(path), buf.getvalue())
 
 
+class StoreError(ValueError):
+    """A results file is missing, damaged or not what icecore wrote."""
+
+
 def read_parquet(path: Path, columns: list[str] | None = None):
-    """Read a Parquet file written by :func:`write_parquet`, checking its columns."""
+    """Read a Parquet file written by :func:`write_parquet`, checking its columns.
+
+    Any failure of the reader (a damaged footer, hostile pandas metadata) becomes a
+    :class:`StoreError` naming the file.  Parquet holds data only: nothing is executed."""
     import pyarrow.parquet as pq
 
-    table = pq.read_table(Path(path))
-    frame = table.to_pandas()
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such results file")
+    try:
+        table = pq.read_table(path)
+        frame = table.to_pandas()
+    except Exception as exc:  # pyarrow raises OSError, ArrowInvalid, TypeError, JSONDecodeError...
+        raise StoreError(f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})") from None
     if columns is not None:
         missing = [c for c in columns if c not in frame.columns]
         if missing:
-            raise ValueError(f"{path}: missing columns {missing}")
+            raise StoreError(f"{path}: missing columns {missing}")
         frame = frame[columns]
     return frame
+
+
+def read_json(path: Path, limit: int = 10_000_000) -> dict:
+    """Read a small JSON object written by icecore; errors name the file."""
+    import json
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file (not an icecore study folder?)")
+    if path.stat().st_size > limit:
+        raise StoreError(f"{path}: larger than {limit} bytes, not an icecore file")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise StoreError(f"{path}: not valid JSON ({type(exc).__name__}: {exc})") from None
+    if not isinstance(data, dict):
+        raise StoreError(f"{path}: expected a JSON object, found {type(data).__name__}")
+    return data

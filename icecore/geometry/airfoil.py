@@ -807,8 +807,11 @@ def from_coordinates(x: Sequence[float] | np.ndarray, z: Sequence[float] | np.nd
     AirfoilError
         As :func:`parse_dat`; messages name 1-based point numbers instead of lines.
     """
-    xa = np.asarray(x, dtype=float).ravel()
-    za = np.asarray(z, dtype=float).ravel()
+    try:
+        xa = np.asarray(x, dtype=float).ravel()
+        za = np.asarray(z, dtype=float).ravel()
+    except (TypeError, ValueError) as exc:
+        raise AirfoilError(f"airfoil coordinates must be real numbers ({exc})") from None
     if xa.shape != za.shape:
         raise AirfoilError(f"x and z differ in length ({xa.size} and {za.size})")
     bad = np.flatnonzero(~(np.isfinite(xa) & np.isfinite(za)))

@@ -23,7 +23,7 @@ from icecore.flow.solver import solve_flow
 from icecore.montecarlo.sampling import InitialConditions, sample
 from icecore.particle.trajectory import OUTCOME_NAMES, simulate_batch
 from icecore.specs import SpecError, StudySpec, dumps_toml, loads_toml
-from icecore.store import atomic_write_bytes, read_parquet, write_parquet
+from icecore.store import StoreError, atomic_write_bytes, read_json, read_parquet, write_parquet
 
 __all__ = ["StudyResult", "run_study", "load_study", "flow_for", "footprint_frame"]
 
@@ -144,24 +144,48 @@ class StudyResult:
         return path
 
 
+def check_footprints(frame: pd.DataFrame, pieces: np.ndarray, where: str) -> pd.DataFrame:
+    """Refuse a footprint table that icecore did not write for these pieces: wrong or
+    shuffled piece numbers, unknown outcomes, non-numeric or non-finite values."""
+    if len(frame) != len(pieces) or not np.array_equal(frame["piece"].to_numpy(), pieces):
+        raise StoreError(f"{where}: holds pieces other than {pieces[0] if len(pieces) else 0}..{pieces[-1] if len(pieces) else -1} in order")
+    outcome = frame["outcome"].astype(str)
+    unknown = sorted(set(outcome) - set(OUTCOME_NAMES[1:]))
+    if unknown:
+        raise StoreError(f"{where}: unknown outcomes {unknown[:5]}")
+    numeric = [c for c in COLUMNS if c not in ("piece", "outcome")]
+    for c in numeric:
+        col = frame[c]
+        if not pd.api.types.is_numeric_dtype(col) or not np.all(np.isfinite(col.to_numpy(dtype=float))):
+            raise StoreError(f"{where}: column {c!r} must hold finite numbers")
+    frame = frame.copy()
+    frame["outcome"] = pd.Categorical(outcome, categories=list(OUTCOME_NAMES))
+    return frame
+
+
 def load_study(path: str | Path) -> StudyResult:
-    """Read a study saved by :meth:`StudyResult.save` (never executes or unpickles anything)."""
+    """Read a study saved by :meth:`StudyResult.save`.  Files are parsed as data (JSON,
+    TOML, Parquet), never executed or unpickled; anything that is not what icecore wrote
+    raises :class:`~icecore.store.StoreError` naming the file."""
     path = Path(path)
     meta_path = path / "meta.json"
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{path}: no meta.json (not an icecore study folder)")
-    if meta_path.stat().st_size > 10_000_000:
-        raise SpecError(f"{meta_path}: larger than 10 MB, not an icecore study")
+    meta = read_json(meta_path)
+    if meta.get("format") != "icecore-study-1":
+        raise StoreError(f"{meta_path}: unknown format {meta.get('format')!r}")
+    if not isinstance(meta.get("spec_toml"), str):
+        raise StoreError(f"{meta_path}: 'spec_toml' must be the study's TOML text")
+    timings = meta.get("timings", {})
+    if not isinstance(timings, dict) or not all(isinstance(v, (int, float)) for v in timings.values()):
+        raise StoreError(f"{meta_path}: 'timings' must map names to numbers")
     try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise SpecError(f"{meta_path}: not valid JSON ({exc})") from None
-    if not isinstance(meta, dict) or meta.get("format") != "icecore-study-1":
-        raise SpecError(f"{meta_path}: unknown format {meta.get('format') if isinstance(meta, dict) else None!r}")
-    spec = loads_toml(meta["spec_toml"], StudySpec)
+        spec = loads_toml(meta["spec_toml"], StudySpec)
+    except SpecError as exc:
+        raise StoreError(f"{meta_path}: {exc}") from None
+    complete = bool(meta.get("complete", True))
     footprints = read_parquet(path / "footprints.parquet", COLUMNS)
-    footprints["outcome"] = pd.Categorical(footprints["outcome"].astype(str), categories=list(OUTCOME_NAMES))
-    return StudyResult(spec, footprints, bool(meta.get("complete", True)), dict(meta.get("timings", {})))
+    n = spec.n_trajectories if complete else len(footprints)
+    footprints = check_footprints(footprints, np.arange(n), str(path / "footprints.parquet"))
+    return StudyResult(spec, footprints, complete, dict(timings))
 
 
 def default_chunk_size(n: int, threads: int | None = None) -> int:
@@ -179,15 +203,23 @@ def _prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, re
     manifest = results_dir / "run.json"
     done: dict[int, Path] = {}
     if manifest.exists():
-        info = json.loads(manifest.read_text(encoding="utf-8"))
         if not resume:
             raise SpecError(f"{results_dir} already holds a run; pass resume=True (icecore run --resume) or choose another folder")
-        saved = loads_toml(info["spec_toml"], StudySpec)
+        info = read_json(manifest)
+        if not isinstance(info.get("spec_toml"), str) or not isinstance(info.get("chunk_size"), int) or info["chunk_size"] < 1:
+            raise StoreError(f"{manifest}: not an icecore run manifest (spec_toml, chunk_size)")
+        try:
+            saved = loads_toml(info["spec_toml"], StudySpec)
+        except SpecError as exc:
+            raise StoreError(f"{manifest}: {exc}") from None
         if saved != spec:
             raise SpecError(f"{results_dir}: the saved run has a different spec; resume needs the same spec")
         chunk_size = int(info["chunk_size"])
         for f in sorted(_chunk_dir(results_dir).glob("chunk-*.parquet")):
-            start = int(f.stem.split("-")[1])
+            try:
+                start = int(f.stem.split("-")[1])
+            except (IndexError, ValueError):
+                raise StoreError(f"{f}: not a chunk file icecore wrote") from None
             done[start] = f
     else:
         atomic_write_bytes(manifest, json.dumps({"spec_toml": dumps_toml(spec), "chunk_size": chunk_size}).encode())
@@ -250,8 +282,7 @@ def run_study(
     for start in range(0, n, chunk):
         stop = min(n, start + chunk)
         if start in done:
-            frame = read_parquet(done[start], COLUMNS)
-            frame["outcome"] = pd.Categorical(frame["outcome"].astype(str), categories=list(OUTCOME_NAMES))
+            frame = check_footprints(read_parquet(done[start], COLUMNS), np.arange(start, stop), str(done[start]))
         else:
             if is_cancelled():
                 complete = False

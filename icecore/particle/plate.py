@@ -194,7 +194,7 @@ def plate_params(plate: PlateSpec, flow: FlowSpec, n: int = 1, sizes=None, masse
         if s.shape != (n, 3):
             raise SpecError(f"plate sizes must have shape ({n}, 3) (length, width, thickness); got {s.shape}")
         L, l, e = s[:, 0].copy(), s[:, 1].copy(), s[:, 2].copy()
-        if not np.all(np.isfinite(s)) or s.min() <= 0.0:
+        if not np.all(np.isfinite(s)) or np.any(s <= 0.0):
             raise SpecError("plate sizes must be finite and > 0 m")
         if np.any(l > L):
             raise SpecError("plate sizes: width must be <= length for every piece")
@@ -206,7 +206,7 @@ def plate_params(plate: PlateSpec, flow: FlowSpec, n: int = 1, sizes=None, masse
         m = np.asarray(masses, dtype=np.float64).reshape(-1)
         if m.shape != (n,):
             raise SpecError(f"plate masses must have shape ({n},); got {m.shape}")
-        if not np.all(np.isfinite(m)) or m.min() <= 0.0:
+        if not np.all(np.isfinite(m)) or np.any(m <= 0.0):
             raise SpecError("plate masses must be finite and > 0 kg")
     check_plate_for_flow(plate, flow, thickness=e, width=l)
     p = np.empty((n, K.N_PARAMS))
