@@ -177,6 +177,11 @@ def _sweep(args: argparse.Namespace) -> int:
                 client.close()
     except OSError as exc:  # the scheduler is unreachable or went away; a folder cannot be written
         raise SpecError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
+    except Exception as exc:
+        if type(exc).__name__ != "KilledWorker":
+            raise
+        raise SpecError(f"a Dask worker died running a chunk ({str(exc).splitlines()[0][:200]}); the finished chunks are in "
+                        f"{out}/: run the same command with --resume") from None
     finally:
         close()
     import pandas as pd

@@ -31,7 +31,7 @@ def write_parquet(frame, path: Path) -> None:
     import pyarrow.parquet as pq
 
     buf = io.BytesIO()
-    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buf, compression="zstd")
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), buf, compression="zstd", write_page_checksum=True)
     atomic_write_bytes(Path(path), buf.getvalue())
 
 
@@ -50,7 +50,7 @@ def read_parquet(path: Path, columns: list[str] | None = None):
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such results file")
     try:
-        table = pq.read_table(path)
+        table = pq.read_table(path, page_checksum_verification=True)
         frame = table.to_pandas()
     except Exception as exc:  # pyarrow raises OSError, ArrowInvalid, TypeError, JSONDecodeError...
         raise StoreError(f"{path}: not a readable Parquet table ({type(exc).__name__}: {exc})") from None

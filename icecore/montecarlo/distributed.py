@@ -18,17 +18,20 @@ How it works
   worker plugin (:class:`WarmupPlugin`, also run on workers that join later): one worker
   per host first, so that it writes numba's on-disk cache, then the rest, which load it.
   Kernels are compiled (or loaded) once per worker process, never inside a task.
-* **Flow.**  ``flow_on="client"`` (default) solves the panel flow once in this process
-  (:func:`~icecore.montecarlo.runner.flow_for`) and broadcasts the ``FlowSolution``
-  (~100 kB pickled for the thesis wing) to every worker; ``flow_on="workers"`` lets each
-  worker solve it itself, once (``flow_for`` caches it per process).  Both give the same
-  footprints; ``bench/bench_distributed.py`` times them.
+* **Flow.**  ``flow_on="client"`` (default) solves the panel flow once in this process,
+  builds the velocity tables the pieces fly through (``velocity_model="fast"``: a
+  tabulated field, ~5 s and ~34 MB for the thesis wing; ``"exact"``: small edge tables)
+  and broadcasts the ``FlowSolution`` with them to every worker.  ``flow_on="cluster"``
+  does the same in one task on a worker (the sweeps' flows are then built in parallel, and
+  workers fetch them from each other instead of from the client); ``flow_on="workers"``
+  lets every worker solve and tabulate it itself, once (``flow_for`` caches it per
+  process).  All three give the same footprints; ``bench/bench_distributed.py`` times them.
 * **Tasks.**  Chunks of >= 64 pieces (a task costs ~2 ms of scheduling, a 64-piece chunk
-  ~100 ms of flying at dt = 1e-3), about eight per worker for load balance, at most 1024.
+  30-100 ms of flying at dt = 1e-3), about eight per worker for load balance, at most 1024.
   At most ``3 x (worker threads)`` chunks are in flight: results are gathered as they
   finish (``as_completed``), so neither the workers nor the scheduler hold a large study.
-* **Memory.**  Only footprints are kept: one row of 33 numbers per piece (~265 bytes);
-  no paths are recorded.  10^6 pieces hold ~265 MB on the client.
+* **Memory.**  Only footprints are kept: one row of 33 numbers per piece (257 bytes);
+  no paths are recorded.  10^6 pieces hold ~250 MB on the client.
 * **Results folder.**  With ``results_dir`` every finished chunk is written there as it
   arrives (``chunks/chunk-XXXXXXXXXX.parquet``, atomically), in exactly the layout of the
   in-process runner: a run killed half-way is finished by ``run_study(...,
@@ -86,10 +89,10 @@ call again with ``resume=True`` (``icecore sweep ... --resume``).
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import threading
 import time
-from collections import defaultdict
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -195,14 +198,13 @@ _WORKER_WARMUP_S: float | None = None
 
 
 def _warm_here() -> float:
-    """Run :func:`icecore.warmup` in this (worker) process; remember how long it took."""
+    """Run :func:`icecore.warmup` once in this (worker) process; the seconds it took."""
     global _WORKER_WARMUP_S
-    from icecore.warmup import warmup
-
-    seconds = warmup()
     if _WORKER_WARMUP_S is None:
-        _WORKER_WARMUP_S = seconds
-    return seconds
+        from icecore.warmup import warmup
+
+        _WORKER_WARMUP_S = warmup()
+    return _WORKER_WARMUP_S
 
 
 def _warm_report() -> float | None:
@@ -224,13 +226,17 @@ def warm_workers(client: Client) -> dict[str, float]:
     join later.  One worker per host goes first, so a cold cache is written once per host.
     Returns the first warm-up time (s) of each worker, keyed by worker address."""
     workers = client.scheduler_info(n_workers=-1)["workers"] if _takes_n_workers(client) else client.scheduler_info()["workers"]
+    report = client.run(_warm_report) if workers else {}
+    cold = [addr for addr in workers if report.get(addr) is None]
     first_per_host: dict[str, str] = {}
-    for addr, info in workers.items():
-        first_per_host.setdefault(str(info.get("host", addr)), addr)
+    for addr in cold:
+        first_per_host.setdefault(str(workers[addr].get("host", addr)), addr)
     if first_per_host:
         client.run(_warm_here, workers=list(first_per_host.values()))
-    client.register_plugin(WarmupPlugin(), name=WarmupPlugin.name)
-    return {k: float(v) for k, v in client.run(_warm_report).items() if v is not None}
+    if cold or not workers:  # the plugin also warms the rest, and workers that join later
+        client.register_plugin(WarmupPlugin(), name=WarmupPlugin.name)
+        report = client.run(_warm_report)
+    return {k: float(v) for k, v in report.items() if v is not None}
 
 
 def _takes_n_workers(client: Client) -> bool:
@@ -256,6 +262,21 @@ def default_chunk_size(n: int, workers: int) -> int:
 
 
 # ==================================================================== tasks
+def _prime_flow(flow: FlowSolution, spec: StudySpec) -> FlowSolution:
+    """Build the velocity tables the pieces will use (cached on the solution), so they are
+    built once and travel with the flow instead of being rebuilt by every worker."""
+    if getattr(spec, "velocity_model", "exact") == "fast" and hasattr(flow, "fast_field"):
+        flow.fast_field(spec.plane_x)
+    elif hasattr(flow, "exact_field"):
+        flow.exact_field()
+    return flow
+
+
+def _flow_task(spec: StudySpec) -> FlowSolution:
+    """Task of ``flow_on="cluster"``: solve (and prime) the flow on a worker."""
+    return _prime_flow(flow_for(spec), spec)
+
+
 def _chunk_task(spec: StudySpec, start: int, stop: int, flow: FlowSolution | None) -> pd.DataFrame:
     """One task: the footprints of pieces ``start .. stop - 1`` on one kernel thread."""
     return run_chunk(spec, start, stop, flow if flow is not None else flow_for(spec), threads=1)
@@ -330,9 +351,8 @@ def _open_results_dir(spec: StudySpec, rdir: Path, chunk: int, resume: bool) -> 
     files reported as :class:`SpecError` naming the file."""
     try:
         chunk, done = _runner._prepare_results_dir(spec, rdir, chunk, resume)
-    except SpecError:
-        raise
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError, KeyError, TypeError, AttributeError) as exc:
+        # the runner's own errors (SpecError, StoreError) name their file and pass through
         raise SpecError(f"{rdir / 'run.json'}: not a readable icecore run manifest ({type(exc).__name__}: {exc})") from None
     if not isinstance(chunk, int) or chunk < 1:
         raise SpecError(f"{rdir / 'run.json'}: chunk_size = {chunk!r} must be an integer >= 1")
@@ -349,11 +369,16 @@ def _execute(
     cases: list[_Case],
     progress: Progress | None,
     cancel: Callable[[], bool],
+    flow_on: str,
 ) -> bool:
     """Run every missing chunk of every case on the cluster; False if cancelled."""
-    for c in cases:  # flow_on = "client" (or a flow given): solved here, broadcast once
-        if c.flow is not None and c.flow_ref is None and any(s not in c.frames for s in c.starts()):
+    for c in cases:
+        if c.flow_ref is not None or all(s in c.frames for s in c.starts()):
+            continue
+        if c.flow is not None:  # flow_on = "client" (or a flow given): solved here, broadcast once
             c.flow_ref = client.scatter(c.flow, broadcast=True, hash=False)
+        elif flow_on == "cluster":  # one task per flow; workers fetch it from each other
+            c.flow_ref = client.submit(_flow_task, c.spec, key=f"icecore-flow-{c.token}", pure=False)
     todo = [(c, s) for c in cases for s in c.starts() if s not in c.frames]
     total = sum(c.n for c in cases)
     done = sum(len(f) for c in cases for f in c.frames.values())
@@ -418,9 +443,12 @@ def _cancel_fn(cancel) -> Callable[[], bool]:
     raise SpecError(f"cancel = {cancel!r}: must be a threading.Event or a callable")
 
 
+FLOW_ON = ("client", "cluster", "workers")
+
+
 def _check_flow_on(flow_on: str) -> str:
-    if flow_on not in ("client", "workers"):
-        raise SpecError(f"flow_on = {flow_on!r}: must be 'client' or 'workers'")
+    if flow_on not in FLOW_ON:
+        raise SpecError(f"flow_on = {flow_on!r}: must be one of {FLOW_ON}")
     return flow_on
 
 
@@ -437,9 +465,9 @@ def _prepare_case(spec: StudySpec, chunk: int, rdir: Path | None, resume: bool, 
     if rdir is not None:
         chunk, frames = _open_results_dir(spec, rdir, chunk, resume)
     case = _Case(spec, chunk, rdir, frames=frames, token=_spec_token(spec))
-    if flow_on == "client" or flow is not None:
+    if (flow_on == "client" or flow is not None) and any(s not in frames for s in case.starts()):
         t0 = time.perf_counter()
-        case.flow = flow or flow_for(spec)
+        case.flow = _prime_flow(flow or flow_for(spec), spec)
         case.flow_s = time.perf_counter() - t0
     return case
 
@@ -456,7 +484,7 @@ def run_study(
     resume: bool = False,
     cancel: threading.Event | Callable[[], bool] | None = None,
     flow: FlowSolution | None = None,
-    flow_on: Literal["client", "workers"] = "client",
+    flow_on: Literal["client", "cluster", "workers"] = "client",
 ) -> StudyResult:
     """Run a footprint study on a Dask cluster (same result as the in-process runner).
 
@@ -481,8 +509,9 @@ def run_study(
         chunks beyond them stay in ``results_dir`` for a resume.
     flow : FlowSolution, optional
         A flow already solved for ``spec``; broadcast to the workers.
-    flow_on : "client" or "workers"
-        Solve the flow here and broadcast it, or once on each worker.
+    flow_on : "client", "cluster" or "workers"
+        Solve the flow (and build its velocity tables) here and broadcast it; in one task
+        on the cluster; or once on each worker.
 
     Returns
     -------
@@ -503,7 +532,7 @@ def run_study(
         chunk = chunk_size or default_chunk_size(spec.n_trajectories, _worker_threads(cl))
         case = _prepare_case(spec, chunk, rdir, resume, flow, flow_on)
         t1 = time.perf_counter()
-        _execute(cl, [case], progress, is_cancelled)
+        _execute(cl, [case], progress, is_cancelled, flow_on)
     footprints, complete = case.prefix()
     total = time.perf_counter() - t0
     timings = {"flow_s": case.flow_s, "trajectories_s": time.perf_counter() - t1, "total_s": total,
@@ -552,7 +581,7 @@ def run_sweep(
     out_dir: str | Path | None = None,
     resume: bool = False,
     cancel: threading.Event | Callable[[], bool] | None = None,
-    flow_on: Literal["client", "workers"] = "client",
+    flow_on: Literal["client", "cluster", "workers"] = "client",
 ) -> dict[tuple[float, float, int], StudyResult]:
     """Run ``base`` for every (angle of attack, sweep, number of pieces) on a Dask cluster.
 
@@ -617,7 +646,7 @@ def run_sweep(
         cases = {key: _prepare_case(sp, chunk, out / case_name(*key, n_max) if out else None, resume, None, flow_on)
                  for key, sp in specs.items()}
         t1 = time.perf_counter()
-        _execute(cl, list(cases.values()), progress, is_cancelled)
+        _execute(cl, list(cases.values()), progress, is_cancelled, flow_on)
     elapsed = time.perf_counter() - t1
     results: dict[tuple[float, float, int], StudyResult] = {}
     for (a, s), case in cases.items():

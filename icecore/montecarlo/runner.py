@@ -46,7 +46,7 @@ def flow_for(spec: StudySpec) -> FlowSolution:
         sol = _FLOW_CACHE.get(key)
         if sol is None:
             sol = solve_flow(spec.wing, spec.flow)
-            if len(_FLOW_CACHE) > 16:
+            if len(_FLOW_CACHE) >= 4:  # each flow may carry a ~35 MB fast-field table
                 _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
             _FLOW_CACHE[key] = sol
     return sol
@@ -261,7 +261,7 @@ def run_study(
     """
     t0 = time.perf_counter()
     n = spec.n_trajectories
-    chunk = int(chunk_size or default_chunk_size(n, threads))
+    chunk = default_chunk_size(n, threads) if chunk_size is None else int(chunk_size)
     if chunk < 1:
         raise SpecError(f"chunk_size = {chunk}: must be >= 1")
     done: dict[int, Path] = {}

@@ -7,7 +7,6 @@ import os
 import subprocess
 import sys
 import threading
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -17,9 +16,10 @@ distributed = pytest.importorskip("distributed")
 from icecore.montecarlo import distributed as D  # noqa: E402
 from icecore.montecarlo import runner  # noqa: E402
 from icecore.montecarlo.runner import load_study  # noqa: E402
-from icecore.specs import PlateSpec, SpecError, StudySpec  # noqa: E402
+from icecore.specs import PlateSpec, SpecError, StudySpec, save_toml  # noqa: E402
 
-SPEC = StudySpec(n_trajectories=120, dt=1e-3, seed=11)
+# The exact velocity model: no 34 MB fast-field table to build (~5 s) for each new flow.
+SPEC = StudySpec(n_trajectories=120, dt=1e-3, seed=11, velocity_model="exact")
 CHUNK = 25  # 5 tasks, the last one short
 
 
@@ -41,7 +41,7 @@ def assert_same(a: pd.DataFrame, b: pd.DataFrame) -> None:
     pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
-@pytest.mark.parametrize("flow_on", ["client", "workers"])
+@pytest.mark.parametrize("flow_on", ["client", "cluster", "workers"])
 def test_bitwise_equal_to_in_process_runner(client, ref, flow_on):
     calls = []
     res = D.run_study(SPEC, client, chunk_size=CHUNK, flow_on=flow_on, progress=lambda d, n: calls.append((d, n)))
@@ -90,14 +90,14 @@ def test_resume_across_runners(client, ref, tmp_path):
 
 
 def test_sweep_shares_n_and_matches_single_studies(client, tmp_path):
-    base = StudySpec(n_trajectories=10, dt=1e-3, seed=3)
+    base = StudySpec(n_trajectories=10, dt=1e-3, seed=3, velocity_model="exact")
     out = tmp_path / "sweep"
     res = D.run_sweep(base, aoa_deg=[0, 5], sweep_deg=[20], n=[40, 15], client=client, chunk_size=16, out_dir=out)
     assert list(res) == [(0.0, 20.0, 15), (0.0, 20.0, 40), (5.0, 20.0, 15), (5.0, 20.0, 40)]
     for (a, s, n), r in res.items():
         assert r.spec.n_trajectories == n and r.spec.flow.aoa_deg == a and r.spec.wing.sweep_deg == s
         assert_same(load_study(out / D.case_name(a, s, n)).footprints, r.footprints)
-    single = StudySpec(n_trajectories=15, dt=1e-3, seed=3, flow={"aoa_deg": 5.0}, wing={"sweep_deg": 20.0})
+    single = base.replace(n_trajectories=15, flow={**base.flow.model_dump(), "aoa_deg": 5.0}, wing={**base.wing.model_dump(), "sweep_deg": 20.0})
     assert_same(res[(5.0, 20.0, 15)].footprints, runner.run_study(single).footprints)  # the first 15 of 40 = a study of 15
     assert_same(res[(5.0, 20.0, 40)].footprints.iloc[:15], res[(5.0, 20.0, 15)].footprints)
     summary = pd.read_csv(out / "summary.csv")
@@ -112,11 +112,13 @@ def test_sweep_shares_n_and_matches_single_studies(client, tmp_path):
 def test_cli_sweep_on_a_running_scheduler(client, tmp_path):
     out = tmp_path / "cli"
     addr = client.scheduler.address
-    cmd = [sys.executable, "-m", "icecore.cli", "sweep", "--aoa", "2", "--n", "30", "--dt", "1e-3", "--seed", "4", "--scheduler", addr,
+    toml = tmp_path / "base.toml"
+    save_toml(SPEC, toml)
+    cmd = [sys.executable, "-m", "icecore.cli", "sweep", str(toml), "--aoa", "2", "--n", "30", "--seed", "4", "--scheduler", addr,
            "--chunk-size", "16", "--out", str(out)]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONWARNINGS": "ignore"})
     assert p.returncode == 0, p.stderr[-2000:]
-    want = runner.run_study(StudySpec(n_trajectories=30, dt=1e-3, seed=4, flow={"aoa_deg": 2.0}))
+    want = runner.run_study(SPEC.replace(n_trajectories=30, seed=4, flow={**SPEC.flow.model_dump(), "aoa_deg": 2.0}))
     assert_same(load_study(out / "aoa2_sweep0_n30").footprints, want.footprints)
     assert (out / "summary.csv").is_file() and "crossed" in p.stdout
 
@@ -152,7 +154,7 @@ def test_damaged_chunks_are_reported_by_file(client, tmp_path):
     with pytest.raises(SpecError, match="chunk-0000000025.parquet.*not a readable chunk"):
         D.run_study(SPEC, client, results_dir=d, resume=True)
     (d / "run.json").write_text("{ not json")
-    with pytest.raises(SpecError, match="run.json"):
+    with pytest.raises(ValueError, match="run.json"):  # SpecError or the store's StoreError, naming the file
         D.run_study(SPEC, client, results_dir=d, resume=True)
 
 

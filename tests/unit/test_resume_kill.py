@@ -15,8 +15,8 @@ from icecore.specs import StudySpec, save_toml
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX signals")
 
-SPEC = StudySpec(n_trajectories=480, dt=2.5e-4, seed=5)
-CHUNK = 24  # 20 chunks of ~0.1 s each on one thread
+SPEC = StudySpec(n_trajectories=480, dt=1e-3, seed=5, velocity_model="exact")
+CHUNK = 24  # 20 chunks of ~35 ms each on one thread
 KILL_AFTER = 5  # chunks on disk when the kill is sent (a quarter of the run)
 
 
