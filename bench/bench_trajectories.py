@@ -207,21 +207,23 @@ def main() -> None:
     print(f"Table 3.2 case: {sol.mesh.n_panels} body + {sol.wake.n} wake panels, "
           f"field tables {sol.kernel_args()[0].shape[0]} vertices / {sol.kernel_args()[2].shape[0]} edges / "
           f"{sol.kernel_args()[7].shape[0]} source panels; N = {args.n}, stop at plane x = 6.5 m\n")
-    print("| dt (s) | threads | trajectories/s | mean steps | us per piece-step (x threads) | crossed | struck |")
-    print("|---|---|---|---|---|---|---|")
+    print("| dt (s) | velocity model | threads | trajectories/s | mean steps | us per piece-step (x threads) | crossed | struck |")
+    print("|---|---|---|---|---|---|---|---|")
     per_step = {}
     for dt in sorted({1e-3, DEFAULT_DT}, reverse=True):
-        for threads in (1, 2):
-            best = np.inf
-            for _ in range(2):
-                t0 = time.perf_counter()
-                r = simulate_batch(sol, plate, pos, vel, euler, dt=dt, t_end=1.0, plane_x=6.5, threads=threads)
-                best = min(best, time.perf_counter() - t0)
-            steps = int(r.steps.sum())
-            us = best * threads / steps * 1e6
-            per_step[(dt, threads)] = best / steps
-            f = r.fractions()
-            print(f"| {dt:g} | {threads} | {args.n / best:,.0f} | {steps / args.n:.1f} | {us:.1f} | {f['crossed']:.3f} | {f['struck']:.3f} |")
+        for model in ("exact", "fast"):
+            for threads in (1, 2):
+                best = np.inf
+                for _ in range(2):
+                    t0 = time.perf_counter()
+                    r = simulate_batch(sol, plate, pos, vel, euler, dt=dt, t_end=1.0, plane_x=6.5, threads=threads, velocity_model=model)
+                    best = min(best, time.perf_counter() - t0)
+                steps = int(r.steps.sum())
+                us = best * threads / steps * 1e6
+                if model == "exact":
+                    per_step[(dt, threads)] = best / steps
+                f = r.fractions()
+                print(f"| {dt:g} | {model} | {threads} | {args.n / best:,.0f} | {steps / args.n:.1f} | {us:.1f} | {f['crossed']:.3f} | {f['struck']:.3f} |", flush=True)
 
     # ---- NumPy reference step on the same pieces (their initial states), dt = 1e-3
     field = sol.kernel_args()
@@ -231,15 +233,16 @@ def main() -> None:
     k1 = numpy_rhs(y, p, field, flow.density, flow.gravity)
     # check: the NumPy step equals the kernel's step
     ta, tb, tcn = np.zeros(1), np.zeros(1), np.zeros((1, 1))
-    scratch = np.empty((field[0].shape[0], 5))
+    kfield = sol.exact_field().flat_args()  # the same exact sum, in the kernels' layout
+    scratch = np.empty((kfield[15].shape[0] + kfield[26].shape[0], 5))
     worst = 0.0
     y1, _ = numpy_rk4_step(y, k1, 1e-3, p, field, flow.density, flow.gravity)
     for i in range(min(args.n, 50)):
         kk = np.zeros(16)
-        K.plate_rhs(y[i], kk, p[i], ta, tb, tcn, field, scratch, flow.density, flow.gravity)
+        K.plate_rhs(y[i], kk, p[i], ta, tb, tcn, kfield, scratch, flow.density, flow.gravity)
         out = np.zeros(16)
         w = np.zeros((4, 16))
-        K.rk4_step(y[i], kk, 1e-3, out, w[0], w[1], w[2], w[3], p[i], ta, tb, tcn, field, scratch, flow.density, flow.gravity)
+        K.rk4_step(y[i], kk, 1e-3, out, w[0], w[1], w[2], w[3], p[i], ta, tb, tcn, kfield, scratch, flow.density, flow.gravity)
         worst = max(worst, float(np.max(np.abs(out[:13] - y1[i]) / (1.0 + np.abs(y1[i])))))
     yy, kk = y, k1
     t0 = time.perf_counter()
@@ -249,7 +252,7 @@ def main() -> None:
     print(f"\nNumPy RK4 step (vectorised over {args.n} pieces, 4 field evaluations per step): {np_step * 1e6:.1f} us per piece-step; "
           f"agrees with the kernel's step to {worst:.1e} (relative)")
     for (dt, threads), t in sorted(per_step.items()):
-        print(f"  jitted, dt = {dt:g}, {threads} thread(s): {t * 1e6:.2f} us per piece-step (wall) -> {np_step / t:.0f}x NumPy")
+        print(f"  jitted (exact velocity model), dt = {dt:g}, {threads} thread(s): {t * 1e6:.2f} us per piece-step (wall) -> {np_step / t:.0f}x NumPy")
 
 
 if __name__ == "__main__":

@@ -210,7 +210,7 @@ def _tabulate(levels, hs, tables: FieldTables, limit: float) -> Grids:
 
 
 def build_fast_field(sol, plane_x: float | None = None, tol: float = 1e-3, h_fine: float | None = None,
-                     h_coarse: float | None = None, safety: float = 0.5, panels_per_cluster: int = 8,
+                     h_coarse: float | None = None, safety: float = 0.5, panels_per_cluster: int = 16,
                      near_level: bool = False) -> FastField:
     """Tabulate the body's perturbation velocity of a solved flow.
 
