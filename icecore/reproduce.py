@@ -108,6 +108,12 @@ def _md_table(df) -> str:
     return "\n".join([head, sep] + ["| " + " | ".join(r) + " |" for r in cells])
 
 
+def _counts_at(res: StudyResult, n: int) -> dict[str, int]:
+    """Outcome counts of the first ``n`` pieces (a study of n)."""
+    counts = res.footprints["outcome"].iloc[:n].value_counts()
+    return {k: int(counts.get(k, 0)) for k in ("crossed", "struck", "timeout", "diverged")}
+
+
 def _fmt(v, digits=3):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
@@ -204,17 +210,19 @@ def reproduce(out_dir: str | Path = "reproduce", quick: bool = False, png: bool 
                   _md_table(component_convergence(z, ns=ns)), ""]
         lines += _figures({f"N {n}": res for n in (res.spec.n_trajectories,)}, out, f"sweep{int(sweep)}", png)
         lines.append("")
-    lines += ["## Effect of angle of attack (thesis 3.2.1, figure 3.8)", "", "| case | crossed | struck | mean z above | mean z below | mean y |", "|---|---:|---:|---:|---:|---:|"]
+    lines += ["## Effect of angle of attack (thesis 3.2.1, figure 3.8)", "", f"N = {n_series} per case.", "", "| case | crossed | struck | mean z above | mean z below | mean y |", "|---|---:|---:|---:|---:|---:|"]
     for label, res in aoa_series.items():
-        st = _stats_at(res, min(res.spec.n_trajectories, n_series))
-        c = res.outcome_counts()
+        n = min(res.spec.n_trajectories, n_series)
+        st = _stats_at(res, n)
+        c = _counts_at(res, n)
         lines.append(f"| {label} | {c['crossed']} | {c['struck']} | {_fmt(st.get('z_mean2'))} | {_fmt(st.get('z_mean1'))} | {_fmt(st.get('y_mean'))} |")
     lines += [""] + _figures(aoa_series, out, "aoa", png) + [""]
-    lines += ["## Effect of sweep (thesis 3.2.2, figure 3.20)", "", "| case | crossed | z below: thesis | icecore | z above: thesis | icecore |", "|---|---:|---:|---:|---:|---:|"]
+    lines += ["## Effect of sweep (thesis 3.2.2, figure 3.20)", "", f"N = {n_series} per case.", "", "| case | crossed | z below: thesis | icecore | z above: thesis | icecore |", "|---|---:|---:|---:|---:|---:|"]
     for (label, res), sweep in zip(sweep_series.items(), (0.0, 15.0, 30.0, 45.0)):
-        st = _stats_at(res, min(res.spec.n_trajectories, n_series))
+        n = min(res.spec.n_trajectories, n_series)
+        st = _stats_at(res, n)
         below, above = THESIS_SWEEP_RANGES[sweep]
-        lines.append(f"| {label} | {res.outcome_counts()['crossed']} | {_fmt(below)} | {_fmt(st.get('z_below'))} | {_fmt(above)} | {_fmt(st.get('z_above'))} |")
+        lines.append(f"| {label} | {_counts_at(res, n)['crossed']} | {_fmt(below)} | {_fmt(st.get('z_below'))} | {_fmt(above)} | {_fmt(st.get('z_above'))} |")
     lines += [""] + _figures(sweep_series, out, "sweep", png) + [""]
     st = _stats_at(variant, variant.spec.n_trajectories)
     lines += ["## Labelled variant: the thesis's numerical settings", "",

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from icecore.flow import kernels
+from icecore.geometry.mesh import panel_geometry
 
 __all__ = ["FieldTables", "build_field_tables"]
 
@@ -101,10 +102,7 @@ def build_field_tables(corners: np.ndarray, sizes: np.ndarray, sigma: np.ndarray
     np.add.at(gamma, eidx, sign * mu[panel])
     evec = verts[eb] - verts[ea]  # traversal direction of each panel's edge
     d_trav = np.linalg.norm(evec, axis=1)
-    d1 = corners[:, 2] - corners[:, 0]
-    d2 = corners[:, 3] - corners[:, 1]
-    cr = np.cross(d1, d2)
-    normals = cr / np.maximum(np.linalg.norm(cr, axis=1), 1e-300)[:, None]
+    normals = panel_geometry(corners)[1]
     nu = np.cross(evec, normals[panel]) / np.maximum(d_trav, 1e-300)[:, None]
     esrc = np.zeros((ne, 3))
     np.add.at(esrc, eidx, sigma[panel][:, None] * nu)

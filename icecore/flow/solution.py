@@ -8,7 +8,7 @@ import numpy as np
 
 from icecore.flow import kernels
 from icecore.flow.field import FieldTables, build_field_tables
-from icecore.geometry.mesh import PanelMesh
+from icecore.geometry.mesh import PanelMesh, panel_geometry
 from icecore.specs import FlowSpec, WingSpec
 
 __all__ = ["PanelSet", "FlowSolution"]
@@ -32,13 +32,7 @@ class PanelSet:
     @classmethod
     def from_corners(cls, corners: np.ndarray) -> "PanelSet":
         corners = np.ascontiguousarray(corners, dtype=np.float64).reshape(-1, 4, 3)
-        d1 = corners[:, 2] - corners[:, 0]
-        d2 = corners[:, 3] - corners[:, 1]
-        cr = np.cross(d1, d2)
-        twice = np.linalg.norm(cr, axis=1)
-        normals = cr / np.where(twice > 0, twice, 1.0)[:, None]
-        sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
-        return cls(corners, corners.mean(axis=1), normals, 0.5 * twice, sizes)
+        return cls(corners, *panel_geometry(corners))
 
     @classmethod
     def from_mesh(cls, mesh: PanelMesh) -> "PanelSet":

@@ -116,18 +116,11 @@ class PanelMesh:
         q = remap[q]
         cut_edges = [(int(remap[a]), int(remap[b])) for a, b in cut_edges]
         corners = v[q]
-        d1 = corners[:, 2] - corners[:, 0]
-        d2 = corners[:, 3] - corners[:, 1]
-        cr = np.cross(d1, d2)
-        twice_area = np.linalg.norm(cr, axis=1)
+        centroids, normals, areas, sizes = panel_geometry(corners)
         extent = float(np.ptp(v, axis=0).max()) or 1.0
-        bad = np.flatnonzero(twice_area <= 1e-14 * extent * extent)
+        bad = np.flatnonzero(areas <= 0.5e-14 * extent * extent)
         if bad.size:
             raise MeshError(f"{bad.size} panel(s) have zero area (first: panel {bad[0]})")
-        normals = cr / twice_area[:, None]
-        areas = 0.5 * twice_area
-        centroids = corners.mean(axis=1)
-        sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
         frames = _frames(corners, normals)
         neighbours, boundary, misoriented, cut_pairs = _neighbours(q, {tuple(sorted(e)) for e in cut_edges})
         closed = boundary == 0 and misoriented == 0
@@ -180,6 +173,19 @@ class PanelMesh:
     def volume(self) -> float:
         """Enclosed volume (divergence theorem), m³; meaningful for closed meshes."""
         return float(np.sum(np.einsum("ij,ij->i", self.centroids, self.normals) * self.areas) / 3.0)
+
+
+def panel_geometry(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Centroids (corner mean), unit normals and areas (from the cross product of the
+    diagonals) and sizes (longest diagonal) of quads (N, 4, 3); a zero-area panel gets a
+    zero normal."""
+    d1 = corners[:, 2] - corners[:, 0]
+    d2 = corners[:, 3] - corners[:, 1]
+    cr = np.cross(d1, d2)
+    twice = np.linalg.norm(cr, axis=1)
+    normals = cr / np.where(twice > 0, twice, 1.0)[:, None]
+    sizes = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+    return corners.mean(axis=1), normals, 0.5 * twice, sizes
 
 
 def _merge_vertices(v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
