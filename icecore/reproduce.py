@@ -168,25 +168,29 @@ def _figures(results: dict[str, StudyResult], out: Path, name: str, png: bool) -
 
 
 def reproduce(out_dir: str | Path = "reproduce", quick: bool = False, png: bool = True,
-              progress: Callable[[str, int, int], None] | None = None) -> Path:
+              progress: Callable[[str, int, int], None] | None = None, *, n_convergence: int | None = None,
+              n_series: int | None = None, **overrides) -> Path:
     """Run the thesis's studies and write ``report.md`` (+ figures) into ``out_dir``.
 
     ``quick`` runs N = 500 instead of 5000 for the convergence cases and 100 per series
-    point (a smoke test of the whole pipeline, minutes instead of tens of minutes)."""
+    point (a smoke test of the whole pipeline).  ``n_convergence``, ``n_series`` and
+    ``overrides`` (StudySpec fields, e.g. ``dt``) exist for tests."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    n_big = 500 if quick else 5000
-    n_series = 100 if quick else 500
+    n_big = n_convergence or (500 if quick else 5000)
+    n_series = n_series or (100 if quick else 500)
 
     def run(label: str, spec: StudySpec) -> StudyResult:
         cb = (lambda d, n: progress(label, d, n)) if progress else None
         return run_study(spec, progress=cb)
 
-    conv = {sweep: run(f"AOA 5, sweep {sweep:g}, N {n_big}", _spec(5.0, sweep, n_big)) for sweep in (0.0, 30.0)}
-    aoa_series = {f"AOA {a:g}°": (conv[0.0] if a == 5.0 and n_series <= n_big else run(f"AOA {a:g}", _spec(a, 0.0, n_series))) for a in (0.0, 5.0, 10.0, 13.0)}
-    sweep_series = {f"sweep {s:g}°": (conv[s] if s in conv else run(f"sweep {s:g}", _spec(5.0, s, n_series))) for s in (0.0, 15.0, 30.0, 45.0)}
-    variant = run("thesis settings", _spec(5.0, 0.0, min(n_big, 1000), dt=1e-3, sampling={"recipe": "thesis"}))
+    conv = {sweep: run(f"AOA 5, sweep {sweep:g}, N {n_big}", _spec(5.0, sweep, n_big, **overrides)) for sweep in (0.0, 30.0)}
+    aoa_series = {f"AOA {a:g}°": (conv[0.0] if a == 5.0 and n_series <= n_big else run(f"AOA {a:g}", _spec(a, 0.0, n_series, **overrides)))
+                  for a in (0.0, 5.0, 10.0, 13.0)}
+    sweep_series = {f"sweep {s:g}°": (conv[s] if s in conv else run(f"sweep {s:g}", _spec(5.0, s, n_series, **overrides)))
+                    for s in (0.0, 15.0, 30.0, 45.0)}
+    variant = run("thesis settings", _spec(5.0, 0.0, min(n_big, 1000), **{**overrides, "dt": 1e-3, "sampling": {"recipe": "thesis"}}))
     elapsed = time.perf_counter() - t0
 
     lines = [
