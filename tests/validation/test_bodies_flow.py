@@ -38,8 +38,8 @@ def test_sphere_surface_cp_converges_second_order():
     assert cp32 == pytest.approx(0.002564, rel=0.02)  # regression pin
 
 
-def test_sphere_field_velocity_exact():
-    mesh = bodies.sphere(1.0, 24, 48)
+def _field_error(n_theta):
+    mesh = bodies.sphere(1.0, n_theta, 2 * n_theta)
     sol = solve_flow(mesh, FLOW)
     rng = np.random.default_rng(3)
     d = rng.normal(size=(300, 3))
@@ -49,8 +49,15 @@ def test_sphere_field_velocity_exact():
     u = np.array([1.0, 0.0, 0.0])
     # exact: U + grad(U R^3 x / (2 r^3))
     exact = u * (1 + 0.5 / r[:, None] ** 3) - 1.5 * (p @ u)[:, None] * p / r[:, None] ** 5
-    err = np.abs(sol.velocity(p) - exact).max()
-    assert err < 5e-3  # measured 2.7e-3 at 1152 panels, at least 0.2 radius off the surface
+    return np.abs(sol.velocity(p) - exact).max()
+
+
+def test_sphere_field_velocity_exact_and_converging():
+    e12, e24 = _field_error(12), _field_error(24)
+    # at least 0.2 radius off the surface: measured 1.1e-2 (288 panels), 2.7e-3 (1152)
+    assert e24 < 5e-3
+    order = np.log2(e12 / e24)
+    assert order > 1.7, f"observed order {order:.2f}"  # measured 2.0
 
 
 def test_inside_body_is_free_stream_and_finite():
