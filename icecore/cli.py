@@ -218,6 +218,39 @@ def _add_sweep_parser(sub) -> None:
     s.set_defaults(func=_sweep)
 
 
+def _bench(args: argparse.Namespace) -> int:
+    """A quick benchmark of this machine (the full ones, with NumPy ratios, are in bench/)."""
+    import numpy as np
+
+    from icecore.flow.solver import solve_flow
+    from icecore.montecarlo.runner import flow_for, run_study
+    from icecore.specs import StudySpec, WingSpec
+    from icecore.warmup import warmup
+
+    print(f"kernels ready in {warmup():.1f} s")
+    spec = StudySpec(n_trajectories=args.n)
+    t = time.perf_counter()
+    big = solve_flow(WingSpec(n_chord=60, n_span=30), spec.flow)
+    print(f"flow, {big.mesh.n_panels} panels: {time.perf_counter() - t:.2f} s (assemble {big.timings['assemble_s']:.2f} s, solve {big.timings['solve_s']:.2f} s)")
+    sol = flow_for(spec)
+    pts = np.random.default_rng(0).uniform((-1, 0, -2), (7, 5, 2), size=(20000, 3))
+    sol.velocity(pts[:10])
+    t = time.perf_counter()
+    sol.velocity(pts)
+    rate = len(pts) * sol.panels.n / (time.perf_counter() - t)
+    print(f"field velocity, Table 3.2 wing: {rate / 1e6:.1f} M panel-point evaluations/s")
+    t = time.perf_counter()
+    sol.fast_field(spec.plane_x)
+    print(f"fast field set-up: {time.perf_counter() - t:.2f} s")
+    for model in ("exact", "fast"):
+        s = spec.replace(velocity_model=model)
+        run_study(s.replace(n_trajectories=8))
+        t = time.perf_counter()
+        run_study(s)
+        print(f"trajectories, {model} field, dt {s.dt:g} s: {args.n / (time.perf_counter() - t):.0f} /s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="icecore", description="Ice-shedding trajectories and footprint maps.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -244,6 +277,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="N = 500 / 100 instead of 5000 / 500 (a smoke test)")
     rp.add_argument("--no-png", action="store_true", help="HTML figures only")
     rp.set_defaults(func=_reproduce)
+
+    b = sub.add_parser("bench", help="a quick benchmark of this machine (full benchmarks: bench/)")
+    b.add_argument("-n", "--n", type=int, default=500, help="trajectories per timing")
+    b.set_defaults(func=_bench)
 
     _add_sweep_parser(sub)
     return p
