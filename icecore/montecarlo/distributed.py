@@ -320,7 +320,7 @@ class _Case:
         complete = len(parts) == len(self.starts())
         if parts:
             return pd.concat(parts, ignore_index=True), complete
-        return footprint_frame(sample(self.spec, 0, 0), _runner._empty_batch()), complete
+        return footprint_frame(sample(self.spec, 0, 0), _runner.empty_batch()), complete
 
 
 def _read_chunk(path: Path, start: int, stop: int) -> pd.DataFrame:
@@ -350,7 +350,7 @@ def _open_results_dir(spec: StudySpec, rdir: Path, chunk: int, resume: bool) -> 
     """The runner's results-folder protocol (same run.json and chunk files), with damaged
     files reported as :class:`SpecError` naming the file."""
     try:
-        chunk, done = _runner._prepare_results_dir(spec, rdir, chunk, resume)
+        chunk, done = _runner.prepare_results_dir(spec, rdir, chunk, resume)
     except (json.JSONDecodeError, UnicodeDecodeError, RecursionError, KeyError, TypeError, AttributeError) as exc:
         # the runner's own errors (SpecError, StoreError) name their file and pass through
         raise SpecError(f"{rdir / 'run.json'}: not a readable icecore run manifest ({type(exc).__name__}: {exc})") from None
@@ -415,7 +415,7 @@ def _execute(
             del fut
             c.frames[s] = frame
             if c.rdir is not None:
-                write_parquet(frame, _runner._chunk_dir(c.rdir) / f"chunk-{s:010d}.parquet")
+                write_parquet(frame, _runner.chunk_dir(c.rdir) / f"chunk-{s:010d}.parquet")
             done += len(frame)
             if progress:
                 progress(done, total)

@@ -194,11 +194,14 @@ def default_chunk_size(n: int, threads: int | None = None) -> int:
     return int(min(max(64, math.ceil(n / 20)), 2048))
 
 
-def _chunk_dir(results_dir: Path) -> Path:
+def chunk_dir(results_dir: Path) -> Path:
+    """Where a run keeps its finished chunks (shared by the in-process and Dask runners)."""
     return results_dir / "chunks"
 
 
-def _prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, resume: bool) -> tuple[int, dict[int, Path]]:
+def prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, resume: bool) -> tuple[int, dict[int, Path]]:
+    """Create or reopen a run's results folder: returns the chunk size to use (the saved
+    one when resuming) and the chunks already on disk, by first piece."""
     results_dir.mkdir(parents=True, exist_ok=True)
     manifest = results_dir / "run.json"
     done: dict[int, Path] = {}
@@ -215,7 +218,7 @@ def _prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, re
         if saved != spec:
             raise SpecError(f"{results_dir}: the saved run has a different spec; resume needs the same spec")
         chunk_size = int(info["chunk_size"])
-        for f in sorted(_chunk_dir(results_dir).glob("chunk-*.parquet")):
+        for f in sorted(chunk_dir(results_dir).glob("chunk-*.parquet")):
             try:
                 start = int(f.stem.split("-")[1])
             except (IndexError, ValueError):
@@ -223,7 +226,7 @@ def _prepare_results_dir(spec: StudySpec, results_dir: Path, chunk_size: int, re
             done[start] = f
     else:
         atomic_write_bytes(manifest, json.dumps({"spec_toml": dumps_toml(spec), "chunk_size": chunk_size}).encode())
-    _chunk_dir(results_dir).mkdir(exist_ok=True)
+    chunk_dir(results_dir).mkdir(exist_ok=True)
     return chunk_size, done
 
 
@@ -267,7 +270,7 @@ def run_study(
     done: dict[int, Path] = {}
     rdir = Path(results_dir) if results_dir is not None else None
     if rdir is not None:
-        chunk, done = _prepare_results_dir(spec, rdir, chunk, resume)
+        chunk, done = prepare_results_dir(spec, rdir, chunk, resume)
     flow = flow or flow_for(spec)
     t_flow = time.perf_counter() - t0
     if spec.velocity_model == "fast":
@@ -289,12 +292,12 @@ def run_study(
                 break
             frame = run_chunk(spec, start, stop, flow, threads)
             if rdir is not None:
-                write_parquet(frame, _chunk_dir(rdir) / f"chunk-{start:010d}.parquet")
+                write_parquet(frame, chunk_dir(rdir) / f"chunk-{start:010d}.parquet")
         frames.append(frame)
         finished = stop
         if progress:
             progress(finished, n)
-    footprints = pd.concat(frames, ignore_index=True) if frames else footprint_frame(sample(spec, 0, 0), _empty_batch())
+    footprints = pd.concat(frames, ignore_index=True) if frames else footprint_frame(sample(spec, 0, 0), empty_batch())
     total = time.perf_counter() - t0
     timings = {"flow_s": t_flow, "field_s": t_field, "trajectories_s": total - t_flow - t_field, "total_s": total}
     result = StudyResult(spec, footprints, complete, timings, flow)
@@ -303,7 +306,8 @@ def run_study(
     return result
 
 
-def _empty_batch():
+def empty_batch():
+    """A batch record of zero pieces (the footprints of an empty or cancelled run)."""
     from types import SimpleNamespace
 
     return SimpleNamespace(final_state=np.empty((0, 13)), outcome=np.empty(0, np.int8), final_t=np.empty(0), steps=np.empty(0, np.int64))
