@@ -87,7 +87,6 @@ def main():
     rng = np.random.default_rng(0)
     n_pts = 20000
     pts = np.column_stack([rng.uniform(-1, 7, n_pts), rng.uniform(0, 5, n_pts), rng.uniform(-2, 2, n_pts)])
-    args_k = sol.kernel_args()
     n_panels = sol.panels.n
     print(f"\n## Field velocity, Table 3.2 wing ({n_panels} panels incl. wake), {n_pts} points\n")
     print("Panel-point evaluations per second; `edge` is the production kernel (FlowSolution.velocity),")

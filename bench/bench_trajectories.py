@@ -205,8 +205,8 @@ def main() -> None:
     simulate_batch(sol, plate, pos[:4], vel[:4], euler[:4], dt=1e-3, t_end=0.01)  # load kernels
 
     print(f"Table 3.2 case: {sol.mesh.n_panels} body + {sol.wake.n} wake panels, "
-          f"field tables {sol.kernel_args()[0].shape[0]} vertices / {sol.kernel_args()[2].shape[0]} edges / "
-          f"{sol.kernel_args()[7].shape[0]} source panels; N = {args.n}, stop at plane x = 6.5 m\n")
+          f"field tables {sol.field_tables().args()[0].shape[0]} vertices / {sol.field_tables().args()[2].shape[0]} edges / "
+          f"{sol.field_tables().args()[7].shape[0]} source panels; N = {args.n}, stop at plane x = 6.5 m\n")
     print("| dt (s) | velocity model | threads | trajectories/s | mean steps | us per piece-step (x threads) | crossed | struck |")
     print("|---|---|---|---|---|---|---|---|")
     per_step = {}
@@ -226,7 +226,7 @@ def main() -> None:
                 print(f"| {dt:g} | {model} | {threads} | {args.n / best:,.0f} | {steps / args.n:.1f} | {us:.1f} | {f['crossed']:.3f} | {f['struck']:.3f} |", flush=True)
 
     # ---- NumPy reference step on the same pieces (their initial states), dt = 1e-3
-    field = sol.kernel_args()
+    field = sol.field_tables().args()
     p = plate_params(plate, flow, args.n)
     y = np.empty((args.n, 13))
     y[:, 0:3], y[:, 3:6], y[:, 6:10], y[:, 10:13] = pos, vel, euler_to_quaternion(euler), 0.0

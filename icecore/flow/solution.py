@@ -97,11 +97,6 @@ class FlowSolution:
             cache[core] = build_field_tables(p.corners, p.sizes, sigma, mu, self.mesh.n_panels, self.qinf, core)
         return cache[core]
 
-    def kernel_args(self, core_ratio: float | None = None) -> tuple:
-        """Arguments after the point (and before the scratch array) of
-        :func:`icecore.flow.kernels.edge_point_velocity`."""
-        return self.field_tables(core_ratio).args()
-
     def fast_field(self, plane_x: float | None = None, tol: float = 1e-3):
         """The tabulated fast field (:mod:`icecore.flow.fastfield`), built once per
         (plane_x, tol) and cached on this solution."""

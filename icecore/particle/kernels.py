@@ -358,7 +358,7 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     ta, tb, tcn : arrays
         C_N table.
     field : tuple
-        Field-velocity tables (:meth:`FlowSolution.kernel_args`).
+        Field-velocity arrays (``FastField.flat_args()``, see the module docstring).
     scratch : (V, 5) float64
         Work array of the field kernel.
     rho : float

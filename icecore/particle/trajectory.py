@@ -288,7 +288,7 @@ def _pack_flow(flow, velocity_model: str = "fast", plane_x: float | None = None)
         raise ValueError(f"velocity_model = {velocity_model!r}: must be one of {VELOCITY_MODELS}")
     if isinstance(flow, FlowSpec):
         return _Flow(flow, _empty_field(flow), np.zeros((0, 4, 3)), np.zeros((0, 4)), np.full(3, np.inf), np.full(3, -np.inf))
-    if not (hasattr(flow, "kernel_args") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
+    if not (hasattr(flow, "fast_field") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
         raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
     field = (flow.fast_field(plane_x) if velocity_model == "fast" else flow.exact_field()).flat_args()
     body = np.ascontiguousarray(flow.mesh.corners, dtype=np.float64)
