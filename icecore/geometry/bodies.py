@@ -10,7 +10,13 @@ __all__ = ["sphere", "spheroid"]
 
 
 def spheroid(
-    a: float = 2.0, b: float = 1.0, n_theta: int = 24, n_phi: int = 48, spacing: str = "cosine"
+    a: float = 2.0,
+    b: float = 1.0,
+    n_theta: int = 24,
+    n_phi: int = 48,
+    spacing: str = "cosine",
+    *,
+    name: str = "spheroid",
 ) -> PanelMesh:
     """Prolate (a > b) or oblate spheroid with its axis of revolution along x.
 
@@ -25,6 +31,8 @@ def spheroid(
     spacing : {"cosine", "uniform"}
         Distribution of the meridian nodes in the axial coordinate ("cosine" is uniform in
         the polar angle, which clusters nodes at the poles in x).
+    name : str
+        The body's name and component tag.
     """
     if a <= 0 or b <= 0:
         raise ValueError(f"spheroid semi-axes must be > 0; got a={a}, b={b}")
@@ -51,12 +59,12 @@ def spheroid(
     quads = np.stack([node(i, j), node(i + 1, j), node(i + 1, jp), node(i, jp)], axis=-1).reshape(
         -1, 4
     )
-    return PanelMesh.from_quads(verts, quads, info={"body": "spheroid", "a": a, "b": b})
+    return PanelMesh.from_quads(verts, quads, info={"body": name, "a": a, "b": b})
 
 
 def sphere(radius: float = 1.0, n_theta: int = 24, n_phi: int = 48) -> PanelMesh:
     """Sphere centred at the origin, poles on the x axis (so theta is the angle from the
     free stream of a flow along x)."""
-    m = spheroid(radius, radius, n_theta, n_phi)
-    m.info.update(body="sphere", radius=radius)
+    m = spheroid(radius, radius, n_theta, n_phi, name="sphere")
+    m.info.update(radius=radius)
     return m

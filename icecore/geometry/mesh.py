@@ -64,6 +64,11 @@ class PanelMesh:
     trailing_edge : TrailingEdge or None
         Where a lifting surface sheds its Kutta wake (the wake itself depends on the flow
         and is built by the solver).
+    component : (N,) int64
+        Index into ``component_names`` of the component each panel belongs to (all 0 for
+        a single body).
+    component_names : tuple of str
+        One name per component (a single body is named by ``info["body"]``, else "body").
     """
 
     vertices: np.ndarray
@@ -78,6 +83,33 @@ class PanelMesh:
     trailing_edge: TrailingEdge | None = None
     closed: bool = True
     info: dict = field(default_factory=dict)
+    component: np.ndarray | None = None
+    component_names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        # a single body is one component; frozen, so set through object.__setattr__
+        if self.component is None:
+            object.__setattr__(self, "component", np.zeros(self.n_panels, dtype=np.int64))
+        if not self.component_names:
+            names = (str(self.info.get("body", "body")),)
+            object.__setattr__(self, "component_names", names)
+        if self.component.shape != (self.n_panels,):
+            raise MeshError(
+                f"component must have one tag per panel ({self.n_panels}); got {self.component.shape}"
+            )
+        if self.component.size and not (
+            0 <= self.component.min() and self.component.max() < len(self.component_names)
+        ):
+            raise MeshError(
+                f"component tags must lie in [0, {len(self.component_names) - 1}] "
+                f"(one per name in component_names)"
+            )
+
+    def panels_of(self, name: str) -> np.ndarray:
+        """Indices of the panels of component ``name``."""
+        if name not in self.component_names:
+            raise KeyError(f"no component {name!r}; components: {list(self.component_names)}")
+        return np.flatnonzero(self.component == self.component_names.index(name))
 
     @property
     def n_panels(self) -> int:
@@ -94,6 +126,8 @@ class PanelMesh:
         cut_edges=(),
         merge_tol: float = 1e-12,
         info: dict | None = None,
+        component=None,
+        component_names=(),
     ) -> PanelMesh:
         """Build a mesh from vertices (V, 3) and quads (N, 4) of vertex indices.
 
@@ -101,7 +135,8 @@ class PanelMesh:
         generator may repeat nodes (poles, seams).  ``cut_edges``: vertex-index pairs that
         are not crossed by the neighbour graph (the Kutta trailing edge).  With
         ``require_closed`` the mesh must be watertight, consistently oriented and outward
-        (positive enclosed volume), else :class:`MeshError`.
+        (positive enclosed volume), else :class:`MeshError`.  ``component`` (N,) and
+        ``component_names`` tag each panel with the component it belongs to.
         """
         v = np.ascontiguousarray(vertices, dtype=np.float64)
         q = np.ascontiguousarray(quads, dtype=np.int64)
@@ -154,6 +189,8 @@ class PanelMesh:
             trailing_edge=trailing_edge,
             closed=closed,
             info={**(info or {}), "_cut_pairs": cut_pairs},
+            component=None if component is None else np.asarray(component, dtype=np.int64),
+            component_names=tuple(component_names),
         )
 
     @cached_property
