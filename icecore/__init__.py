@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from importlib import import_module
 
+from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
 from icecore.geometry import bodies
@@ -29,8 +30,6 @@ from icecore.specs import (
 # submodule attribute Python sets on the package when anything imports icecore.warmup
 # (``ic.warmup`` would then be the module).  The module imports nothing heavy.
 from icecore.warmup import warmup  # noqa: E402
-
-__version__ = "0.1.0"
 
 # Names whose modules import the particle and Monte-Carlo layers, loaded on first use so
 # `import icecore` stays quick and compiles no kernels.
@@ -55,6 +54,7 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "__version__",
     "FlowSolution",
     "solve_flow",
     "bodies",

@@ -343,9 +343,14 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``icecore`` argument parser with every subcommand (the CLI reference in the docs
+    is generated from it)."""
+    from icecore._version import __version__
+
     p = argparse.ArgumentParser(
         prog="icecore", description="Ice-shedding trajectories and footprint maps."
     )
+    p.add_argument("--version", action="version", version=f"icecore {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser(
         "validate", help="compare the flow solver with independent references, print a table"

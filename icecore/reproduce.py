@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from icecore._version import __version__
 from icecore.montecarlo.runner import StudyResult, run_study
 from icecore.specs import THESIS_MESH, StudySpec
 from icecore.stats import (
@@ -285,6 +286,8 @@ def reproduce(
 
     lines = [
         "# icecore reproduce: thesis chapter 3.2",
+        "",
+        f"icecore {__version__}.",
         "",
         f"Table 3.2 wing (NACA 0012, 5 m x 1 m, closed tips) on the converged {conv[0.0].spec.wing.n_chord} x "
         f"{conv[0.0].spec.wing.n_span} mesh ('nose' spacing; the thesis mesh 18 x 5 in its own column), 113 m/s, rho 0.77, g 9.671, "

@@ -8,6 +8,7 @@ import typing
 
 import streamlit as st
 
+from icecore import __version__
 from icecore.geometry import airfoil as af
 from icecore.specs import StudySpec, dumps_toml
 
@@ -143,6 +144,7 @@ def sidebar() -> StudySpec | None:
             elif ss.get("spec_upload_ok"):
                 st.caption(ss["spec_upload_ok"])
             st.button("Reset to the thesis's Table 3.2 case", on_click=_on_reset, key="btn_reset")
+        st.caption(f"icecore {__version__} · MIT licence")
     ss["spec"] = spec
     ss["spec_errors"] = errors
     return spec

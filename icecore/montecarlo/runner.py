@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.sampling import InitialConditions, sample
@@ -268,6 +269,7 @@ class StudyResult:
         write_parquet(self.footprints, path / "footprints.parquet")
         meta = {
             "format": "icecore-study-1",
+            "icecore_version": __version__,
             "spec_toml": dumps_toml(self.spec),
             "complete": self.complete,
             "timings": self.timings,
@@ -406,7 +408,14 @@ def prepare_results_dir(
             done[start] = f
     else:
         atomic_write_bytes(
-            manifest, json.dumps({"spec_toml": dumps_toml(spec), "chunk_size": chunk_size}).encode()
+            manifest,
+            json.dumps(
+                {
+                    "spec_toml": dumps_toml(spec),
+                    "chunk_size": chunk_size,
+                    "icecore_version": __version__,
+                }
+            ).encode(),
         )
     chunk_dir(results_dir).mkdir(exist_ok=True)
     return chunk_size, done

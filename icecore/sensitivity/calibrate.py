@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from icecore._version import __version__
 from icecore.sensitivity.factors import FactorError, FactorSet
 from icecore.sensitivity.outputs import ALL_STATISTICS
 from icecore.sensitivity.studies import _finish_sample, _FlowCache
@@ -374,6 +375,7 @@ def _write(result: CalibrationResult, out: Path, factors: FactorSet, targets: Ta
     result.residuals.to_csv(out / "residuals.csv", index=False)
     info = {
         "label": LABEL,
+        "icecore_version": __version__,
         "best": result.best,
         "interval": result.interval,
         "chi2": result.chi2,

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from icecore._version import __version__
 from icecore.montecarlo.runner import chunk_dir, load_study, run_study
 from icecore.sensitivity.design import Design
 from icecore.sensitivity.factors import FactorError, FactorSet, loads_factors
@@ -116,7 +117,13 @@ def _write_stats(folder: Path, spec: StudySpec, stats: dict, timings: dict) -> N
     atomic_write_bytes(
         folder / "statistics.json",
         json.dumps(
-            {"spec_toml": dumps_toml(spec), "statistics": clean, "timings": timings}, indent=1
+            {
+                "icecore_version": __version__,
+                "spec_toml": dumps_toml(spec),
+                "statistics": clean,
+                "timings": timings,
+            },
+            indent=1,
         ).encode(),
     )
 
@@ -328,6 +335,7 @@ def open_design_dir(out: Path, design: Design, base: StudySpec, resume: bool) ->
     f = out / "design.json"
     info = {
         "format": DESIGN_FORMAT,
+        "icecore_version": __version__,
         **design.settings(),
         "factors_toml": design.factors.to_toml(),
         "base_spec_toml": dumps_toml(base),
