@@ -33,8 +33,9 @@ __all__ = [
 ]
 
 MAX_TRAJECTORIES = 10_000_000
-#: Dense influence matrices (two N x N float64) must fit in memory: 6,000 panels ~ 0.6 GB.
-MAX_PANELS = 6000
+#: What the iterative solver handles (bench/bench_solver.py); the dense limit is
+#: icecore.flow.linear.MAX_DENSE (FlowSpec.solver = "auto").
+MAX_PANELS = 40_000
 
 
 class SpecError(ValueError):
@@ -174,7 +175,7 @@ class WingSpec(_Spec):
                 "WingSpec",
                 "n_chord x n_span",
                 f"{self.n_chord} x {self.n_span}{' x 2 (mirror)' if self.mirror else ''}",
-                f"gives {n_panels} panels; the limit is {MAX_PANELS} (dense influence matrices)",
+                f"gives {n_panels} panels; the limit is {MAX_PANELS}",
             )
         if self.coordinates is not None and len(self.coordinates) < 10:
             _fail("WingSpec", "coordinates", f"{len(self.coordinates)} points", "need >= 10 points")
@@ -213,6 +214,9 @@ class FlowSpec(_Spec):
     panel sizes a panel acts as a point source and doublet (0 disables the switch).
     ``core_ratio``: the regularisation core of the field-velocity kernel, as a fraction of
     each panel's size (bounded velocity near edges and vertices; 0 gives the bare kernel).
+    ``solver``: the linear solve, ``"direct"`` (dense LU), ``"iterative"`` (GMRES with a
+    matrix-free operator, :mod:`icecore.flow.linear`) or ``"auto"`` (direct up to
+    ``icecore.flow.linear.MAX_DENSE`` panels); ``solver_tol``: GMRES's relative residual.
     """
 
     speed: float = Field(113.0, gt=0, le=400.0)
@@ -223,6 +227,8 @@ class FlowSpec(_Spec):
     wake_direction: Literal["chord", "freestream"] = "chord"
     far_factor: float = Field(10.0, ge=0.0, le=1000.0)
     core_ratio: float = Field(0.1, ge=0.0, le=1.0)
+    solver: Literal["auto", "direct", "iterative"] = "auto"
+    solver_tol: float = Field(1e-10, gt=0.0, le=1e-3)
 
     @property
     def freestream(self) -> tuple[float, float, float]:

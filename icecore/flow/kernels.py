@@ -968,3 +968,167 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
                 out[cell, 1] = v
                 out[cell, 2] = w
     return out
+
+
+# --------------------------------------------------------------------------------------
+# Matrix-free influence for the iterative solver (icecore.flow.linear).  The dense matrices
+# of influence_matrices are split into a point-panel part over every pair (no storage) and
+# a sparse correction, exact minus point, on the pairs within far_factor panel sizes: their
+# sum is the dense matrix entry by entry, the far-field switch included.
+# --------------------------------------------------------------------------------------
+
+
+@jit(parallel=True)
+def near_potential_entries(
+    colloc,
+    self_index,
+    indptr,
+    indices,
+    corners,
+    centroids,
+    normals,
+    areas,
+    sizes,
+    far_factor,
+    sigma,
+):
+    """Near-field entries of C and B on a sparse pattern, as corrections to point panels.
+
+    Parameters
+    ----------
+    colloc : (M, 3) float64
+        Collocation points, m.
+    self_index : (M,) int64
+        Panel on which collocation point i sits (-1: none), as in :func:`influence_matrices`.
+    indptr : (M + 1,) int64; indices : (nnz,) int64
+        CSR pattern: the panels j of row i are ``indices[indptr[i]:indptr[i+1]]``.
+    corners : (N, 4, 3); centroids, normals : (N, 3); areas (m²), sizes (m) : (N,)
+        Panel geometry.
+    far_factor : float
+        The dense matrices' switch: a pair beyond ``far_factor`` sizes of panel j is a point
+        panel there too, so its correction is 0 (the pattern may hold a few such pairs).
+    sigma : (N,) float64
+        Source strengths, m/s.
+
+    Returns
+    -------
+    dc : (nnz,) float64
+        ``C_ij`` minus the point-doublet potential of :func:`point_potential_sum` (which
+        leaves out ``j == self_index[i]`` and coincident points).
+    c_exact : (nnz,) float64
+        ``C_ij`` itself (for the preconditioner).
+    b_sigma : (M,) float64
+        Sum over the row of (``B_ij`` minus the point-source potential) × ``sigma_j``, m²/s.
+    """
+    m = colloc.shape[0]
+    nnz = indices.shape[0]
+    dc = np.empty(nnz)
+    c_exact = np.empty(nnz)
+    b_sigma = np.zeros(m)
+    ff2 = far_factor * far_factor
+    for i in prange(m):
+        px = colloc[i, 0]
+        py = colloc[i, 1]
+        pz = colloc[i, 2]
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            dx = px - centroids[j, 0]
+            dy = py - centroids[j, 1]
+            dz = pz - centroids[j, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if j == self_index[i] or r2 == 0.0:
+                ps = 0.0
+                pd = 0.0
+            else:
+                ps, pd = point_panel_potentials(px, py, pz, centroids[j], normals[j], areas[j])
+            if far_factor > 0.0 and r2 > ff2 * sizes[j] * sizes[j]:
+                s = ps
+                dd = pd
+            else:
+                s, dd = quad_potentials(px, py, pz, corners[j], centroids[j], normals[j])
+            if j == self_index[i]:
+                dd = 0.5
+            dc[k] = dd - pd
+            c_exact[k] = dd
+            acc += (s - ps) * sigma[j]
+        b_sigma[i] = acc
+    return dc, c_exact, b_sigma
+
+
+@jit(parallel=True)
+def point_potential_sum(points, self_index, centroids, q, a):
+    """Potential of point sources and point doublets at many points, every pair summed.
+
+    ``phi_i = -(1/4 pi) sum_j [q_j / r + (r . a_j) / r^3]`` with ``r = points_i -
+    centroids_j``, leaving out ``j == self_index[i]`` and coincident points: with
+    ``q = sigma * area`` and ``a = mu * area * normal`` it is the point-panel part of
+    ``B sigma + C mu`` (see :func:`point_panel_potentials`).
+
+    Parameters
+    ----------
+    points : (M, 3) float64
+        Field points, m.
+    self_index : (M,) int64
+        Source left out at each point (-1: none).
+    centroids : (N, 3) float64
+        Source positions, m.
+    q : (N,) float64
+        Point-source strengths, m³/s.
+    a : (N, 3) float64
+        Point-doublet moments, m⁴/s.
+
+    Returns
+    -------
+    phi : (M,) float64
+        Potential, m²/s.
+    """
+    m = points.shape[0]
+    n = centroids.shape[0]
+    out = np.empty(m)
+    # Blocks of 32 points against one source at a time, the points innermost: the inner
+    # loop carries no reduction, so LLVM vectorises it (3-4x the point-by-point loop, same
+    # sums in the same order).
+    blk = 32
+    src = np.empty((7, n))
+    for j in range(n):
+        src[0, j] = centroids[j, 0]
+        src[1, j] = centroids[j, 1]
+        src[2, j] = centroids[j, 2]
+        src[3, j] = q[j]
+        src[4, j] = a[j, 0]
+        src[5, j] = a[j, 1]
+        src[6, j] = a[j, 2]
+    for b in prange((m + blk - 1) // blk):
+        i0 = b * blk
+        cnt = min(m, i0 + blk) - i0
+        acc = np.zeros(blk)
+        tx = np.full(blk, np.inf)  # padding points sit at infinity: they add 0
+        ty = np.zeros(blk)
+        tz = np.zeros(blk)
+        skip = np.full(blk, -1)
+        for t in range(cnt):
+            tx[t] = points[i0 + t, 0]
+            ty[t] = points[i0 + t, 1]
+            tz[t] = points[i0 + t, 2]
+            skip[t] = self_index[i0 + t]
+        for j in range(n):
+            cx = src[0, j]
+            cy = src[1, j]
+            cz = src[2, j]
+            qj = src[3, j]
+            ax = src[4, j]
+            ay = src[5, j]
+            az = src[6, j]
+            for t in range(blk):
+                dx = tx[t] - cx
+                dy = ty[t] - cy
+                dz = tz[t] - cz
+                r2 = dx * dx + dy * dy + dz * dz
+                ir = 1.0 / math.sqrt(r2)
+                if r2 == 0.0 or skip[t] == j:
+                    ir = 0.0
+                acc[t] += (qj + (dx * ax + dy * ay + dz * az) * ir * ir) * ir
+        for t in range(cnt):
+            out[i0 + t] = -acc[t] / FOUR_PI
+    return out

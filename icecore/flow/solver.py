@@ -17,9 +17,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.linalg
 
-from icecore.flow import kernels
+from icecore.flow.linear import solve_doublets
 from icecore.flow.solution import FlowSolution, PanelSet
 from icecore.geometry.mesh import PanelMesh
 from icecore.specs import FlowSpec, WingSpec
@@ -72,40 +71,23 @@ def solve_flow(body: WingSpec | PanelMesh, flow: FlowSpec | None = None) -> Flow
     mesh = wing_mesh(body) if wing is not None else body
     if not isinstance(mesh, PanelMesh):
         raise TypeError(f"solve_flow needs a WingSpec or a PanelMesh, not {type(body).__name__}")
+    t_mesh = time.perf_counter() - t0
     qinf = np.asarray(flow.freestream, dtype=np.float64)
-    n = mesh.n_panels
-    C, B = kernels.influence_matrices(
-        mesh.centroids,
-        np.arange(n, dtype=np.int64),
-        mesh.corners,
-        mesh.centroids,
-        mesh.normals,
-        mesh.areas,
-        mesh.sizes,
-        flow.far_factor,
-    )
     wake = PanelSet.from_corners(wake_panels(mesh, flow))
     te = mesh.trailing_edge
-    if wake.n:
-        Cw, _ = kernels.influence_matrices(
-            mesh.centroids,
-            -np.ones(n, dtype=np.int64),
-            wake.corners,
-            wake.centroids,
-            wake.normals,
-            wake.areas,
-            wake.sizes,
-            0.0,
-        )
-        np.add.at(C, (slice(None), te.upper), Cw)
-        np.subtract.at(C, (slice(None), te.lower), Cw)
-    t_assemble = time.perf_counter() - t0
     sigma = -(mesh.normals @ qinf)
-    rhs = -(B @ sigma)
-    del B
-    t1 = time.perf_counter()
-    mu = scipy.linalg.solve(C, rhs, overwrite_a=True, overwrite_b=True, check_finite=False)
-    t_solve = time.perf_counter() - t1
+    no_te = np.empty(0, dtype=np.int64)
+    # dense LU, or GMRES with a matrix-free operator above linear.MAX_DENSE panels
+    mu, solve_info = solve_doublets(
+        mesh,
+        wake,
+        te.upper if wake.n else no_te,
+        te.lower if wake.n else no_te,
+        sigma,
+        far_factor=flow.far_factor,
+        method=flow.solver,
+        tol=flow.solver_tol,
+    )
     mu_wake = mu[te.upper] - mu[te.lower] if wake.n else np.empty(0)
     return FlowSolution(
         mesh=mesh,
@@ -115,5 +97,9 @@ def solve_flow(body: WingSpec | PanelMesh, flow: FlowSpec | None = None) -> Flow
         mu=mu,
         wake=wake,
         mu_wake=mu_wake,
-        timings={"assemble_s": t_assemble, "solve_s": t_solve},
+        timings={
+            "mesh_s": t_mesh,
+            "assemble_s": solve_info["assemble_s"],
+            "solve_s": solve_info["solve_s"],
+        },
     )

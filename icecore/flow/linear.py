@@ -1,0 +1,408 @@
+"""The panel method's linear system: dense LU, or GMRES with a matrix-free operator.
+
+The Dirichlet system (PHYSICS.md section 2) is
+
+    C_eff mu = -B sigma,    C_eff = C + W (E_upper - E_lower),
+
+with C, B the doublet and source potential influence of the body panels at their
+collocation points (:func:`icecore.flow.kernels.influence_matrices`), W (N, S) the doublet
+influence of the S Kutta-wake panels and ``E_upper``, ``E_lower`` (S, N) the selections
+that make each wake panel's strength ``mu[upper] - mu[lower]``.
+
+``method="direct"`` assembles C and B densely (16 N² bytes) and LU-solves: the result is
+bit for bit what :func:`icecore.flow.solver.solve_flow` always gave.
+
+``method="iterative"`` never forms C or B.  Every entry of either matrix is, by the far-field
+switch, either a point-panel potential (beyond ``far_factor`` sizes of panel j) or the
+exact quad potential.  So
+
+    C mu = P_C mu + (C - P_C)_near mu,
+
+where ``P_C mu`` is the point-doublet potential of *every* other panel, summed on the fly
+(:func:`icecore.flow.kernels.point_potential_sum`, no storage), and the correction
+``C - P_C`` is non-zero only on the near pairs (within ``far_factor`` sizes of panel j, and
+the panel itself), stored as a scipy sparse matrix.  The sum reproduces each dense entry
+to round-off: the iterative solution differs from the direct one only by the GMRES
+tolerance, never by an approximation of the operator.  The right-hand side goes through
+the same split once.  The wake's W is stored dense (N × S, S is a few hundred at most).
+
+GMRES is preconditioned by block-Jacobi: the panels are grouped by k-means on the
+centroids (as :mod:`icecore.flow.fastfield` groups its clusters) and each cluster's block
+of the exact near-field C_eff is LU-factorised.
+
+``method="auto"`` takes the direct solve up to ``max_dense`` panels and the iterative one
+beyond (see ``bench/bench_solver.py`` and ``docs/solver.md`` for the measurements behind
+the default).
+"""
+
+from __future__ import annotations
+
+import time
+import tracemalloc
+from typing import Literal
+
+import numpy as np
+import scipy.cluster.vq
+import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
+import scipy.spatial
+
+from icecore.flow import kernels
+
+__all__ = ["MAX_DENSE", "NearField", "near_field", "solve_doublets", "system_operator"]
+
+#: Above this many body panels ``method="auto"`` solves iteratively (bench/bench_solver.py).
+MAX_DENSE = 3000
+
+#: Panels per block of the block-Jacobi preconditioner (k-means clusters).
+BLOCK_PANELS = 200
+
+
+def _near_pattern(
+    centroids: np.ndarray, sizes: np.ndarray, far_factor: float
+) -> scipy.sparse.csr_matrix:
+    """CSR pattern (N, N) of the pairs (i, j) with ``|x_i - c_j| <= far_factor * size_j``,
+    and the diagonal; rows are collocation points, columns panels."""
+    n = centroids.shape[0]
+    tree = scipy.spatial.cKDTree(centroids)
+    # a hair wider than the kernels' own test so that no pair they treat as near is lost
+    radius = far_factor * sizes * (1.0 + 1e-9)
+    rows, cols = [np.arange(n)], [np.arange(n)]
+    chunk = 2048
+    for j0 in range(0, n, chunk):
+        j1 = min(n, j0 + chunk)
+        hits = tree.query_ball_point(centroids[j0:j1], radius[j0:j1], return_sorted=False)
+        counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=j1 - j0)
+        if counts.sum():
+            rows.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits if h]))
+            cols.append(np.repeat(np.arange(j0, j1), counts))
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    pattern = scipy.sparse.csr_matrix(
+        (np.ones(r.size, dtype=np.int8), (r, c)), shape=(n, n), dtype=np.int8
+    )
+    pattern.sum_duplicates()
+    pattern.sort_indices()
+    return pattern
+
+
+class NearField:
+    """The near-field correction of a panel mesh and its matrix-free system operator.
+
+    Attributes
+    ----------
+    dc : scipy.sparse.csr_matrix (N, N)
+        ``C - P_C`` on the near pairs (dimensionless).
+    c_near : scipy.sparse.csr_matrix (N, N) or None
+        The exact ``C`` on the same pairs (the preconditioner's source; dropped after use).
+    b_sigma : (N,) float64
+        ``(B - P_B) sigma`` on the near pairs, m²/s.
+    wake : (N, S) float64
+        Doublet potential influence of the wake panels at the collocation points.
+    """
+
+    def __init__(self, mesh, wake, te_upper, te_lower, sigma, far_factor: float):
+        n = mesh.n_panels
+        self.n = n
+        self.centroids = np.ascontiguousarray(mesh.centroids)
+        self.self_index = np.arange(n, dtype=np.int64)
+        self.areas = np.ascontiguousarray(mesh.areas)
+        self.normals = np.ascontiguousarray(mesh.normals)
+        self.te_upper = np.asarray(te_upper, dtype=np.int64)
+        self.te_lower = np.asarray(te_lower, dtype=np.int64)
+        pattern = _near_pattern(self.centroids, mesh.sizes, far_factor)
+        indptr = pattern.indptr.astype(np.int64)
+        indices = pattern.indices.astype(np.int64)
+        dc, c_exact, b_sigma = kernels.near_potential_entries(
+            self.centroids,
+            self.self_index,
+            indptr,
+            indices,
+            mesh.corners,
+            self.centroids,
+            self.normals,
+            self.areas,
+            mesh.sizes,
+            float(far_factor),
+            np.ascontiguousarray(sigma, dtype=np.float64),
+        )
+        idx32 = pattern.indices.astype(np.int32)
+        ptr32 = pattern.indptr.astype(np.int32) if indices.size < 2**31 else indptr
+        self.dc = scipy.sparse.csr_matrix((dc, idx32, ptr32), shape=(n, n))
+        self.c_near = scipy.sparse.csr_matrix((c_exact, idx32.copy(), ptr32.copy()), shape=(n, n))
+        self.b_sigma = b_sigma
+        self.sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+        if wake.n:
+            # the wake panels are long (many spans): exact everywhere, as in the dense solve
+            self.wake, _ = kernels.influence_matrices(
+                self.centroids,
+                -np.ones(n, dtype=np.int64),
+                wake.corners,
+                wake.centroids,
+                wake.normals,
+                wake.areas,
+                wake.sizes,
+                0.0,
+            )
+        else:
+            self.wake = np.zeros((n, 0))
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the operator's matrices."""
+        total = self.wake.nbytes + self.b_sigma.nbytes
+        for m in (self.dc, self.c_near):
+            if m is not None:
+                total += m.data.nbytes + m.indices.nbytes + m.indptr.nbytes
+        return int(total)
+
+    def point_part(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Point-panel potentials of every other panel at each collocation point, m²/s."""
+        return kernels.point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
+
+    def matvec(self, mu: np.ndarray) -> np.ndarray:
+        """``C_eff mu`` (N,), the wake folded in."""
+        mu = np.ascontiguousarray(mu, dtype=np.float64).reshape(-1)
+        a = np.ascontiguousarray((mu * self.areas)[:, None] * self.normals)
+        y = self.point_part(np.zeros(self.n), a)
+        y += self.dc @ mu
+        if self.wake.shape[1]:
+            y += self.wake @ (mu[self.te_upper] - mu[self.te_lower])
+        return y
+
+    def rhs(self) -> np.ndarray:
+        """``-B sigma`` (N,)."""
+        return -(self.point_part(self.sigma * self.areas, np.zeros((self.n, 3))) + self.b_sigma)
+
+    def block_jacobi(
+        self, block_panels: int = BLOCK_PANELS
+    ) -> tuple[scipy.sparse.linalg.LinearOperator, int]:
+        """Block-Jacobi preconditioner over k-means clusters of the exact near-field C_eff.
+
+        Returns the operator and the number of blocks; frees ``c_near``.
+        """
+        n = self.n
+        k = int(max(1, round(n / block_panels)))
+        if k > 1:
+            _, labels = scipy.cluster.vq.kmeans2(self.centroids, k, seed=0, minit="++")
+            labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
+        else:
+            labels = np.zeros(n, dtype=np.int64)
+        order = np.argsort(labels, kind="stable")
+        bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
+        c_near = self.c_near.tocsr()
+        local = np.full(n, -1, dtype=np.int64)
+        factors = []
+        for b in range(len(bounds) - 1):
+            rows = order[bounds[b] : bounds[b + 1]]
+            block = c_near[rows][:, rows].toarray()
+            if self.wake.shape[1]:
+                local[rows] = np.arange(rows.size)
+                for sel, sign in ((self.te_upper, 1.0), (self.te_lower, -1.0)):
+                    pos = local[sel]
+                    keep = np.flatnonzero(pos >= 0)
+                    if keep.size:
+                        np.add.at(block.T, pos[keep], sign * self.wake[rows][:, keep].T)
+                local[rows] = -1
+            factors.append((rows, scipy.linalg.lu_factor(block, check_finite=False)))
+        self.c_near = None
+
+        def apply(r):
+            r = np.asarray(r).reshape(-1)
+            out = np.empty_like(r)
+            for rows, lu in factors:
+                out[rows] = scipy.linalg.lu_solve(lu, r[rows], check_finite=False)
+            return out
+
+        return scipy.sparse.linalg.LinearOperator((n, n), matvec=apply, dtype=np.float64), len(
+            factors
+        )
+
+
+def near_field(mesh, wake, te_upper, te_lower, sigma, far_factor: float) -> NearField:
+    """The matrix-free operator of :func:`solve_doublets`'s iterative method (for tests)."""
+    return NearField(mesh, wake, te_upper, te_lower, sigma, far_factor)
+
+
+def system_operator(nf: NearField) -> scipy.sparse.linalg.LinearOperator:
+    """``C_eff`` as a scipy LinearOperator."""
+    return scipy.sparse.linalg.LinearOperator((nf.n, nf.n), matvec=nf.matvec, dtype=np.float64)
+
+
+def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
+    # exactly the dense path solve_flow always had (same calls, same order of operations)
+    t0 = time.perf_counter()
+    n = mesh.n_panels
+    C, B = kernels.influence_matrices(
+        mesh.centroids,
+        np.arange(n, dtype=np.int64),
+        mesh.corners,
+        mesh.centroids,
+        mesh.normals,
+        mesh.areas,
+        mesh.sizes,
+        far_factor,
+    )
+    if wake.n:
+        Cw, _ = kernels.influence_matrices(
+            mesh.centroids,
+            -np.ones(n, dtype=np.int64),
+            wake.corners,
+            wake.centroids,
+            wake.normals,
+            wake.areas,
+            wake.sizes,
+            0.0,
+        )
+        np.add.at(C, (slice(None), te_upper), Cw)
+        np.subtract.at(C, (slice(None), te_lower), Cw)
+    t_assemble = time.perf_counter() - t0
+    rhs = -(B @ sigma)
+    peak = C.nbytes + B.nbytes
+    del B
+    t1 = time.perf_counter()
+    mu = scipy.linalg.solve(C, rhs, overwrite_a=True, overwrite_b=True, check_finite=False)
+    t_solve = time.perf_counter() - t1
+    info = {
+        "method": "direct",
+        "iterations": 0,
+        "residual": float("nan"),
+        "assemble_s": t_assemble,
+        "solve_s": t_solve,
+        "matrix_bytes": int(peak),
+    }
+    return mu, info
+
+
+def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, maxiter):
+    if far_factor <= 0.0:
+        raise ValueError(
+            "the iterative solver needs far_factor > 0 (far_factor = 0 asks for the exact "
+            "quad influence of every pair: a dense operator); use method='direct'"
+        )
+    t0 = time.perf_counter()
+    nf = NearField(mesh, wake, te_upper, te_lower, sigma, far_factor)
+    rhs = nf.rhs()
+    nbytes = nf.nbytes
+    precond, n_blocks = nf.block_jacobi()
+    t_assemble = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    op = system_operator(nf)
+    count = [0]
+
+    def callback(_):
+        count[0] += 1
+
+    # start from the block-Jacobi solution: it already holds most of the answer
+    x0 = precond.matvec(rhs)
+    mu, status = scipy.sparse.linalg.gmres(
+        op,
+        rhs,
+        x0=x0,
+        rtol=tol,
+        atol=0.0,
+        restart=restart,
+        maxiter=maxiter,
+        M=precond,
+        callback=callback,
+        callback_type="pr_norm",
+    )
+    residual = float(np.linalg.norm(op.matvec(mu) - rhs) / max(np.linalg.norm(rhs), 1e-300))
+    t_solve = time.perf_counter() - t1
+    if status != 0:
+        raise RuntimeError(
+            f"GMRES did not converge to rtol {tol:g} in {count[0]} iterations "
+            f"(relative residual {residual:.3g}); try method='direct'"
+        )
+    info = {
+        "method": "iterative",
+        "iterations": count[0],
+        "residual": residual,
+        "assemble_s": t_assemble,
+        "solve_s": t_solve,
+        "matrix_bytes": int(nbytes),
+        "near_nnz": int(nf.dc.nnz),
+        "blocks": n_blocks,
+    }
+    return mu, info
+
+
+def solve_doublets(
+    mesh,
+    wake,
+    te_upper,
+    te_lower,
+    sigma,
+    *,
+    far_factor: float,
+    method: Literal["auto", "direct", "iterative"] = "auto",
+    tol: float = 1e-10,
+    max_dense: int = MAX_DENSE,
+    restart: int = 60,
+    maxiter: int = 20,
+) -> tuple[np.ndarray, dict]:
+    """Doublet strengths of the body panels from the Dirichlet condition with Kutta wakes.
+
+    Parameters
+    ----------
+    mesh : PanelMesh
+        Body panels (N); their centroids are the collocation points.
+    wake : PanelSet
+        Wake panels (S >= 0), of any number of lifting surfaces concatenated.
+    te_upper, te_lower : (S,) int64
+        Body panels whose doublet difference ``mu[upper] - mu[lower]`` each wake panel
+        carries (Kutta condition).
+    sigma : (N,) float64
+        Source strengths, m/s (``-n . Q_inf`` on a wall; faces with transpiration differ).
+    far_factor : float
+        Point-panel switch of the influence, panel sizes (FlowSpec.far_factor).
+    method : {"auto", "direct", "iterative"}
+        ``auto``: direct up to ``max_dense`` panels (and always when ``far_factor`` is 0),
+        iterative beyond.
+    tol : float
+        GMRES relative residual (iterative only).
+    max_dense : int
+        The ``auto`` switch, panels.
+    restart, maxiter : int
+        GMRES restart length and number of restart cycles.
+
+    Returns
+    -------
+    mu : (N,) float64
+        Doublet strengths, m²/s.
+    info : dict
+        ``method``, ``iterations`` (GMRES inner iterations; 0 for direct), ``residual``
+        (final relative residual; NaN for direct), ``assemble_s``, ``solve_s``,
+        ``matrix_bytes`` (the matrices held at the peak), ``peak_bytes`` (numpy's traced
+        peak when tracemalloc is on, else ``matrix_bytes``).
+    """
+    n = mesh.n_panels
+    sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+    if sigma.shape != (n,):
+        raise ValueError(f"sigma must have one value per panel ({n},); got {sigma.shape}")
+    te_upper = np.asarray(te_upper, dtype=np.int64)
+    te_lower = np.asarray(te_lower, dtype=np.int64)
+    if te_upper.shape != (wake.n,) or te_lower.shape != (wake.n,):
+        raise ValueError(
+            f"te_upper and te_lower need one body panel per wake panel ({wake.n}); "
+            f"got {te_upper.shape} and {te_lower.shape}"
+        )
+    if method not in ("auto", "direct", "iterative"):
+        raise ValueError(f"method must be 'auto', 'direct' or 'iterative'; got {method!r}")
+    if method == "auto":
+        method = "direct" if n <= max_dense or far_factor <= 0.0 else "iterative"
+    tracing = tracemalloc.is_tracing()
+    if tracing:
+        tracemalloc.reset_peak()
+    if method == "direct":
+        mu, info = _direct(mesh, wake, te_upper, te_lower, sigma, far_factor)
+    else:
+        mu, info = _iterative(
+            mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, maxiter
+        )
+    info["peak_bytes"] = (
+        int(tracemalloc.get_traced_memory()[1]) if tracing else info["matrix_bytes"]
+    )
+    info["n_panels"] = n
+    return mu, info
