@@ -12,10 +12,12 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from icecore import _hooks
 
 __all__ = [
     "SpecError",
@@ -26,6 +28,11 @@ __all__ = [
     "SamplingSpec",
     "InletSpec",
     "StudySpec",
+    "SurfaceSpec",
+    "FuselageSpec",
+    "NacelleSpec",
+    "ReferenceSpec",
+    "AircraftSpec",
     "load_toml",
     "loads_toml",
     "dumps_toml",
@@ -89,16 +96,13 @@ class _Spec(BaseModel):
         data.update(changes)
         return type(self)(**data)
 
-    # notebook display (icecore.display); __repr__ stays pydantic's
+    # notebook display: renderers that icecore.display registers in icecore._hooks (it sits
+    # above the specs, which never import it); __repr__ stays pydantic's
     def _repr_pretty_(self, p, cycle: bool) -> None:
-        from icecore.display import spec_text
+        p.text(repr(self) if cycle else _hooks.render("spec_text", self, repr))
 
-        p.text(repr(self) if cycle else spec_text(self))
-
-    def _repr_html_(self) -> str:
-        from icecore.display import spec_html
-
-        return spec_html(self)
+    def _repr_html_(self) -> str | None:
+        return _hooks.render("spec_html", self, lambda _: None)
 
 
 #: The thesis's Table 3.2 panelling (section 3.2), see :meth:`WingSpec.thesis_mesh`.
@@ -430,7 +434,19 @@ def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
         raise SpecError("not valid TOML for a spec: nested too deeply") from None
     kinds = {
         k.__name__: k
-        for k in (WingSpec, FlowSpec, PlateSpec, ShedSpec, SamplingSpec, InletSpec, StudySpec)
+        for k in (
+            WingSpec,
+            FlowSpec,
+            PlateSpec,
+            ShedSpec,
+            SamplingSpec,
+            InletSpec,
+            StudySpec,
+            SurfaceSpec,
+            FuselageSpec,
+            NacelleSpec,
+            AircraftSpec,
+        )
     }
     if kind is None:
         names = [k for k in data if k in kinds]
@@ -452,3 +468,400 @@ def load_toml(path: str | Path, kind: type[_Spec] | None = None) -> _Spec:
     if p.stat().st_size > MAX_TOML_BYTES:
         raise SpecError(f"{p}: {p.stat().st_size} bytes, the limit is {MAX_TOML_BYTES}")
     return loads_toml(p.read_text(encoding="utf-8", errors="strict"), kind)
+
+
+# --------------------------------------------------------------------------- the aircraft
+# Components of a whole aircraft (issue "The whole aircraft in one flow").  Frame as for the
+# wing: x downstream, y to starboard, z up, origin at a stated reference point (the preset's
+# docstring says which).  Every component is a closed body; they are united into one
+# watertight surface by :func:`icecore.geometry.aircraft.aircraft_mesh`.
+
+Vec3 = tuple[float, float, float]
+_NAME = r"^[A-Za-z][A-Za-z0-9_]{0,39}$"
+
+
+def _check_position(model: str, value: Vec3) -> None:
+    if any(abs(v) > 1000.0 for v in value):
+        _fail(model, "position", value, "each coordinate must lie within +-1000 m")
+
+
+class SurfaceSpec(_Spec):
+    """A lifting surface (main wing, horizontal or vertical tail, pylon) placed on the aircraft.
+
+    The planform, section and panelling are a :class:`WingSpec` (its conventions hold in
+    the surface's own frame: x along the root chord from the root leading edge, y along
+    the span).  The surface is then rotated and placed:
+
+    1. ``incidence_deg``: nose-up rotation about the surface's y axis through the root
+       leading edge (a tail's setting angle; the wing's twist is on top of it);
+    2. ``roll_deg``: rotation about the x axis, positive rolling the span from +y towards
+       +z (90: a vertical fin whose span runs up; -90: a ventral fin or a pylon hanging down);
+    3. translation of the root leading edge to ``position`` (m).
+
+    ``mirror``: add the image in y -> -y (a pylon or a tail half placed off the centre
+    line).  A wing continuous through y = 0 is ``wing.mirror=True`` instead.  ``lifting``:
+    shed a Kutta wake from the trailing edge (False for a thin fairing).
+    """
+
+    kind: Literal["surface"] = "surface"
+    name: str = Field("wing", pattern=_NAME)
+    wing: WingSpec = WingSpec()
+    position: Vec3 = (0.0, 0.0, 0.0)
+    incidence_deg: float = Field(0.0, ge=-20.0, le=20.0)
+    roll_deg: float = Field(0.0, ge=-180.0, le=180.0)
+    mirror: bool = False
+    lifting: bool = True
+
+    @model_validator(mode="after")
+    def _check(self) -> SurfaceSpec:
+        _check_position("SurfaceSpec", self.position)
+        if self.mirror and self.wing.mirror:
+            _fail("SurfaceSpec", "mirror", True, "wing.mirror is already set: give one of them")
+        return self
+
+
+class FuselageSpec(_Spec):
+    """A closed fuselage: a body of elliptic sections along x.
+
+    Either ``radius_profile``, a list of (x from the nose, radius) points in m from 0 to
+    ``length`` (radius 0 at both ends, a body of revolution), or the parameters: an
+    elliptic nose of ``nose_length``, a cylinder of ``width`` x ``height``, and a tail cone
+    of ``tail_length`` that ends in a point ``tail_upsweep`` (m) above the axis (the tail
+    cone's centre line rises linearly, as on a real aft fuselage).  ``position`` is the nose
+    tip (m).  ``n_axial`` panels nose to tail (clustered at both ends), ``n_around`` round.
+    """
+
+    kind: Literal["fuselage"] = "fuselage"
+    name: str = Field("fuselage", pattern=_NAME)
+    position: Vec3 = (0.0, 0.0, 0.0)
+    length: float = Field(17.0, gt=0.0, le=200.0)
+    width: float = Field(1.8, gt=0.0, le=20.0)
+    height: float = Field(1.8, gt=0.0, le=20.0)
+    nose_length: float = Field(3.0, gt=0.0, le=100.0)
+    tail_length: float = Field(6.0, gt=0.0, le=100.0)
+    tail_upsweep: float = Field(0.0, ge=-10.0, le=10.0)
+    radius_profile: list[tuple[float, float]] | None = None
+    n_axial: int = Field(60, ge=6, le=400)
+    n_around: int = Field(32, ge=8, le=256)
+
+    @model_validator(mode="after")
+    def _check(self) -> FuselageSpec:
+        _check_position("FuselageSpec", self.position)
+        if self.nose_length + self.tail_length >= self.length:
+            _fail(
+                "FuselageSpec",
+                "nose_length + tail_length",
+                self.nose_length + self.tail_length,
+                f"must be < length ({self.length})",
+            )
+        if self.radius_profile is not None:
+            pts = self.radius_profile
+            xs = [p[0] for p in pts]
+            if len(pts) < 4:
+                _fail("FuselageSpec", "radius_profile", f"{len(pts)} points", "need >= 4 points")
+            if abs(xs[0]) > 1e-9 or abs(xs[-1] - self.length) > 1e-9:
+                _fail(
+                    "FuselageSpec",
+                    "radius_profile",
+                    (xs[0], xs[-1]),
+                    f"x must run 0 to {self.length}",
+                )
+            if any(b <= a for a, b in zip(xs, xs[1:])):
+                _fail("FuselageSpec", "radius_profile", xs, "x must increase strictly")
+            rs = [p[1] for p in pts]
+            if rs[0] != 0.0 or rs[-1] != 0.0 or min(rs[1:-1]) <= 0.0:
+                _fail(
+                    "FuselageSpec",
+                    "radius_profile",
+                    rs,
+                    "radius must be 0 at both ends and > 0 in between",
+                )
+        return self
+
+
+class NacelleSpec(_Spec):
+    """A through-flow engine nacelle: a cowl of revolution about an axis along x, with an
+    inlet (fan) face and an exhaust face that carry a normal velocity.
+
+    Geometry (m; ``position`` is the centre of the inlet highlight): the lip at
+    ``highlight_radius``; the inner lip runs back to the fan face, a disc of ``fan_radius``
+    ``fan_depth`` behind the highlight; the outer cowl swells to ``max_radius`` and closes
+    to ``exit_radius`` at ``length``, where the exhaust face (a disc) is.
+
+    The air drawn in is set by the mass-flow ratio ``mfr`` = A_inf / A_highlight (the
+    free-stream area of the captured stream tube over the highlight area): the inlet face
+    takes the volume flux Q = mfr * pi * highlight_radius^2 * U_inf, and the exhaust face
+    returns the same Q (incompressible: mass balances over the two faces).  ``mirror``
+    adds the image nacelle in y -> -y.
+    """
+
+    kind: Literal["nacelle"] = "nacelle"
+    name: str = Field("nacelle", pattern=_NAME)
+    position: Vec3 = (0.0, 0.0, 0.0)
+    length: float = Field(2.5, gt=0.0, le=50.0)
+    highlight_radius: float = Field(0.45, gt=0.0, le=10.0)
+    max_radius: float = Field(0.55, gt=0.0, le=10.0)
+    fan_radius: float = Field(0.40, gt=0.0, le=10.0)
+    exit_radius: float = Field(0.40, gt=0.0, le=10.0)
+    fan_depth: float = Field(0.5, gt=0.0, le=20.0)
+    mfr: float = Field(0.7, ge=0.0, le=3.0)
+    mirror: bool = False
+    n_meridian: int = Field(40, ge=12, le=400)
+    n_around: int = Field(24, ge=8, le=256)
+
+    @model_validator(mode="after")
+    def _check(self) -> NacelleSpec:
+        _check_position("NacelleSpec", self.position)
+        if not self.fan_radius < self.highlight_radius < self.max_radius:
+            _fail(
+                "NacelleSpec",
+                "highlight_radius",
+                self.highlight_radius,
+                f"must lie between fan_radius ({self.fan_radius}) and max_radius ({self.max_radius})",
+            )
+        if self.exit_radius >= self.max_radius:
+            _fail(
+                "NacelleSpec",
+                "exit_radius",
+                self.exit_radius,
+                f"must be < max_radius ({self.max_radius})",
+            )
+        if self.fan_depth >= 0.6 * self.length:
+            _fail(
+                "NacelleSpec", "fan_depth", self.fan_depth, f"must be < 0.6 length ({self.length})"
+            )
+        if self.mirror and abs(self.position[1]) < self.max_radius:
+            _fail(
+                "NacelleSpec",
+                "mirror",
+                True,
+                f"needs |position y| >= max_radius ({self.max_radius}) so the images do not overlap",
+            )
+        return self
+
+    @property
+    def highlight_area(self) -> float:
+        return math.pi * self.highlight_radius**2
+
+    @property
+    def fan_area(self) -> float:
+        return math.pi * self.fan_radius**2
+
+    @property
+    def exit_area(self) -> float:
+        return math.pi * self.exit_radius**2
+
+    def face_speeds(self, speed: float) -> tuple[float, float]:
+        """Normal speeds (m/s) into the inlet face and out of the exhaust face at free-stream
+        ``speed``: Q / A_fan and Q / A_exit with Q = mfr * A_highlight * speed."""
+        q = self.mfr * self.highlight_area * speed
+        return q / self.fan_area, q / self.exit_area
+
+
+Component = Annotated[SurfaceSpec | FuselageSpec | NacelleSpec, Field(discriminator="kind")]
+
+
+class ReferenceSpec(_Spec):
+    """Reference values of the aircraft's coefficients: area (m²), chord (m), span (m) and the
+    moment reference point (m).  Zeros: taken from the first lifting surface."""
+
+    area: float = Field(0.0, ge=0.0, le=1e5)
+    chord: float = Field(0.0, ge=0.0, le=1e3)
+    span: float = Field(0.0, ge=0.0, le=1e4)
+    moment_ref: Vec3 = (0.0, 0.0, 0.0)
+
+
+class AircraftSpec(_Spec):
+    """A whole aircraft: named components united into one watertight panel surface.
+
+    ``components``: lifting surfaces (:class:`SurfaceSpec`), fuselages
+    (:class:`FuselageSpec`) and nacelles (:class:`NacelleSpec`); names must be unique
+    (a mirrored component ``n`` becomes ``n_r`` at +y and ``n_l`` at -y).  Where they meet,
+    the surface is trimmed (:func:`icecore.geometry.aircraft.aircraft_mesh`).
+    """
+
+    name: str = "aircraft"
+    components: list[Component] = Field(min_length=1, max_length=32)
+    reference: ReferenceSpec = ReferenceSpec()
+
+    @model_validator(mode="after")
+    def _check(self) -> AircraftSpec:
+        names = self.component_names
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            _fail("AircraftSpec", "components", dup, "names must be unique")
+        return self
+
+    @property
+    def component_names(self) -> list[str]:
+        out = []
+        for c in self.components:
+            out += [f"{c.name}_r", f"{c.name}_l"] if getattr(c, "mirror", False) else [c.name]
+        return out
+
+    def component(self, name: str):
+        for c in self.components:
+            if name in (c.name, f"{c.name}_r", f"{c.name}_l"):
+                return c
+        raise KeyError(f"no component {name!r}; components: {self.component_names}")
+
+    @property
+    def surfaces(self) -> list[SurfaceSpec]:
+        return [c for c in self.components if isinstance(c, SurfaceSpec)]
+
+    @property
+    def nacelles(self) -> list[NacelleSpec]:
+        return [c for c in self.components if isinstance(c, NacelleSpec)]
+
+    @classmethod
+    def aft_engine_jet(cls, **fields: Any) -> AircraftSpec:
+        """A generic twin jet with engines on the rear fuselage, a T-tail and a low wing,
+        sized on the Learjet 45.
+
+        Frame: origin at the nose tip, x aft along the fuselage axis, y to starboard, z up.
+        Public data (Jane's All the World's Aircraft 2004-05, Learjet 45 entry; the same
+        figures are in Bombardier's Learjet 45 fact sheet): length 17.68 m (58 ft 0 in),
+        wing span 14.58 m (47 ft 9 in), height 4.29 m (14 ft 1 in), wing area 28.95 m²
+        (311.6 ft²), quarter-chord sweep 13 deg, two Honeywell TFE731-20 turbofans on the
+        rear fuselage, T-tail.  Estimated by us from the published three-view (not public
+        figures; change them for your aircraft): taper 0.4 (root chord 2.84 m from the
+        area and span), dihedral 2.5 deg, washout 2 deg, fuselage 1.75 m across (the cabin
+        is 1.55 m wide), nacelle highlight radius 0.42 m and length 2.6 m, fin and
+        tailplane sizes and positions, and the sections (NACA 23012 wing, NACA 0012 tails
+        and pylons: the real sections are not public).  ``fields`` override
+        :class:`AircraftSpec` fields (e.g. ``components``).
+        """
+        semi = 14.58 / 2
+        taper = 0.4
+        c_root = 2 * 28.95 / (2 * semi * (1 + taper))
+        tan_le = math.tan(math.radians(13.0)) + 0.25 * c_root * (1 - taper) / semi
+        wing = WingSpec(
+            airfoil="NACA23012",
+            span=semi,
+            root_chord=c_root,
+            taper=taper,
+            sweep_deg=math.degrees(math.atan(tan_le)),
+            dihedral_deg=2.5,
+            twist_deg=-2.0,
+            n_chord=112,
+            n_span=6,
+            mirror=True,
+        )
+        tail = {"airfoil": "NACA0012", "n_chord": 32}
+        components = [
+            FuselageSpec(
+                length=17.0,
+                width=1.75,
+                height=1.75,
+                nose_length=2.6,
+                tail_length=6.5,
+                tail_upsweep=0.45,
+                n_axial=48,
+                n_around=24,
+            ),
+            SurfaceSpec(name="wing", wing=wing, position=(6.9, 0.0, -0.55)),
+            SurfaceSpec(
+                name="fin",
+                wing=WingSpec(
+                    span=2.6, root_chord=2.6, taper=0.7, sweep_deg=32.0, n_span=5, **tail
+                ),
+                position=(14.2, 0.0, 0.3),
+                roll_deg=90.0,
+            ),
+            SurfaceSpec(
+                name="htail",
+                wing=WingSpec(
+                    span=2.3,
+                    root_chord=1.5,
+                    taper=0.55,
+                    sweep_deg=25.0,
+                    n_span=4,
+                    mirror=True,
+                    **tail,
+                ),
+                position=(15.75, 0.0, 2.6),
+                incidence_deg=-2.0,
+            ),
+            NacelleSpec(
+                position=(11.8, 1.45, 0.35),
+                length=2.6,
+                highlight_radius=0.42,
+                max_radius=0.50,
+                fan_radius=0.36,
+                exit_radius=0.33,
+                fan_depth=0.5,
+                mirror=True,
+                n_meridian=30,
+                n_around=20,
+            ),
+            SurfaceSpec(
+                name="pylon",
+                wing=WingSpec(span=1.0, root_chord=1.6, n_span=2, **{**tail, "n_chord": 24}),
+                position=(12.3, 0.5, 0.35),
+                mirror=True,
+            ),
+        ]
+        data = {
+            "name": "aft-engine jet (Learjet 45 size)",
+            "components": components,
+            "reference": ReferenceSpec(
+                area=28.95,
+                chord=28.95 / 14.58,
+                span=14.58,
+                moment_ref=(6.9 + 0.25 * c_root, 0.0, 0.0),
+            ),
+        }
+        return cls(**{**data, **fields})
+
+    @classmethod
+    def thesis_wing_body(cls, **fields: Any) -> AircraftSpec:
+        """The thesis's Table 3.2 wing on a fuselage, with an engine at today's inlet.
+
+        The wing is :class:`WingSpec`'s default (NACA 0012, chord 1 m, 5 m from the root,
+        112 x 6 panels) with its mirror image (``mirror=True``: a 10 m wing through the
+        body), root leading edge at the origin as in the wing-alone case.  A fuselage
+        1.6 m across from x = -4 to 10 m on the wing's chord plane (mid wing).  One
+        through-flow nacelle whose fan (inlet) face is at the collection plane x = 6.5 m,
+        centred on today's inlet disc (y = 3, z = 0.5 m) with its highlight radius equal
+        to the disc's 0.5 m, on a pylon from the rear fuselage.  The shed station
+        (y = 3 m) and the pieces are the wing-alone case's, so the two compare directly.
+        """
+        tail = {"airfoil": "NACA0012", "n_chord": 32}
+        components = [
+            SurfaceSpec(name="wing", wing=WingSpec(mirror=True)),
+            FuselageSpec(
+                position=(-4.0, 0.0, 0.0),
+                length=14.0,
+                width=1.6,
+                height=1.6,
+                nose_length=2.0,
+                tail_length=5.0,
+                n_axial=40,
+                n_around=24,
+            ),
+            NacelleSpec(
+                position=(6.0, 3.0, 0.5),
+                length=2.5,
+                highlight_radius=0.5,
+                max_radius=0.6,
+                fan_radius=0.43,
+                exit_radius=0.42,
+                fan_depth=0.5,
+                n_meridian=36,
+                n_around=24,
+            ),
+            SurfaceSpec(
+                name="pylon",
+                wing=WingSpec(span=2.8, root_chord=1.5, n_span=4, **tail),
+                # behind the fan face, so its tip ends inside the engine, clear of the duct
+                position=(6.7, 0.2, 0.5),
+            ),
+        ]
+        data = {
+            "name": "thesis wing-body",
+            "components": components,
+            "reference": ReferenceSpec(
+                area=10.0, chord=1.0, span=10.0, moment_ref=(0.25, 0.0, 0.0)
+            ),
+        }
+        return cls(**{**data, **fields})

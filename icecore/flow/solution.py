@@ -7,10 +7,11 @@ from functools import cached_property
 
 import numpy as np
 
+from icecore import _hooks
 from icecore.flow import kernels
 from icecore.flow.field import FieldTables, FieldTopology
 from icecore.geometry.mesh import PanelMesh, panel_geometry
-from icecore.specs import FlowSpec, WingSpec
+from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
 __all__ = ["PanelSet", "FlowSolution"]
 
@@ -59,6 +60,8 @@ class FlowSolution:
     flow : FlowSpec
     wing : WingSpec or None
         The wing that was meshed, if the body was given as a spec.
+    aircraft : AircraftSpec or None
+        The aircraft that was meshed, if the body was given as one.
     sigma, mu : (N,) float64
         Body-panel source (m/s) and doublet (m²/s) strengths.
     wake : PanelSet
@@ -75,6 +78,7 @@ class FlowSolution:
     wake: PanelSet
     mu_wake: np.ndarray
     timings: dict = field(default_factory=dict)
+    aircraft: AircraftSpec | None = None
 
     # ----------------------------------------------------------------- field velocity
     @property
@@ -166,13 +170,15 @@ class FlowSolution:
     @cached_property
     def surface_velocity(self) -> np.ndarray:
         """Velocity on each body panel (n, 3) m/s: the tangential free stream minus the
-        surface gradient of mu (least squares over edge neighbours in the panel's tangent
+        surface gradient of mu (plus the normal velocity on through-flow faces) (least squares over edge neighbours in the panel's tangent
         plane: central differences on a structured grid, one-sided at its edges)."""
         m = self.mesh
         grad = surface_gradient(m, self.mu)
         q = self.qinf
         qt = q[None, :] - (m.normals @ q)[:, None] * m.normals
-        return qt - grad
+        # through-flow faces (nacelle inlet and exhaust) also carry their normal velocity
+        vn = np.asarray(m.info.get("vn_per_speed", 0.0)) * self.flow.speed
+        return qt - grad + np.asarray(vn)[..., None] * m.normals
 
     @cached_property
     def cp(self) -> np.ndarray:
@@ -212,14 +218,15 @@ class FlowSolution:
 
     @property
     def cl_kutta_joukowski(self) -> float:
-        """Lift coefficient from the wake circulation (Kutta-Joukowski, L = rho U sum Gamma dy),
-        a cross-check of :attr:`cl` that is far less sensitive to coarse chordwise meshes."""
+        """Lift coefficient from the wake circulation (Kutta-Joukowski,
+        F = -rho sum_s mu_s (Q_inf x dl_s) over every trailing-edge segment), a cross-check
+        of :attr:`cl` that is far less sensitive to coarse chordwise meshes."""
         if self.wake.n == 0:
             return 0.0
         te = self.mesh.trailing_edge
-        dy = te.end[:, 1] - te.start[:, 1]
         area, _, _ = self._reference
-        return float(2.0 * np.sum(-self.mu_wake * dy) / (self.flow.speed * area))
+        f = -(self.mu_wake[:, None] * np.cross(self.qinf, te.end - te.start)).sum(axis=0)
+        return float(2.0 * f @ self._axes[0] / (self.flow.speed**2 * area))
 
     @property
     def cdi(self) -> float:
@@ -238,20 +245,60 @@ class FlowSolution:
 
     @property
     def cdi_trefftz(self) -> float:
-        """Induced drag from the wake's far field (Trefftz plane), a cross-check of
-        :attr:`cdi`: D = (rho/2) sum_s mu_s w_s dy_s, with w the 2D velocity normal to the
-        wake that its own strips induce (each strip is a pair of point vortices), the
-        wake projected on the y axis."""
+        """Induced drag from the wakes' far field (Trefftz plane), a cross-check of
+        :attr:`cdi`: every wake strip, projected on the y-z plane, is a pair of 2D point
+        vortices (+-mu at its ends); D = (rho/2) sum_s mu_s (w_s . n_s) l_s with w_s the
+        velocity all strips induce at strip s's midpoint, n_s its normal in the plane
+        ((0, 1) for a strip along +y) and l_s its length.  Every lifting surface counts,
+        vertical ones too."""
         if self.wake.n == 0:
             return 0.0
         te = self.mesh.trailing_edge
-        y1, y2 = te.start[:, 1], te.end[:, 1]
-        ym = 0.5 * (y1 + y2)
-        dy1 = y1[None, :] - ym[:, None]
-        dy2 = y2[None, :] - ym[:, None]
-        w = (self.mu_wake[None, :] / (2 * np.pi) * (1.0 / dy2 - 1.0 / dy1)).sum(axis=1)
+        p1, p2 = te.start[:, 1:], te.end[:, 1:]
+        mid = 0.5 * (p1 + p2)
+
+        def kernel(r):  # a unit 2D vortex at r from the point, in (y, z)
+            r2 = np.einsum("ijk,ijk->ij", r, r)
+            r2 = np.where(r2 > 0, r2, np.inf)
+            return np.stack([-r[..., 1], r[..., 0]], axis=-1) / r2[..., None]
+
+        k = kernel(p2[None, :, :] - mid[:, None, :]) - kernel(p1[None, :, :] - mid[:, None, :])
+        w = (self.mu_wake[None, :, None] * k).sum(axis=1) / (2 * np.pi)
+        t = p2 - p1
+        n = np.stack([-t[:, 1], t[:, 0]], axis=1)  # length-weighted normal
         area, _, _ = self._reference
-        return float(np.sum(self.mu_wake * w * (y2 - y1)) / (self.flow.speed**2 * area))
+        return float(
+            np.sum(self.mu_wake * np.einsum("ij,ij->i", w, n)) / (self.flow.speed**2 * area)
+        )
+
+    def component_loads(self):
+        """Pressure loads per component and in total, as a DataFrame with one row per
+        component (and ``total``): CL, CD (induced: pressure drag of the inviscid
+        solution), CY (side force, +y), CM (pitching moment about ``moment_ref``, nose-up
+        positive), all on the mesh's reference area and chord (``mesh.info``: the main
+        wing's planform area and mean chord for an aircraft), and the panel count."""
+        import pandas as pd
+
+        area, chord, ref = self._reference
+        m = self.mesh
+        f = -(self.cp * m.areas)[:, None] * m.normals / area
+        mom = np.cross(m.centroids - ref, f)[:, 1] / chord
+        lift, drag = self._axes
+        rows = {}
+        groups = [(name, m.component == k) for k, name in enumerate(m.component_names)]
+        for name, sel in [*groups, ("total", np.ones(m.n_panels, dtype=bool))]:
+            fc = f[sel].sum(axis=0)
+            rows[name] = {
+                "CL": float(fc @ lift),
+                "CD": float(fc @ drag),
+                "CY": float(fc[1]),
+                "CM": float(mom[sel].sum()),
+                "panels": int(sel.sum()),
+            }
+        out = pd.DataFrame.from_dict(rows, orient="index")
+        out.index.name = "component"
+        out.attrs.update(area=area, chord=chord, moment_ref=tuple(float(v) for v in ref))
+        return out
 
     def section_cp(self, y: float) -> tuple[np.ndarray, np.ndarray]:
         """Chordwise Cp of the wing strip nearest span station ``y`` (m): returns
@@ -270,20 +317,18 @@ class FlowSolution:
         return (c[:, 0] - x_le) / chord, self.cp[idx]
 
     # ----------------------------------------------------------------- notebook display
+    # renderers that icecore.display registers in icecore._hooks (it sits above the flow
+    # layer, which never imports it)
     def __repr__(self) -> str:
-        from icecore.display import flow_repr
-
-        return flow_repr(self)
+        return _hooks.render(
+            "flow_repr", self, lambda s: f"<FlowSolution: {s.mesh.n_panels} panels>"
+        )
 
     def _repr_pretty_(self, p, cycle: bool) -> None:
-        from icecore.display import flow_text
+        p.text(repr(self) if cycle else _hooks.render("flow_text", self, repr))
 
-        p.text(repr(self) if cycle else flow_text(self))
-
-    def _repr_html_(self) -> str:
-        from icecore.display import flow_html
-
-        return flow_html(self)
+    def _repr_html_(self) -> str | None:
+        return _hooks.render("flow_html", self, lambda _: None)
 
 
 def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:

@@ -15,13 +15,17 @@ opposite-signed source potential; the physics is the same (the sphere test check
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
+from icecore.flow import kernels
 from icecore.flow.linear import solve_doublets
 from icecore.flow.solution import FlowSolution, PanelSet
+from icecore.geometry.aircraft import aircraft_mesh, unite
 from icecore.geometry.mesh import PanelMesh
-from icecore.specs import FlowSpec, WingSpec
+from icecore.geometry.wing import wing_mesh
+from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
 __all__ = ["solve_flow", "wake_panels"]
 
@@ -42,20 +46,91 @@ def wake_panels(mesh: PanelMesh, flow: FlowSpec) -> np.ndarray:
         direction = np.array([1.0, 0.0, 0.0])
     else:
         direction = np.asarray(flow.freestream) / flow.speed
-    far_start = te.start + length * direction
-    far_end = te.end + length * direction
+    reach = np.full(te.n_strips, length)
+    if len(mesh.component_names) > 1:
+        reach = np.minimum(reach, _reach_before_bodies(mesh, direction))
+    far_start = te.start + reach[:, None] * direction
+    far_end = te.end + reach[:, None] * direction
     # start -> downstream -> across -> back: counter-clockwise seen from above
     return np.ascontiguousarray(np.stack([te.start, far_start, far_end, te.end], axis=1))
 
 
-def solve_flow(body: WingSpec | PanelMesh, flow: FlowSpec | None = None) -> FlowSolution:
-    """Solve the potential flow about a wing or any closed panel mesh.
+def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray) -> np.ndarray:
+    """How far (m) each wake strip runs before it would enter a body of the surface.
+
+    A flat wake does not bend round the bodies behind it (a wing's wake through a
+    nacelle's lip gave Cp of -240 there), so a strip stops where it meets one: points
+    across the strip (at 1/10, 1/2 and 9/10 of its width) are stepped downstream, and
+    the strip ends half a step before the first one inside the surface (winding number).
+    """
+    te = mesh.trailing_edge
+    extent = float(np.ptp(mesh.vertices, axis=0).max())
+    h = min(0.05, extent / 400.0)
+    far = float(np.max(mesh.vertices @ direction))
+    out = np.full(te.n_strips, np.inf)
+    for s in range(te.n_strips):
+        a, b = te.start[s], te.end[s]
+        run = far - min(a @ direction, b @ direction)
+        if run <= 0:
+            continue
+        t = np.arange(h, run + h, h)
+        across = np.array([0.1, 0.5, 0.9])
+        base = a[None, :] + across[:, None] * (b - a)[None, :]
+        pts = (base[:, None, :] + t[None, :, None] * direction).reshape(-1, 3)
+        inside = kernels.solid_angle_sum(np.ascontiguousarray(pts), mesh.corners) > 0.5
+        hit = inside.reshape(3, -1).any(axis=0)
+        if hit.any():
+            out[s] = t[int(np.argmax(hit))] - 0.5 * h
+    return out
+
+
+def body_mesh(body: WingSpec | AircraftSpec | PanelMesh | Sequence) -> PanelMesh:
+    """The panel mesh of a wing, an aircraft, a mesh, or a list of them united into one
+    watertight surface (:func:`icecore.geometry.aircraft.unite`; list items are named by
+    their component names, or ``body<k>``)."""
+    if isinstance(body, PanelMesh):
+        return body
+    if isinstance(body, WingSpec):
+        return wing_mesh(body)
+    if isinstance(body, AircraftSpec):
+        return aircraft_mesh(body)
+    if isinstance(body, (list, tuple)) and body:
+        named = []
+        for k, item in enumerate(body):
+            mesh = body_mesh(item)
+            names = mesh.component_names
+            if len(names) > 1:
+                raise TypeError(
+                    f"solve_flow list item {k} is already a multi-component surface: "
+                    "give its components instead"
+                )
+            name = names[0] if names[0] not in (n for n, _ in named) else f"body{k}"
+            named.append((name, mesh))
+        ref = {
+            key: named[0][1].info[key]
+            for key in ("area", "mean_chord", "span", "moment_ref")
+            if key in named[0][1].info
+        }
+        return unite(named, info=ref)
+    raise TypeError(
+        "solve_flow needs a WingSpec, an AircraftSpec, a PanelMesh or a list of them, "
+        f"not {type(body).__name__}"
+    )
+
+
+def solve_flow(
+    body: WingSpec | AircraftSpec | PanelMesh | Sequence, flow: FlowSpec | None = None
+) -> FlowSolution:
+    """Solve the potential flow about a wing, a whole aircraft, or any closed panel mesh.
 
     Parameters
     ----------
-    body : WingSpec or PanelMesh
-        A wing (meshed with :func:`icecore.geometry.wing.wing_mesh`, Kutta wake added) or
-        a mesh; a mesh without a trailing edge is solved as a non-lifting closed body.
+    body : WingSpec, AircraftSpec, PanelMesh, or a list of them
+        A wing (meshed with :func:`icecore.geometry.wing.wing_mesh`, Kutta wake added), an
+        aircraft (:func:`icecore.geometry.aircraft.aircraft_mesh`: one watertight surface,
+        a Kutta wake from every lifting surface, through-flow nacelle faces), a mesh (one
+        without a trailing edge is solved as a non-lifting closed body), or a list of
+        these, united into one surface.
     flow : FlowSpec, optional
         Free stream and panel settings (default: the thesis's Table 3.2 flow).
 
@@ -63,19 +138,18 @@ def solve_flow(body: WingSpec | PanelMesh, flow: FlowSpec | None = None) -> Flow
     -------
     FlowSolution
     """
-    from icecore.geometry.wing import wing_mesh
-
     flow = flow or FlowSpec()
     t0 = time.perf_counter()
     wing = body if isinstance(body, WingSpec) else None
-    mesh = wing_mesh(body) if wing is not None else body
-    if not isinstance(mesh, PanelMesh):
-        raise TypeError(f"solve_flow needs a WingSpec or a PanelMesh, not {type(body).__name__}")
+    aircraft = body if isinstance(body, AircraftSpec) else None
+    mesh = body_mesh(body)
     t_mesh = time.perf_counter() - t0
     qinf = np.asarray(flow.freestream, dtype=np.float64)
     wake = PanelSet.from_corners(wake_panels(mesh, flow))
     te = mesh.trailing_edge
-    sigma = -(mesh.normals @ qinf)
+    # through-flow faces (nacelle inlet and exhaust) carry their normal velocity
+    vn = np.asarray(mesh.info.get("vn_per_speed", 0.0)) * flow.speed
+    sigma = vn - mesh.normals @ qinf
     no_te = np.empty(0, dtype=np.int64)
     # dense LU, or GMRES with a matrix-free operator above linear.MAX_DENSE panels
     mu, solve_info = solve_doublets(
@@ -93,6 +167,7 @@ def solve_flow(body: WingSpec | PanelMesh, flow: FlowSpec | None = None) -> Flow
         mesh=mesh,
         flow=flow,
         wing=wing,
+        aircraft=aircraft,
         sigma=sigma,
         mu=mu,
         wake=wake,

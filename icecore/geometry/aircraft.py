@@ -1,0 +1,269 @@
+"""One watertight, tagged panel surface of a whole aircraft.
+
+Each component (:mod:`icecore.geometry.components`) is meshed as a closed body; the bodies
+are united with manifold3d's mesh boolean, which trims every panel inside another body and
+makes the surfaces conform along their intersection lines (no gap, no overlap).  Panels
+the union left whole are given back as the original quads; the panels it cut are
+triangles.  Each panel keeps the component it came from (``PanelMesh.component``), and the
+trailing edges are recovered from the edges that still join a surface's upper and lower
+trailing-edge panels: a wing root trimmed by the fuselage sheds its wake from the
+junction outward (the wake's inboard edge trails from the wing-fuselage junction along
++x beside the body; the fuselage itself has no Kutta condition).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
+from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
+from icecore.specs import AircraftSpec, FuselageSpec, NacelleSpec, SurfaceSpec
+
+__all__ = ["component_meshes", "aircraft_mesh", "unite"]
+
+
+def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
+    """Every component's closed mesh in the aircraft frame, mirrored images included,
+    named as :attr:`AircraftSpec.component_names`."""
+    out = []
+    for c in spec.components:
+        if isinstance(c, SurfaceSpec):
+            mesh = surface_mesh(c)
+        elif isinstance(c, FuselageSpec):
+            mesh = fuselage_mesh(c)
+        elif isinstance(c, NacelleSpec):
+            mesh = nacelle_mesh(c)
+        else:  # pragma: no cover - the spec's discriminated union admits no other kind
+            raise TypeError(f"unknown component {type(c).__name__}")
+        if getattr(c, "mirror", False):
+            out.append((f"{c.name}_r", mesh))
+            out.append((f"{c.name}_l", mirror_mesh(mesh, f"{c.name}_l")))
+        else:
+            out.append((c.name, mesh))
+    return out
+
+
+def _reference(spec: AircraftSpec) -> dict:
+    ref = spec.reference
+    main = spec.surfaces[0] if spec.surfaces else None
+    w = main.wing if main is not None else None
+    area = ref.area or (w.area * (2 if main.mirror else 1) if w is not None else 1.0)
+    chord = ref.chord or (w.mean_chord if w is not None else 1.0)
+    span = ref.span or (w.full_span * (2 if main.mirror else 1) if w is not None else 1.0)
+    moment = ref.moment_ref
+    if ref.moment_ref == (0.0, 0.0, 0.0) and main is not None:
+        moment = (main.position[0] + 0.25 * w.root_chord, 0.0, main.position[2])
+    return {
+        "area": float(area),
+        "mean_chord": float(chord),
+        "span": float(span),
+        "moment_ref": moment,
+    }
+
+
+def aircraft_mesh(spec: AircraftSpec) -> PanelMesh:
+    """The aircraft's one watertight surface (see the module docstring), with the
+    reference values of its coefficients in ``info`` (``area``, ``mean_chord``, ``span``,
+    ``moment_ref``)."""
+    return unite(component_meshes(spec), info=_reference(spec))
+
+
+def _triangles(quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles (T, 3) of quads (N, 4) (a quad with a repeated corner is one triangle) and
+    the quad each came from."""
+    tris, owner = [], []
+    for p, q in enumerate(quads.tolist()):
+        corners = [v for k, v in enumerate(q) if v != q[k - 1]]
+        if len(corners) == 3:
+            tris.append(corners)
+            owner.append(p)
+        else:
+            tris += [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+            owner += [p, p]
+    return np.asarray(tris, dtype=np.int64), np.asarray(owner, dtype=np.int64)
+
+
+def unite(
+    named: Sequence[tuple[str, PanelMesh]], *, info: dict | None = None, tol: float = 1e-9
+) -> PanelMesh:
+    """Unite closed meshes into one watertight, tagged surface (manifold3d boolean union).
+
+    Parameters
+    ----------
+    named : sequence of (name, PanelMesh)
+        Closed, outward meshes; trailing edges and ``info["vn_per_speed"]`` (face normal
+        velocities) are carried over to the panels that remain.
+    info : dict, optional
+        Extra entries for the result's ``info`` (reference values).
+    tol : float
+        Relative distance (of the overall extent) under which a vertex of the union is the
+        same point as an original vertex.
+
+    Returns
+    -------
+    PanelMesh
+        With ``component`` / ``component_names`` from ``named`` and one
+        :class:`TrailingEdge` holding every surface's segments.
+    """
+    import manifold3d as mf
+
+    names = [n for n, _ in named]
+    if len(set(names)) != len(names):
+        raise MeshError(f"component names must be unique; got {names}")
+    quad_offset = np.cumsum([0] + [m.n_panels for _, m in named])
+    all_corners = np.concatenate([m.corners for _, m in named])
+    comp_of_quad = np.concatenate(
+        [np.full(m.n_panels, k, dtype=np.int64) for k, (_, m) in enumerate(named)]
+    )
+    vn_of_quad = np.concatenate(
+        [np.asarray(m.info.get("vn_per_speed", np.zeros(m.n_panels))) for _, m in named]
+    )
+    solids = []
+    for k, (name, m) in enumerate(named):
+        if not m.closed:
+            raise MeshError(f"component {name!r} is not a closed, consistently oriented mesh")
+        tris, owner = _triangles(m.quads)
+        mesh = mf.Mesh64(
+            vert_properties=np.ascontiguousarray(m.vertices, dtype=np.float64),
+            tri_verts=np.ascontiguousarray(tris, dtype=np.uint64),
+            face_id=np.ascontiguousarray(owner + quad_offset[k], dtype=np.uint32),
+        )
+        solid = mf.Manifold(mesh)
+        if solid.status() != mf.Error.NoError:
+            raise MeshError(f"component {name!r} is not a manifold: {solid.status()}")
+        solids.append(solid)
+    united = mf.Manifold.batch_boolean(solids, mf.OpType.Add) if len(solids) > 1 else solids[0]
+    if united.status() != mf.Error.NoError:
+        raise MeshError(f"the union of the components failed: {united.status()}")
+    out = united.to_mesh64()
+    verts = np.asarray(out.vert_properties, dtype=np.float64)[:, :3]
+    tris = np.asarray(out.tri_verts, dtype=np.int64)
+    face = np.asarray(out.face_id, dtype=np.int64)
+    extent = float(np.ptp(verts, axis=0).max())
+    quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
+    component = comp_of_quad[origin]
+    te, cuts = _trailing_edges(named, quad_offset, verts, quads, origin, tol * extent)
+    vn = vn_of_quad[origin]
+    result_info = dict(info or {})
+    result_info.update(body="aircraft", components=names)
+    if np.any(vn):
+        result_info["vn_per_speed"] = vn
+        _check_face_flux(named, quad_offset, vn_of_quad, origin, verts, quads)
+    return PanelMesh.from_quads(
+        verts,
+        quads,
+        trailing_edge=te,
+        cut_edges=cuts,
+        info=result_info,
+        component=component,
+        component_names=names,
+        merge_tol=0.0,
+    )
+
+
+def _merge_back(verts, tris, face, orig_corners, tol):
+    """Quads (P, 4) of the united surface and the original quad each came from: an
+    original quad whose two triangles came through the union whole is one panel again,
+    with its original corner order; every other triangle is a panel of its own."""
+    order = np.argsort(face, kind="stable")
+    bounds = np.flatnonzero(np.diff(face[order])) + 1
+    quads, origin = [], []
+    for group in np.split(order, bounds):
+        f = int(face[group[0]])
+        t = tris[group]
+        oc = orig_corners[f]
+        uniq = [oc[k] for k in range(4) if np.linalg.norm(oc[k] - oc[k - 1]) > tol]
+        if len(group) == 2 and len(uniq) == 4:
+            ids = np.unique(t)
+            if ids.size == 4:
+                d = np.linalg.norm(verts[ids][:, None, :] - oc[None, :, :], axis=2)
+                hit = np.argmin(d, axis=0)
+                if np.all(d[hit, np.arange(4)] < tol) and np.unique(hit).size == 4:
+                    quads.append(ids[hit])
+                    origin.append(f)
+                    continue
+        for tri in t:
+            quads.append(np.array([tri[0], tri[1], tri[2], tri[2]]))
+            origin.append(f)
+    return np.asarray(quads, dtype=np.int64), np.asarray(origin, dtype=np.int64)
+
+
+def _trailing_edges(named, quad_offset, verts, quads, origin, tol):
+    """One :class:`TrailingEdge` over every surface: each edge of the united surface that
+    joins a panel cut from a strip's upper trailing-edge panel and one from its lower
+    panel, and lies on that strip's trailing-edge segment; oriented as the original
+    segment (so each wake's normal still points to the upper side)."""
+    by_origin: dict[int, list[int]] = {}
+    for p, f in enumerate(origin.tolist()):
+        by_origin.setdefault(f, []).append(p)
+    starts, ends, uppers, lowers, cuts = [], [], [], [], []
+    for k, (_, m) in enumerate(named):
+        te = m.trailing_edge
+        if te is None:
+            continue
+        for s in range(te.n_strips):
+            a, b = te.start[s], te.end[s]
+            ab = b - a
+            length = float(np.linalg.norm(ab))
+            up = by_origin.get(int(te.upper[s] + quad_offset[k]), [])
+            lo = by_origin.get(int(te.lower[s] + quad_offset[k]), [])
+            lo_edges = {}
+            for p in lo:
+                for e in _edges(quads[p]):
+                    lo_edges[frozenset(e)] = p
+            for p in up:
+                for e in _edges(quads[p]):
+                    key = frozenset(e)
+                    if key not in lo_edges:
+                        continue
+                    i, j = e
+                    ti = float((verts[i] - a) @ ab) / length**2
+                    tj = float((verts[j] - a) @ ab) / length**2
+                    off = max(
+                        np.linalg.norm(verts[i] - a - ti * ab),
+                        np.linalg.norm(verts[j] - a - tj * ab),
+                    )
+                    if off > tol:
+                        continue
+                    if ti > tj:
+                        i, j = j, i
+                    starts.append(verts[i])
+                    ends.append(verts[j])
+                    uppers.append(p)
+                    lowers.append(lo_edges[key])
+                    cuts.append((i, j))
+    if not starts:
+        return None, []
+    te = TrailingEdge(
+        start=np.asarray(starts),
+        end=np.asarray(ends),
+        upper=np.asarray(uppers, dtype=np.int64),
+        lower=np.asarray(lowers, dtype=np.int64),
+    )
+    return te, cuts
+
+
+def _edges(q) -> list[tuple[int, int]]:
+    q = [int(v) for v in q]
+    return [(q[k], q[(k + 1) % 4]) for k in range(4) if q[k] != q[(k + 1) % 4]]
+
+
+def _check_face_flux(named, quad_offset, vn_of_quad, origin, verts, quads) -> None:
+    """A nacelle face cut by another body would no longer carry its specified flux."""
+    from icecore.geometry.mesh import panel_geometry
+
+    areas = panel_geometry(verts[quads])[2]
+    for k, (name, m) in enumerate(named):
+        vn = np.asarray(m.info.get("vn_per_speed", np.zeros(m.n_panels)))
+        if not np.any(vn):
+            continue
+        before = float(np.sum(np.abs(vn) * m.areas))
+        sel = (origin >= quad_offset[k]) & (origin < quad_offset[k + 1])
+        after = float(np.sum(np.abs(vn_of_quad[origin[sel]]) * areas[sel]))
+        if abs(after - before) > 1e-6 * before:
+            raise MeshError(
+                f"an inlet or exhaust face of {name!r} is cut by another component: "
+                f"move it clear (face flux {after:.4g} instead of {before:.4g} m^2 per unit speed)"
+            )
