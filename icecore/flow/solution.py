@@ -276,7 +276,8 @@ class FlowSolution:
         component (and ``total``): CL, CD (induced: pressure drag of the inviscid
         solution), CY (side force, +y), CM (pitching moment about ``moment_ref``, nose-up
         positive), all on the mesh's reference area and chord (``mesh.info``: the main
-        wing's planform area and mean chord for an aircraft), and the panel count."""
+        wing's planform area and mean chord for an aircraft), and the panel count.  The
+        nacelles' inlet and exhaust faces are left out (walls only)."""
         import pandas as pd
 
         area, chord, ref = self._reference
@@ -285,8 +286,11 @@ class FlowSolution:
         mom = np.cross(m.centroids - ref, f)[:, 1] / chord
         lift, drag = self._axes
         rows = {}
-        groups = [(name, m.component == k) for k, name in enumerate(m.component_names)]
-        for name, sel in [*groups, ("total", np.ones(m.n_panels, dtype=bool))]:
+        # walls only: a through-flow face is a plane in the stream, not a surface a
+        # pressure acts on (its momentum flux is the engine's business, not the airframe's)
+        wall = np.asarray(m.info.get("vn_per_speed", np.zeros(m.n_panels))) == 0.0
+        groups = [(name, wall & (m.component == k)) for k, name in enumerate(m.component_names)]
+        for name, sel in [*groups, ("total", wall)]:
             fc = f[sel].sum(axis=0)
             rows[name] = {
                 "CL": float(fc @ lift),

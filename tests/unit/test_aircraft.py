@@ -1,0 +1,148 @@
+"""The aircraft's specs, its component meshes and their union into one watertight surface."""
+
+import math
+
+import numpy as np
+import pytest
+
+import icecore as ic
+from icecore.flow.kernels import solid_angle_sum
+from icecore.geometry.aircraft import aircraft_mesh, component_meshes, unite
+from icecore.geometry.components import nacelle_mesh, surface_mesh
+from icecore.specs import (
+    AircraftSpec,
+    FuselageSpec,
+    NacelleSpec,
+    SpecError,
+    SurfaceSpec,
+    dumps_toml,
+    loads_toml,
+)
+
+SMALL_WING = ic.WingSpec(n_chord=24, n_span=4, mirror=True)
+
+
+def small_wing_body() -> AircraftSpec:
+    return AircraftSpec(
+        components=[
+            SurfaceSpec(name="wing", wing=SMALL_WING, position=(0.0, 0.0, -0.1)),
+            FuselageSpec(
+                position=(-3.0, 0.0, 0.0),
+                length=10.0,
+                width=1.2,
+                height=1.2,
+                nose_length=1.5,
+                tail_length=4.0,
+                n_axial=24,
+                n_around=16,
+            ),
+        ]
+    )
+
+
+@pytest.mark.parametrize("preset", ["aft_engine_jet", "thesis_wing_body"])
+def test_presets_round_trip_through_toml(preset):
+    spec = getattr(AircraftSpec, preset)()
+    assert loads_toml(dumps_toml(spec)) == spec
+    assert len(set(spec.component_names)) == len(spec.component_names)
+
+
+def test_bad_components_name_the_field():
+    with pytest.raises(SpecError, match=r"NacelleSpec.highlight_radius = 0.3: must lie between"):
+        NacelleSpec(highlight_radius=0.3, fan_radius=0.4)
+    with pytest.raises(SpecError, match=r"FuselageSpec.nose_length \+ tail_length"):
+        FuselageSpec(length=5.0, nose_length=3.0, tail_length=3.0)
+    with pytest.raises(SpecError, match=r"AircraftSpec.components .*names must be unique"):
+        AircraftSpec(components=[FuselageSpec(), FuselageSpec()])
+    with pytest.raises(SpecError, match=r"SurfaceSpec.roll_deg = 200.0: must be <= 180"):
+        SurfaceSpec(roll_deg=200.0)
+
+
+def test_roll_puts_a_fin_span_up_and_incidence_lowers_the_trailing_edge():
+    fin = surface_mesh(
+        SurfaceSpec(wing=ic.WingSpec(n_chord=16, n_span=2), roll_deg=90.0, position=(1, 0, 2))
+    )
+    te = fin.trailing_edge
+    # span along +z from the root at z = 2, the root leading edge at x = 1
+    assert np.allclose(te.start[0], (2.0, 0.0, 2.0), atol=1e-12)
+    assert te.end[-1][2] == pytest.approx(2.0 + 5.0)
+    tail = surface_mesh(SurfaceSpec(wing=ic.WingSpec(n_chord=16, n_span=2), incidence_deg=10.0))
+    # nose-up: the root trailing edge (chord 1 m behind the leading edge) goes down
+    assert tail.trailing_edge.start[0][2] == pytest.approx(-math.sin(math.radians(10.0)))
+    assert tail.trailing_edge.start[0][0] == pytest.approx(math.cos(math.radians(10.0)))
+
+
+def test_mirrored_components_are_images_with_outward_normals():
+    spec = AircraftSpec(components=[NacelleSpec(position=(0, 2.0, 0), mirror=True)])
+    (n_r, right), (n_l, left) = component_meshes(spec)
+    assert (n_r, n_l) == ("nacelle_r", "nacelle_l")
+    assert left.volume == pytest.approx(right.volume, rel=1e-12) and left.volume > 0
+    assert np.allclose(np.sort(left.centroids[:, 1]), np.sort(-right.centroids[:, 1]))
+
+
+def test_nacelle_faces_balance_their_flux():
+    spec = NacelleSpec(mfr=0.8)
+    mesh = nacelle_mesh(spec)
+    vn = mesh.info["vn_per_speed"]
+    inflow = -np.sum(vn[vn < 0] * mesh.areas[vn < 0])
+    outflow = np.sum(vn[vn > 0] * mesh.areas[vn > 0])
+    assert inflow == pytest.approx(spec.mfr * spec.highlight_area, rel=1e-12)
+    assert outflow == pytest.approx(inflow, rel=1e-12)
+    # the inlet face looks upstream, the exhaust face downstream
+    assert np.all(mesh.normals[mesh.info["inlet_panels"], 0] < -0.999)
+    assert np.all(mesh.normals[mesh.info["exhaust_panels"], 0] > 0.999)
+
+
+def winding(mesh, points):
+    return solid_angle_sum(np.ascontiguousarray(points, dtype=float), mesh.corners)
+
+
+def test_union_is_watertight_and_nothing_lies_inside_another_body():
+    spec = small_wing_body()
+    parts = dict(component_meshes(spec))
+    mesh = aircraft_mesh(spec)
+    assert mesh.closed and mesh.volume > 0
+    # winding number 1 just inside every panel, 0 just outside: no gap, no overlap
+    h = 1e-3 * np.sqrt(mesh.areas)[:, None]
+    inside = winding(mesh, mesh.centroids - h * mesh.normals)
+    outside = winding(mesh, mesh.centroids + h * mesh.normals)
+    assert np.allclose(inside, 1.0, atol=1e-6) and np.allclose(outside, 0.0, atol=1e-6)
+    # a point inside both bodies counts once
+    assert winding(mesh, [[0.5, 0.3, -0.1]])[0] == pytest.approx(1.0, abs=1e-9)
+    # no panel of one component inside another component's closed body
+    for k, name in enumerate(mesh.component_names):
+        own = mesh.component == k
+        for other, body in parts.items():
+            if other != name:
+                assert np.all(winding(body, mesh.centroids[own]) < 1e-6), (name, other)
+    # the wing's trailing edge starts at the fuselage side (radius 0.6 at z = -0.1)
+    te = mesh.trailing_edge
+    y_in = np.sqrt(0.6**2 - 0.1**2)
+    assert np.min(np.abs(te.start[:, 1])) == pytest.approx(y_in, rel=0.02)
+    assert np.all(np.abs(np.concatenate([te.start[:, 1], te.end[:, 1]])) >= y_in * 0.98)
+    assert np.all(mesh.component[te.upper] == mesh.component_names.index("wing"))
+
+
+def test_untouched_panels_keep_their_quads():
+    spec = small_wing_body()
+    parts = component_meshes(spec)
+    mesh = unite(parts)
+    tri = np.any(mesh.quads == np.roll(mesh.quads, -1, axis=1), axis=1)
+    original_quads = sum(
+        int(np.sum(~np.any(m.quads == np.roll(m.quads, -1, axis=1), axis=1))) for _, m in parts
+    )
+    # only the panels the union cut became triangles
+    assert np.sum(~tri) > 0.8 * original_quads
+
+
+def test_solve_flow_takes_a_list_of_bodies():
+    sphere = ic.bodies.sphere(0.5, n_theta=8, n_phi=12)
+    wing = ic.WingSpec(n_chord=16, n_span=2)
+    moved = ic.PanelMesh.from_quads(
+        sphere.vertices + (0.5, 8.0, 0.0), sphere.quads, info={"body": "sphere"}
+    )
+    sol = ic.solve_flow([wing, moved], ic.FlowSpec())
+    assert sol.mesh.component_names == ("wing", "sphere")
+    loads = sol.component_loads()
+    assert list(loads.index) == ["wing", "sphere", "total"]
+    assert loads.loc["total", "CL"] == pytest.approx(loads["CL"].iloc[:2].sum(), rel=1e-12)
