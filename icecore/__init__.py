@@ -8,6 +8,9 @@ from __future__ import annotations
 
 from importlib import import_module
 
+# Registers the notebook reprs and StudyResult.plot of the lower layers' objects in
+# icecore._hooks (those layers never import icecore.display); it imports nothing heavy.
+from icecore import display as _display  # noqa: F401
 from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow

@@ -2,8 +2,9 @@
 of a study.
 
 ``StudySpec`` (and every other spec), ``FlowSolution`` and ``StudyResult`` show
-themselves in Jupyter through the ``_repr_html_`` / ``_repr_pretty_`` hooks defined
-here: the case in one line, the key numbers in a small table (CL, CDi, panels; outcome
+themselves in Jupyter through ``_repr_html_`` / ``_repr_pretty_`` methods that call the
+renderers defined here, which this module registers in :mod:`icecore._hooks` when it is
+imported (``import icecore`` does; the low layers never import this one): the case in one line, the key numbers in a small table (CL, CDi, panels; outcome
 counts, footprint means and standard deviations, ingestion), and for a result the spec it
 came from.  Every text that comes from the user (an airfoil name, a path) is HTML-escaped.
 
@@ -21,6 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from icecore import _hooks
 
 __all__ = [
     "case_line",
@@ -597,3 +600,18 @@ class StudyPlots:
         return plots.trajectories_figure(
             flow, batch, view, max_paths=n_paths, plane_x=spec.plane_x if view != "yz" else None
         )
+
+
+# The low layers' objects (specs, FlowSolution, StudyResult) look these up by name
+# (icecore._hooks) instead of importing this module: layers import downward only.
+_hooks.register(
+    spec_text=spec_text,
+    spec_html=spec_html,
+    flow_repr=flow_repr,
+    flow_text=flow_text,
+    flow_html=flow_html,
+    result_repr=result_repr,
+    result_text=result_text,
+    result_html=result_html,
+    study_plots=StudyPlots,
+)

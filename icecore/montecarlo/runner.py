@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from icecore import _hooks
 from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
@@ -230,25 +231,27 @@ class StudyResult:
     def plot(self):
         """The app's figures of this study: ``res.plot.footprint()``, ``.density()``,
         ``.pdf()``, ``.ecdf()``, ``.convergence()``, ``.trajectories()``
-        (:class:`icecore.display.StudyPlots`; each returns a Plotly figure)."""
-        from icecore.display import StudyPlots
+        (:class:`icecore.display.StudyPlots`; each returns a Plotly figure).
 
-        return StudyPlots(self)
+        icecore.display sits above the Monte-Carlo layer, so this looks the class up in
+        :mod:`icecore._hooks`, where icecore.display registers it (``import icecore`` does)."""
+        plots = _hooks.get("study_plots")
+        if plots is None:
+            raise RuntimeError("StudyResult.plot needs icecore.display: import icecore first")
+        return plots(self)
 
     def __repr__(self) -> str:
-        from icecore.display import result_repr
-
-        return result_repr(self)
+        return _hooks.render(
+            "result_repr",
+            self,
+            lambda s: f"<StudyResult: {len(s.footprints)} pieces, complete={s.complete}>",
+        )
 
     def _repr_pretty_(self, p, cycle: bool) -> None:
-        from icecore.display import result_text
+        p.text(repr(self) if cycle else _hooks.render("result_text", self, repr))
 
-        p.text(repr(self) if cycle else result_text(self))
-
-    def _repr_html_(self) -> str:
-        from icecore.display import result_html
-
-        return result_html(self)
+    def _repr_html_(self) -> str | None:
+        return _hooks.render("result_html", self, lambda _: None)
 
     def save(self, path: str | Path) -> Path:
         """Write ``footprints.parquet`` and ``meta.json`` (with the spec as TOML) into the
