@@ -11,9 +11,11 @@ import streamlit as st
 from icecore import plots, references
 from icecore.geometry.wing import section_airfoil
 from icecore.montecarlo.sampling import shed_point
+from icecore.serve import format_duration
 from icecore.specs import dumps_toml
 from pages import _cache as cache
 from pages import _display as display
+from pages import _run as run
 from pages import _session as session
 from pages import _spec_form as spec_form
 
@@ -21,6 +23,13 @@ st.title("Wing and flow")
 spec = session.current_spec()
 st.caption(session.case_caption(spec))
 
+if cache.is_new_flow(spec) and run.over_budget(
+    spec,
+    cache.COST.study(spec, new_flow=True, new_field=False, pieces=0),
+    "wing",
+    what="this wing's panel solve",
+):
+    st.stop()
 try:
     sol = cache.flow_of(spec)
 except spec_form.USER_ERRORS as exc:
@@ -95,6 +104,15 @@ with st.expander("CL–α curve", expanded=bool(st.session_state.get("cla"))):
             st.error("Need 'to α' greater than 'from α' and a positive step.")
         elif (a1 - a0) / da > 60:
             st.error(f"{int((a1 - a0) / da) + 1} angles is too many for one curve: use at most 61.")
+        elif (budget := cache.run_budget_s()) is not None and cache.COST.flow_s(spec) * sum(
+            cache.is_new_flow(spec, float(a)) for a in np.round(np.arange(a0, a1 + 0.5 * da, da), 6)
+        ) > budget:
+            st.warning(
+                f"Not started: the new flows of this curve are projected to take about "
+                f"{format_duration(cache.COST.flow_s(spec) * len(np.arange(a0, a1 + 0.5 * da, da)))}, "
+                f"over this server's cap of {format_duration(budget)} a run: use fewer angles or a coarser mesh.",
+                icon=":material/timer_off:",
+            )
         else:
             alphas = np.round(np.arange(a0, a1 + 0.5 * da, da), 6)
             bar = st.progress(0.0, text="Solving the flow at each angle…")

@@ -27,8 +27,10 @@ n = st.slider(
 )
 n = min(n, n_max)
 try:
-    sol = cache.flow_of(spec)
     batch = run.trajectory_sample(spec, n)
+    if batch is None:  # over the run budget (the message is shown) or cancelled
+        st.stop()
+    sol = cache.flow_of(spec)
 except spec_form.USER_ERRORS as exc:
     display.user_error(exc)
     st.stop()

@@ -22,12 +22,7 @@ if res is None:
     st.stop()
 
 n = len(res.footprints)
-key = cache.study_key(res.spec)
-try:
-    s = cache.study_stats(key, cache.convergence_ns(n))
-except KeyError:
-    st.warning("This study has left the cache: press **Run study** again.")
-    st.stop()
+s = cache.stats_of(res, cache.convergence_ns(n))
 
 y, z = res.plane_coordinates()
 choices = sorted({m for m in (50, 200, 500, 1000, 5000) if m <= n} | {n})

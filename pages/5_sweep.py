@@ -9,10 +9,12 @@ import pandas as pd
 import streamlit as st
 
 from icecore import plots
+from icecore.serve import format_duration, offline_commands
 from icecore.specs import StudySpec
 from icecore.stats import fit_binormal, fit_normal
 from pages import _cache as cache
 from pages import _display as display
+from pages import _run as runner
 from pages import _session as session
 from pages import _spec_form as spec_form
 
@@ -73,6 +75,15 @@ for v in values:
     except spec_form.USER_ERRORS as exc:
         st.error(f"{short} {v:g}°: {exc}", icon=":material/error:")
 
+todo = [cs for cs in cases.values() if cache.study_key(cs) not in cache.STUDIES]
+proj = cache.COST.many(todo, is_new_flow=lambda s: cache.is_new_flow(s) or cache.is_new_field(s))
+budget = cache.run_budget_s()
+st.caption(
+    f"{len(cases)} cases, {len(todo)} not run yet on this server: projected {format_duration(proj.total_s)} "
+    f"at this server's measured pace"
+    + ("" if budget is None else f" · cap {format_duration(budget)} a run")
+    + "."
+)
 run = st.button(
     "Run sweep",
     type="primary",
@@ -80,12 +91,38 @@ run = st.button(
     icon=":material/play_arrow:",
     disabled=not cases,
 )
+runner.cancelled_note()
+if (
+    run
+    and cases
+    and runner.over_budget(
+        spec.replace(n_trajectories=int(n_case), inlet=None),
+        proj,
+        "sweep",
+        what=f"this sweep of {len(cases)} cases",
+        commands=offline_commands(
+            runner.SPEC_FILE,
+            kind="sweep",
+            n=int(n_case),
+            **{("aoa" if field == "aoa_deg" else "sweep"): values},
+        ),
+    )
+):
+    run = False
 if run and cases:
     done: dict[str, object] = {}
     total = len(cases)
     bar = st.progress(0.0, text="Sweep: starting…")
     status = st.status(f"Running {total} cases of {int(n_case):,} pieces…", expanded=True)
     live = st.empty()
+    cancel_slot = st.empty()
+    cancel_slot.button(
+        "Cancel",
+        key="btn_cancel_sweep",
+        icon=":material/cancel:",
+        help="Stop between chunks; the cases already finished stay cached, the one running is dropped.",
+        on_click=runner._mark_cancelled,
+    )
     for k, (label, cs) in enumerate(cases.items()):
 
         def cb(d: int, n: int, k=k, label=label) -> None:
@@ -105,6 +142,8 @@ if run and cases:
         except spec_form.USER_ERRORS as exc:
             status.error(f"{label}: {exc}")
             continue
+        if res is None:  # cancelled
+            break
         done[label] = res
         cnt = res.outcome_counts()
         status.write(
@@ -118,6 +157,7 @@ if run and cases:
     )
     bar.empty()
     live.empty()
+    cancel_slot.empty()
     st.session_state["sweep"] = {
         "param": param,
         "cases": {lbl: cache.study_key(cases[lbl]) for lbl in done},

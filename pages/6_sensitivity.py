@@ -17,10 +17,14 @@ from icecore.sensitivity import (
     run_sensitivity,
     sensitivity_outputs,
 )
+from icecore.sensitivity.design import make_design
 from icecore.sensitivity.report import OUTPUT_LABELS, indices_figure, indices_table, scatter_figure
-from icecore.sensitivity.studies import FlowCache
+from icecore.sensitivity.studies import sample_specs
+from icecore.serve import format_duration, offline_commands
+from icecore.specs import dumps_toml
 from pages import _cache as cache
 from pages import _display as display
+from pages import _run as runner
 from pages import _session as session
 from pages import _spec_form as spec_form
 
@@ -35,7 +39,7 @@ START = [
     "speed_range",
     "dummy",
 ]
-MAX_RUNS = 400
+FACTORS_FILE = "icecore_factors.toml"
 
 st.title("Sensitivity (Morris screening)")
 spec = session.current_spec()
@@ -96,6 +100,7 @@ pieces = int(
 
 chosen = edited[edited["use"]]
 factors = None
+text = ""
 try:
     base = spec.replace(n_trajectories=pieces)
     if len(chosen) < 2:
@@ -109,46 +114,109 @@ except spec_form.USER_ERRORS as exc:
     display.user_error(exc)
 
 runs = n_runs("morris", r, len(chosen))
+proj = None
+if factors is not None:
+    try:
+        design = make_design(factors, "morris", r, levels=levels)
+        proj = cache.COST.many(
+            sample_specs(base, factors, design.X),
+            is_new_flow=lambda s: cache.is_new_flow(s) or cache.is_new_field(s),
+        )
+    except spec_form.USER_ERRORS as exc:
+        display.user_error(exc)
+        factors = None
+budget = cache.run_budget_s()
 st.caption(
-    f"{runs} studies of {pieces:,} pieces ({r} trajectories × {len(chosen) + 1} points), piece seed {spec.seed} in all."
+    f"{runs} studies of {pieces:,} pieces ({r} trajectories × {len(chosen) + 1} points), piece seed {spec.seed} in all"
+    + (
+        ""
+        if proj is None
+        else f": projected {format_duration(proj.total_s)} at this server's measured pace"
+        + (f" ({proj.flows} distinct flows)" if proj.flows > 1 else "")
+    )
+    + ("" if budget is None else f" · cap {format_duration(budget)} a run")
+    + "."
 )
 go = st.button(
     "Run screening",
     type="primary",
     key="btn_run_sensitivity",
     icon=":material/play_arrow:",
-    disabled=factors is None or runs > MAX_RUNS,
+    disabled=factors is None,
 )
-if runs > MAX_RUNS:
-    st.warning(
-        f"{runs} studies is more than this page runs ({MAX_RUNS}); use `icecore sensitivity` for large designs."
+runner.cancelled_note()
+if (
+    go
+    and factors is not None
+    and runner.over_budget(
+        base,
+        proj,
+        "sensitivity",
+        what=f"this screening of {runs} studies",
+        commands=offline_commands(
+            runner.SPEC_FILE,
+            kind="sensitivity",
+            factors_file=FACTORS_FILE,
+            r=r,
+            levels=levels,
+            pieces=pieces,
+        ),
+        extra={FACTORS_FILE: text},
     )
+):
+    go = False
+
+
+class _ServerFlows:
+    """The screening's flows from the server's byte-bounded flow cache (each new flow's
+    table built, and counted, there)."""
+
+    def put(self, spec, sol) -> None:
+        pass
+
+    def get(self, spec):
+        sol = cache.flow_of(spec, spinner=False)
+        cache.prepare_field(spec, sol)
+        return sol
+
 
 if go and factors is not None:
     t0 = time.perf_counter()
-    bar = st.progress(0.0, text="Screening: solving the flow…")
-    sol = cache.flow_of(base)
-    cache.prepare_field(base, sol, note=lambda t: bar.progress(0.0, text=f"Screening: {t}"))
-    flows = FlowCache()
-    flows.put(base, sol)
 
-    def cb(done: int, total: int) -> None:
-        bar.progress(
-            min(1.0, done / total if total else 1.0),
-            text=f"Screening: {done} of {total} studies ({time.perf_counter() - t0:.0f} s)",
-        )
+    def work(flight):
+        flight.stage = "solving the flow"
+        _ServerFlows().get(base)
+        flight.stage = "running the studies"
+        try:
+            return run_sensitivity(
+                base,
+                factors,
+                "morris",
+                r,
+                levels=levels,
+                progress=flight.report,
+                cancel=flight.cancel,
+                flow_cache=_ServerFlows(),
+                report=False,
+            )
+        except RuntimeError:
+            if flight.cancel.is_set():
+                return None  # cancelled between studies
+            raise
 
+    flight = cache.FLIGHTS.start(
+        "sensitivity:" + dumps_toml(base) + text + f"|r={r}|levels={levels}",
+        work,
+        label=f"screening of {runs} studies",
+    )
     try:
-        res = run_sensitivity(
-            base, factors, "morris", r, levels=levels, progress=cb, flow_cache=flows, report=False
-        )
+        res = runner.follow(flight, "Screening (studies)", cancel_key="btn_cancel_sensitivity")
     except spec_form.USER_ERRORS as exc:
-        bar.empty()
         display.user_error(exc)
         st.stop()
-    bar.empty()
-    st.session_state["sensitivity"] = res
-    st.success(f"{runs} studies in {time.perf_counter() - t0:.0f} s.")
+    if res is not None:
+        st.session_state["sensitivity"] = res
+        st.success(f"{runs} studies in {time.perf_counter() - t0:.0f} s.")
 
 res = st.session_state.get("sensitivity")
 if res is None:

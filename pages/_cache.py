@@ -1,18 +1,31 @@
-"""What the app computes once per server process and shares between sessions.
+"""What the app computes once per server process and shares between sessions, and the
+rules that keep one user from taking the server (:mod:`icecore.serve` does the work).
 
 * kernels: compiled (or loaded from numba's cache) once, behind a spinner;
-* flow solutions: ``st.cache_resource`` keyed on the wing's and flow's TOML text (one
-  object shared by every session: FlowSolution is read-only once built, and its
-  fast-field table is built under a lock);
-* studies: ``st.cache_data`` keyed on the study spec's TOML text without the inlet (which
-  only changes the post-processing), at most :data:`MAX_STUDIES` of them, so moving
-  between pages, or coming back to a case already run by anyone, is instant and memory
-  stays bounded however many users run new cases;
-* statistics and trajectory samples of those studies, likewise bounded.
+* flow solutions: :data:`FLOWS`, keyed on the wing's and flow's TOML text (one object
+  shared by every session: FlowSolution is read-only once built, and its fast-field table
+  is built under a lock);
+* studies: :data:`STUDIES`, keyed on the study spec's TOML text without the inlet (which
+  only changes the post-processing), so moving between pages, or coming back to a case
+  already run by anyone, is instant;
+* statistics and trajectory samples of those studies: :data:`RESULTS`.
+
+Every cache is bounded in **bytes** (``ICECORE_STUDY_CACHE_MB``, ``ICECORE_FLOW_CACHE_MB``,
+``ICECORE_RESULT_CACHE_MB``, or ``[icecore]`` ``study_cache_mb`` ... in
+``.streamlit/secrets.toml``), least recently used evicted first.  A study larger than
+its cache's whole budget is shown to the session that ran it and offered as a download,
+never stored.
+
+Runs: each projected by :data:`COST` before it starts, refused above
+:func:`run_budget_s` (``ICECORE_RUN_BUDGET_S``, default 120 s; ``ICECORE_SINGLE_USER=1``
+lifts it), run in a background thread through :data:`GATE` (at most
+``ICECORE_HEAVY_RUNS`` at once, default one per two cores) and shared by every session
+that asks for the same study at the same time (:data:`FLIGHTS`).
 """
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -22,14 +35,90 @@ import numpy as np
 import streamlit as st
 
 import icecore as ic
+from icecore.serve import (
+    DEFAULT_RUN_BUDGET_S,
+    ByteLRU,
+    CostModel,
+    Flight,
+    Flights,
+    RunGate,
+    heavy_run_slots,
+)
 from icecore.specs import StudySpec, dumps_toml, loads_toml
 
 SPINNER_TEXT = "Compiling the flow and trajectory kernels (first start only)…"
-#: Studies kept by the server (``st.cache_data(max_entries=...)``); the oldest is evicted.
-#: A study of N pieces holds ~260 N bytes of footprints (26 MB at N = 100,000).
-MAX_STUDIES = 16
-#: Flow solutions kept (each may carry a ~35 MB fast-field table).
-MAX_FLOWS = 16
+
+_TRUE = {"1", "true", "yes", "on"}
+
+
+def _secret(name: str):
+    """``[icecore] name`` from ``.streamlit/secrets.toml`` (None when absent)."""
+    try:
+        section = st.secrets.get("icecore")
+    except Exception:  # noqa: BLE001 - no secrets file, or one that does not parse
+        return None
+    if section is None:
+        return None
+    try:
+        return section.get(name)
+    except AttributeError:
+        return None
+
+
+def setting(env: str, name: str, default):
+    """A server setting: the environment variable ``env``, else ``[icecore] name`` in
+    ``.streamlit/secrets.toml``, else ``default``."""
+    v = os.environ.get(env)
+    if v is not None and v.strip() != "":
+        return v
+    v = _secret(name)
+    return default if v is None else v
+
+
+def single_user() -> bool:
+    """True when the server runs for one user (``ICECORE_SINGLE_USER=1`` or
+    ``single_user = true``): no run budget."""
+    v = setting("ICECORE_SINGLE_USER", "single_user", False)
+    return str(v).strip().lower() in _TRUE if not isinstance(v, bool) else v
+
+
+def run_budget_s() -> float | None:
+    """The longest projected run the server starts, seconds (None in single-user mode)."""
+    if single_user():
+        return None
+    try:
+        v = float(setting("ICECORE_RUN_BUDGET_S", "run_budget_s", DEFAULT_RUN_BUDGET_S))
+    except (TypeError, ValueError):
+        v = DEFAULT_RUN_BUDGET_S
+    return v if v > 0 else DEFAULT_RUN_BUDGET_S
+
+
+def _mb(env: str, name: str, default: float) -> float:
+    try:
+        return float(setting(env, name, default)) * 1e6
+    except (TypeError, ValueError):
+        return default * 1e6
+
+
+#: Footprint tables of finished studies (~260 bytes a piece): 1 GB by default.
+STUDIES = ByteLRU("studies", _mb("ICECORE_STUDY_CACHE_MB", "study_cache_mb", 1000))
+#: Flow solutions with their fast-field tables (~35 MB each on the default mesh).
+FLOWS = ByteLRU("flows", _mb("ICECORE_FLOW_CACHE_MB", "flow_cache_mb", 1000))
+#: Statistics and trajectory samples of cached studies.
+RESULTS = ByteLRU("statistics and samples", _mb("ICECORE_RESULT_CACHE_MB", "result_cache_mb", 250))
+#: Projected cost of a run from the server's measured pace.
+COST = CostModel()
+
+
+def _slots() -> int:
+    try:
+        return max(1, int(setting("ICECORE_HEAVY_RUNS", "heavy_runs", heavy_run_slots())))
+    except (TypeError, ValueError):
+        return heavy_run_slots()
+
+
+GATE = RunGate(_slots())
+FLIGHTS = Flights(GATE)
 
 _READY = threading.Event()
 
@@ -49,45 +138,48 @@ def ensure_kernels() -> float | None:
     return secs
 
 
-@st.cache_resource(max_entries=MAX_FLOWS, show_spinner="Solving the panel flow…")
-def _flow(wing_toml: str, flow_toml: str):
-    return ic.solve_flow(loads_toml(wing_toml, ic.WingSpec), loads_toml(flow_toml, ic.FlowSpec))
-
-
-def flow_of(spec: StudySpec, aoa_deg: float | None = None):
-    """The flow solution of the spec's wing and flow (optionally at another AOA), cached
-    for the process (st.cache_resource)."""
+# --------------------------------------------------------------------------- flows
+def _flow_key(spec: StudySpec, aoa_deg: float | None = None) -> tuple[str, str]:
     flow = spec.flow if aoa_deg is None else spec.flow.replace(aoa_deg=float(aoa_deg))
-    return _flow(dumps_toml(spec.wing), dumps_toml(flow))
+    return dumps_toml(spec.wing), dumps_toml(flow)
 
 
-def study_key(spec: StudySpec) -> str:
-    """Cache key of a study: its spec's TOML without the inlet (post-processing only)."""
-    return dumps_toml(spec.replace(inlet=None) if spec.inlet is not None else spec)
+def _solve(key: tuple[str, str]):
+    wing, flow = loads_toml(key[0], ic.WingSpec), loads_toml(key[1], ic.FlowSpec)
+    t0 = time.perf_counter()
+    sol = ic.solve_flow(wing, flow)
+    COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
+    return sol
 
 
-@st.cache_data(max_entries=MAX_STUDIES, show_spinner=False)
-def _study_store(key: str, _result=None):
-    """A cache slot per study key: a miss (no ``_result``) raises KeyError, a call with
-    ``_result`` stores it.  (The run itself happens outside, where it can drive a progress
-    bar.)"""
-    if _result is None:
-        raise KeyError("study not cached")
-    return _result
+def flow_of(spec: StudySpec, aoa_deg: float | None = None, spinner: bool = True):
+    """The flow solution of the spec's wing and flow (optionally at another AOA), solved
+    once per process and kept in :data:`FLOWS`."""
+    key = _flow_key(spec, aoa_deg)
+    if spinner and key not in FLOWS:
+        with st.spinner("Solving the panel flow…"):
+            return FLOWS.get_or_compute(key, lambda: _solve(key))
+    return FLOWS.get_or_compute(key, lambda: _solve(key))
 
 
-def cached_study(spec: StudySpec):
-    """The study of ``spec`` if it has been run in this process, else None."""
-    try:
-        return _study_store(study_key(spec))
-    except KeyError:
-        return None
+def is_new_flow(spec: StudySpec, aoa_deg: float | None = None) -> bool:
+    return _flow_key(spec, aoa_deg) not in FLOWS
+
+
+def _field_key(spec: StudySpec) -> tuple:
+    y_range = tuple(sorted(float(v) for v in spec.release_y_range))
+    return (float(spec.plane_x), 1e-3, y_range)  # FlowSolution.fast_field's cache key
+
+
+def is_new_field(spec: StudySpec) -> bool:
+    """True when a run of ``spec`` would first build a fast-field table."""
+    if spec.velocity_model != "fast":
+        return False
+    sol = FLOWS.peek(_flow_key(spec))
+    return sol is None or _field_key(spec) not in sol.__dict__.get("_fast", {})
 
 
 _FIELD_LOCK = threading.Lock()
-_PACE: dict[
-    str, float
-] = {}  # seconds per piece per unit 1/dt of the last fresh run (for the estimate)
 
 
 def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = None) -> None:
@@ -96,17 +188,109 @@ def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = Non
     the first chunk of trajectories."""
     if spec.velocity_model != "fast":
         return
-    y_range = tuple(sorted(float(v) for v in spec.release_y_range))
-    if (float(spec.plane_x), 1e-3, y_range) in sol.__dict__.get(
-        "_fast", {}
-    ):  # FlowSolution.fast_field's cache key
+    if _field_key(spec) in sol.__dict__.get("_fast", {}):
         return
     if note:
         note(
             "Tabulating the flow field for the fast velocity model (once per wing, flow and plane)…"
         )
     with _FIELD_LOCK:  # two sessions asking for the same new field build it once
+        if _field_key(spec) in sol.__dict__.get("_fast", {}):
+            return
+        t0 = time.perf_counter()
         sol.fast_field(spec.plane_x, y_range=spec.release_y_range)
+        COST.learn_flow(spec, field_s=time.perf_counter() - t0)
+    FLOWS.refresh(_flow_key(spec))  # the solution grew by its table
+
+
+# --------------------------------------------------------------------------- studies
+def study_key(spec: StudySpec) -> str:
+    """Cache key of a study: its spec's TOML without the inlet (post-processing only)."""
+    return dumps_toml(spec.replace(inlet=None) if spec.inlet is not None else spec)
+
+
+def cached_study(spec: StudySpec):
+    """The study of ``spec`` if it is in :data:`STUDIES`, else None."""
+    try:
+        return STUDIES.get(study_key(spec))
+    except KeyError:
+        return None
+
+
+def study_by_key(key: str):
+    """The cached study of a :func:`study_key` (``KeyError`` once it has been evicted)."""
+    return STUDIES.get(key)
+
+
+def projection(spec: StudySpec):
+    """Projected cost of running ``spec`` now (nothing when it is cached)."""
+    if study_key(spec) in STUDIES:
+        return COST.study(spec, new_flow=False, new_field=False, pieces=0)
+    return COST.study(spec, new_flow=is_new_flow(spec), new_field=is_new_field(spec))
+
+
+def _study_work(key: str) -> Callable[[Flight], object]:
+    """What a flight of the study ``key`` does (in its own thread, no Streamlit calls):
+    solve or fetch the flow, build its table, fly the pieces chunk by chunk (stopping
+    between chunks when cancelled) and store the finished study."""
+
+    def work(flight: Flight):
+        hit = STUDIES.peek(key)
+        if hit is not None:
+            return hit
+        run_spec = loads_toml(key, StudySpec)
+        t0 = time.perf_counter()
+        flight.stage = "solving the flow"
+        fkey = _flow_key(run_spec)
+        sol = FLOWS.get_or_compute(fkey, lambda: _solve(fkey))
+
+        def note(text: str) -> None:
+            flight.stage = text
+
+        prepare_field(run_spec, sol, note)
+        t_field = time.perf_counter() - t0
+        flight.stage = "flying ice pieces"
+        res = ic.run_study(run_spec, progress=flight.report, cancel=flight.cancel, flow=sol)
+        if not res.complete:
+            return None  # cancelled between chunks: nothing is stored
+        f = res.footprints
+        COST.learn_study(
+            run_spec,
+            res.timings.get("trajectories_s", 0.0),
+            float(f["steps"].sum()),
+            float(f["t"].mean()) if len(f) else float("nan"),
+        )
+        timings = dict(res.timings)
+        timings["field_s"] = t_field
+        timings["total_s"] = timings.get("total_s", 0.0) + t_field
+        res = replace(res, flow=None, timings=timings)
+        flight.info["stored"] = STUDIES.put(key, res)
+        flight.info["nbytes"] = int(f.memory_usage(deep=True).sum())
+        return res
+
+    return work
+
+
+def start_study(spec: StudySpec) -> Flight:
+    """Start (or join) the flight of ``spec``'s study."""
+    key = study_key(spec)
+    return FLIGHTS.start(key, _study_work(key), label=f"study N={spec.n_trajectories}")
+
+
+def wait(flight: Flight, update: Callable[[Flight], None], poll_s: float = 0.15):
+    """Wait for a flight, calling ``update(flight)`` every ``poll_s`` (it draws the
+    progress, and its Streamlit calls are where a Cancel click or a rerun interrupts the
+    script); leaves the flight if the script is interrupted.  Returns the result, or None
+    if the flight was cancelled; re-raises its error."""
+    try:
+        while not flight.done.wait(poll_s):
+            update(flight)
+    finally:
+        if not flight.done.is_set():
+            FLIGHTS.leave(flight)
+    if flight.error is not None:
+        raise flight.error
+    return None if flight.cancelled else flight.result
 
 
 def run_study(
@@ -114,33 +298,41 @@ def run_study(
     progress: Callable[[int, int], None] | None = None,
     note: Callable[[str], None] | None = None,
 ):
-    """``ic.run_study`` through the cache: returns (StudyResult, from_cache)."""
+    """``ic.run_study`` through the cache and the run gate: returns (StudyResult,
+    from_cache), or (None, False) when the run was cancelled."""
     hit = cached_study(spec)
     if hit is not None:
         return hit, True
-    key = study_key(spec)
-    run_spec = loads_toml(key, StudySpec)
-    t0 = time.perf_counter()
-    sol = flow_of(spec)
-    prepare_field(run_spec, sol, note)
-    t_field = time.perf_counter() - t0
-    res = ic.run_study(run_spec, progress=progress, flow=sol)
-    if res.complete and spec.n_trajectories:
-        _PACE["s_per_step"] = res.timings.get("trajectories_s", 0.0) * spec.dt / spec.n_trajectories
-    timings = dict(res.timings)
-    timings["field_s"] = t_field
-    timings["total_s"] = timings.get("total_s", 0.0) + t_field
-    res = replace(res, flow=None, timings=timings)
-    _study_store(key, _result=res)
+    flight = start_study(spec)
+
+    def update(f: Flight) -> None:
+        if f.queued:
+            if note:
+                note(queue_text(f))
+        elif f.progress[1]:
+            if progress:
+                progress(*f.progress)
+        elif note:
+            note(f.stage)
+
+    res = wait(flight, update)
     return res, False
 
 
-@st.cache_data(max_entries=MAX_STUDIES, show_spinner="Fitting the distributions…")
-def study_stats(key: str, ns: tuple[int, ...]) -> dict:
-    """``StudyResult.stats`` of a cached study (KeyError if it was evicted)."""
-    return _study_store(key).stats(ns=ns)
+def queue_text(f: Flight) -> str:
+    k = GATE.slots
+    return (
+        f"waiting for a run slot: {_ordinal(max(1, f.position))} in the queue "
+        f"({k} heavy run{'s' if k > 1 else ''} at a time on this server, {time.perf_counter() - f.started:.0f} s)"
+    )
 
 
+def _ordinal(k: int) -> str:
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
+
+
+# --------------------------------------------------------------------------- derived
 def convergence_ns(n: int) -> tuple[int, ...]:
     """Study sizes for convergence curves: the thesis's N plus a log-spaced grid up to n."""
     grid = np.unique(np.geomspace(min(20, n), n, 30).astype(int)) if n >= 2 else np.array([n])
@@ -148,13 +340,24 @@ def convergence_ns(n: int) -> tuple[int, ...]:
     return tuple(sorted({int(v) for v in grid} | set(thesis) | {int(n)}))
 
 
-@st.cache_data(max_entries=16, show_spinner=False)
-def _paths_store(key: str, _value=None):
-    if _value is None:
-        raise KeyError("paths not cached")
-    return _value
+def stats_of(res, ns: tuple[int, ...]) -> dict:
+    """``StudyResult.stats`` of a study, kept in :data:`RESULTS` while the study is cached
+    (a study too large for the cache is summarised afresh each time)."""
+    key = study_key(res.spec)
+    if key not in STUDIES:
+        with st.spinner("Fitting the distributions…"):
+            return res.stats(ns=ns)
+    skey = ("stats", key, tuple(ns))
+    if skey in RESULTS:
+        return RESULTS.get(skey)
+    with st.spinner("Fitting the distributions…"):
+        return RESULTS.get_or_compute(skey, lambda: res.stats(ns=ns))
 
 
-def study_by_key(key: str):
-    """The cached study of a :func:`study_key` (``KeyError`` once it has been evicted)."""
-    return _study_store(key)
+def study_stats(key: str, ns: tuple[int, ...]) -> dict:
+    """``StudyResult.stats`` of a cached study (KeyError if it was evicted)."""
+    return stats_of(STUDIES.get(key), ns)
+
+
+def cache_summary() -> str:
+    return " · ".join(c.summary() for c in (STUDIES, FLOWS, RESULTS))

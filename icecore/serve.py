@@ -1,0 +1,673 @@
+"""Serving icecore to many users from one process (the Streamlit app as a shared server).
+
+Nothing here imports Streamlit: the app's pages (``pages/_cache.py``, ``pages/_run.py``)
+wire these pieces to widgets, and they are tested as plain Python.
+
+* :class:`CostModel` projects what a run costs before it starts: pieces x steps x the
+  measured seconds a step, plus the panel solve and the fast-field table of a flow that is
+  not cached yet.  It starts from priors measured on a 2-core machine and learns the
+  server's own pace from every finished run.
+* :class:`RunGate` lets at most ``slots`` heavy runs compute at once, first come first
+  served; the others wait and can read their place in the queue.
+* :class:`Flights` runs each computation once in a background thread, however many
+  sessions ask for the same key at the same time (they all wait on the one flight), and
+  cancels it between chunks when the last session waiting for it leaves (a Cancel button,
+  a rerun, a closed tab).  A cancelled or failed flight stores nothing.
+* :class:`ByteLRU` is a cache bounded by the bytes of its entries (:func:`deep_nbytes`),
+  least recently used evicted first; an entry larger than the whole budget is refused.
+* :func:`offline_commands` gives the ``icecore run`` / ``icecore sweep --scheduler`` /
+  ``icecore sensitivity`` command lines for a run that is over the server's budget.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from collections import OrderedDict, deque
+from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "deep_nbytes",
+    "ByteLRU",
+    "CostModel",
+    "Projection",
+    "RunGate",
+    "Flight",
+    "Flights",
+    "heavy_run_slots",
+    "offline_commands",
+    "format_duration",
+    "format_bytes",
+]
+
+DEFAULT_RUN_BUDGET_S = 120.0
+
+
+# --------------------------------------------------------------------------- sizes
+def deep_nbytes(obj: Any, _seen: set[int] | None = None, _depth: int = 0) -> int:
+    """Bytes an object holds, counted the way a byte-bounded cache needs them: NumPy
+    arrays by ``nbytes``, pandas objects by ``memory_usage(deep=True)``, objects with an
+    integer ``nbytes`` (a :class:`~icecore.flow.solution.FlowSolution`) by it, containers,
+    dataclasses and plain objects by walking their contents (each object counted once),
+    anything else by ``sys.getsizeof``."""
+    seen = set() if _seen is None else _seen
+    if obj is None or id(obj) in seen:
+        return 0
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        return int(obj.nbytes)
+    if isinstance(obj, (str, bytes, bytearray, int, float, complex, bool)):
+        return int(sys.getsizeof(obj))
+    mod = type(obj).__module__ or ""
+    if mod.startswith("pandas"):
+        usage = getattr(obj, "memory_usage", None)
+        if usage is not None:
+            try:
+                u = usage(deep=True)
+                return int(u.sum() if hasattr(u, "sum") else u)
+            except TypeError:  # an Index's memory_usage has deep= too; anything else: size
+                pass
+    nb = getattr(type(obj), "nbytes", None)
+    if isinstance(nb, property):
+        try:
+            return int(obj.nbytes)
+        except Exception:  # noqa: BLE001 - a size is an estimate; walk the object instead
+            pass
+    if _depth > 12:
+        return int(sys.getsizeof(obj))
+    if isinstance(obj, dict):
+        return int(sys.getsizeof(obj)) + sum(
+            deep_nbytes(k, seen, _depth + 1) + deep_nbytes(v, seen, _depth + 1)
+            for k, v in obj.items()
+        )
+    if isinstance(obj, (list, tuple, set, frozenset, deque)):
+        return int(sys.getsizeof(obj)) + sum(deep_nbytes(v, seen, _depth + 1) for v in obj)
+    contents = getattr(obj, "__dict__", None)
+    total = int(sys.getsizeof(obj))
+    if isinstance(contents, dict):
+        total += sum(deep_nbytes(v, seen, _depth + 1) for v in contents.values())
+    for slot in getattr(type(obj), "__slots__", ()) or ():
+        total += deep_nbytes(getattr(obj, slot, None), seen, _depth + 1)
+    return total
+
+
+def format_bytes(n: float) -> str:
+    n = float(n)
+    for unit in ("B", "kB", "MB", "GB"):
+        if abs(n) < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} GB"  # pragma: no cover
+
+
+def format_duration(s: float) -> str:
+    """Seconds as a short human duration (``"45 s"``, ``"12 min"``, ``"5.4 h"``, ``"3.1 days"``)."""
+    if not math.isfinite(s):
+        return "unbounded"
+    if s < 90:
+        return f"{s:.1f} s" if s < 10 else f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    if s < 2 * 86400:
+        return f"{s / 3600:.1f} h"
+    return f"{s / 86400:.1f} days"
+
+
+# --------------------------------------------------------------------------- cache
+class ByteLRU:
+    """A thread-safe cache bounded by the bytes of its entries.
+
+    ``budget_bytes`` bounds the sum of the entries' sizes (``sizeof``, default
+    :func:`deep_nbytes`, measured when an entry is stored and again by :meth:`refresh`:
+    a flow solution grows when its fast-field table is built).  Storing evicts the least
+    recently used entries (a hit counts as a use) until the total fits; an entry larger
+    than the whole budget is not stored (:meth:`put` returns False).
+    :meth:`get_or_compute` computes a missing key once however many threads ask."""
+
+    def __init__(self, name: str, budget_bytes: float, sizeof: Callable[[Any], int] = deep_nbytes):
+        self.name = name
+        self.budget_bytes = int(budget_bytes)
+        self.sizeof = sizeof
+        self._data: OrderedDict[Hashable, Any] = OrderedDict()
+        self._sizes: dict[Hashable, int] = {}
+        self._lock = threading.RLock()
+        self._key_locks: dict[Hashable, threading.Lock] = {}
+        self.evictions = 0
+        self.refused = 0
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __contains__(self, key: Hashable) -> bool:
+        return key in self._data
+
+    @property
+    def nbytes(self) -> int:
+        with self._lock:
+            return int(sum(self._sizes.values()))
+
+    def keys(self) -> list:
+        with self._lock:
+            return list(self._data)
+
+    def get(self, key: Hashable) -> Any:
+        """The entry of ``key`` (now the most recently used); ``KeyError`` if absent."""
+        with self._lock:
+            value = self._data[key]
+            self._data.move_to_end(key)
+            return value
+
+    def peek(self, key: Hashable, default: Any = None) -> Any:
+        """The entry of ``key`` without counting a use (or ``default``)."""
+        with self._lock:
+            return self._data.get(key, default)
+
+    def put(self, key: Hashable, value: Any) -> bool:
+        """Store ``value`` unless it alone exceeds the budget; evict the least recently used
+        entries until the total fits.  True if it is stored."""
+        size = int(self.sizeof(value))
+        with self._lock:
+            if size > self.budget_bytes:
+                self.refused += 1
+                self._data.pop(key, None)
+                self._sizes.pop(key, None)
+                return False
+            self._data[key] = value
+            self._data.move_to_end(key)
+            self._sizes[key] = size
+            self._evict(keep=key)
+            return key in self._data
+
+    def refresh(self, key: Hashable) -> None:
+        """Measure an entry again (it grew in place) and evict what no longer fits."""
+        with self._lock:
+            if key not in self._data:
+                return
+            self._sizes[key] = int(self.sizeof(self._data[key]))
+            if self._sizes[key] > self.budget_bytes:
+                self._data.pop(key)
+                self._sizes.pop(key)
+                self.evictions += 1
+            self._evict(keep=key)
+
+    def _evict(self, keep: Hashable | None = None) -> None:
+        total = sum(self._sizes.values())
+        for k in list(self._data):
+            if total <= self.budget_bytes:
+                break
+            if k == keep:
+                continue
+            total -= self._sizes.pop(k)
+            self._data.pop(k)
+            self.evictions += 1
+
+    def pop(self, key: Hashable) -> None:
+        with self._lock:
+            self._data.pop(key, None)
+            self._sizes.pop(key, None)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data.clear()
+            self._sizes.clear()
+
+    def get_or_compute(self, key: Hashable, compute: Callable[[], Any]) -> Any:
+        """The entry of ``key``, computed by ``compute()`` and stored on a miss; threads
+        asking for the same missing key at once wait for one computation.  A value too
+        large to store is still returned."""
+        try:
+            return self.get(key)
+        except KeyError:
+            pass
+        with self._lock:
+            lock = self._key_locks.setdefault(key, threading.Lock())
+        with lock:
+            try:
+                return self.get(key)
+            except KeyError:
+                pass
+            value = compute()
+            self.put(key, value)
+        with self._lock:
+            self._key_locks.pop(key, None)
+        return value
+
+    def summary(self) -> str:
+        return (
+            f"{self.name}: {len(self)} entries, {format_bytes(self.nbytes)} of "
+            f"{format_bytes(self.budget_bytes)}"
+        )
+
+
+# --------------------------------------------------------------------------- cost
+@dataclass(frozen=True)
+class Projection:
+    """What a run is projected to cost (seconds) and of what."""
+
+    total_s: float
+    pieces: int = 0
+    steps_per_piece: float = 0.0
+    step_s: float = 0.0
+    trajectories_s: float = 0.0
+    flows: int = 0
+    flow_s: float = 0.0
+    field_s: float = 0.0
+    parts: dict = field(default_factory=dict)
+
+    def over(self, budget_s: float | None) -> bool:
+        """True when the projection exceeds ``budget_s`` (None: no cap)."""
+        return budget_s is not None and not self.total_s <= budget_s
+
+    def describe(self) -> str:
+        out = []
+        if self.pieces:
+            out.append(
+                f"{self.pieces:,} pieces x ~{self.steps_per_piece:,.0f} steps x "
+                f"{self.step_s * 1e6:.3g} µs a step = {format_duration(self.trajectories_s)}"
+            )
+        if self.flows:
+            out.append(
+                f"{self.flows} new flow{'s' if self.flows > 1 else ''}: "
+                f"{format_duration(self.flow_s + self.field_s)} (panel solve"
+                + (" + fast-field table" if self.field_s else "")
+                + ")"
+            )
+        return "; ".join(out) or "nothing to compute"
+
+
+def _panels_of(spec) -> int:
+    """Body panels of a study's (or flow's) wing; the largest mesh the specs allow when the
+    body is not a plain wing."""
+    from icecore.specs import MAX_PANELS
+
+    wing = getattr(spec, "wing", spec)
+    if getattr(spec, "aircraft", None) is not None or wing is None:
+        return int(MAX_PANELS)
+    try:
+        return int(
+            wing.n_chord * wing.n_span * (2 if wing.mirror else 1)
+            + (2 * wing.n_chord if wing.close_tips else 0)
+        )
+    except AttributeError:
+        return int(MAX_PANELS)
+
+
+class CostModel:
+    """Projected seconds of a run on this server, from measured paces.
+
+    ``fast_step_s``: seconds per piece-step with the fast (tabulated) field, all cores;
+    ``exact_step_panel_s``: seconds per piece-step per body panel with the exact panel sum;
+    ``flight_ratio``: a piece's mean time of flight over the transit time
+    ``(plane_x + offset) / speed`` (steps = flight time / dt, at most t_end / dt);
+    ``assemble_s``/``solve_s`` of a flow of ``ref_panels`` (scaled by panels^2 / panels^3),
+    ``field_s_per_panel``: the fast-field table.
+
+    The priors were measured on this project's 2-core machine at a load average of ~2
+    (December 2026; the default 112 x 6 mesh, 896 panels: 500 pieces, 94,661 steps in
+    4.0 s with the fast field; 40 pieces, 10,298 steps in 4.9 s exact; solve 0.43 s;
+    fast-field table 23 s; mean flight 0.66 and 0.89 of the transit time, taken as 1.0);
+    :meth:`learn_study` and :meth:`learn_flow` replace them with the server's own last
+    measurements."""
+
+    def __init__(
+        self,
+        fast_step_s: float = 4.2e-5,
+        exact_step_panel_s: float = 5.5e-7,
+        flight_ratio: float = 1.0,
+        ref_panels: int = 896,
+        assemble_s: float = 0.25,
+        solve_s: float = 0.2,
+        field_s_per_panel: float = 0.026,
+    ):
+        self.fast_step_s = float(fast_step_s)
+        self.exact_step_panel_s = float(exact_step_panel_s)
+        self.flight_ratio = float(flight_ratio)
+        self.ref_panels = int(ref_panels)
+        self.assemble_s = float(assemble_s)
+        self.solve_s = float(solve_s)
+        self.field_s_per_panel = float(field_s_per_panel)
+        self.measured: dict[str, float] = {}
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------------ pieces
+    @staticmethod
+    def _transit_s(spec) -> float:
+        speed = float(spec.flow.speed)
+        offset = float(getattr(getattr(spec, "shed", None), "offset", 0.0) or 0.0)
+        chord = float(getattr(getattr(spec, "wing", None), "root_chord", 1.0) or 1.0)
+        return max(float(spec.plane_x) + offset, chord) / max(speed, 1e-9)
+
+    def steps_per_piece(self, spec) -> float:
+        flight = min(float(spec.t_end), self.flight_ratio * self._transit_s(spec))
+        return max(1.0, flight / float(spec.dt))
+
+    def step_s(self, spec) -> float:
+        if getattr(spec, "velocity_model", "fast") == "exact":
+            return self.exact_step_panel_s * _panels_of(spec)
+        return self.fast_step_s
+
+    def pieces_s(self, spec, pieces: int | None = None, paths: bool = False) -> float:
+        n = int(spec.n_trajectories if pieces is None else pieces)
+        return n * self.steps_per_piece(spec) * self.step_s(spec) * (1.5 if paths else 1.0)
+
+    # ------------------------------------------------------------------ flows
+    def flow_s(self, spec) -> float:
+        """Panel solve of the spec's body (assembly ~ panels^2, dense solve ~ panels^3)."""
+        r = _panels_of(spec) / self.ref_panels
+        return self.assemble_s * r**2 + self.solve_s * r**3
+
+    def field_s(self, spec) -> float:
+        """The fast-field table of the spec's flow and plane (about linear in panels)."""
+        if getattr(spec, "velocity_model", "fast") != "fast":
+            return 0.0
+        return self.field_s_per_panel * _panels_of(spec)
+
+    # ------------------------------------------------------------------ projections
+    def study(
+        self,
+        spec,
+        new_flow: bool = True,
+        new_field: bool = True,
+        pieces: int | None = None,
+        paths: bool = False,
+    ) -> Projection:
+        n = int(spec.n_trajectories if pieces is None else pieces)
+        traj = self.pieces_s(spec, n, paths)
+        fl = self.flow_s(spec) if new_flow else 0.0
+        fi = self.field_s(spec) if (new_field or new_flow) else 0.0
+        return Projection(
+            total_s=traj + fl + fi,
+            pieces=n,
+            steps_per_piece=self.steps_per_piece(spec),
+            step_s=self.step_s(spec),
+            trajectories_s=traj,
+            flows=int(bool(new_flow or fi)),
+            flow_s=fl,
+            field_s=fi,
+        )
+
+    def many(self, specs: Sequence, is_new_flow: Callable[[Any], bool] | None = None) -> Projection:
+        """All of ``specs`` one after another; each distinct flow (wing, flow, plane, model)
+        is solved and tabulated once, and not at all where ``is_new_flow(spec)`` is False."""
+        seen: set[str] = set()
+        traj = fl = fi = 0.0
+        flows = pieces = 0
+        for s in specs:
+            traj += self.pieces_s(s)
+            pieces += int(s.n_trajectories)
+            k = (
+                s.wing.model_dump_json()
+                + s.flow.model_dump_json()
+                + f"|{s.plane_x!r}|{s.velocity_model}"
+            )
+            if k in seen:
+                continue
+            seen.add(k)
+            if is_new_flow is None or is_new_flow(s):
+                flows += 1
+                fl += self.flow_s(s)
+                fi += self.field_s(s)
+        first = specs[0] if specs else None
+        return Projection(
+            total_s=traj + fl + fi,
+            pieces=pieces,
+            steps_per_piece=self.steps_per_piece(first) if first is not None else 0.0,
+            step_s=self.step_s(first) if first is not None else 0.0,
+            trajectories_s=traj,
+            flows=flows,
+            flow_s=fl,
+            field_s=fi,
+        )
+
+    # ------------------------------------------------------------------ learning
+    def learn_study(self, spec, trajectories_s: float, steps_total: float, mean_t: float) -> None:
+        """Update the pace from a finished run: ``trajectories_s`` for ``steps_total`` RK4
+        steps over ``spec.n_trajectories`` pieces whose mean flight time was ``mean_t``."""
+        if not (steps_total >= 1000 and trajectories_s > 0):
+            return  # too small a run to say anything about the pace
+        with self._lock:
+            per_step = trajectories_s / steps_total
+            if spec.velocity_model == "exact":
+                self.exact_step_panel_s = per_step / max(1, _panels_of(spec))
+            else:
+                self.fast_step_s = per_step
+            if math.isfinite(mean_t) and mean_t > 0:
+                self.flight_ratio = float(mean_t / self._transit_s(spec))
+            self.measured["step_s"] = per_step
+            self.measured["at"] = time.time()
+
+    def learn_flow(self, spec, flow_s: float | None = None, field_s: float | None = None) -> None:
+        """Update the flow costs from a measured panel solve and/or fast-field table."""
+        r = _panels_of(spec) / self.ref_panels
+        with self._lock:
+            if flow_s is not None and flow_s > 0:
+                # keep the split between assembly and solve, rescale both to the measurement
+                predicted = self.assemble_s * r**2 + self.solve_s * r**3
+                if predicted > 0:
+                    self.assemble_s *= flow_s / predicted
+                    self.solve_s *= flow_s / predicted
+            if field_s is not None and field_s > 0:
+                self.field_s_per_panel = field_s / max(1, _panels_of(spec))
+
+
+# --------------------------------------------------------------------------- fair sharing
+def heavy_run_slots(cpu_count: int | None = None) -> int:
+    """Heavy runs allowed at once: one per two cores (each run's kernels use every core),
+    at least one."""
+    import os
+
+    n = os.cpu_count() if cpu_count is None else cpu_count
+    return max(1, int(n or 1) // 2)
+
+
+class RunGate:
+    """At most ``slots`` holders at once; the others wait first come, first served."""
+
+    def __init__(self, slots: int):
+        self.slots = max(1, int(slots))
+        self._cv = threading.Condition()
+        self._queue: deque = deque()
+        self.running = 0
+
+    def acquire(
+        self,
+        ticket: object,
+        cancel: threading.Event | None = None,
+        on_position: Callable[[int], None] | None = None,
+        poll_s: float = 0.1,
+    ) -> bool:
+        """Wait for a slot; ``on_position(k)`` is told the ticket's place among the waiting
+        (1 = next).  Returns False (and leaves the queue) if ``cancel`` is set first."""
+        with self._cv:
+            self._queue.append(ticket)
+            try:
+                while True:
+                    idx = self._queue.index(ticket)
+                    free = self.slots - self.running
+                    if idx < free:
+                        self._queue.remove(ticket)
+                        self.running += 1
+                        return True
+                    if cancel is not None and cancel.is_set():
+                        self._queue.remove(ticket)
+                        return False
+                    if on_position is not None:
+                        on_position(idx - free + 1)
+                    self._cv.wait(poll_s)
+            finally:
+                self._cv.notify_all()
+
+    def release(self) -> None:
+        with self._cv:
+            self.running = max(0, self.running - 1)
+            self._cv.notify_all()
+
+    @property
+    def waiting(self) -> int:
+        with self._cv:
+            return len(self._queue)
+
+
+class Flight:
+    """One computation in flight, watched by one or more sessions."""
+
+    def __init__(self, key: Hashable, label: str = ""):
+        self.key = key
+        self.label = label
+        self.done = threading.Event()
+        self.cancel = threading.Event()
+        self.result: Any = None
+        self.error: BaseException | None = None
+        self.cancelled = False
+        self.position = 0  # > 0: waiting for a run slot, this far back in the queue
+        self.queued = True
+        self.progress: tuple[int, int] = (0, 0)
+        self.stage = "waiting for a run slot"
+        self.watchers = 1
+        self.started = time.perf_counter()
+        self.info: dict = {}
+
+    def report(self, done: int, total: int) -> None:
+        """A ``progress(done, total)`` callback for the runners."""
+        self.progress = (int(done), int(total))
+
+    def fraction(self) -> float:
+        d, n = self.progress
+        return min(1.0, d / n) if n else 0.0
+
+
+class Flights:
+    """Computations run in background threads, one per key however many sessions ask,
+    through a :class:`RunGate`.
+
+    ``start(key, work)`` returns the flight of ``key``, joining the one in flight if there
+    is one.  ``work(flight)`` runs once a slot is free; it should read ``flight.cancel``
+    between chunks and return None when it stopped early (then ``flight.cancelled``).
+    ``leave(flight)``: a session stops waiting; when the last one leaves, the flight is
+    cancelled (in the queue, or between chunks)."""
+
+    def __init__(self, gate: RunGate):
+        self.gate = gate
+        self._lock = threading.Lock()
+        self._flights: dict[Hashable, Flight] = {}
+
+    def in_flight(self) -> list[Flight]:
+        with self._lock:
+            return list(self._flights.values())
+
+    def start(self, key: Hashable, work: Callable[[Flight], Any], label: str = "") -> Flight:
+        with self._lock:
+            flight = self._flights.get(key)
+            if flight is not None and not flight.cancel.is_set():
+                flight.watchers += 1
+                return flight
+            flight = Flight(key, label)
+            self._flights[key] = flight
+        threading.Thread(
+            target=self._body,
+            args=(flight, work),
+            name=f"icecore-run-{label or key!s:.40}",
+            daemon=True,
+        ).start()
+        return flight
+
+    def leave(self, flight: Flight) -> None:
+        with self._lock:
+            flight.watchers -= 1
+            if flight.watchers <= 0 and not flight.done.is_set():
+                flight.cancel.set()
+                if self._flights.get(flight.key) is flight:
+                    self._flights.pop(flight.key)  # a new request starts afresh
+
+    def _body(self, flight: Flight, work: Callable[[Flight], Any]) -> None:
+        try:
+
+            def pos(k: int) -> None:
+                flight.position = k
+
+            if not self.gate.acquire(flight, flight.cancel, pos):
+                flight.cancelled = True
+                return
+            flight.position = 0
+            flight.queued = False
+            flight.stage = "starting"
+            try:
+                result = work(flight)
+            finally:
+                self.gate.release()
+            if result is None:
+                flight.cancelled = True
+            else:
+                flight.result = result
+        except BaseException as exc:  # noqa: BLE001 - handed to the sessions waiting
+            flight.error = exc
+        finally:
+            with self._lock:
+                if self._flights.get(flight.key) is flight:
+                    self._flights.pop(flight.key)
+            flight.done.set()
+
+
+# --------------------------------------------------------------------------- offline
+def offline_commands(
+    spec_file: str = "icecore_study.toml",
+    *,
+    kind: str = "study",
+    aoa: Sequence[float] | None = None,
+    sweep: Sequence[float] | None = None,
+    n: int | None = None,
+    factors_file: str | None = None,
+    method: str = "morris",
+    r: int | None = None,
+    levels: int | None = None,
+    pieces: int | None = None,
+) -> list[tuple[str, str]]:
+    """(what, command line) pairs that run the same work outside the server: in process
+    (``icecore run``) and on a Dask cluster (``icecore sweep --scheduler``), or the
+    screening with ``icecore sensitivity``."""
+
+    def nums(v):
+        return " ".join(f"{float(x):g}" for x in v)
+
+    if kind == "sensitivity":
+        base = (
+            f"icecore sensitivity {spec_file} --factors {factors_file or 'factors.toml'} "
+            f"--method {method}"
+            + (f" -n {r}" if r is not None else "")
+            + (f" --levels {levels}" if levels is not None else "")
+            + (f" --pieces {pieces}" if pieces is not None else "")
+            + " --out sensitivity"
+        )
+        return [
+            ("on this machine's cores, resumable", base),
+            ("on a Dask cluster", base + " --scheduler tcp://SCHEDULER:8786"),
+        ]
+    sweep_args = (
+        (f" --aoa {nums(aoa)}" if aoa else "")
+        + (f" --sweep {nums(sweep)}" if sweep else "")
+        + (f" -n {int(n)}" if n is not None else "")
+    )
+    if kind == "sweep":
+        return [
+            (
+                "on a local Dask cluster",
+                f"icecore sweep {spec_file}{sweep_args} --workers 2 --out sweep",
+            ),
+            (
+                "on a running Dask scheduler",
+                f"icecore sweep {spec_file}{sweep_args} --scheduler tcp://SCHEDULER:8786 --out sweep",
+            ),
+        ]
+    return [
+        ("in process, resumable with --resume", f"icecore run {spec_file} --out results"),
+        (
+            "on a running Dask scheduler",
+            f"icecore sweep {spec_file} --scheduler tcp://SCHEDULER:8786 --out results",
+        ),
+    ]

@@ -1,0 +1,306 @@
+"""The app as a shared server (:mod:`icecore.serve` and its use by the pages): projected
+cost and the run budget, the run gate's queue, one flight per study however many ask,
+Cancel between chunks with nothing cached, and caches bounded in bytes."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import icecore as ic
+from icecore.serve import ByteLRU, CostModel, Flights, RunGate, deep_nbytes, offline_commands
+
+ROOT = Path(__file__).resolve().parents[2]
+FOOTPRINT = "pages/3_footprint.py"
+
+
+# ----------------------------------------------------------------------------- sizes
+def test_deep_nbytes_counts_arrays_and_frames():
+    a = np.zeros((1000, 3))
+    df = pd.DataFrame({"x": np.arange(500.0), "o": pd.Categorical(["a", "b"] * 250)})
+    assert deep_nbytes(a) == 24_000
+    assert deep_nbytes(df) == int(df.memory_usage(deep=True).sum())
+    both = deep_nbytes({"a": a, "b": [a, df]})  # one array referenced twice counts once
+    assert 24_000 + df.memory_usage(deep=True).sum() <= both < 24_000 + 2 * 24_000
+
+
+def test_flow_solution_size_includes_what_is_cached_on_it(kernels):
+    sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
+    arrays = sol.sigma.nbytes + sol.mu.nbytes + sol.mesh.corners.nbytes
+    before = deep_nbytes(sol)
+    assert before >= arrays
+    sol.field_tables()  # cached on the solution, as the fast-field table is
+    assert deep_nbytes(sol) > before
+
+
+# ----------------------------------------------------------------------------- cache
+def test_byte_lru_evicts_least_recently_used_and_refuses_oversize():
+    c = ByteLRU("t", budget_bytes=10_000, sizeof=len)
+    for k in "abcd":
+        assert c.put(k, b"x" * 3000)
+    assert c.keys() == ["b", "c", "d"] and c.nbytes == 9000  # "a" (oldest) evicted
+    c.get("b")  # a use: "c" is now the least recently used
+    c.put("e", b"x" * 3000)
+    assert c.keys() == ["d", "b", "e"]
+    assert not c.put("big", b"x" * 10_001) and "big" not in c  # larger than the budget
+    assert c.nbytes <= c.budget_bytes and c.refused == 1
+
+
+def test_byte_lru_refresh_evicts_an_entry_that_grew():
+    c = ByteLRU("t", budget_bytes=100, sizeof=len)
+    c.put("a", [0] * 40)
+    c.put("b", [0] * 40)
+    c.peek("b").extend([0] * 30)  # b grows in place (a flow gaining its field table)
+    c.refresh("b")
+    assert c.keys() == ["b"] and c.nbytes == 70
+
+
+def test_byte_lru_computes_a_missing_key_once():
+    c = ByteLRU("t", budget_bytes=1e6)
+    calls = []
+
+    def compute():
+        calls.append(1)
+        time.sleep(0.2)
+        return np.zeros(10)
+
+    threads = [threading.Thread(target=c.get_or_compute, args=("k", compute)) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and "k" in c
+
+
+# ----------------------------------------------------------------------------- cost
+def test_projection_of_the_largest_study_is_far_over_the_default_cap():
+    cost = CostModel()
+    big = ic.StudySpec(n_trajectories=ic.specs.MAX_TRAJECTORIES)
+    p = cost.study(big)
+    assert p.over(120.0) and p.total_s > 3600  # hours, not minutes
+    small = cost.study(ic.StudySpec(), new_flow=False, new_field=False)
+    assert not small.over(120.0) and small.flows == 0
+    assert not p.over(None)  # single-user: no cap
+    # a 10x smaller dt is 10x the steps
+    fine = cost.study(ic.StudySpec(dt=2e-5), new_flow=False, new_field=False)
+    assert fine.trajectories_s == pytest.approx(10 * small.trajectories_s)
+    # a new flow adds its solve and (fast model) its table
+    new = cost.study(ic.StudySpec())
+    assert new.total_s > small.total_s + cost.field_s(ic.StudySpec()) * 0.99
+
+
+def test_cost_model_learns_the_servers_pace():
+    cost = CostModel()
+    spec = ic.StudySpec()
+    cost.learn_study(spec, trajectories_s=10.0, steps_total=100_000, mean_t=0.03)
+    assert cost.fast_step_s == pytest.approx(1e-4)
+    assert cost.steps_per_piece(spec) == pytest.approx(0.03 / spec.dt, rel=1e-6)
+    cost.learn_study(spec, trajectories_s=10.0, steps_total=10, mean_t=0.03)  # too small
+    assert cost.fast_step_s == pytest.approx(1e-4)
+
+
+def test_offline_commands_name_the_spec_and_the_scheduler():
+    cmds = dict(offline_commands("s.toml"))
+    assert "icecore run s.toml --out results" in cmds.values()
+    sweep = [c for _, c in offline_commands("s.toml", kind="sweep", aoa=[0, 5], n=500)]
+    assert any(
+        c.startswith("icecore sweep s.toml --aoa 0 5 -n 500 --scheduler tcp://") for c in sweep
+    )
+    sens = [
+        c
+        for _, c in offline_commands(
+            "s.toml", kind="sensitivity", factors_file="f.toml", r=4, levels=4, pieces=200
+        )
+    ]
+    assert sens[0].startswith("icecore sensitivity s.toml --factors f.toml --method morris -n 4")
+
+
+# ----------------------------------------------------------------------------- sharing
+def test_run_gate_queues_first_come_first_served_and_reports_positions():
+    gate = RunGate(1)
+    assert gate.acquire("a")
+    positions = {"b": [], "c": []}
+    order = []
+
+    def wait(name):
+        gate.acquire(name, on_position=positions[name].append, poll_s=0.02)
+        order.append(name)
+        time.sleep(0.05)
+        gate.release()
+
+    tb = threading.Thread(target=wait, args=("b",))
+    tb.start()
+    time.sleep(0.1)
+    tc = threading.Thread(target=wait, args=("c",))
+    tc.start()
+    time.sleep(0.1)
+    assert gate.waiting == 2 and positions["b"][-1] == 1 and positions["c"][-1] == 2
+    gate.release()
+    tb.join(5)
+    tc.join(5)
+    assert order == ["b", "c"] and gate.running == 0
+    # cancelled while queued: leaves the queue without a slot
+    assert gate.acquire("x")
+    stop = threading.Event()
+    stop.set()
+    assert not gate.acquire("y", cancel=stop) and gate.waiting == 0
+    gate.release()
+
+
+def test_one_flight_per_key_and_cancel_when_the_last_watcher_leaves():
+    flights = Flights(RunGate(1))
+    calls = []
+    go = threading.Event()
+
+    def work(flight):
+        calls.append(1)
+        while not go.is_set():
+            if flight.cancel.is_set():
+                return None
+            time.sleep(0.01)
+        return "done"
+
+    a = flights.start("k", work)
+    b = flights.start("k", work)
+    assert a is b and a.watchers == 2
+    flights.leave(a)  # one session leaves: the other still waits, the run goes on
+    assert not a.cancel.is_set()
+    go.set()
+    assert a.done.wait(5) and a.result == "done" and calls == [1]
+    go.clear()
+    c = flights.start("k", work)  # the finished flight is gone: a new one
+    assert c is not a
+    flights.leave(c)  # the only watcher leaves: cancelled
+    assert c.done.wait(5) and c.cancelled and c.result is None
+    assert flights.in_flight() == []
+
+
+def test_cancel_stops_a_study_between_chunks_and_caches_nothing(kernels):
+    from pages import _cache as cache
+
+    spec = ic.StudySpec.model_validate(
+        {
+            "wing": {"n_chord": 18, "n_span": 5},
+            "n_trajectories": 1280,  # 20 chunks of 64
+            "dt": 1e-3,
+            "seed": 777,
+            "velocity_model": "exact",
+        }
+    )
+    key = cache.study_key(spec)
+    cache.STUDIES.pop(key)
+    flight = cache.start_study(spec)
+    deadline = time.monotonic() + 120
+    while flight.progress[0] == 0 and time.monotonic() < deadline:  # first chunk done
+        time.sleep(0.01)
+    t0 = time.perf_counter()
+    cache.FLIGHTS.leave(flight)
+    assert flight.done.wait(60)
+    stopped_s = time.perf_counter() - t0
+    assert flight.cancelled and flight.result is None and flight.error is None
+    assert flight.progress[0] < spec.n_trajectories  # stopped before the end
+    assert key not in cache.STUDIES  # no partial result in the shared cache
+    assert cache.GATE.running == 0
+    print(f"stopped {stopped_s:.2f} s after Cancel, at {flight.progress[0]} pieces")
+
+
+# ----------------------------------------------------------------------------- pages
+def _footprint(app):
+    at = app()
+    at.switch_page(FOOTPRINT).run()
+    return at
+
+
+def test_largest_study_returns_at_once_with_the_budget_message(app, monkeypatch):
+    from pages import _cache as cache
+
+    monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
+    monkeypatch.delenv("ICECORE_RUN_BUDGET_S", raising=False)
+    at = _footprint(app)
+    at.number_input(key="in_study_n_trajectories").set_value(ic.specs.MAX_TRAJECTORIES).run()
+    t0 = time.perf_counter()
+    at.button(key="btn_run_footprint").click().run()
+    click_s = time.perf_counter() - t0
+    assert not at.exception and not at.error
+    warn = [w.value for w in at.warning if "Not started" in w.value]
+    assert warn and "over its cap of 2 min" in warn[0] and "10,000,000 pieces" in warn[0]
+    codes = [c.value for c in at.code]
+    assert "icecore run icecore_study.toml --out results" in codes
+    assert any("--scheduler tcp://" in c for c in codes)
+    assert any(
+        b.label.startswith("Study spec (icecore_study.toml)") for b in at.get("download_button")
+    )
+    assert cache.study_key(at.session_state["spec"]) not in cache.STUDIES
+    assert not [f for f in cache.FLIGHTS.in_flight() if "10000000" in f.label.replace(",", "")]
+    assert click_s < 10, click_s  # at once: nothing ran
+
+
+def test_budget_from_the_environment_and_single_user_mode(app, monkeypatch):
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "0.001")
+    at = _footprint(app)
+    at.button(key="btn_run_footprint").click().run()
+    assert any("Not started" in w.value and "cap of 0.0 s" in w.value for w in at.warning)
+    monkeypatch.setenv("ICECORE_SINGLE_USER", "1")
+    at.number_input(key="in_study_n_trajectories").set_value(ic.specs.MAX_TRAJECTORIES).run()
+    assert any("single-user server: no run cap" in c.value for c in at.caption)
+    from pages import _cache as cache
+
+    assert cache.run_budget_s() is None
+
+
+def test_a_study_too_large_for_the_cache_is_shown_and_offered_not_cached(app, monkeypatch):
+    from pages import _cache as cache
+
+    monkeypatch.setattr(cache.STUDIES, "budget_bytes", 5_000)  # < 40 pieces x ~260 bytes
+    at = _footprint(app)
+    at.number_input(key="in_wing_n_chord").set_value(18)
+    at.number_input(key="in_wing_n_span").set_value(5)
+    at.number_input(key="in_study_n_trajectories").set_value(40)
+    at.number_input(key="in_study_dt").set_value(5e-4)
+    at.number_input(key="in_study_seed").set_value(4242)
+    at.selectbox(key="in_study_velocity_model").set_value("exact")
+    at.run()
+    at.button(key="btn_run_footprint").click().run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    spec = at.session_state["spec"]
+    assert cache.study_key(spec) not in cache.STUDIES
+    assert any("larger than the server's whole study cache" in w.value for w in at.warning)
+    assert {m.label: m.value for m in at.metric}["Pieces"] == "40"
+    labels = [b.label for b in at.get("download_button")]
+    assert "Footprints (Parquet)" in labels and "Footprints (CSV)" in labels
+    at.switch_page("pages/4_statistics.py").run()  # other pages still show it, uncached
+    assert not at.exception and len(at.get("plotly_chart")) >= 4
+
+
+def test_sweep_and_sensitivity_pages_use_the_projected_time(app, monkeypatch):
+    monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "120")
+    at = app()
+    at.switch_page("pages/5_sweep.py").run()
+    at.number_input(key="sweep_n").set_value(200_000).run()
+    at.button(key="btn_run_sweep").click().run()
+    assert not at.exception
+    assert any("Not started: this sweep of 4 cases" in w.value for w in at.warning)
+    assert any(
+        c.value.startswith("icecore sweep icecore_study.toml --aoa 0 5 10 13 -n 200000")
+        and "--scheduler tcp://" in c.value
+        for c in at.code
+    )
+    at.switch_page("pages/6_sensitivity.py").run()
+    at.number_input(key="sa_r").set_value(50).run()
+    assert any("projected" in c.value and "studies" in c.value for c in at.caption)
+    at.button(key="btn_run_sensitivity").click().run()
+    assert not at.exception
+    codes = [c.value for c in at.code]
+    assert any("Not started: this screening of" in w.value for w in at.warning), [
+        w.value for w in at.warning
+    ]
+    assert any(
+        c.startswith("icecore sensitivity icecore_study.toml --factors icecore_factors.toml")
+        for c in codes
+    )
