@@ -7,6 +7,8 @@ from functools import cached_property
 
 import numpy as np
 
+from icecore.geometry import topology
+
 __all__ = ["MeshError", "PanelMesh", "TrailingEdge"]
 
 
@@ -147,7 +149,11 @@ class PanelMesh:
         if q.shape[0] == 0:
             raise MeshError("mesh has no panels")
         if not np.all(np.isfinite(v)):
-            raise MeshError("vertices contain NaN or inf")
+            bad = np.flatnonzero(~np.all(np.isfinite(v), axis=1))
+            raise MeshError(
+                f"vertices contain NaN or inf: {bad.size} vertex/vertices, first: vertex "
+                f"{bad[0]} = {topology._pt(v[bad[0]])}"
+            )
         if q.min() < 0 or q.max() >= v.shape[0]:
             raise MeshError(f"quad vertex indices must lie in [0, {v.shape[0] - 1}]")
         v, remap = _merge_vertices(v, merge_tol)
@@ -158,19 +164,21 @@ class PanelMesh:
         extent = float(np.ptp(v, axis=0).max()) or 1.0
         bad = np.flatnonzero(areas <= 0.5e-14 * extent * extent)
         if bad.size:
-            raise MeshError(f"{bad.size} panel(s) have zero area (first: panel {bad[0]})")
+            raise MeshError(topology.locate_degenerate(corners, bad))
         frames = _frames(corners, normals)
         neighbours, boundary, misoriented, cut_pairs = _neighbours(
             q, {tuple(sorted(e)) for e in cut_edges}
         )
         closed = boundary == 0 and misoriented == 0
         if require_closed:
+            # the messages name the first offending edges, panels and coordinates
             if boundary:
-                raise MeshError(f"mesh is not closed: {boundary} edge(s) belong to one panel only")
+                raise MeshError(topology.locate_open_edges(v, topology.edge_topology(q)))
             if misoriented:
-                raise MeshError(
-                    f"mesh is not consistently oriented: {misoriented} edge(s) run the same way in both panels"
-                )
+                topo = topology.edge_topology(q)
+                if np.any(topo.count > 2):
+                    raise MeshError(topology.locate_nonmanifold(v, topo))
+                raise MeshError(topology.locate_misoriented(v, topo))
             volume = float(np.sum(np.einsum("ij,ij->i", centroids, normals) * areas) / 3.0)
             if volume <= 0.0:
                 raise MeshError(
