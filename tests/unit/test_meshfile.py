@@ -425,3 +425,28 @@ def test_from_quads_messages_locate_the_defect():
         MeshError, match=r"NaN or inf: 1 vertex/vertices, first: vertex 3 = \(0, inf, 0\)"
     ):
         ic.PanelMesh.from_quads(v, m.quads)
+
+
+def test_obj_trailing_edge_lines_and_chains(tmp_path):
+    wm = wing_mesh(ic.WingSpec.thesis_mesh())
+    te = wm.trailing_edge
+
+    def vid(p):
+        return int(np.flatnonzero(np.all(wm.vertices == p, axis=1))[0]) + 1
+
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in wm.vertices.tolist()]
+    lines += ["g wing"] + ["f " + " ".join(str(i + 1) for i in q) for q in wm.quads]
+    # one polyline along the whole trailing edge, in its own group
+    lines += ["g trailing_edge", "l " + " ".join(str(vid(p)) for p in [*te.start, te.end[-1]])]
+    (tmp_path / "wing.obj").write_text("\n".join(lines) + "\n")
+    m = read_mesh(tmp_path / "wing.obj")
+    assert m.component_names == ("wing",)
+    assert _segments(m.trailing_edge) == _segments(te)
+
+
+def test_chains_split_at_junctions_and_keep_loops():
+    from icecore.geometry.meshfile import _chains
+
+    assert _chains([(1, 2), (2, 3), (3, 1)]) == [[1, 2, 3, 1]]
+    assert sorted(_chains([(1, 2), (2, 3), (3, 4), (3, 5)])) == [[1, 2, 3], [3, 4], [3, 5]]
+    assert _chains([(5, 4), (4, 3)]) == [[3, 4, 5]]
