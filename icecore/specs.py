@@ -763,9 +763,9 @@ class AircraftSpec(_Spec):
             SurfaceSpec(
                 name="fin",
                 wing=WingSpec(
-                    span=2.6, root_chord=2.6, taper=0.7, sweep_deg=32.0, n_span=5, **tail
+                    span=2.6, root_chord=2.6, taper=0.7, sweep_deg=38.0, n_span=5, **tail
                 ),
-                position=(14.2, 0.0, 0.3),
+                position=(13.6, 0.0, 0.3),
                 roll_deg=90.0,
             ),
             SurfaceSpec(
@@ -779,7 +779,7 @@ class AircraftSpec(_Spec):
                     mirror=True,
                     **tail,
                 ),
-                position=(15.75, 0.0, 2.6),
+                position=(15.5, 0.0, 2.6),
                 incidence_deg=-2.0,
             ),
             NacelleSpec(

@@ -13,12 +13,14 @@ junction outward (the wake's inboard edge trails from the wing-fuselage junction
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
 
 from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
+from icecore.geometry.meshfile import distinct_corner_mean
 from icecore.specs import AircraftSpec, FuselageSpec, NacelleSpec, SurfaceSpec
 
 __all__ = ["component_meshes", "aircraft_mesh", "unite"]
@@ -151,7 +153,7 @@ def unite(
     if np.any(vn):
         result_info["vn_per_speed"] = vn
         _check_face_flux(named, quad_offset, vn_of_quad, origin, verts, quads)
-    return PanelMesh.from_quads(
+    mesh = PanelMesh.from_quads(
         verts,
         quads,
         trailing_edge=te,
@@ -161,6 +163,10 @@ def unite(
         component_names=names,
         merge_tol=0.0,
     )
+    # the union's cut panels are triangles: collocate them at their centroid, not at the
+    # mean of four corners with one repeated (a third of the way to that corner; a fin
+    # root strip's wake strength came out 9x its neighbours' with it)
+    return dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
 
 
 def _merge_back(verts, tris, face, orig_corners, tol):

@@ -633,10 +633,10 @@ def read_mesh(
     )
     if triangle_collocation == "corner_mean":
         return mesh
-    return dataclasses.replace(mesh, centroids=_distinct_corner_mean(mesh.quads, mesh.corners))
+    return dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
 
 
-def _distinct_corner_mean(quads: np.ndarray, corners: np.ndarray) -> np.ndarray:
+def distinct_corner_mean(quads: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """Mean of each panel's distinct corners (N, 3): the centroid of a triangle stored as
     a quad with a repeated corner, the corner mean of a quad."""
     first = np.ones(quads.shape, dtype=bool)
