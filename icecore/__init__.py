@@ -11,19 +11,25 @@ from importlib import import_module
 # Registers the notebook reprs and StudyResult.plot of the lower layers' objects in
 # icecore._hooks (those layers never import icecore.display); it imports nothing heavy.
 from icecore import display as _display  # noqa: F401
+from icecore import geometry
 from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
 from icecore.geometry import bodies
 from icecore.geometry.mesh import MeshError, PanelMesh
 from icecore.specs import (
+    AircraftSpec,
     FlowSpec,
+    FuselageSpec,
     InletSpec,
+    NacelleSpec,
     PlateSpec,
+    ReferenceSpec,
     SamplingSpec,
     ShedSpec,
     SpecError,
     StudySpec,
+    SurfaceSpec,
     WingSpec,
     load_toml,
     save_toml,
@@ -61,6 +67,7 @@ __all__ = [
     "FlowSolution",
     "solve_flow",
     "bodies",
+    "geometry",
     "MeshError",
     "PanelMesh",
     "FlowSpec",
@@ -71,6 +78,11 @@ __all__ = [
     "SpecError",
     "StudySpec",
     "WingSpec",
+    "AircraftSpec",
+    "SurfaceSpec",
+    "FuselageSpec",
+    "NacelleSpec",
+    "ReferenceSpec",
     "load_toml",
     "save_toml",
     "warmup",
