@@ -14,7 +14,15 @@ from icecore import references as ref
 from icecore.flow.solver import solve_flow
 from icecore.geometry import bodies
 from icecore.geometry.wing import section_airfoil
-from icecore.specs import FlowSpec, WingSpec
+from icecore.specs import (
+    AircraftSpec,
+    FlowSpec,
+    FuselageSpec,
+    NacelleSpec,
+    ReferenceSpec,
+    SurfaceSpec,
+    WingSpec,
+)
 
 __all__ = [
     "Row",
@@ -25,6 +33,9 @@ __all__ = [
     "sweep_case",
     "program14_case",
     "tip_linearity_case",
+    "munk_case",
+    "nacelle_flux_case",
+    "wing_body_case",
     "run_all",
 ]
 
@@ -292,6 +303,114 @@ def near_nose_case(quick: bool = False) -> list[Row]:
     return rows
 
 
+def lamb_coefficients(a: float, b: float) -> tuple[float, float]:
+    """Apparent-mass coefficients k1 (axial) and k2 (transverse) of a prolate spheroid of
+    semi-axes a > b (Lamb, Hydrodynamics, section 373)."""
+    e = np.sqrt(1.0 - (b / a) ** 2)
+    log = np.log((1 + e) / (1 - e))
+    alpha0 = 2 * (1 - e * e) / e**3 * (0.5 * log - e)
+    beta0 = 1 / e**2 - (1 - e * e) / (2 * e**3) * log
+    return float(alpha0 / (2 - alpha0)), float(beta0 / (2 - beta0))
+
+
+def munk_case(n_theta: int = 24, n_phi: int = 32, aoa: float = 10.0) -> list[Row]:
+    """Pitching moment of a 2:1 prolate spheroid at incidence: the Munk moment
+    M = (k2 - k1) rho U^2 V sin(a) cos(a), nose up, on S = c = 1 m."""
+    a, b = 2.0, 1.0
+    k1, k2 = lamb_coefficients(a, b)
+    volume = 4.0 / 3.0 * np.pi * a * b * b
+    sol = solve_flow(bodies.spheroid(a, b, n_theta, n_phi), FlowSpec(aoa_deg=aoa))
+    cm = float(sol.component_loads().loc["total", "CM"])
+    exact = (k2 - k1) * volume * np.sin(2 * np.radians(aoa))
+    return [
+        Row(
+            f"spheroid 2:1 at {aoa:g} deg, {sol.mesh.n_panels} panels: Munk CM",
+            float(exact),
+            cm,
+            "Munk (1924), Lamb's k1, k2",
+        )
+    ]
+
+
+def nacelle_flux_case(n_meridian: int = 72, n_around: int = 40, mfr: float = 0.7) -> list[Row]:
+    """Volume flux across a through-flow nacelle's duct 0.1 m ahead of its fan face,
+    integrated from the field velocity, over the specified Q = MFR A_highlight U."""
+    spec = NacelleSpec(position=(0.0, 0.0, 0.0), n_meridian=n_meridian, n_around=n_around, mfr=mfr)
+    unit = ReferenceSpec(area=1.0, chord=1.0, span=1.0)
+    sol = solve_flow(AircraftSpec(components=[spec], reference=unit), FlowSpec(aoa_deg=0.0))
+    x = spec.fan_depth - 0.1
+    h, f = spec.highlight_radius, spec.fan_radius
+    wall = h - (h - f) * np.sqrt(x / spec.fan_depth)  # the inner lip's radius there
+    nr, nth = 30, 48
+    edges = np.linspace(0.0, 0.999 * wall, nr + 1)
+    rm = 0.5 * (edges[1:] + edges[:-1])
+    d_area = np.pi * np.diff(edges**2) / nth
+    th = (np.arange(nth) + 0.5) * 2 * np.pi / nth
+    r, t = np.meshgrid(rm, th, indexing="ij")
+    pts = np.stack([np.full(r.size, x), (r * np.cos(t)).ravel(), (r * np.sin(t)).ravel()], 1)
+    u = sol.velocity(pts)[:, 0].reshape(nr, nth)
+    flux = float((u * d_area[:, None]).sum())
+    target = spec.mfr * spec.highlight_area * sol.flow.speed
+    return [
+        Row(
+            f"nacelle MFR {mfr:g}, {sol.mesh.n_panels} panels: duct flux / Q",
+            1.0,
+            flux / target,
+            "mass balance: Q = MFR A_hl U",
+        )
+    ]
+
+
+def slender_kw(tau: float) -> float:
+    """K_W(B) of slender-body theory (Pitts, Nielsen & Kaattari, NACA Report 1307),
+    tau = body radius / semispan."""
+    t = tau
+    return float(
+        (2 / np.pi)
+        * (
+            (1 + t**4) * (0.5 * np.arctan(0.5 * (1 / t - t)) + np.pi / 4)
+            - t**2 * ((1 / t - t) + 2 * np.arctan(t))
+        )
+        / (1 - t) ** 2
+    )
+
+
+def wing_body_case(tau: float = 0.2, n_chord: int = 32, n_span: int = 10) -> list[Row]:
+    """K_W(B): the lift of a mid wing on a long cylinder over that of its exposed panels
+    joined, against slender-body theory (exposed semispan 2 m, chord 1 m, AR 4)."""
+    exposed, chord = 2.0, 1.0
+    radius = tau * exposed / (1 - tau)
+    flow = FlowSpec(aoa_deg=5.0)
+    wing = WingSpec(
+        span=radius + exposed, root_chord=chord, n_chord=n_chord, n_span=2 * n_span, mirror=True
+    )
+    body = FuselageSpec(
+        position=(-6.0, 0.0, 0.0),
+        length=15.0,
+        width=2 * radius,
+        height=2 * radius,
+        nose_length=2.0,
+        tail_length=3.0,
+        n_axial=60,
+        n_around=32,
+    )
+    unit = ReferenceSpec(area=1.0, chord=1.0, span=1.0)
+    combo = AircraftSpec(components=[SurfaceSpec(name="wing", wing=wing), body], reference=unit)
+    wb = solve_flow(combo, flow)
+    alone = solve_flow(
+        WingSpec(span=exposed, root_chord=chord, n_chord=n_chord, n_span=n_span, mirror=True), flow
+    )
+    kw = float(wb.component_loads().loc["wing", "CL"] / (alone.cl * alone.mesh.info["area"]))
+    return [
+        Row(
+            f"mid wing on a cylinder, a/s = {tau:g}, {wb.mesh.n_panels} panels: K_W(B)",
+            slender_kw(tau),
+            kw,
+            "slender-body theory, NACA Report 1307",
+        )
+    ]
+
+
 def run_all(quick: bool = False) -> list[Row]:
     """Every case, at full resolution (``quick``: the test-suite sizes)."""
     rows = []
@@ -304,6 +423,9 @@ def run_all(quick: bool = False) -> list[Row]:
     rows += program14_case()
     rows += tip_linearity_case()
     rows += near_nose_case(quick)
+    rows += munk_case(*((16, 24) if quick else (32, 48)))
+    rows += nacelle_flux_case(*((36, 24) if quick else (72, 40)))
+    rows += wing_body_case(0.2, *((24, 6) if quick else (32, 10)))
     return rows
 
 
