@@ -978,6 +978,87 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
 # --------------------------------------------------------------------------------------
 
 
+@jit
+def _cell_range(x, r, lo, h, nc):
+    """Cells i0 .. i1 (inclusive) of a uniform axis (origin lo, spacing h, nc cells) that
+    the interval [x - r, x + r] touches."""
+    i0 = int(math.floor((x - r - lo) / h))
+    i1 = int(math.floor((x + r - lo) / h))
+    return max(i0, 0), min(i1, nc - 1)
+
+
+@jit
+def _ball_rows(j, points, centres, radius, lo, h, dims, cell_start, cell_points, out, k0):
+    """Rows within the ball of column j (see :func:`near_pattern`), written to ``out``
+    from ``k0`` on when ``out`` is not empty; returns how many."""
+    cx = centres[j, 0]
+    cy = centres[j, 1]
+    cz = centres[j, 2]
+    r = radius[j]
+    r2 = r * r
+    x0, x1 = _cell_range(cx, r, lo[0], h, dims[0])
+    y0, y1 = _cell_range(cy, r, lo[1], h, dims[1])
+    z0, z1 = _cell_range(cz, r, lo[2], h, dims[2])
+    write = out.shape[0] > 0
+    k = 0
+    for ix in range(x0, x1 + 1):
+        for iy in range(y0, y1 + 1):
+            for iz in range(z0, z1 + 1):
+                c = (ix * dims[1] + iy) * dims[2] + iz
+                for q in range(cell_start[c], cell_start[c + 1]):
+                    i = cell_points[q]
+                    dx = points[i, 0] - cx
+                    dy = points[i, 1] - cy
+                    dz = points[i, 2] - cz
+                    if dx * dx + dy * dy + dz * dz <= r2:
+                        if write:
+                            out[k0 + k] = i
+                        k += 1
+    return k
+
+
+@jit(parallel=True)
+def near_pattern(points, centres, radius, lo, h, dims, cell_start, cell_points):
+    """Sparse pattern, by columns, of the points within ``radius[j]`` of ``centres[j]``.
+
+    Parameters
+    ----------
+    points : (M, 3) float64
+        Points (rows), m, sorted into a uniform grid of cubic cells: cell
+        ``(ix * dims[1] + iy) * dims[2] + iz`` holds the points
+        ``cell_points[cell_start[c]:cell_start[c + 1]]``.
+    centres : (N, 3) float64; radius : (N,) float64
+        Ball of each column, m.
+    lo : (3,) float64; h : float; dims : (3,) int64
+        Grid origin (m), cell size (m), cells per axis.
+    cell_start : (cells + 1,) int64; cell_points : (M,) int64
+        The grid's point lists.
+
+    Returns
+    -------
+    indptr : (N + 1,) int64; indices : (nnz,) int32
+        CSC pattern: column j holds the rows ``indices[indptr[j]:indptr[j+1]]``, sorted,
+        with ``|points_i - centres_j| <= radius_j``.
+    """
+    n = centres.shape[0]
+    counts = np.zeros(n, dtype=np.int64)
+    none = np.empty(0, dtype=np.int32)
+    for j in prange(n):
+        counts[j] = _ball_rows(
+            j, points, centres, radius, lo, h, dims, cell_start, cell_points, none, 0
+        )
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for j in range(n):
+        indptr[j + 1] = indptr[j] + counts[j]
+    indices = np.empty(indptr[n], dtype=np.int32)
+    for j in prange(n):
+        _ball_rows(
+            j, points, centres, radius, lo, h, dims, cell_start, cell_points, indices, indptr[j]
+        )
+        indices[indptr[j] : indptr[j + 1]] = np.sort(indices[indptr[j] : indptr[j + 1]])
+    return indptr, indices
+
+
 @jit(parallel=True)
 def near_potential_entries(
     colloc,
@@ -991,6 +1072,7 @@ def near_potential_entries(
     sizes,
     far_factor,
     sigma,
+    col_bounds,
 ):
     """Near-field entries of C and B on a sparse pattern, as corrections to point panels.
 
@@ -1000,8 +1082,9 @@ def near_potential_entries(
         Collocation points, m.
     self_index : (M,) int64
         Panel on which collocation point i sits (-1: none), as in :func:`influence_matrices`.
-    indptr : (M + 1,) int64; indices : (nnz,) int64
-        CSR pattern: the panels j of row i are ``indices[indptr[i]:indptr[i+1]]``.
+    indptr : (N + 1,) int64; indices : (nnz,) int32
+        CSC pattern (:func:`near_pattern`): the rows i of column (panel) j are
+        ``indices[indptr[j]:indptr[j+1]]``.
     corners : (N, 4, 3); centroids, normals : (N, 3); areas (m²), sizes (m) : (N,)
         Panel geometry.
     far_factor : float
@@ -1009,51 +1092,55 @@ def near_potential_entries(
         panel there too, so its correction is 0 (the pattern may hold a few such pairs).
     sigma : (N,) float64
         Source strengths, m/s.
+    col_bounds : (T + 1,) int64
+        Column ranges worked on in parallel, each with its own row accumulator.
 
     Returns
     -------
     dc : (nnz,) float64
         ``C_ij`` minus the point-doublet potential of :func:`point_potential_sum` (which
         leaves out ``j == self_index[i]`` and coincident points).
-    c_exact : (nnz,) float64
-        ``C_ij`` itself (for the preconditioner).
     b_sigma : (M,) float64
-        Sum over the row of (``B_ij`` minus the point-source potential) × ``sigma_j``, m²/s.
+        Sum over each row of (``B_ij`` minus the point-source potential) × ``sigma_j``, m²/s.
     """
     m = colloc.shape[0]
     nnz = indices.shape[0]
+    nt = col_bounds.shape[0] - 1
     dc = np.empty(nnz)
-    c_exact = np.empty(nnz)
-    b_sigma = np.zeros(m)
+    b_part = np.zeros((nt, m))
     ff2 = far_factor * far_factor
-    for i in prange(m):
-        px = colloc[i, 0]
-        py = colloc[i, 1]
-        pz = colloc[i, 2]
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            dx = px - centroids[j, 0]
-            dy = py - centroids[j, 1]
-            dz = pz - centroids[j, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            if j == self_index[i] or r2 == 0.0:
-                ps = 0.0
-                pd = 0.0
-            else:
-                ps, pd = point_panel_potentials(px, py, pz, centroids[j], normals[j], areas[j])
-            if far_factor > 0.0 and r2 > ff2 * sizes[j] * sizes[j]:
-                s = ps
-                dd = pd
-            else:
-                s, dd = quad_potentials(px, py, pz, corners[j], centroids[j], normals[j])
-            if j == self_index[i]:
-                dd = 0.5
-            dc[k] = dd - pd
-            c_exact[k] = dd
-            acc += (s - ps) * sigma[j]
-        b_sigma[i] = acc
-    return dc, c_exact, b_sigma
+    for t in prange(nt):
+        for j in range(col_bounds[t], col_bounds[t + 1]):
+            sj = sigma[j]
+            lim = ff2 * sizes[j] * sizes[j]
+            for k in range(indptr[j], indptr[j + 1]):
+                i = indices[k]
+                px = colloc[i, 0]
+                py = colloc[i, 1]
+                pz = colloc[i, 2]
+                dx = px - centroids[j, 0]
+                dy = py - centroids[j, 1]
+                dz = pz - centroids[j, 2]
+                r2 = dx * dx + dy * dy + dz * dz
+                if j == self_index[i] or r2 == 0.0:
+                    ps = 0.0
+                    pd = 0.0
+                else:
+                    ps, pd = point_panel_potentials(px, py, pz, centroids[j], normals[j], areas[j])
+                if far_factor > 0.0 and r2 > lim:
+                    s = ps
+                    dd = pd
+                else:
+                    s, dd = quad_potentials(px, py, pz, corners[j], centroids[j], normals[j])
+                if j == self_index[i]:
+                    dd = 0.5
+                dc[k] = dd - pd
+                b_part[t, i] += (s - ps) * sj
+    b_sigma = np.zeros(m)
+    for t in range(nt):
+        for i in range(m):
+            b_sigma[i] += b_part[t, i]
+    return dc, b_sigma
 
 
 @jit(parallel=True)

@@ -50,41 +50,65 @@ import scipy.spatial
 
 from icecore.flow import kernels
 
-__all__ = ["MAX_DENSE", "NearField", "near_field", "solve_doublets", "system_operator"]
+__all__ = [
+    "MAX_DENSE",
+    "NearField",
+    "cluster_labels",
+    "near_field",
+    "solve_doublets",
+    "system_operator",
+]
 
 #: Above this many body panels ``method="auto"`` solves iteratively (bench/bench_solver.py).
-MAX_DENSE = 3000
+MAX_DENSE = 5000
 
 #: Panels per block of the block-Jacobi preconditioner (k-means clusters).
 BLOCK_PANELS = 200
 
 
-def _near_pattern(
-    centroids: np.ndarray, sizes: np.ndarray, far_factor: float
-) -> scipy.sparse.csr_matrix:
-    """CSR pattern (N, N) of the pairs (i, j) with ``|x_i - c_j| <= far_factor * size_j``,
-    and the diagonal; rows are collocation points, columns panels."""
-    n = centroids.shape[0]
-    tree = scipy.spatial.cKDTree(centroids)
+def _near_pattern(centroids: np.ndarray, sizes: np.ndarray, far_factor: float):
+    """CSC pattern (``indptr`` int64, ``indices`` int32) of the pairs (i, j) with
+    ``|x_i - c_j| <= far_factor * size_j``: rows are collocation points (the centroids),
+    columns panels; the diagonal is always in (distance 0)."""
     # a hair wider than the kernels' own test so that no pair they treat as near is lost
-    radius = far_factor * sizes * (1.0 + 1e-9)
-    rows, cols = [np.arange(n)], [np.arange(n)]
-    chunk = 2048
-    for j0 in range(0, n, chunk):
-        j1 = min(n, j0 + chunk)
-        hits = tree.query_ball_point(centroids[j0:j1], radius[j0:j1], return_sorted=False)
-        counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=j1 - j0)
-        if counts.sum():
-            rows.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits if h]))
-            cols.append(np.repeat(np.arange(j0, j1), counts))
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    pattern = scipy.sparse.csr_matrix(
-        (np.ones(r.size, dtype=np.int8), (r, c)), shape=(n, n), dtype=np.int8
+    radius = np.ascontiguousarray(far_factor * sizes * (1.0 + 1e-9))
+    lo = centroids.min(axis=0)
+    extent = float(np.ptp(centroids, axis=0).max()) or 1.0
+    # cells about a typical ball radius; at most 128 per axis (2M cells)
+    h = max(float(np.median(radius)), extent / 128.0, 1e-12)
+    dims = np.minimum(np.floor(np.ptp(centroids, axis=0) / h).astype(np.int64) + 1, 129)
+    cell = np.minimum(np.floor((centroids - lo) / h).astype(np.int64), dims - 1)
+    ids = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+    cell_points = np.argsort(ids, kind="stable").astype(np.int64)
+    cell_start = np.searchsorted(ids[cell_points], np.arange(int(np.prod(dims)) + 1)).astype(
+        np.int64
     )
-    pattern.sum_duplicates()
-    pattern.sort_indices()
-    return pattern
+    return kernels.near_pattern(
+        np.ascontiguousarray(centroids), centroids, radius, lo, h, dims, cell_start, cell_points
+    )
+
+
+def _point_doublet_block(x: np.ndarray, c: np.ndarray, an: np.ndarray) -> np.ndarray:
+    """Point-doublet potentials (R, K) of panels with centroids ``c`` (K, 3) and area times
+    normal ``an`` (K, 3) at points ``x`` (R, 3), 0 at coincident points: the part of C
+    that :func:`icecore.flow.kernels.point_potential_sum` gives."""
+    r = x[:, None, :] - c[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", r, r)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = -np.einsum("ijk,jk->ij", r, an) / (4.0 * np.pi * r2 * np.sqrt(r2))
+    p[r2 == 0.0] = 0.0
+    return p
+
+
+def cluster_labels(centroids: np.ndarray, panels_per_cluster: int) -> np.ndarray:
+    """k-means clusters of the centroids (N,) int64, as :mod:`icecore.flow.fastfield`
+    groups its panels (seeded: the same mesh always gives the same clusters)."""
+    n = centroids.shape[0]
+    k = int(max(1, round(n / panels_per_cluster)))
+    if k == 1:
+        return np.zeros(n, dtype=np.int64)
+    _, labels = scipy.cluster.vq.kmeans2(centroids, k, seed=0, minit="++")
+    return np.unique(labels, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
 
 class NearField:
@@ -92,10 +116,8 @@ class NearField:
 
     Attributes
     ----------
-    dc : scipy.sparse.csr_matrix (N, N)
-        ``C - P_C`` on the near pairs (dimensionless).
-    c_near : scipy.sparse.csr_matrix (N, N) or None
-        The exact ``C`` on the same pairs (the preconditioner's source; dropped after use).
+    dc : scipy.sparse.csc_matrix (N, N)
+        ``C - P_C`` on the near pairs (dimensionless), P_C the point-doublet potentials.
     b_sigma : (N,) float64
         ``(B - P_B) sigma`` on the near pairs, m²/s.
     wake : (N, S) float64
@@ -111,10 +133,13 @@ class NearField:
         self.normals = np.ascontiguousarray(mesh.normals)
         self.te_upper = np.asarray(te_upper, dtype=np.int64)
         self.te_lower = np.asarray(te_lower, dtype=np.int64)
-        pattern = _near_pattern(self.centroids, mesh.sizes, far_factor)
-        indptr = pattern.indptr.astype(np.int64)
-        indices = pattern.indices.astype(np.int64)
-        dc, c_exact, b_sigma = kernels.near_potential_entries(
+        self.sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+        indptr, indices = _near_pattern(self.centroids, mesh.sizes, far_factor)
+        # column ranges of about equal work, several per thread (the columns' lengths vary)
+        parts = 64
+        col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], parts + 1)).astype(np.int64)
+        col_bounds[0], col_bounds[-1] = 0, n
+        dc, self.b_sigma = kernels.near_potential_entries(
             self.centroids,
             self.self_index,
             indptr,
@@ -125,14 +150,12 @@ class NearField:
             self.areas,
             mesh.sizes,
             float(far_factor),
-            np.ascontiguousarray(sigma, dtype=np.float64),
+            self.sigma,
+            np.maximum.accumulate(col_bounds),
         )
-        idx32 = pattern.indices.astype(np.int32)
-        ptr32 = pattern.indptr.astype(np.int32) if indices.size < 2**31 else indptr
-        self.dc = scipy.sparse.csr_matrix((dc, idx32, ptr32), shape=(n, n))
-        self.c_near = scipy.sparse.csr_matrix((c_exact, idx32.copy(), ptr32.copy()), shape=(n, n))
-        self.b_sigma = b_sigma
-        self.sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+        if indptr[-1] < 2**31:
+            indptr = indptr.astype(np.int32)
+        self.dc = scipy.sparse.csc_matrix((dc, indices, indptr), shape=(n, n))
         if wake.n:
             # the wake panels are long (many spans): exact everywhere, as in the dense solve
             self.wake, _ = kernels.influence_matrices(
@@ -150,12 +173,9 @@ class NearField:
 
     @property
     def nbytes(self) -> int:
-        """Bytes held by the operator's matrices."""
-        total = self.wake.nbytes + self.b_sigma.nbytes
-        for m in (self.dc, self.c_near):
-            if m is not None:
-                total += m.data.nbytes + m.indices.nbytes + m.indptr.nbytes
-        return int(total)
+        """Bytes held by the operator's arrays."""
+        m = self.dc
+        return int(self.wake.nbytes + m.data.nbytes + m.indices.nbytes + m.indptr.nbytes)
 
     def point_part(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Point-panel potentials of every other panel at each collocation point, m²/s."""
@@ -175,38 +195,37 @@ class NearField:
         """``-B sigma`` (N,)."""
         return -(self.point_part(self.sigma * self.areas, np.zeros((self.n, 3))) + self.b_sigma)
 
+    def block(self, rows: np.ndarray) -> np.ndarray:
+        """The exact ``C_eff[rows][:, rows]`` (dense), wake folded in."""
+        an = self.areas[rows, None] * self.normals[rows]
+        block = _point_doublet_block(self.centroids[rows], self.centroids[rows], an)
+        block += self.dc[:, rows][rows, :].toarray()
+        if self.wake.shape[1]:
+            local = np.full(self.n, -1, dtype=np.int64)
+            local[rows] = np.arange(rows.size)
+            for sel, sign in ((self.te_upper, 1.0), (self.te_lower, -1.0)):
+                pos = local[sel]
+                keep = np.flatnonzero(pos >= 0)
+                if keep.size:
+                    np.add.at(block.T, pos[keep], sign * self.wake[rows][:, keep].T)
+        return block
+
     def block_jacobi(
         self, block_panels: int = BLOCK_PANELS
     ) -> tuple[scipy.sparse.linalg.LinearOperator, int]:
-        """Block-Jacobi preconditioner over k-means clusters of the exact near-field C_eff.
+        """Block-Jacobi preconditioner: LU of C_eff's diagonal blocks over k-means clusters
+        of the centroids (as :mod:`icecore.flow.fastfield` groups its clusters).
 
-        Returns the operator and the number of blocks; frees ``c_near``.
+        Returns the operator and the number of blocks.
         """
         n = self.n
-        k = int(max(1, round(n / block_panels)))
-        if k > 1:
-            _, labels = scipy.cluster.vq.kmeans2(self.centroids, k, seed=0, minit="++")
-            labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
-        else:
-            labels = np.zeros(n, dtype=np.int64)
+        labels = cluster_labels(self.centroids, block_panels)
         order = np.argsort(labels, kind="stable")
         bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
-        c_near = self.c_near.tocsr()
-        local = np.full(n, -1, dtype=np.int64)
         factors = []
         for b in range(len(bounds) - 1):
-            rows = order[bounds[b] : bounds[b + 1]]
-            block = c_near[rows][:, rows].toarray()
-            if self.wake.shape[1]:
-                local[rows] = np.arange(rows.size)
-                for sel, sign in ((self.te_upper, 1.0), (self.te_lower, -1.0)):
-                    pos = local[sel]
-                    keep = np.flatnonzero(pos >= 0)
-                    if keep.size:
-                        np.add.at(block.T, pos[keep], sign * self.wake[rows][:, keep].T)
-                local[rows] = -1
-            factors.append((rows, scipy.linalg.lu_factor(block, check_finite=False)))
-        self.c_near = None
+            rows = np.sort(order[bounds[b] : bounds[b + 1]])
+            factors.append((rows, scipy.linalg.lu_factor(self.block(rows), check_finite=False)))
 
         def apply(r):
             r = np.asarray(r).reshape(-1)
