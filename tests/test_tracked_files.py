@@ -23,7 +23,8 @@ BUILD_OUTPUT = [
     r"(^|/)\.hypothesis/",
     r"^(dist|build)/",
     r"^docs/_build/",
-    r"^docs/(tutorials|api/generated)/",
+    r"^docs/(tutorials|api)/",
+    r"^docs/_static/plotly\.min\.js$",
     r"^examples/sweep-results/",
     r"^(results|artifacts)/",
 ]

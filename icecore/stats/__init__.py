@@ -116,22 +116,22 @@ def summarize(
     Returns
     -------
     dict
-        ``n_pieces``          pieces in the study.
-        ``n_crossed``         pieces with finite y and z (used by the fits).
-        ``n_dropped``         ``n_pieces - n_crossed``: pieces ignored by the fits.
-        ``normal_y``          :class:`NormalFit` of y, or None.
-        ``binormal_z``        :class:`BinormalFit` of z, or None.
-        ``gmm_z``             :class:`MixtureFit` of z, or None.
-        ``ks_y``              :class:`KSResult` of y against ``normal_y``, or None.
-        ``ks_z``              ``{'function1': KSResult | None, 'function2': ...}``
-                              (:func:`ks_components`); both None if no binormal fit.
-        ``ks_z_gmm``          :class:`KSResult` of z against ``gmm_z``, or None.
-        ``convergence_y``     :func:`convergence_table` of y (DataFrame).
-        ``convergence_z``     :func:`component_convergence` of z (DataFrame).
-        ``n_required``        ``{'y': RequiredN | None, 'z_function1': ...,
-                              'z_function2': ...}``.
-        ``ingestion``         :class:`IngestionResult` or None (no inlet given).
-        ``notes``             list of str: why any entry above is None.
+        - ``n_pieces``: pieces in the study.
+        - ``n_crossed``: pieces with finite y and z (used by the fits).
+        - ``n_dropped``: ``n_pieces - n_crossed``: pieces ignored by the fits.
+        - ``normal_y``: :class:`NormalFit` of y, or None.
+        - ``binormal_z``: :class:`BinormalFit` of z, or None.
+        - ``gmm_z``: :class:`MixtureFit` of z, or None.
+        - ``ks_y``: :class:`KSResult` of y against ``normal_y``, or None.
+        - ``ks_z``: ``{'function1': KSResult | None, 'function2': ...}``
+          (:func:`ks_components`); both None if no binormal fit.
+        - ``ks_z_gmm``: :class:`KSResult` of z against ``gmm_z``, or None.
+        - ``convergence_y``: :func:`convergence_table` of y (DataFrame).
+        - ``convergence_z``: :func:`component_convergence` of z (DataFrame).
+        - ``n_required``: ``{'y': RequiredN | None, 'z_function1': ...,
+          'z_function2': ...}``.
+        - ``ingestion``: :class:`IngestionResult` or None (no inlet given).
+        - ``notes``: list of str: why any entry above is None.
 
     Notes
     -----

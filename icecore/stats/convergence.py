@@ -107,18 +107,18 @@ def convergence_table(
     pandas.DataFrame
         One row per N, columns:
 
-        ``component``  'all', 'function 1' or 'function 2'.
-        ``N``          pieces in the study (the first N).
-        ``n``          samples used (finite, and on the requested side).
-        ``mean``, ``var``  sample mean and variance (``ddof=1``); NaN when n < 2.
-        ``se_mean``    ``s / sqrt(n)``.
-        ``se_var``     ``s**2 * sqrt(2 / (n - 1))`` (normal theory; heavier tails make it
-                       larger).
-        ``hw_mean``, ``hw_var``  half-widths ``z * se`` of the confidence intervals.
-        ``d_mean``, ``d_var``    absolute change from the previous row (NaN on the first).
-        ``sufficient`` thesis's rule: ``d_mean < eps and d_var < eps`` (False on the
-                       first row, which has nothing to compare with).
-        ``precise``    the honest version: ``hw_mean < eps and hw_var < eps``.
+        - ``component``: 'all', 'function 1' or 'function 2'.
+        - ``N``: pieces in the study (the first N).
+        - ``n``: samples used (finite, and on the requested side).
+        - ``mean``, ``var``: sample mean and variance (``ddof=1``); NaN when n < 2.
+        - ``se_mean``: ``s / sqrt(n)``.
+        - ``se_var``: ``s**2 * sqrt(2 / (n - 1))`` (normal theory; heavier tails make it
+          larger).
+        - ``hw_mean``, ``hw_var``: half-widths ``z * se`` of the confidence intervals.
+        - ``d_mean``, ``d_var``: absolute change from the previous row (NaN on the first).
+        - ``sufficient``: thesis's rule: ``d_mean < eps and d_var < eps`` (False on the
+          first row, which has nothing to compare with).
+        - ``precise``: the honest version: ``hw_mean < eps and hw_var < eps``.
     """
     x = as_1d(samples)
     z = _z(level)
