@@ -556,6 +556,7 @@ class Flights:
         self.gate = gate
         self._lock = threading.Lock()
         self._flights: dict[Hashable, Flight] = {}
+        self.started = 0  # flights started (a session joining one does not count)
 
     def in_flight(self) -> list[Flight]:
         with self._lock:
@@ -569,6 +570,7 @@ class Flights:
                 return flight
             flight = Flight(key, label)
             self._flights[key] = flight
+            self.started += 1
         threading.Thread(
             target=self._body,
             args=(flight, work),

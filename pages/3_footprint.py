@@ -9,6 +9,7 @@ import streamlit as st
 from icecore import plots
 from icecore.specs import dumps_toml
 from icecore.stats import ingestion_probability
+from pages import _cache as cache
 from pages import _display as display
 from pages import _run as run
 from pages import _session as session
@@ -60,7 +61,13 @@ else:
     )
 
 display.show_figure(
-    plots.footprint_figure(res, wing=res.spec.wing, inlet=inlet if inlet is not None else False),
+    cache.figure_of(
+        res,
+        f"footprint|{inlet.model_dump_json() if inlet is not None else ''}",
+        lambda: plots.footprint_figure(
+            res, wing=res.spec.wing, inlet=inlet if inlet is not None else False
+        ),
+    ),
     key="fig_footprint",
     download_name="footprint",
 )
@@ -72,13 +79,19 @@ if crossed >= 3:
     try:
         with left:
             display.show_figure(
-                plots.density_figure(y, z, "heatmap", wing=res.spec.wing),
+                cache.figure_of(
+                    res,
+                    "density_heatmap",
+                    lambda: plots.density_figure(y, z, "heatmap", wing=res.spec.wing),
+                ),
                 key="fig_density_heat",
                 download_name="density_heatmap",
             )
         with right:
             display.show_figure(
-                plots.density_figure(y, z, "surface"),
+                cache.figure_of(
+                    res, "density_surface", lambda: plots.density_figure(y, z, "surface")
+                ),
                 key="fig_density_surface",
                 download_name="density_surface",
             )

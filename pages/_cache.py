@@ -42,6 +42,7 @@ from icecore.serve import (
     Flight,
     Flights,
     RunGate,
+    deep_nbytes,
     heavy_run_slots,
 )
 from icecore.specs import StudySpec, dumps_toml, loads_toml
@@ -104,8 +105,22 @@ def _mb(env: str, name: str, default: float) -> float:
 STUDIES = ByteLRU("studies", _mb("ICECORE_STUDY_CACHE_MB", "study_cache_mb", 1000))
 #: Flow solutions with their fast-field tables (~35 MB each on the default mesh).
 FLOWS = ByteLRU("flows", _mb("ICECORE_FLOW_CACHE_MB", "flow_cache_mb", 1000))
-#: Statistics and trajectory samples of cached studies.
-RESULTS = ByteLRU("statistics and samples", _mb("ICECORE_RESULT_CACHE_MB", "result_cache_mb", 250))
+
+
+def _result_nbytes(value) -> int:
+    """Bytes of a statistics dict, a trajectory sample or a Plotly figure (its JSON)."""
+    to_json = getattr(value, "to_json", None)
+    if to_json is not None and type(value).__module__.startswith("plotly"):
+        return len(to_json())
+    return deep_nbytes(value)
+
+
+#: Statistics, trajectory samples and figures of cached studies.
+RESULTS = ByteLRU(
+    "statistics, samples and figures",
+    _mb("ICECORE_RESULT_CACHE_MB", "result_cache_mb", 250),
+    sizeof=_result_nbytes,
+)
 #: Projected cost of a run from the server's measured pace.
 COST = CostModel()
 
@@ -352,6 +367,16 @@ def stats_of(res, ns: tuple[int, ...]) -> dict:
         return RESULTS.get(skey)
     with st.spinner("Fitting the distributions…"):
         return RESULTS.get_or_compute(skey, lambda: res.stats(ns=ns))
+
+
+def figure_of(res, name: str, build: Callable[[], object]):
+    """A figure of a study, built once and shared by every session showing that study
+    (kept in :data:`RESULTS` while the study is cached; ``name`` says which figure and of
+    what, e.g. the inlet drawn on it)."""
+    key = study_key(res.spec)
+    if key not in STUDIES:
+        return build()
+    return RESULTS.get_or_compute(("figure", key, name), build)
 
 
 def study_stats(key: str, ns: tuple[int, ...]) -> dict:

@@ -7,9 +7,13 @@ AppTest is written for one session at a time: each run installs its own mock
 under a session still running), and toggles the ``global.appTest`` option.  The
 ``server`` fixture does what a real server does instead: one runtime for the whole
 process, shared by every session, installed once.  Each gets its own correct result (bitwise the footprints of
-``run_study`` for the same spec), nothing crashes, and memory stays bounded: the study
-cache holds at most ``MAX_STUDIES`` studies.  The peak resident memory of the process is
-measured and written to ``artifacts/concurrent_sessions.json``."""
+``run_study`` for the same spec), nothing crashes, and memory stays bounded: the caches
+are bounded in bytes (``pages/_cache.py``).  The peak resident memory of the process is
+measured and written to ``artifacts/concurrent_sessions.json``.
+
+The eight-session load test (:func:`test_eight_sessions_one_asks_for_the_largest_study`)
+is the issue "The app as a shared server": seven sessions run the default study at once
+while an eighth asks for the largest the form allows."""
 
 from __future__ import annotations
 
@@ -174,8 +178,8 @@ def test_four_users_run_different_studies_at_once(kernels, server):
         "peak_rss_process_lifetime_mb": round(
             resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1
         ),
-        "max_studies_cached": cache.MAX_STUDIES,
-        "max_flows_cached": cache.MAX_FLOWS,
+        "study_cache_bytes": cache.STUDIES.budget_bytes,
+        "flow_cache_bytes": cache.FLOWS.budget_bytes,
     }
     (ROOT / "artifacts").mkdir(exist_ok=True)
     (ROOT / "artifacts" / "concurrent_sessions.json").write_text(json.dumps(record, indent=1))
@@ -183,21 +187,213 @@ def test_four_users_run_different_studies_at_once(kernels, server):
     assert peak.peak - base_rss < 1500, record  # four small studies: far under 1.5 GB more
 
 
-def test_study_cache_is_bounded():
-    """More distinct studies than ``MAX_STUDIES``: the oldest are evicted, the newest kept."""
+def test_study_cache_is_bounded_in_bytes():
+    """More studies than the byte budget holds: the least recently used are evicted, the
+    newest kept, and the cache never holds more bytes than its budget."""
     from pages import _cache as cache
 
-    keys = [f"test-bounded-{k}" for k in range(cache.MAX_STUDIES + 4)]
-    for k, key in enumerate(keys):
-        cache._study_store(key, _result={"k": k})
-    assert cache.study_by_key(keys[-1]) == {"k": len(keys) - 1}
-    held = 0
-    for key in keys:
-        try:
-            cache.study_by_key(key)
-            held += 1
-        except KeyError:
-            pass
-    assert held == cache.MAX_STUDIES
-    with pytest.raises(KeyError):
-        cache.study_by_key(keys[0])
+    res = ic.run_study(
+        ic.StudySpec.model_validate(
+            {
+                "wing": {"n_chord": 18, "n_span": 5},
+                "n_trajectories": 20,
+                "dt": 1e-3,
+                "velocity_model": "exact",
+            }
+        ),
+        progress=False,
+    )
+    one = cache.STUDIES.sizeof(res)
+    assert one >= res.footprints.memory_usage(deep=True).sum()
+    old = cache.STUDIES.budget_bytes
+    try:
+        cache.STUDIES.clear()
+        cache.STUDIES.budget_bytes = int(3.5 * one)
+        keys = [f"test-bounded-{k}" for k in range(6)]
+        for key in keys:
+            assert cache.STUDIES.put(key, res)
+            assert cache.STUDIES.nbytes <= cache.STUDIES.budget_bytes
+        assert cache.STUDIES.keys() == keys[-3:]
+        with pytest.raises(KeyError):
+            cache.study_by_key(keys[0])
+    finally:
+        cache.STUDIES.clear()
+        cache.STUDIES.budget_bytes = old
+
+
+# ------------------------------------------------------------------------------------
+# the load test: eight sessions, one asks for the largest study the form allows
+# ------------------------------------------------------------------------------------
+LOAD_SESSIONS = 8  # session 0 asks for the largest study; 1..7 run the default one
+LOAD_TIMEOUT = 240
+
+
+def probe_s() -> float:
+    """The fixed probe workload printed beside the timings: ``sol.velocity`` at 20,000
+    points about the thesis's 18 x 5 wing (best of three)."""
+    import numpy as np
+
+    sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
+    pts = np.random.default_rng(0).uniform([-1, 0, -1], [7, 5, 1], (20_000, 3))
+    sol.velocity(pts)
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        sol.velocity(pts)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def footprint_session(large: bool):
+    from streamlit.testing.v1 import AppTest
+
+    at = AppTest.from_file(APP, default_timeout=LOAD_TIMEOUT)
+    at.run()
+    at.switch_page(FOOTPRINT).run()
+    if large:  # the largest study the form allows
+        at.number_input(key="in_study_n_trajectories").set_value(ic.specs.MAX_TRAJECTORIES).run()
+    return at
+
+
+def click_run(at) -> float:
+    t0 = time.perf_counter()
+    at.button(key="btn_run_footprint").click().run()
+    return time.perf_counter() - t0
+
+
+def load_session(k, barrier, out, spans):
+    try:
+        at = footprint_session(large=k == 0)
+        barrier.wait(timeout=LOAD_TIMEOUT)  # everyone presses "Run study" at once
+        t0 = time.perf_counter()
+        secs = click_run(at)
+        spans[k] = (t0, t0 + secs)
+        out[k] = at
+    except BaseException as exc:  # reported by the test, not lost in the thread
+        out[k] = exc
+
+
+@pytest.mark.slow
+def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypatch):
+    """Seven sessions run the default 500-piece study at once while an eighth asks for the
+    largest one the form allows: the seven finish within twice the time one session takes
+    alone, each with the footprints of ``run_study`` bit for bit; the large one gets the
+    budget message at once; no error; peak RSS under the documented bound.  Numbers go to
+    ``artifacts/load_test.json`` (the README's "Running a shared server")."""
+    import os
+
+    from pages import _cache as cache
+
+    monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
+    monkeypatch.delenv("ICECORE_RUN_BUDGET_S", raising=False)
+    spec = ic.StudySpec()  # the default study: 500 pieces, fast field, 112 x 6 mesh
+    key = cache.study_key(spec)
+    probe = probe_s()
+    load_before = os.getloadavg()
+    t0 = time.perf_counter()
+    sol = cache.flow_of(spec, spinner=False)  # what the server's first user pays, once
+    cache.prepare_field(spec, sol)
+    warm_s = time.perf_counter() - t0
+    print(f"flow and table {warm_s:.1f} s", flush=True)
+    cache.STUDIES.pop(key)
+
+    # one session alone: the default study, flow and table warm, the study not cached
+    alone = footprint_session(large=False)
+    alone_s = click_run(alone)
+    print(f"alone {alone_s:.1f} s", flush=True)
+    assert not alone.exception and not alone.error, [e.value for e in alone.error]
+    ref = ic.run_study(spec, progress=False)
+    pd.testing.assert_frame_equal(
+        cache.study_by_key(key).footprints, ref.footprints, check_exact=True
+    )
+    cache.STUDIES.pop(key)  # the eight sessions find it not run yet
+    flights_before = cache.FLIGHTS.started
+
+    base_rss = rss_mb()
+    peak = PeakRSS()
+    peak.start()
+    barrier = threading.Barrier(LOAD_SESSIONS)
+    out: dict[int, object] = {}
+    spans: dict[int, tuple[float, float]] = {}
+    threads = [
+        threading.Thread(target=load_session, args=(k, barrier, out, spans))
+        for k in range(LOAD_SESSIONS)
+    ]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=2 * LOAD_TIMEOUT)
+    wall = time.perf_counter() - t0
+    peak.halt.set()
+    peak.join()
+    load_after = os.getloadavg()
+
+    assert sorted(out) == list(range(LOAD_SESSIONS)), out
+    for k, at in out.items():
+        assert not isinstance(at, BaseException), f"session {k}: {at!r}"
+        assert not at.exception, (k, [e.value for e in at.exception])
+        assert not at.error, (k, [e.value for e in at.error])
+    times = {k: b - a for k, (a, b) in spans.items()}
+
+    big = out[0]
+    warn = [w.value for w in big.warning if w.value.startswith("**Not started")]
+    assert warn and "10,000,000 pieces" in warn[0], [w.value for w in big.warning]
+    assert "icecore run icecore_study.toml --out results" in [c.value for c in big.code]
+    assert not big.get("plotly_chart")  # nothing ran for it
+    big_key = cache.study_key(big.session_state["spec"])
+    assert big_key not in cache.STUDIES
+
+    crossed = ref.outcome_counts()["crossed"]
+    for k in range(1, LOAD_SESSIONS):
+        at = out[k]
+        assert at.session_state["spec"] == spec and at.session_state["last_study"] == key
+        pd.testing.assert_frame_equal(
+            cache.study_by_key(key).footprints, ref.footprints, check_exact=True
+        )
+        metrics = {m.label: m.value for m in at.metric}
+        assert metrics["Pieces"] == "500" and int(metrics["Crossed the plane"]) == crossed
+
+    from icecore.serve import heavy_run_slots
+
+    slots = cache.GATE.slots
+    # the documented bound (README, "Running a shared server"): the caches' byte budgets
+    # plus 1 GB of working set per heavy-run slot above the idle process
+    bound_mb = (
+        cache.STUDIES.budget_bytes + cache.FLOWS.budget_bytes + cache.RESULTS.budget_bytes
+    ) / 1e6 + 1000 * slots
+    record = {
+        "sessions": LOAD_SESSIONS,
+        "probe_velocity_20k_thesis_mesh_s": round(probe, 4),
+        "load_average_before": [round(v, 2) for v in load_before],
+        "load_average_after": [round(v, 2) for v in load_after],
+        "cpu_count": os.cpu_count(),
+        "heavy_run_slots": slots,
+        "default_slots_for_cpus": heavy_run_slots(),
+        "flow_and_table_warmup_s": round(warm_s, 2),
+        "alone_s": round(alone_s, 2),
+        "default_sessions_s": [round(times[k], 2) for k in range(1, LOAD_SESSIONS)],
+        "largest_request_s": round(times[0], 3),
+        "ratio_slowest_to_alone": round(
+            max(times[k] for k in range(1, LOAD_SESSIONS)) / alone_s, 2
+        ),
+        "computations_started": cache.FLIGHTS.started - flights_before,
+        "wall_s": round(wall, 2),
+        "rss_before_mb": round(base_rss, 1),
+        "peak_rss_mb": round(peak.peak, 1),
+        "peak_rss_above_idle_mb": round(peak.peak - base_rss, 1),
+        "documented_bound_above_idle_mb": round(bound_mb, 1),
+        "cache_bytes_after": {
+            "studies": cache.STUDIES.nbytes,
+            "flows": cache.FLOWS.nbytes,
+            "results": cache.RESULTS.nbytes,
+        },
+    }
+    (ROOT / "artifacts").mkdir(exist_ok=True)
+    (ROOT / "artifacts" / "load_test.json").write_text(json.dumps(record, indent=1))
+    print(record)
+    assert times[0] < 10, record  # the budget message comes back at once
+    for k in range(1, LOAD_SESSIONS):
+        assert times[k] <= 2 * alone_s, (k, record)
+    assert record["computations_started"] == 1, record  # seven asks, one run
+    assert peak.peak - base_rss < bound_mb, record
