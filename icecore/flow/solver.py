@@ -19,7 +19,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from icecore.flow import kernels
 from icecore.flow.linear import solve_doublets
 from icecore.flow.solution import FlowSolution, PanelSet
 from icecore.geometry.aircraft import aircraft_mesh, unite
@@ -59,29 +58,46 @@ def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray) -> np.ndarray:
     """How far (m) each wake strip runs before it would enter a body of the surface.
 
     A flat wake does not bend round the bodies behind it (a wing's wake through a
-    nacelle's lip gave Cp of -240 there), so a strip stops where it meets one: points
-    across the strip (at 1/10, 1/2 and 9/10 of its width) are stepped downstream, and
-    the strip ends half a step before the first one inside the surface (winding number).
+    nacelle's lip gave Cp of -240 there), so a strip stops where it meets one: rays from
+    1/10, 1/2 and 9/10 of the way along its trailing-edge segment are cast downstream, and
+    the strip ends a little (1 % of the hit distance, at most 5 cm) before the first
+    panel a ray enters through (its outward normal facing the ray), ignoring the
+    surface the strip leaves from (hits within 1 mm).
     """
     te = mesh.trailing_edge
-    extent = float(np.ptp(mesh.vertices, axis=0).max())
-    h = min(0.05, extent / 400.0)
-    far = float(np.max(mesh.vertices @ direction))
+    c = mesh.corners
+    tris = np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
     out = np.full(te.n_strips, np.inf)
+    across = np.array([0.1, 0.5, 0.9])
     for s in range(te.n_strips):
-        a, b = te.start[s], te.end[s]
-        run = far - min(a @ direction, b @ direction)
-        if run <= 0:
-            continue
-        t = np.arange(h, run + h, h)
-        across = np.array([0.1, 0.5, 0.9])
-        base = a[None, :] + across[:, None] * (b - a)[None, :]
-        pts = (base[:, None, :] + t[None, :, None] * direction).reshape(-1, 3)
-        inside = kernels.solid_angle_sum(np.ascontiguousarray(pts), mesh.corners) > 0.5
-        hit = inside.reshape(3, -1).any(axis=0)
-        if hit.any():
-            out[s] = t[int(np.argmax(hit))] - 0.5 * h
+        origins = te.start[s][None, :] + across[:, None] * (te.end[s] - te.start[s])[None, :]
+        hit = _first_entry(origins, direction, tris, skip=1e-3)
+        if np.isfinite(hit):
+            out[s] = hit - min(0.05, 0.01 * hit)
     return out
+
+
+def _first_entry(origins: np.ndarray, d: np.ndarray, tris: np.ndarray, skip: float) -> float:
+    """Smallest distance beyond ``skip`` at which rays from ``origins`` (k, 3) along the
+    unit vector ``d`` enter a closed surface of triangles (T, 3, 3) (Moller-Trumbore)."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    e1, e2 = b - a, c - a
+    entering = np.cross(e1, e2) @ d < 0.0  # the outward normal faces the ray
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = entering & (np.abs(det) > 1e-300)
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    best = np.inf
+    for o in origins:
+        t_vec = o - a
+        u = np.einsum("ij,ij->i", t_vec, p) * inv
+        q = np.cross(t_vec, e1)
+        v = (q @ d) * inv
+        t = np.einsum("ij,ij->i", e2, q) * inv
+        sel = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > skip)
+        if sel.any():
+            best = min(best, float(t[sel].min()))
+    return best
 
 
 def body_mesh(body: WingSpec | AircraftSpec | PanelMesh | Sequence) -> PanelMesh:

@@ -139,11 +139,12 @@ def unite(
     united = mf.Manifold.batch_boolean(solids, mf.OpType.Add) if len(solids) > 1 else solids[0]
     if united.status() != mf.Error.NoError:
         raise MeshError(f"the union of the components failed: {united.status()}")
-    out = united.to_mesh64()
-    verts = np.asarray(out.vert_properties, dtype=np.float64)[:, :3]
-    tris = np.asarray(out.tri_verts, dtype=np.int64)
-    face = np.asarray(out.face_id, dtype=np.int64)
-    extent = float(np.ptp(verts, axis=0).max())
+    extent = float(np.ptp(all_corners.reshape(-1, 3), axis=0).max())
+    mirror_of = _mirror_map(all_corners, tol * extent)
+    if mirror_of is None:
+        verts, tris, face = _arrays(united)
+    else:
+        verts, tris, face = _mirrored_half(united, mirror_of, tol * extent)
     quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
     component = comp_of_quad[origin]
     te, cuts = _trailing_edges(named, quad_offset, verts, quads, origin, tol * extent)
@@ -167,6 +168,49 @@ def unite(
     # mean of four corners with one repeated (a third of the way to that corner; a fin
     # root strip's wake strength came out 9x its neighbours' with it)
     return dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
+
+
+def _arrays(solid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    out = solid.to_mesh64()
+    verts = np.array(out.vert_properties, dtype=np.float64)[:, :3]
+    return verts, np.array(out.tri_verts, dtype=np.int64), np.array(out.face_id, dtype=np.int64)
+
+
+def _mirror_map(corners: np.ndarray, tol: float) -> np.ndarray | None:
+    """For a set of panels symmetric in y -> -y, the index of each panel's mirror image
+    (None if the set is not symmetric)."""
+    from scipy.spatial import cKDTree
+
+    centroids = corners.mean(axis=1)
+    dist, image = cKDTree(centroids).query(centroids * (1.0, -1.0, 1.0))
+    if dist.max() > tol:
+        return None
+    return image
+
+
+def _mirrored_half(united, mirror_of: np.ndarray, tol: float):
+    """The union of a symmetric set of bodies, made exactly symmetric: the half at y >= 0
+    and its mirror image, joined on the plane y = 0.  A boolean triangulates the regions it
+    cuts in its own order, so a union of both halves at once is not mirror symmetric (a
+    fin's root strip then carried 7 times the wake strength of its neighbours and a side
+    force at zero sideslip)."""
+    verts, tris, face = _arrays(united.trim_by_plane((0.0, 1.0, 0.0), 0.0))
+    on = np.abs(verts[:, 1]) <= tol
+    verts[on, 1] = 0.0
+    cap = on[tris].all(axis=1)  # the plane's cut face that trim_by_plane adds
+    tris, face = tris[~cap], face[~cap]
+    used = np.zeros(verts.shape[0], dtype=bool)
+    used[tris.ravel()] = True
+    keep = np.flatnonzero(used)
+    renum = -np.ones(verts.shape[0], dtype=np.int64)
+    renum[keep] = np.arange(keep.size)
+    verts, tris, on = verts[keep], renum[tris], on[keep]
+    n = verts.shape[0]
+    image = np.where(on, np.arange(n), n + np.cumsum(~on) - 1)
+    verts = np.concatenate([verts, verts[~on] * (1.0, -1.0, 1.0)])
+    tris = np.concatenate([tris, image[tris][:, ::-1]])
+    face = np.concatenate([face, mirror_of[face]])
+    return verts, tris, face
 
 
 def _merge_back(verts, tris, face, orig_corners, tol):
