@@ -32,8 +32,8 @@ for key, value in {
     "ICECORE_NB_N": "150",
     "ICECORE_NB_MESH": "18x5",
     "ICECORE_NB_WORKERS": "2",
-    # Figures as Plotly JSON and HTML that draws with the page's own plotly.js (copied
-    # into _static below), so the pages work offline and no CDN is asked for.
+    # Figures as Plotly JSON and HTML that draws with the tutorial pages' own plotly.js
+    # (copied into _static below; setup() drops the renderer's CDN import).
     "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",
     # No notebook writes into the source tree (03 writes its sweep here).
     "ICECORE_NB_OUT": str(Path(tempfile.mkdtemp(prefix="icecore-docs-")) / "sweep-results"),
@@ -190,8 +190,30 @@ def _plain_bars(app, what, name, obj, options, lines) -> None:
         )
 
 
+def _plotly_on_tutorials(app, pagename, templatename, context, doctree) -> None:
+    """plotly.js from the site itself, on the pages that draw figures."""
+    if pagename.startswith("tutorials/"):
+        app.add_js_file("plotly.min.js")
+
+
+def _no_cdn(app, exception) -> None:
+    """Plotly's notebook renderer also imports plotly.js from its CDN; the pages have their
+    own copy, so drop that import: the site works offline and asks no CDN."""
+    import re
+
+    if exception is not None or app.builder.format != "html":
+        return
+    cdn = re.compile(r'<script type="module">import "https://cdn\.plot\.ly/[^"]*"</script>')
+    for page in Path(app.outdir, "tutorials").glob("*.html"):
+        text = page.read_text(encoding="utf-8")
+        if cdn.search(text):
+            page.write_text(cdn.sub("", text), encoding="utf-8")
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _plain_bars)
+    app.connect("html-page-context", _plotly_on_tutorials)
+    app.connect("build-finished", _no_cdn)
 
 
 # ---------------------------------------------------------------- MyST and notebooks
@@ -210,7 +232,6 @@ nb_mime_priority_overrides = [("html", "application/vnd.jupyter.widget-view+json
 html_theme = "pydata_sphinx_theme"
 html_title = f"icecore {release}"
 html_static_path = ["_static"]
-html_js_files = ["plotly.min.js"]
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,

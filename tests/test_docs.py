@@ -130,6 +130,7 @@ def test_tutorials_are_rendered_with_outputs(site):
         html = (site / "tutorials" / f"{nb}.html").read_text(encoding="utf-8")
         assert "cell_output" in html, f"{nb}: no outputs"
         assert "Plotly.newPlot" in html, f"{nb}: no Plotly figure"
+        assert "_static/plotly.min.js" in html and 'import "https://cdn.plot.ly' not in html
     assert "icecore-repr" in (site / "tutorials" / "01_thesis_case.html").read_text()
     # plotly.js is served by the site itself, not a CDN
     assert (site / "_static" / "plotly.min.js").is_file()
