@@ -36,6 +36,8 @@ __all__ = [
     "wing_figure",
     "section_cp_figure",
     "cl_alpha_figure",
+    "aircraft_cp_figure",
+    "component_loads_figure",
     "trajectories_figure",
     "footprint_figure",
     "density_figure",
@@ -1237,3 +1239,188 @@ def save_figure(
                 atomic_write_bytes(target, data)
                 out.append(target)
     return out
+
+
+# --------------------------------------------------------------------------------------
+# whole aircraft (issue "The whole aircraft in one flow")
+# --------------------------------------------------------------------------------------
+def _panel_triangles(quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles (T, 3) of quads (N, 4), two per quad, without the degenerate one of a
+    triangle stored as a quad with a repeated corner, and the panel each came from."""
+    q = np.asarray(quads, dtype=np.int64).reshape(-1, 4)
+    tri = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+    owner = np.concatenate([np.arange(q.shape[0]), np.arange(q.shape[0])])
+    ok = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+    tri, owner = tri[ok], owner[ok]
+    order = np.argsort(owner, kind="stable")
+    return tri[order], owner[order]
+
+
+def _cp_limits(cp: np.ndarray) -> tuple[float, float]:
+    """Colour limits of Cp: the 0.5th to 99.9th percentile of the panels (a few singular
+    panels, e.g. a wake passing a nacelle lip, must not wash out the rest), widened to
+    contain 0 so that suction is always blue and pressure red."""
+    v = np.asarray(cp, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return -1.0, 1.0
+    lo, hi = float(np.percentile(v, 0.5)), float(np.percentile(v, 99.9))
+    lo, hi = min(lo, 0.0), max(hi, 0.0)
+    if hi - lo < 1e-9:
+        lo, hi = lo - 1.0, hi + 1.0
+    return lo, hi
+
+
+def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: bool = False):
+    """3D view of a whole aircraft's (or any multi-component mesh's) surface coloured by Cp.
+
+    Parameters
+    ----------
+    sol : FlowSolution
+        A solved flow whose mesh has component tags (``mesh.component``,
+        ``mesh.component_names``), e.g. ``ic.solve_flow(ic.AircraftSpec.aft_engine_jet())``.
+    components : sequence of str, optional
+        The components to draw (default all), by their names in
+        ``sol.mesh.component_names``; ``ValueError`` names the known ones otherwise.
+    edges : bool
+        Also draw every panel's edges (one ``Scatter3d``; heavy on a 6,000-panel aircraft).
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+        One ``Mesh3d`` per component (``intensitymode="cell"``, so the legend toggles each
+        component), and one more per component that has through-flow faces (a nacelle's
+        inlet and exhaust faces, ``mesh.info["vn_per_speed"] != 0``: planes in the stream,
+        not walls), all on one shared colour axis (diverging, centred on Cp = 0, suction
+        blue; its limits are the panels' 0.5th to 99.9th percentile, hover shows each
+        panel's own value with its component); equal aspect in x, y, z (m).
+    """
+    mesh = sol.mesh
+    names = list(mesh.component_names)
+    if components is None:
+        chosen = names
+    else:
+        chosen = list(dict.fromkeys(components))
+        unknown = [c for c in chosen if c not in names]
+        if unknown:
+            raise ValueError(f"unknown component(s) {unknown}; the mesh has {names}")
+    cp = np.asarray(sol.cp, dtype=float)
+    tag = np.asarray(mesh.component)
+    vn = np.asarray(mesh.info.get("vn_per_speed", np.zeros(mesh.n_panels)), dtype=float)
+    vn = np.broadcast_to(vn, (mesh.n_panels,))
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    quads = np.asarray(mesh.quads, dtype=np.int64)
+    drawn = np.isin(tag, [names.index(c) for c in chosen])
+    lo, hi = _cp_limits(cp[drawn] if drawn.any() else cp)
+    fig = go.Figure()
+    for name in chosen:
+        k = names.index(name)
+        for faces in (False, True):
+            sel = np.flatnonzero((tag == k) & ((vn != 0.0) == faces))
+            if sel.size == 0:
+                continue
+            tri, owner = _panel_triangles(quads[sel])
+            used, inverse = np.unique(tri, return_inverse=True)
+            tri = inverse.reshape(tri.shape)
+            v = vertices[used]
+            label = f"{name}: inlet/exhaust faces" if faces else name
+            fig.add_trace(
+                go.Mesh3d(
+                    x=v[:, 0],
+                    y=v[:, 1],
+                    z=v[:, 2],
+                    i=tri[:, 0],
+                    j=tri[:, 1],
+                    k=tri[:, 2],
+                    intensity=cp[sel][owner],
+                    intensitymode="cell",
+                    coloraxis="coloraxis",
+                    name=label,
+                    legendgroup=name,
+                    showlegend=True,
+                    flatshading=True,
+                    opacity=0.55 if faces else 1.0,
+                    lighting=dict(ambient=0.6, diffuse=0.6, specular=0.1),
+                    hovertemplate=f"{label}<br>Cp %{{intensity:.3f}}<extra></extra>",
+                )
+            )
+    if edges:
+        xs, ys, zs = _edge_lines(np.asarray(mesh.corners)[drawn])
+        fig.add_trace(
+            go.Scatter3d(
+                x=xs,
+                y=ys,
+                z=zs,
+                mode="lines",
+                line=dict(color="rgba(30,30,30,0.45)", width=1),
+                name="panels",
+                hoverinfo="skip",
+            )
+        )
+    n = int(drawn.sum())
+    title = (
+        f"Cp on {len(chosen)} of {len(names)} components, {n:,} panels "
+        f"(AOA {sol.flow.aoa_deg:g}°, {sol.flow.speed:g} m/s)"
+    )
+    _layout(fig, title, height=620)
+    pts = vertices[np.unique(quads[drawn])] if n else vertices
+    scene = _equal_scene(pts, min_frac=0.1)
+    scene["yaxis"]["title"] = dict(text="y, starboard (m)")
+    scene["camera"] = dict(
+        eye=dict(x=-1.1, y=-1.2, z=0.7), up=dict(x=0, y=0, z=1), center=dict(x=0, y=0, z=-0.1)
+    )
+    fig.update_layout(
+        scene=scene,
+        coloraxis=dict(
+            colorscale="RdBu_r",
+            cmin=lo,
+            cmax=hi,
+            cmid=0.0,
+            colorbar=dict(title=dict(text="Cp"), len=0.75),
+        ),
+        legend=dict(title=dict(text="components (click to hide)"), x=0.0, y=1.0),
+        margin=dict(l=0, r=0, t=60, b=0),
+    )
+    return fig
+
+
+def component_loads_figure(loads, coefficients: Sequence[str] = ("CL", "CD", "CM")):
+    """Bar chart of the loads per component (the ``total`` row is in the title, not a bar).
+
+    Parameters
+    ----------
+    loads : pandas.DataFrame
+        :meth:`FlowSolution.component_loads`: one row per component and ``total``,
+        columns CL, CD, CY, CM (on the reference area and chord in ``loads.attrs``).
+    coefficients : sequence of str
+        The columns to draw, one bar series each, grouped by component.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+    """
+    missing = [c for c in coefficients if c not in loads.columns]
+    if missing:
+        raise ValueError(f"loads has no column(s) {missing}; it has {list(loads.columns)}")
+    parts = loads.drop(index="total", errors="ignore")
+    fig = go.Figure()
+    for k, c in enumerate(coefficients):
+        fig.add_trace(
+            go.Bar(
+                x=[str(v) for v in parts.index],
+                y=parts[c].to_numpy(dtype=float),
+                name=c,
+                marker_color=_series_color(k),
+                hovertemplate=f"%{{x}}<br>{c} %{{y:.4f}}<extra></extra>",
+            )
+        )
+    title = "Loads per component"
+    if "total" in loads.index:
+        tot = loads.loc["total"]
+        title += " · total " + ", ".join(f"{c} {float(tot[c]):.4f}" for c in coefficients)
+    _layout(fig, title, height=420, barmode="group")
+    area = loads.attrs.get("area")
+    ref = f" (on S = {area:g} m²)" if area else ""
+    fig.update_xaxes(title_text="component")
+    fig.update_yaxes(title_text="coefficient" + ref, zeroline=True, zerolinecolor="#888888")
+    return fig
