@@ -26,6 +26,8 @@ sys.path.insert(0, str(REPO))
 import icecore  # noqa: E402
 
 # ---------------------------------------------------------------- the notebooks
+# removed when the build's process exits
+_NB_TMP = tempfile.TemporaryDirectory(prefix="icecore-docs-")
 # Small sizes for the build (the notebooks' own defaults are for users); a caller may
 # override any of them.  The kernels inherit the environment.
 for key, value in {
@@ -36,7 +38,7 @@ for key, value in {
     # (copied into _static below; setup() drops the renderer's CDN import).
     "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",
     # No notebook writes into the source tree (03 writes its sweep here).
-    "ICECORE_NB_OUT": str(Path(tempfile.mkdtemp(prefix="icecore-docs-")) / "sweep-results"),
+    "ICECORE_NB_OUT": str(Path(_NB_TMP.name) / "sweep-results"),
 }.items():
     os.environ.setdefault(key, value)
 

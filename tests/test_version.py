@@ -25,6 +25,8 @@ def test_version_is_single_sourced():
     assert "__version__" in ic.__all__
     changelog = (ROOT / "CHANGELOG.md").read_text()
     assert f"## {declared}" in changelog, "CHANGELOG.md has no entry for this version"
+    cff = (ROOT / "CITATION.cff").read_text()
+    assert f"\nversion: {declared}\n" in cff, "CITATION.cff cites another version"
 
 
 def test_cli_version():
