@@ -1,7 +1,7 @@
 """icecore in the browser: ``streamlit run streamlit_app.py``.
 
-A parametric ice-shedding study (the thesis's chapter 3) in six pages: wing & flow,
-trajectories, footprint, statistics, sweeps and sensitivity.  This entry point draws the shared sidebar
+A parametric ice-shedding study (the thesis's chapter 3) in seven pages: wing & flow,
+trajectories, footprint, statistics, sweeps, sensitivity and the whole aircraft's flow.  This entry point draws the shared sidebar
 (the StudySpec, same on every page), compiles the kernels once per process behind a
 spinner, and hands over to the page the user picked.  The pages are in ``pages/`` and
 are the ``st.Page`` entries below (``st.navigation`` runs only those).  The helper modules
@@ -67,6 +67,12 @@ PAGES = [
     ),
     st.Page(
         "pages/6_sensitivity.py", title="Sensitivity", icon=":material/tune:", url_path="screening"
+    ),
+    st.Page(
+        "pages/7_aircraft.py",
+        title="Aircraft",
+        icon=":material/airplanemode_active:",
+        url_path="airplane",
     ),
 ]
 
