@@ -139,6 +139,8 @@ def write_api_pages() -> None:
             out += ["Its public names are re-exported at the top level (above).", ""]
     api = DOCS / "api"
     api.mkdir(exist_ok=True)
+    # autosummary's stubs of names that moved or went away would be orphan pages
+    shutil.rmtree(api / "generated", ignore_errors=True)
     text = "\n".join(out) + "\n"
     target = api / "index.rst"
     if not target.exists() or target.read_text() != text:
@@ -229,6 +231,9 @@ nb_merge_streams = True
 nb_ipywidgets_js: dict = {}  # no require.js / widget manager from a CDN
 # tqdm's notebook bars are ipywidgets; their text/plain twin is what the page shows
 nb_mime_priority_overrides = [("html", "application/vnd.jupyter.widget-view+json", None)]
+# A Plotly figure's output holds its JSON and its HTML; the HTML is rendered, and myst-nb
+# (which has no renderer for the JSON) would warn about the JSON for every figure.
+suppress_warnings = ["mystnb.unknown_mime_type"]
 
 # ---------------------------------------------------------------- HTML
 html_theme = "pydata_sphinx_theme"
