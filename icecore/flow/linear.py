@@ -46,7 +46,6 @@ import scipy.cluster.vq
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
-import scipy.spatial
 
 from icecore.flow import kernels
 
