@@ -67,7 +67,10 @@ class FlowSolution:
     wake : PanelSet
         Kutta wake panels (empty for a non-lifting body), with strengths ``mu_wake``.
     timings : dict
-        ``assemble_s`` and ``solve_s``.
+        ``mesh_s``, ``assemble_s`` and ``solve_s``.
+    solver_info : dict
+        How the linear system was solved (:func:`icecore.flow.linear.solve_doublets`):
+        ``method``, ``iterations``, ``residual``, ``matrix_bytes``, ``peak_bytes``.
     """
 
     mesh: PanelMesh
@@ -79,6 +82,7 @@ class FlowSolution:
     mu_wake: np.ndarray
     timings: dict = field(default_factory=dict)
     aircraft: AircraftSpec | None = None
+    solver_info: dict = field(default_factory=dict)
 
     # ----------------------------------------------------------------- field velocity
     @property

@@ -193,4 +193,5 @@ def solve_flow(
             "assemble_s": solve_info["assemble_s"],
             "solve_s": solve_info["solve_s"],
         },
+        solver_info=solve_info,
     )
