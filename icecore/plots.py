@@ -1367,7 +1367,7 @@ def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: b
     scene = _equal_scene(pts, min_frac=0.1)
     scene["yaxis"]["title"] = dict(text="y, starboard (m)")
     scene["camera"] = dict(
-        eye=dict(x=-1.1, y=-1.2, z=0.7), up=dict(x=0, y=0, z=1), center=dict(x=0, y=0, z=-0.1)
+        eye=dict(x=-0.7, y=-0.8, z=0.45), up=dict(x=0, y=0, z=1), center=dict(x=0, y=0, z=-0.1)
     )
     fig.update_layout(
         scene=scene,
@@ -1378,8 +1378,15 @@ def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: b
             cmid=0.0,
             colorbar=dict(title=dict(text="Cp"), len=0.75),
         ),
-        legend=dict(title=dict(text="components (click to hide)"), x=0.0, y=1.0),
-        margin=dict(l=0, r=0, t=60, b=0),
+        legend=dict(
+            title=dict(text="components (click to hide):"),
+            orientation="h",
+            x=0.0,
+            xanchor="left",
+            y=0.0,
+            yanchor="top",
+        ),
+        margin=dict(l=0, r=0, t=60, b=70),
     )
     return fig
 

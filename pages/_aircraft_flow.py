@@ -252,7 +252,11 @@ def python_snippet(body: Body, flow: FlowSpec, spec_file: str) -> str:
     load = (
         f'ac = ic.load_toml("{spec_file}")'
         if body.spec is not None
-        else f'ac = ic.geometry.read_mesh("{body.mesh_name}", units="{body.mesh_options[0]}")'
+        else (
+            f"ac = ic.geometry.read_mesh({body.mesh_name!r}, units={body.mesh_options[0]!r}, "
+            f"trailing_edges={body.mesh_options[1]!r}, fix_normals={body.mesh_options[2]!r}, "
+            f'info={{"area": {body.mesh_options[3]!r}, "mean_chord": {body.mesh_options[4]!r}}})'
+        )
     )
     return (
         "import icecore as ic\n"

@@ -162,3 +162,19 @@ def test_bad_spec_upload_is_a_message(page, content, message):
     ok(at)
     assert any(m.startswith("bad.toml: ") and message in m for m in errors(at)), errors(at)
     assert not figures(at)
+
+
+def test_solve_over_the_run_budget_is_not_started(page, monkeypatch):
+    monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "0.001")
+    at = page()
+    at.radio(key="ac_source").set_value("Spec file (TOML)").run()
+    spec = small_aircraft().replace(name="over budget")
+    uploader(at, "ac_spec_upload").upload("tiny.toml", dumps_toml(spec).encode(), "text/plain")
+    at.run()
+    ok(at)
+    at.button(key="btn_ac_solve").click().run()
+    ok(at)
+    assert any(w.value.startswith("**Not started") for w in at.warning)
+    assert any("ic.solve_flow(ac, flow)" in c.value for c in at.code)
+    assert not figures(at)
