@@ -91,10 +91,16 @@ def test_site_has_the_pages(site):
 
 
 def test_api_covers_the_public_names(site):
+    import types
+
     import icecore as ic
 
     generated = {p.stem for p in (site / "api" / "generated").glob("*.html")}
-    top = [n for n in ic.__all__ if n not in {"__version__", "stats", "bodies"}]
+    top = [
+        n
+        for n in ic.__all__
+        if n != "__version__" and not isinstance(getattr(ic, n), types.ModuleType)
+    ]
     missing = [n for n in top if f"icecore.{n}" not in generated]
     assert not missing, f"top-level names without an API page: {missing}"
     for name in ["run_study", "solve_flow", "StudySpec", "WingSpec", "FlowSpec", "PlateSpec"]:
