@@ -119,7 +119,8 @@ except aircraft.USER_ERRORS as exc:
 names = list(mesh.component_names)
 n_te = 0 if mesh.trailing_edge is None else len(mesh.trailing_edge.upper)
 st.caption(
-    f"**{body.label}**: {mesh.n_panels:,} panels, {len(names)} components "
+    f"**{body.label}**: {mesh.n_panels:,} panels, {len(names)} "
+    f"component{'s' if len(names) != 1 else ''} "
     f"({', '.join(names)}), {n_te} trailing-edge segments."
 )
 

@@ -126,42 +126,38 @@ def test_small_uploaded_spec_solves(page):
     assert [t["name"] for t in cp["data"] if t["type"] == "mesh3d"] == ["wing"]
 
 
-@pytest.mark.parametrize(
-    "name, content, message",
-    [
-        ("holed.stl", ascii_stl(CUBE_FACES[:-2]), "mesh is not closed"),
-        ("garbage.stl", b"\x00\x01garbage, not a mesh", "an ASCII STL must start with 'solid'"),
-    ],
-    ids=["holed", "garbage"],
-)
-def test_bad_mesh_upload_is_a_message(page, name, content, message):
+BAD_MESHES = [
+    ("holed.stl", ascii_stl(CUBE_FACES[:-2]), "mesh is not closed"),
+    ("garbage.stl", b"\x00\x01garbage, not a mesh", "an ASCII STL must start with 'solid'"),
+]
+BAD_SPECS = [
+    (b"[AircraftSpec]\ncomponents = []\n", "AircraftSpec.components"),
+    (b"[AircraftSpec\n", "not valid TOML"),
+    (dumps_toml(ic.WingSpec()).encode(), "needs an [AircraftSpec] table"),
+]
+
+
+def test_bad_mesh_upload_is_a_message(page):
     at = page()
     at.radio(key="ac_source").set_value("Mesh file").run()
     ok(at)
-    uploader(at, "ac_mesh_upload").upload(name, content, "application/octet-stream")
-    at.run()
-    ok(at)
-    assert any(m.startswith(name) and message in m for m in errors(at)), errors(at)
-    assert not figures(at)
+    for name, content, message in BAD_MESHES:
+        uploader(at, "ac_mesh_upload").upload(name, content, "application/octet-stream")
+        at.run()
+        ok(at)
+        assert any(m.startswith(name) and message in m for m in errors(at)), errors(at)
+        assert not figures(at)
 
 
-@pytest.mark.parametrize(
-    "content, message",
-    [
-        (b"[AircraftSpec]\ncomponents = []\n", "AircraftSpec.components"),
-        (b"[AircraftSpec\n", "not valid TOML"),
-        (dumps_toml(ic.WingSpec()).encode(), "needs an [AircraftSpec] table"),
-    ],
-    ids=["invalid", "not-toml", "wing"],
-)
-def test_bad_spec_upload_is_a_message(page, content, message):
+def test_bad_spec_upload_is_a_message(page):
     at = page()
     at.radio(key="ac_source").set_value("Spec file (TOML)").run()
-    uploader(at, "ac_spec_upload").upload("bad.toml", content, "application/toml")
-    at.run()
-    ok(at)
-    assert any(m.startswith("bad.toml: ") and message in m for m in errors(at)), errors(at)
-    assert not figures(at)
+    for content, message in BAD_SPECS:
+        uploader(at, "ac_spec_upload").upload("bad.toml", content, "application/toml")
+        at.run()
+        ok(at)
+        assert any(m.startswith("bad.toml: ") and message in m for m in errors(at)), errors(at)
+        assert not figures(at)
 
 
 def test_solve_over_the_run_budget_is_not_started(page, monkeypatch):
@@ -178,3 +174,18 @@ def test_solve_over_the_run_budget_is_not_started(page, monkeypatch):
     assert any(w.value.startswith("**Not started") for w in at.warning)
     assert any("ic.solve_flow(ac, flow)" in c.value for c in at.code)
     assert not figures(at)
+
+
+def test_uploaded_closed_mesh_solves(page):
+    at = page()
+    at.radio(key="ac_source").set_value("Mesh file").run()
+    uploader(at, "ac_mesh_upload").upload("cube.stl", ascii_stl(CUBE_FACES), "model/stl")
+    at.run()
+    ok(at)
+    assert not errors(at)
+    assert any("12 panels, 1 component (cube)" in c.value for c in at.caption)
+    at.button(key="btn_ac_solve").click().run()
+    ok(at)
+    cp = figures(at)[0]
+    assert [t["name"] for t in cp["data"] if t["type"] == "mesh3d"] == ["cube"]
+    assert list(at.dataframe[0].value.index) == ["cube", "total"]
