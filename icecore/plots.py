@@ -1271,6 +1271,22 @@ def _cp_limits(cp: np.ndarray) -> tuple[float, float]:
     return lo, hi
 
 
+def _diverging_scale(lo: float, hi: float) -> list:
+    """RdBu_r stretched so that white sits at 0 on a colour axis from ``lo`` < 0 to ``hi`` > 0
+    (blue for suction, red for pressure, each side using its full range)."""
+    import plotly.colors
+
+    RdBu_r = list(plotly.colors.diverging.RdBu_r)
+
+    z0 = min(max((0.0 - lo) / (hi - lo), 0.0), 1.0)
+    half = len(RdBu_r) // 2  # RdBu_r has an odd number of colours, white in the middle
+    blues, reds = RdBu_r[: half + 1], RdBu_r[half:]
+    scale = [[z0 * k / half, c] for k, c in enumerate(blues)]
+    scale += [[z0 + (1.0 - z0) * k / half, c] for k, c in enumerate(reds)][1:]
+    scale[0][0], scale[-1][0] = 0.0, 1.0
+    return scale
+
+
 def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: bool = False):
     """3D view of a whole aircraft's (or any multi-component mesh's) surface coloured by Cp.
 
@@ -1291,7 +1307,7 @@ def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: b
         One ``Mesh3d`` per component (``intensitymode="cell"``, so the legend toggles each
         component), and one more per component that has through-flow faces (a nacelle's
         inlet and exhaust faces, ``mesh.info["vn_per_speed"] != 0``: planes in the stream,
-        not walls), all on one shared colour axis (diverging, centred on Cp = 0, suction
+        not walls), all on one shared colour axis (diverging, white at Cp = 0, suction
         blue; its limits are the panels' 0.5th to 99.9th percentile, hover shows each
         panel's own value with its component); equal aspect in x, y, z (m).
     """
@@ -1372,10 +1388,9 @@ def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: b
     fig.update_layout(
         scene=scene,
         coloraxis=dict(
-            colorscale="RdBu_r",
+            colorscale=_diverging_scale(lo, hi),
             cmin=lo,
             cmax=hi,
-            cmid=0.0,
             colorbar=dict(title=dict(text="Cp"), len=0.75),
         ),
         legend=dict(

@@ -60,6 +60,8 @@ def test_one_trace_per_component_on_one_colour_axis(sol):
     ca = fig.layout.coloraxis
     assert ca.colorbar.title.text == "Cp"
     assert ca.cmin < 0 < ca.cmax
+    white = [pos for pos, c in ca.colorscale if c == "rgb(247,247,247)"]
+    assert white == [pytest.approx(-ca.cmin / (ca.cmax - ca.cmin))]  # white at Cp = 0
     # every panel drawn once: its Cp on its one or two triangles
     n_cells = sum(len(t.i) for t in traces)
     tri_panels = int(sum(np.any(q == np.roll(q, 1)) for q in np.asarray(sol.mesh.quads)))
