@@ -75,8 +75,13 @@ def _run(args: argparse.Namespace) -> int:
 
     spec = _study_from_args(args)
     out = Path(args.out)
+    body = (
+        f"sweep {spec.wing.sweep_deg:g} deg"
+        if spec.aircraft is None
+        else f"aircraft {spec.aircraft.name!r} (shed from {spec.shed_surface_name!r}, {spec.velocity_model} field)"
+    )
     print(
-        f"icecore run: {spec.n_trajectories} pieces, AOA {spec.flow.aoa_deg:g} deg, sweep {spec.wing.sweep_deg:g} deg, dt {spec.dt:g} s -> {out}",
+        f"icecore run: {spec.n_trajectories} pieces, AOA {spec.flow.aoa_deg:g} deg, {body}, dt {spec.dt:g} s -> {out}",
         flush=True,
     )
     t = warmup()
@@ -109,11 +114,14 @@ def _run(args: argparse.Namespace) -> int:
         print(
             f"ingestion probability {ing.p:.4f} (95% {ing.method}: {ing.low:.4f} - {ing.high:.4f}), {ing.k}/{ing.n}"
         )
+    if spec.aircraft is not None or args.energy_threshold is not None:
+        _print_risk(res, out, args.energy_threshold)
     if not args.no_figures:
         from icecore import plots
 
+        wing = spec.wing if spec.aircraft is None else False
         for name, fig in (
-            ("footprints", plots.footprint_figure(res, wing=spec.wing, inlet=spec.inlet)),
+            ("footprints", plots.footprint_figure(res, wing=wing, inlet=spec.inlet)),
             ("pdf_y", plots.pdf_figure({"y": res.plane_coordinates()[0]}, axis="y")),
             ("pdf_z", plots.pdf_figure({"z": res.plane_coordinates()[1]}, axis="z")),
         ):
@@ -121,6 +129,33 @@ def _run(args: argparse.Namespace) -> int:
     res.footprints.to_csv(out / "footprints.csv", index=False)
     print(f"results in {out}/ (footprints.parquet, footprints.csv, meta.json, figures)")
     return 0
+
+
+def _print_risk(res, out, threshold) -> None:
+    """What the pieces hit, per component and engine (``res.risk()``), printed and written
+    as ``risk_outcomes.csv``, ``risk_energy.csv`` and ``risk_ingestion.csv``."""
+    risk = res.risk(energy_threshold=threshold)
+    pct = int(round(100 * risk.level))
+    for r in risk.outcomes.itertuples():
+        if r.k or r.component == "all":
+            where = "" if r.component == "all" else f" {r.component}"
+            print(
+                f"P({r.outcome}{where}) = {r.p:.4f} ({pct}% {risk.method}: {r.low:.4f} - {r.high:.4f}), {r.k}/{r.n}"
+            )
+    for r in risk.energy.itertuples():
+        if r.impacts and r.component == "all":
+            line = f"{r.outcome} energy: median {r.median_J:.3g} J, 95th percentile {r.p95_J:.3g} J, max {r.max_J:.3g} J"
+            if threshold is not None:
+                line += (
+                    f"; above {threshold:g} J: {r.frac_above:.3f} of them ({r.above}/{r.impacts})"
+                )
+            print(line)
+    for name, table in (
+        ("outcomes", risk.outcomes),
+        ("energy", risk.energy),
+        ("ingestion", risk.ingestion),
+    ):
+        table.to_csv(out / f"risk_{name}.csv", index=False)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -378,6 +413,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--chunk-size",
         type=int,
         help="pieces per chunk written to --out (default: the runner's; a resumed run keeps its own)",
+    )
+    r.add_argument(
+        "--energy-threshold",
+        type=float,
+        help="J: report the fraction of impacts above it (risk tables; always for an aircraft)",
     )
     r.add_argument("--no-figures", action="store_true")
     r.set_defaults(func=_run)

@@ -310,10 +310,18 @@ class PlateSpec(_Spec):
 
 class ShedSpec(_Spec):
     """Where pieces leave the wing: the leading edge at span station ``span_y`` (m from the
-    root), moved ``offset`` (m) upstream along -x."""
+    root), moved ``offset`` (m) upstream along -x.
+
+    On an aircraft (:attr:`StudySpec.aircraft`), ``surface`` names the lifting surface
+    (a :class:`SurfaceSpec`'s name; ``name_l`` for the image of a mirrored one) and
+    ``span_y`` is measured in that surface's own frame, root to tip; ``None`` (default)
+    is the surface named ``"wing"``.  The offset is along the aircraft's -x.  A wing-alone
+    study has no surface to name.
+    """
 
     span_y: float = Field(3.0, ge=0.0)
     offset: float = Field(0.01, ge=0.0, le=10.0)
+    surface: str | None = Field(None, pattern=r"^[A-Za-z][A-Za-z0-9_]{0,39}$")
 
 
 class SamplingSpec(_Spec):
@@ -343,8 +351,17 @@ class InletSpec(_Spec):
 
 
 class StudySpec(_Spec):
-    """A Monte-Carlo footprint study (the thesis's Table 3.2 case by default)."""
+    """A Monte-Carlo footprint study (the thesis's Table 3.2 case by default).
 
+    ``aircraft``: fly the pieces past a whole aircraft (:class:`AircraftSpec`) instead of
+    ``wing`` (which must then be left at its default); they are shed from the lifting
+    surface ``shed.surface`` and can strike every component or be ingested by an engine
+    (docs/aircraft.md, "Ice past the aircraft").  An aircraft study flies through the exact
+    panel field: the fast field does not cover an aircraft yet, so ``velocity_model``
+    defaults to ``"exact"`` there and ``"fast"`` is refused.
+    """
+
+    aircraft: AircraftSpec | None = None
     wing: WingSpec = WingSpec()
     flow: FlowSpec = FlowSpec()
     plate: PlateSpec = PlateSpec()
@@ -359,8 +376,26 @@ class StudySpec(_Spec):
     contact_distance: float = Field(0.002, ge=0.0, le=1.0)
     velocity_model: Literal["fast", "exact"] = "fast"
 
+    @model_validator(mode="before")
+    @classmethod
+    def _aircraft_default_model(cls, data: Any) -> Any:
+        # the fast field does not cover an aircraft yet (issue 17, item 6): an aircraft
+        # study flies through the exact field unless told otherwise (and "fast" is refused)
+        if isinstance(data, dict) and data.get("aircraft") is not None:
+            data = {"velocity_model": "exact", **data}
+        return data
+
     @model_validator(mode="after")
     def _check(self) -> StudySpec:
+        if self.aircraft is not None:
+            return self._check_aircraft()
+        if self.shed.surface is not None:
+            _fail(
+                "StudySpec",
+                "shed.surface",
+                self.shed.surface,
+                "names a surface of an aircraft: set StudySpec.aircraft (a wing-alone study has none)",
+            )
         w = self.wing
         if self.shed.span_y > w.span:
             _fail(
@@ -390,6 +425,90 @@ class StudySpec(_Spec):
                 "StudySpec", "dt", self.dt, f"t_end/dt must be <= 5e6 steps (t_end = {self.t_end})"
             )
         return self
+
+    def _check_aircraft(self) -> StudySpec:
+        if self.wing != WingSpec():
+            _fail(
+                "StudySpec",
+                "wing",
+                "(set)",
+                "give the wing or an aircraft, not both: the aircraft's surfaces are its wings",
+            )
+        if self.velocity_model != "exact":
+            _fail(
+                "StudySpec",
+                "velocity_model",
+                self.velocity_model,
+                "must be 'exact' with an aircraft: the fast field does not cover one yet",
+            )
+        surf, image = self.shed_surface
+        span = surf.wing.span
+        jit = self.sampling.span_jitter
+        name = self.shed_surface_name
+        if self.shed.span_y > span:
+            _fail(
+                "StudySpec",
+                "shed.span_y",
+                self.shed.span_y,
+                f"must be within the surface {name!r}: 0 <= span_y <= span ({span})",
+            )
+        if jit and not (0.0 <= self.shed.span_y - jit and self.shed.span_y + jit <= span):
+            _fail(
+                "StudySpec",
+                "sampling.span_jitter",
+                jit,
+                f"must keep span_y +- span_jitter within the surface {name!r} [0, {span}] (span_y = {self.shed.span_y})",
+            )
+        # the leading edge without the section's twist: enough to place the plane
+        w = surf.wing
+        y = self.shed.span_y
+        local = (
+            y * math.tan(math.radians(w.sweep_deg)),
+            y,
+            y * math.tan(math.radians(w.dihedral_deg)),
+        )
+        x_shed = surface_point(surf, local)[0] - self.shed.offset
+        if self.plane_x <= x_shed:
+            _fail(
+                "StudySpec",
+                "plane_x",
+                self.plane_x,
+                f"must be downstream of the shed point (x > {x_shed:.4g} m)",
+            )
+        if self.t_end / self.dt > 5e6:
+            _fail(
+                "StudySpec", "dt", self.dt, f"t_end/dt must be <= 5e6 steps (t_end = {self.t_end})"
+            )
+        return self
+
+    @property
+    def shed_surface_name(self) -> str:
+        """The name of the lifting surface pieces are shed from (``shed.surface`` or
+        ``"wing"``); meaningful with an aircraft only."""
+        return self.shed.surface or "wing"
+
+    @property
+    def shed_surface(self) -> tuple[SurfaceSpec, bool]:
+        """With an aircraft: the :class:`SurfaceSpec` pieces are shed from and whether it is
+        the mirror image (``name_l`` of a mirrored surface).  Raises :class:`SpecError`
+        naming ``shed.surface`` when the aircraft has no such lifting surface."""
+        ac = self.aircraft
+        name = self.shed_surface_name
+        if ac is None:
+            raise SpecError("StudySpec.aircraft is None: a wing-alone study sheds from `wing`")
+        for c in ac.surfaces:
+            if name == c.name or (c.mirror and name == f"{c.name}_r"):
+                return c, False
+            if c.mirror and name == f"{c.name}_l":
+                return c, True
+        names = [
+            n
+            for c in ac.surfaces
+            for n in ([f"{c.name}_r", f"{c.name}_l"] if c.mirror else [c.name])
+        ]
+        raise SpecError(
+            f"StudySpec.shed.surface = {name!r}: must name a lifting surface of the aircraft, one of {names}"
+        )
 
     @property
     def release_y_range(self) -> tuple[float, float]:
@@ -483,6 +602,21 @@ _NAME = r"^[A-Za-z][A-Za-z0-9_]{0,39}$"
 def _check_position(model: str, value: Vec3) -> None:
     if any(abs(v) > 1000.0 for v in value):
         _fail(model, "position", value, "each coordinate must lie within +-1000 m")
+
+
+def surface_point(surface: SurfaceSpec, local) -> tuple[float, float, float]:
+    """A point given in a lifting surface's own frame (x along the root chord from the root
+    leading edge, y along the span, m) placed on the aircraft: the incidence (nose up,
+    about y), then the roll (about x), then the move of the root leading edge to
+    ``position`` -- the placement of :func:`icecore.geometry.components.surface_mesh`
+    (a test checks that the two agree).  The mirror image is not applied."""
+    x, y, z = (float(v) for v in local)
+    a = math.radians(surface.incidence_deg)
+    x, z = x * math.cos(a) + z * math.sin(a), -x * math.sin(a) + z * math.cos(a)
+    r = math.radians(surface.roll_deg)
+    y, z = y * math.cos(r) - z * math.sin(r), y * math.sin(r) + z * math.cos(r)
+    px, py, pz = surface.position
+    return (x + px, y + py, z + pz)
 
 
 class SurfaceSpec(_Spec):
@@ -865,3 +999,7 @@ class AircraftSpec(_Spec):
             ),
         }
         return cls(**{**data, **fields})
+
+
+# StudySpec refers to AircraftSpec, defined after it
+StudySpec.model_rebuild()

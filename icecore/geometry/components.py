@@ -21,11 +21,12 @@ import math
 import numpy as np
 
 from icecore.geometry.mesh import PanelMesh, TrailingEdge
-from icecore.geometry.wing import wing_mesh
+from icecore.geometry.wing import leading_edge, wing_mesh
 from icecore.specs import FuselageSpec, NacelleSpec, SurfaceSpec
 
 __all__ = [
     "surface_mesh",
+    "surface_leading_edge",
     "fuselage_mesh",
     "fuselage_sections",
     "nacelle_mesh",
@@ -72,6 +73,18 @@ def surface_mesh(spec: SurfaceSpec) -> PanelMesh:
         cut_edges=cuts if te is not None else (),
         info=info,
     )
+
+
+def surface_leading_edge(spec: SurfaceSpec, y: float, image: bool = False) -> np.ndarray:
+    """The leading-edge point (3,) m of a placed lifting surface at span station ``y`` (m,
+    in the surface's own frame, root to tip): :func:`icecore.geometry.wing.leading_edge`
+    moved as :func:`surface_mesh` moves the surface (incidence, roll, position); with
+    ``image`` its mirror image in y -> -y (the ``name_l`` copy of a mirrored surface)."""
+    p = leading_edge(spec.wing, float(y)) @ _rotation(spec.incidence_deg, spec.roll_deg).T
+    p = p + np.asarray(spec.position, dtype=float)
+    if image:
+        p = p * np.array([1.0, -1.0, 1.0])
+    return p
 
 
 def _cut_vertex_pairs(mesh: PanelMesh) -> list[tuple[int, int]]:

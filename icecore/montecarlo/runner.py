@@ -33,6 +33,24 @@ __all__ = ["StudyResult", "run_study", "load_study", "flow_for", "footprint_fram
 
 Progress = Callable[[int, int], None]
 
+#: What each strike hit and how hard (issue 17): the columns after the initial conditions.
+#: ``component``: the component of the panel nearest the strike point (``struck``,
+#: ``ingested``: the engine), "" for the other outcomes; ``panel``: that panel's index in
+#: the flow's mesh, -1 otherwise; ``impact_speed`` (m/s): the piece's speed at the strike
+#: (the aircraft is fixed); ``impact_normal_speed`` (m/s): its component along the panel's
+#: outward normal, positive into the surface; ``impact_energy`` (J): the translational
+#: kinetic energy 1/2 m v^2 (rotation not included).  0.0 where there is no impact: an
+#: output table holds no NaN.  The impact point is the row's ``x, y, z``.
+IMPACT_COLUMNS = ["component", "panel", "impact_speed", "impact_normal_speed", "impact_energy"]
+#: Values of the impact columns in a table saved before they existed (no strike recorded).
+IMPACT_DEFAULTS = {
+    "component": "",
+    "panel": -1,
+    "impact_speed": 0.0,
+    "impact_normal_speed": 0.0,
+    "impact_energy": 0.0,
+}
+
 #: The footprint table's columns, in order (one row per released piece).
 COLUMNS = [
     "piece",
@@ -68,29 +86,63 @@ COLUMNS = [
     "width",
     "thickness",
     "mass",
+    *IMPACT_COLUMNS,
 ]
+
+#: The columns every saved footprint table holds (those written before the impact
+#: columns: they read back with :data:`IMPACT_DEFAULTS`).
+LEGACY_COLUMNS = [c for c in COLUMNS if c not in IMPACT_COLUMNS]
 
 _FLOW_CACHE: dict[str, FlowSolution] = {}
 _FLOW_LOCK = threading.Lock()
 
 
 def flow_for(spec: StudySpec) -> FlowSolution:
-    """The flow solution of a study's wing and flow (solved once per process and cached)."""
-    key = spec.wing.model_dump_json() + spec.flow.model_dump_json()
+    """The flow solution of a study's wing (or aircraft) and flow (solved once per process
+    and cached)."""
+    body = spec.wing if spec.aircraft is None else spec.aircraft
+    key = body.model_dump_json() + spec.flow.model_dump_json()
     with _FLOW_LOCK:
         sol = _FLOW_CACHE.get(key)
         if sol is None:
-            sol = solve_flow(spec.wing, spec.flow)
+            sol = solve_flow(body, spec.flow)
             if len(_FLOW_CACHE) >= 4:  # each flow may carry a ~35 MB fast-field table
                 _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
             _FLOW_CACHE[key] = sol
     return sol
 
 
-def footprint_frame(ic: InitialConditions, batch) -> pd.DataFrame:
-    """One row per piece: its event (crossing, strike, time-out, last finite state) and its
-    initial conditions.  ``x, y, z, t, u .. r`` are at the event, so a crossed piece has
-    ``x = plane_x`` and its crossing point in ``y, z``; ``outcome`` says which event."""
+def impact_columns(ic: InitialConditions, batch, mesh=None) -> dict[str, np.ndarray]:
+    """The :data:`IMPACT_COLUMNS` of a batch: what each strike hit (``batch.panel``, the
+    component of that panel of ``mesh``) and how hard (speed, normal speed along the
+    panel's outward normal, positive into the surface, and 1/2 m v^2)."""
+    n = batch.outcome.shape[0]
+    panel = getattr(batch, "panel", None)
+    panel = np.full(n, -1, dtype=np.int64) if panel is None else np.asarray(panel, np.int64)
+    hit = panel >= 0
+    vel = batch.final_state[:, 3:6]
+    speed = np.where(hit, np.linalg.norm(vel, axis=1), 0.0)
+    normal = np.zeros(n)
+    names = np.full(n, "", dtype=object)
+    if mesh is not None and hit.any():
+        normal[hit] = -np.einsum("ij,ij->i", vel[hit], mesh.normals[panel[hit]])
+        names[hit] = np.asarray(mesh.component_names, dtype=object)[mesh.component[panel[hit]]]
+    return {
+        "component": pd.Series(names, dtype=object).astype(str).to_numpy(),
+        "panel": panel,
+        "impact_speed": speed,
+        "impact_normal_speed": normal,
+        "impact_energy": 0.5 * ic.masses * speed * speed,
+    }
+
+
+def footprint_frame(ic: InitialConditions, batch, mesh=None) -> pd.DataFrame:
+    """One row per piece: its event (crossing, strike, ingestion, time-out, last finite
+    state), what it hit and its initial conditions.  ``x, y, z, t, u .. r`` are at the
+    event, so a crossed piece has ``x = plane_x`` and its crossing point in ``y, z``, and a
+    struck one its centroid at first contact (within ``contact_distance`` of the surface);
+    ``outcome`` says which event.  ``mesh``: the flow's mesh, which names the component
+    of each strike (:data:`IMPACT_COLUMNS`)."""
     st = batch.final_state
     data = {
         "piece": ic.piece,
@@ -128,6 +180,7 @@ def footprint_frame(ic: InitialConditions, batch) -> pd.DataFrame:
         "width": ic.sizes[:, 1],
         "thickness": ic.sizes[:, 2],
         "mass": ic.masses,
+        **impact_columns(ic, batch, mesh),
     }
     return pd.DataFrame(data, columns=COLUMNS)
 
@@ -176,7 +229,8 @@ def run_chunk(
     threads: int | None = None,
 ) -> pd.DataFrame:
     """Footprints of pieces ``start .. stop - 1`` (the unit of work of every runner)."""
-    return footprint_frame(*fly_pieces(spec, start, stop, flow, threads))
+    flow = flow or flow_for(spec)
+    return footprint_frame(*fly_pieces(spec, start, stop, flow, threads), flow.mesh)
 
 
 @dataclass
@@ -225,6 +279,44 @@ class StudyResult:
 
         y, z = self.plane_coordinates()
         return summarize(y, z, ns=ns, eps=eps, inlet=self.spec.inlet)
+
+    def risk(
+        self,
+        energy_threshold: float | None = None,
+        level: float = 0.95,
+        method: str = "wilson",
+    ):
+        """What the pieces hit, how hard, and which engine took them in
+        (:func:`icecore.stats.risk.risk_tables`): the probability of each outcome per
+        component and engine with its interval, the impact energies (with the fraction
+        above ``energy_threshold``, J) and ingestion per engine beside the plane-disc
+        estimate of ``spec.inlet`` from the same pieces."""
+        from icecore.stats.risk import risk_tables
+
+        components, engines = self.component_names()
+        return risk_tables(
+            self.footprints,
+            components=components,
+            engines=engines,
+            energy_threshold=energy_threshold,
+            inlet=self.spec.inlet,
+            level=level,
+            method=method,
+        )
+
+    def component_names(self) -> tuple[list[str], list[str]]:
+        """The components the pieces can strike and the engines (nacelles) that can ingest
+        them, named as in the ``component`` column."""
+        ac = self.spec.aircraft
+        if ac is None:
+            names = list(self.flow.mesh.component_names) if self.flow is not None else ["wing"]
+            return names, []
+        engines = [
+            n
+            for c in ac.nacelles
+            for n in ([f"{c.name}_r", f"{c.name}_l"] if c.mirror else [c.name])
+        ]
+        return list(ac.component_names), engines
 
     # ------------------------------------------------------------- notebook display
     @property
@@ -299,19 +391,40 @@ def check_footprints(
     unknown = sorted(set(outcome) - set(OUTCOME_NAMES[1:]))
     if unknown:
         raise StoreError(f"{where}: unknown outcomes {unknown[:5]}{hint}")
-    numeric = [c for c in COLUMNS if c not in ("piece", "outcome")]
+    frame = frame.copy()
+    for c, value in IMPACT_DEFAULTS.items():
+        if c not in frame.columns:  # a table saved before the impact columns existed
+            frame[c] = value
+    frame = frame[COLUMNS]
+    comp = frame["component"]
+    if not pd.api.types.is_string_dtype(comp) or not all(isinstance(v, str) for v in comp):
+        raise StoreError(f"{where}: column 'component' must hold text{hint}")
+    if frame["panel"].dtype.kind not in "iu":
+        raise StoreError(f"{where}: column 'panel' must hold integers{hint}")
+    numeric = [c for c in COLUMNS if c not in ("piece", "outcome", "component")]
     for c in numeric:
         col = frame[c]
         if not pd.api.types.is_numeric_dtype(col) or not np.all(
             np.isfinite(col.to_numpy(dtype=float))
         ):
             raise StoreError(f"{where}: column {c!r} must hold finite numbers{hint}")
-    frame = frame.copy()
     frame["outcome"] = pd.Categorical(outcome, categories=list(OUTCOME_NAMES))
+    # the dtype the DataFrame constructor gives text (str on pandas 3, object before)
+    frame["component"] = comp.astype(str)
     return frame
 
 
 CHUNK_HINT = "; delete it to re-run those pieces"
+
+
+def _read_footprints(path: Path) -> pd.DataFrame:
+    """A footprint table from disk with every column of :data:`LEGACY_COLUMNS` (the impact
+    columns are added by :func:`check_footprints` where an older file lacks them)."""
+    frame = read_parquet(path)
+    missing = [c for c in LEGACY_COLUMNS if c not in frame.columns]
+    if missing:
+        raise StoreError(f"{path}: missing columns {missing}")
+    return frame
 
 
 def read_chunk(path: Path, start: int, stop: int) -> pd.DataFrame:
@@ -319,7 +432,7 @@ def read_chunk(path: Path, start: int, stop: int) -> pd.DataFrame:
     checked by :func:`check_footprints` (used by the in-process and the Dask runner alike,
     so a damaged chunk is refused with the same :class:`~icecore.store.StoreError`)."""
     try:
-        frame = read_parquet(path, COLUMNS)
+        frame = _read_footprints(path)
     except StoreError as exc:
         raise StoreError(f"{exc}{CHUNK_HINT}") from None
     return check_footprints(frame, np.arange(start, stop), str(path), CHUNK_HINT)
@@ -346,7 +459,7 @@ def load_study(path: str | Path) -> StudyResult:
     except SpecError as exc:
         raise StoreError(f"{meta_path}: {exc}") from None
     complete = bool(meta.get("complete", True))
-    footprints = read_parquet(path / "footprints.parquet", COLUMNS)
+    footprints = _read_footprints(path / "footprints.parquet")
     n = spec.n_trajectories if complete else len(footprints)
     footprints = check_footprints(footprints, np.arange(n), str(path / "footprints.parquet"))
     return StudyResult(spec, footprints, complete, dict(timings))

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from icecore.geometry.components import surface_leading_edge
 from icecore.geometry.wing import leading_edge
 from icecore.specs import StudySpec
 
@@ -50,9 +51,19 @@ class InitialConditions:
     masses: np.ndarray
 
 
+def _leading_edge(spec: StudySpec, y: float) -> np.ndarray:
+    """The leading edge at span station ``y`` of the wing, or on an aircraft of the
+    surface ``shed.surface`` (in the aircraft frame)."""
+    if spec.aircraft is None:
+        return leading_edge(spec.wing, y).copy()
+    surface, image = spec.shed_surface
+    return surface_leading_edge(surface, y, image)
+
+
 def shed_point(spec: StudySpec) -> np.ndarray:
-    """Release point: the leading edge at ``shed.span_y``, moved ``shed.offset`` upstream (-x)."""
-    p = leading_edge(spec.wing, spec.shed.span_y).copy()
+    """Release point: the leading edge at ``shed.span_y`` (of the wing, or of the aircraft's
+    surface ``shed.surface``), moved ``shed.offset`` upstream (-x)."""
+    p = _leading_edge(spec, spec.shed.span_y)
     p[0] -= spec.shed.offset
     return p
 
@@ -87,7 +98,7 @@ def sample(spec: StudySpec, start: int, stop: int) -> InitialConditions:
         dy = (2.0 * u[:, 6] - 1.0) * s.span_jitter
         ys = spec.shed.span_y + dy  # StudySpec keeps span_y +- span_jitter on the wing
         for k in range(n):
-            p = leading_edge(spec.wing, ys[k])
+            p = _leading_edge(spec, ys[k])
             position[k] = (p[0] - spec.shed.offset, p[1], p[2])
     plate = spec.plate
     scale = 1.0 + (2.0 * u[:, 7] - 1.0) * s.size_jitter

@@ -19,7 +19,15 @@ code   name        meaning / where the event record is
 3      timeout     t_end reached first; the record is the final state
 4      diverged    non-finite state, |omega| dt > pi, or speed above
                    10 U_inf + |v_0| + g t_end; the record is the last finite state
+5      ingested    a strike whose nearest panel is an engine's inlet (fan) face, a
+                   panel with an inward normal velocity (``mesh.info["vn_per_speed"]
+                   < 0``): the piece went into the duct with the air the nacelle draws
+                   in.  The kernels report it as ``struck``; :func:`simulate_batch`
+                   re-labels it from the panel it hit
 =====  ==========  ===============================================================
+
+For ``struck`` and ``ingested`` the panel nearest the event point is kept (``panel``;
+-1 for the other outcomes): its ``mesh.component`` says which component was hit.
 
 Units: SI; Euler angles (roll, pitch, yaw; aerospace Z-Y-X) and alpha, beta in degrees;
 body rates ``omega = (P, Q, R)`` in rad/s; quaternions scalar first, body -> inertial.
@@ -47,6 +55,7 @@ __all__ = [
     "BatchResult",
     "simulate_trajectory",
     "simulate_batch",
+    "nearest_panels",
     "euler_to_quaternion",
     "quaternion_to_euler",
     "warmup",
@@ -62,7 +71,9 @@ __all__ = [
 # (PHYSICS.md section 4; on a smooth case the tests show the full fourth order).
 DEFAULT_DT = 2e-4
 
-OUTCOME_NAMES = ("none", "crossed", "struck", "timeout", "diverged")
+# codes 0-4 are the kernels'; 5 is given here to a strike on an inlet face (appended, so
+# that the kernels' codes and every saved footprint keep their meaning)
+OUTCOME_NAMES = ("none", "crossed", "struck", "timeout", "diverged", "ingested")
 OUTCOME_CODES = {name: code for code, name in enumerate(OUTCOME_NAMES)}
 MAX_STEPS = 5_000_000
 MAX_PATH_ROWS = 50_000_000  # rows of 16 float64 kept for paths (6.4 GB): refuse beyond
@@ -112,11 +123,13 @@ class Trajectory:
     alpha, beta : (m,) float64
         Local angles of the relative wind (eq. 2.40), deg.
     outcome : str
-        One of ``crossed``, ``struck``, ``timeout``, ``diverged``.
+        One of ``crossed``, ``struck``, ``ingested``, ``timeout``, ``diverged``.
     crossing : Crossing or None
         The plane crossing, None if the piece did not cross.
     steps : int
         RK4 steps taken.
+    panel : int
+        The panel nearest the strike point (``struck``, ``ingested``), else -1.
     """
 
     t: np.ndarray
@@ -129,6 +142,7 @@ class Trajectory:
     outcome: str
     crossing: Crossing | None
     steps: int
+    panel: int = -1
 
     @property
     def euler_deg(self) -> np.ndarray:
@@ -169,6 +183,9 @@ class BatchResult:
         With ``paths=True``: rows ``t, state(13), alpha, beta`` (alpha, beta in rad), every
         ``record_every``-th step and the event last; ``path_length`` rows are valid.
     path_length : (n,) int64 or None
+    panel : (n,) int64 or None
+        The panel of the flow's mesh nearest each strike point (``struck`` and
+        ``ingested``), -1 for the other outcomes (None from a bare free stream).
     """
 
     outcome: np.ndarray
@@ -185,6 +202,7 @@ class BatchResult:
     steps: np.ndarray
     paths: np.ndarray | None = None
     path_length: np.ndarray | None = None
+    panel: np.ndarray | None = None
 
     outcome_codes = OUTCOME_CODES
 
@@ -203,7 +221,8 @@ class BatchResult:
         return self.outcome == OUTCOME_CODES["crossed"]
 
     def fractions(self) -> dict[str, float]:
-        """Fraction of pieces with each outcome (crossed, struck, timeout, diverged)."""
+        """Fraction of pieces with each outcome (crossed, struck, timeout, diverged,
+        ingested)."""
         return {
             name: float(np.mean(self.outcome == code)) if self.n else 0.0
             for name, code in OUTCOME_CODES.items()
@@ -456,7 +475,54 @@ def _run(
             int(record_every),
             path_buf,
         )
-    return events, outcome, steps, (path_buf, n_path) if paths else None
+    outcome, panel = _impacts(flow, fl, events, outcome)
+    return events, outcome, steps, (path_buf, n_path) if paths else None, panel
+
+
+# --------------------------------------------------------------------------- impacts
+def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
+    """The panel of ``body`` (Nb, 4, 3) m nearest each point (n, 3) m, by the strike test's
+    own distance (each quad as its triangles (c0, c1, c2), (c0, c2, c3),
+    :func:`~icecore.particle.kernels.triangle_distance2`); ``bsph`` (Nb, 4) m: the panels'
+    bounding spheres, which prune the candidates to those that may be nearest.  Ties go
+    to the lower index.  Returns (n,) int64 (-1 for no panels)."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    out = np.full(len(pts), -1, dtype=np.int64)
+    if body.shape[0] == 0:
+        return out
+    centre, radius = bsph[:, :3], bsph[:, 3]
+    for i, p in enumerate(pts):
+        dc = np.linalg.norm(centre - p, axis=1)
+        # no panel can be nearer than its sphere's near side, and the nearest is no
+        # farther than the smallest far side: only those spheres are candidates
+        cand = np.flatnonzero(dc - radius <= (dc + radius).min())
+        best = np.inf
+        for j in cand:
+            c = body[j]
+            d = min(
+                K.triangle_distance2(*p, *c[0], *c[1], *c[2]),
+                K.triangle_distance2(*p, *c[0], *c[2], *c[3]),
+            )
+            if d < best:
+                best, out[i] = d, j
+    return out
+
+
+def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
+    """The panel hit by each struck piece, and the outcomes with a strike on an inlet face
+    re-labelled ``ingested``; (outcome, panel), or (outcome, None) for a bare free stream."""
+    if isinstance(flow, FlowSpec):
+        return outcome, None
+    panel = np.full(outcome.shape[0], -1, dtype=np.int64)
+    hit = np.flatnonzero(outcome == OUTCOME_CODES["struck"])
+    if hit.size:
+        panel[hit] = nearest_panels(events[hit, 1:4], fl.body, fl.bsph)
+        vn = flow.mesh.info.get("vn_per_speed")
+        if vn is not None:
+            inlet = np.asarray(vn)[panel[hit]] < 0.0
+            outcome = outcome.copy()
+            outcome[hit[inlet]] = OUTCOME_CODES["ingested"]
+    return outcome, panel
 
 
 # --------------------------------------------------------------------------- API
@@ -517,7 +583,7 @@ def simulate_trajectory(
     ValueError
         Bad shapes, non-finite input or settings out of range.
     """
-    events, outcome, steps, (buf, n_path) = _run(
+    events, outcome, steps, (buf, n_path), panel = _run(
         flow,
         plate,
         position,
@@ -559,6 +625,7 @@ def simulate_trajectory(
         outcome=OUTCOME_NAMES[code],
         crossing=crossing,
         steps=int(steps[0]),
+        panel=-1 if panel is None else int(panel[0]),
     )
 
 
@@ -615,7 +682,7 @@ def simulate_batch(
     BatchResult
         Results are independent of ``threads``: each piece is integrated alone.
     """
-    events, outcome, steps, rec = _run(
+    events, outcome, steps, rec, panel = _run(
         flow,
         plate,
         positions,
@@ -651,6 +718,7 @@ def simulate_batch(
         steps=steps,
         paths=rec[0] if rec else None,
         path_length=rec[1] if rec else None,
+        panel=panel,
     )
 
 

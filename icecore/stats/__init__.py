@@ -9,6 +9,7 @@ depends on the rest of ``icecore``.
 * :mod:`.convergence` -- mean and variance against N, the thesis's eps rule, standard
   errors and the N needed for a given precision.
 * :mod:`.ingestion` -- the fraction of pieces entering an inlet disc, with an interval.
+* :mod:`.risk` -- outcome probabilities per component and engine, impact energies.
 
 :func:`summarize` runs all of it on one study.
 """
@@ -44,6 +45,7 @@ from .pdf import (
     kde_2d,
     matlab_bandwidth,
 )
+from .risk import RiskTables, proportion_interval, risk_tables
 
 __all__ = [
     # pdf
@@ -73,6 +75,10 @@ __all__ = [
     # ingestion
     "IngestionResult",
     "ingestion_probability",
+    # risk
+    "RiskTables",
+    "proportion_interval",
+    "risk_tables",
     # inputs
     "finite_values",
     "inlet_disc",

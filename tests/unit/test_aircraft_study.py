@@ -1,0 +1,379 @@
+"""Studies on a whole aircraft (issue 17): shed from a surface, one outcome per piece with
+its component, strikes on every body, ingestion through an inlet face, risk tables.
+
+The aircraft is small (~580 panels) and the studies tens of pieces: the exact field on a
+few hundred panels flies a few pieces a second on a busy 2-core machine.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from statsmodels.stats.proportion import proportion_confint
+
+import icecore as ic
+from icecore.geometry.components import surface_leading_edge, surface_mesh
+from icecore.montecarlo.runner import COLUMNS, IMPACT_COLUMNS, flow_for, footprint_frame, load_study
+from icecore.montecarlo.sampling import InitialConditions, sample, shed_point
+from icecore.particle.kernels import surface_distance
+from icecore.particle.trajectory import simulate_batch
+from icecore.specs import (
+    AircraftSpec,
+    FuselageSpec,
+    NacelleSpec,
+    SpecError,
+    SurfaceSpec,
+    dumps_toml,
+    loads_toml,
+    surface_point,
+)
+from icecore.stats.risk import risk_tables
+from icecore.store import write_parquet
+
+
+def small_aircraft() -> AircraftSpec:
+    """A wing (24 x 5 panels) on a slim fuselage, with a nacelle 2.5 m behind the shed
+    station y = 3 m: some pieces strike the wing, some are ingested, some cross."""
+    return AircraftSpec(
+        name="small test aircraft",
+        components=[
+            SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=24, n_span=5)),
+            FuselageSpec(
+                position=(-3.0, 0.0, 0.0),
+                length=9.0,
+                width=1.0,
+                height=1.0,
+                nose_length=1.5,
+                tail_length=3.0,
+                n_axial=16,
+                n_around=12,
+            ),
+            NacelleSpec(
+                position=(2.5, 3.0, 0.2),
+                length=2.0,
+                highlight_radius=0.5,
+                max_radius=0.6,
+                fan_radius=0.43,
+                exit_radius=0.42,
+                fan_depth=0.5,
+                n_meridian=16,
+                n_around=12,
+            ),
+        ],
+    )
+
+
+AC = small_aircraft()
+
+
+def study(**kw) -> ic.StudySpec:
+    return ic.StudySpec(**{"aircraft": AC, "n_trajectories": 24, **kw})
+
+
+@pytest.fixture(scope="module")
+def sol():
+    return flow_for(study())
+
+
+@pytest.fixture(scope="module")
+def res(sol):
+    return ic.run_study(study(), progress=False, flow=sol)
+
+
+# --------------------------------------------------------------------------- specs
+def test_aircraft_study_spec_defaults_and_round_trip():
+    s = study()
+    assert s.velocity_model == "exact" and s.shed_surface == (AC.surfaces[0], False)
+    assert loads_toml(dumps_toml(s)) == s
+    assert "[StudySpec.aircraft]" in dumps_toml(s)
+    # the wing-alone default is untouched: no aircraft and no surface in its TOML
+    assert "aircraft" not in dumps_toml(ic.StudySpec()) and "surface" not in dumps_toml(
+        ic.StudySpec()
+    )
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        (
+            {"shed": ic.ShedSpec(surface="tail")},
+            r"StudySpec.shed.surface = 'tail': must name a lifting surface .*\['wing'\]",
+        ),
+        (
+            {"shed": ic.ShedSpec(span_y=5.5)},
+            r"StudySpec.shed.span_y = 5.5: must be within the surface 'wing'",
+        ),
+        (
+            {"velocity_model": "fast"},
+            r"StudySpec.velocity_model = 'fast': must be 'exact' with an aircraft",
+        ),
+        (
+            {"wing": ic.WingSpec(span=4.0)},
+            r"StudySpec.wing .*give the wing or an aircraft, not both",
+        ),
+        ({"plane_x": -1.0}, r"StudySpec.plane_x = -1.0: must be downstream of the shed point"),
+        ({"sampling": ic.SamplingSpec(span_jitter=2.5)}, r"StudySpec.sampling.span_jitter = 2.5"),
+    ],
+)
+def test_bad_aircraft_study_names_the_field(kw, match):
+    with pytest.raises(SpecError, match=match):
+        study(**kw)
+
+
+def test_wing_alone_study_has_no_surface_to_name():
+    with pytest.raises(
+        SpecError, match=r"StudySpec.shed.surface = 'wing': names a surface of an aircraft"
+    ):
+        ic.StudySpec(shed=ic.ShedSpec(surface="wing"))
+
+
+def test_surface_leading_edge_follows_the_placement():
+    """The helper places the wing's leading edge as the surface mesh is placed, and the
+    spec's own plane check uses the same placement."""
+    s = SurfaceSpec(
+        name="tail",
+        wing=ic.WingSpec(span=2.0, sweep_deg=30.0, dihedral_deg=5.0, n_chord=24, n_span=4),
+        position=(10.0, 0.5, 1.0),
+        incidence_deg=-3.0,
+        roll_deg=60.0,
+        mirror=True,
+    )
+    m = surface_mesh(s)
+    # the root section's most upstream vertex is the root leading edge
+    root = m.vertices[np.abs(m.vertices[:, 0] - m.vertices[:, 0].min()) < 1e-9][0]
+    np.testing.assert_allclose(surface_leading_edge(s, 0.0), root, atol=1e-12)
+    local = (1.5 * math.tan(math.radians(30.0)), 1.5, 1.5 * math.tan(math.radians(5.0)))
+    np.testing.assert_allclose(surface_leading_edge(s, 1.5), surface_point(s, local), atol=1e-12)
+    np.testing.assert_allclose(
+        surface_leading_edge(s, 1.5, image=True), np.array(surface_point(s, local)) * [1, -1, 1]
+    )
+    ac = AircraftSpec(components=[FuselageSpec(), s])
+    right = ic.StudySpec(aircraft=ac, shed=ic.ShedSpec(surface="tail_r", span_y=1.5), plane_x=20.0)
+    left = right.replace(shed=ic.ShedSpec(surface="tail_l", span_y=1.5))
+    p, q = shed_point(right), shed_point(left)
+    np.testing.assert_allclose(p, surface_leading_edge(s, 1.5) - [0.01, 0, 0])
+    np.testing.assert_allclose(q, p * [1, -1, 1])
+
+
+def test_pieces_start_at_the_named_surface():
+    s = study(sampling=ic.SamplingSpec(span_jitter=0.2))
+    init = sample(s, 0, 8)
+    for p in init.position:
+        le = surface_leading_edge(AC.surfaces[0], p[1])
+        np.testing.assert_allclose(p, le - [0.01, 0.0, 0.0], atol=1e-12)
+
+
+# --------------------------------------------------------------------------- outcomes
+def test_every_piece_has_one_outcome_and_its_component(res, sol):
+    f = res.footprints
+    assert list(f.columns) == COLUMNS and len(f) == 24
+    assert not f.isna().any().any()
+    counts = res.outcome_counts()
+    assert counts["struck"] > 0 and counts["crossed"] > 0 and sum(counts.values()) == 24
+    mesh = sol.mesh
+    hit = f["outcome"].isin(["struck", "ingested"]).to_numpy()
+    assert (f.loc[~hit, "component"] == "").all() and (f.loc[~hit, "panel"] == -1).all()
+    assert (f.loc[~hit, IMPACT_COLUMNS[2:]] == 0.0).all().all()
+    for r in f[hit].itertuples():
+        assert r.component == mesh.component_names[mesh.component[r.panel]]
+        # the strike point is within the contact shell of the component it names
+        own = mesh.panels_of(r.component)
+        body = mesh.corners[own]
+        centre = body.mean(axis=1)
+        rad = np.linalg.norm(body - centre[:, None], axis=2).max(axis=1)
+        bsph = np.concatenate([centre, rad[:, None] * (1 + 1e-12)], axis=1)
+        d = surface_distance(r.x, r.y, r.z, body, bsph)
+        assert d <= res.spec.contact_distance * (1 + 1e-6)
+        speed = math.sqrt(r.u**2 + r.v**2 + r.w**2)
+        assert r.impact_speed == pytest.approx(speed, rel=1e-12)
+        assert r.impact_energy == pytest.approx(0.5 * r.mass * speed**2, rel=1e-12)
+        n = mesh.normals[r.panel]
+        assert r.impact_normal_speed == pytest.approx(-(r.u * n[0] + r.v * n[1] + r.w * n[2]))
+        vn = mesh.info["vn_per_speed"][r.panel]
+        assert (r.outcome == "ingested") == (vn < 0)
+
+
+def _fly(sol, position, velocity, n=1):
+    """Pieces released by hand (heavy, so they keep their line), as a footprint frame."""
+    spec = study()
+    pos = np.tile(np.asarray(position, float), (n, 1))
+    vel = np.tile(np.asarray(velocity, float), (n, 1))
+    eul = np.zeros((n, 3))
+    plate = ic.PlateSpec(mass=2.0)
+    sizes = np.tile([plate.length, plate.width, plate.thickness], (n, 1))
+    masses = np.full(n, plate.mass_kg)
+    batch = simulate_batch(
+        sol,
+        plate,
+        pos,
+        vel,
+        eul,
+        dt=2e-4,
+        t_end=0.2,
+        plane_x=spec.plane_x,
+        sizes=sizes,
+        masses=masses,
+        velocity_model="exact",
+    )
+    init = InitialConditions(np.arange(n), pos, vel, eul, np.zeros((n, 3)), sizes, masses)
+    return footprint_frame(init, batch, sol.mesh)
+
+
+def test_piece_aimed_into_the_inlet_is_ingested(sol):
+    # on the nacelle's axis, 1 m ahead of the highlight, at the free-stream speed
+    f = _fly(sol, (1.5, 3.0, 0.2), (113.0, 0.0, 0.0))
+    r = f.iloc[0]
+    assert r.outcome == "ingested" and r.component == "nacelle"
+    assert sol.mesh.info["vn_per_speed"][r.panel] < 0
+    # at the fan face, 0.5 m behind the highlight
+    assert r.x == pytest.approx(3.0, abs=0.01)
+
+
+def test_piece_on_a_collision_course_with_the_fuselage_is_struck(sol):
+    f = _fly(sol, (-3.6, 0.0, 0.0), (100.0, 0.0, 0.0))
+    r = f.iloc[0]
+    assert r.outcome == "struck" and r.component == "fuselage"
+    speed = math.sqrt(r.u**2 + r.v**2 + r.w**2)
+    assert 80.0 < speed < 130.0 and r.x == pytest.approx(-3.0, abs=0.01)
+    assert r.impact_energy == pytest.approx(0.5 * 2.0 * speed**2, rel=1e-12)
+    # head on at the nose: most of the speed is along the normal, into the surface (the
+    # 12 nose panels meet at the pole, so the panel hit is tilted ~28 deg off the axis)
+    n = sol.mesh.normals[r.panel]
+    assert r.impact_normal_speed == pytest.approx(-100.0 * n[0], rel=1e-3)
+    assert 0.8 * speed < r.impact_normal_speed <= speed
+
+
+# --------------------------------------------------------------------------- reproducible
+def test_bitwise_identical_for_threads_and_chunks(res, sol):
+    s = study(n_trajectories=12)
+    a = ic.run_study(s, progress=False, threads=1, chunk_size=5, flow=sol).footprints
+    b = ic.run_study(s, progress=False, threads=2, chunk_size=12, flow=sol).footprints
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    pd.testing.assert_frame_equal(a, res.footprints.iloc[:12], check_exact=True)
+
+
+def test_save_load_and_resume(res, sol, tmp_path):
+    res.save(tmp_path / "study")
+    back = load_study(tmp_path / "study")
+    assert back.spec == res.spec
+    pd.testing.assert_frame_equal(back.footprints, res.footprints, check_exact=True)
+    # a resumed run reads its chunks back (and needs the same aircraft)
+    s = study(n_trajectories=8)
+    first = ic.run_study(s, progress=False, chunk_size=4, results_dir=tmp_path / "run", flow=sol)
+    again = ic.run_study(s, progress=False, results_dir=tmp_path / "run", resume=True, flow=sol)
+    pd.testing.assert_frame_equal(first.footprints, again.footprints, check_exact=True)
+    other = s.replace(shed=ic.ShedSpec(span_y=2.5))
+    with pytest.raises(SpecError, match="different spec"):
+        ic.run_study(other, progress=False, results_dir=tmp_path / "run", resume=True, flow=sol)
+
+
+def test_table_without_impact_columns_still_loads(tmp_path):
+    """A study saved before the impact columns existed loads with no impacts recorded."""
+    s = ic.StudySpec(n_trajectories=3)
+    f = pd.DataFrame({c: np.zeros(3) for c in COLUMNS if c not in IMPACT_COLUMNS})
+    f["piece"] = np.arange(3)
+    f["outcome"] = "crossed"
+    res = ic.StudyResult(s, f)
+    res.save(tmp_path / "old")
+    write_parquet(f, tmp_path / "old" / "footprints.parquet")
+    back = load_study(tmp_path / "old").footprints
+    assert list(back.columns) == COLUMNS
+    assert (back["component"] == "").all() and (back["panel"] == -1).all()
+    assert (back["impact_energy"] == 0.0).all()
+
+
+# --------------------------------------------------------------------------- risk
+def _table():
+    rng = np.random.default_rng(3)
+    n = 200
+    outcome = rng.choice(
+        ["crossed", "struck", "ingested", "timeout"], size=n, p=[0.6, 0.25, 0.1, 0.05]
+    )
+    comp = np.where(
+        outcome == "struck",
+        rng.choice(["wing", "fuselage"], size=n),
+        np.where(outcome == "ingested", "nacelle_r", ""),
+    )
+    energy = np.where(np.isin(outcome, ["struck", "ingested"]), rng.gamma(2.0, 3.0, n), 0.0)
+    y = rng.normal(3.0, 0.4, n)
+    z = rng.normal(0.5, 0.4, n)
+    return pd.DataFrame(
+        {"outcome": outcome, "component": comp, "impact_energy": energy, "y": y, "z": z}
+    )
+
+
+def test_risk_intervals_are_wilsons():
+    f = _table()
+    risk = risk_tables(
+        f,
+        components=["wing", "fuselage", "fin"],
+        engines=["nacelle_r", "nacelle_l"],
+        energy_threshold=5.0,
+        inlet=(3.0, 0.5, 0.5),
+    )
+    o = risk.outcomes.set_index(["outcome", "component"])
+    for (name, comp), r in o.iterrows():
+        mask = f["outcome"] == name
+        if comp != "all":
+            mask &= f["component"] == comp
+        k = int(mask.sum())
+        lo, hi = proportion_confint(k, 200, alpha=0.05, method="wilson")
+        assert (r.k, r.n) == (k, 200) and r.p == k / 200
+        assert (r.low, r.high) == pytest.approx((lo, hi), abs=1e-15)
+    # a component nothing struck is listed, with its interval from zero successes
+    assert o.loc[("struck", "fin"), "k"] == 0 and o.loc[("ingested", "nacelle_l"), "k"] == 0
+    assert o.loc[("struck", "fin"), "high"] == pytest.approx(
+        proportion_confint(0, 200, alpha=0.05, method="wilson")[1]
+    )
+    e = risk.energy.set_index(["outcome", "component"]).loc[("struck", "all")]
+    s = f.loc[f["outcome"] == "struck", "impact_energy"].to_numpy()
+    assert e.impacts == s.size and e.median_J == np.median(s) and e.max_J == s.max()
+    assert e.p95_J == pytest.approx(np.percentile(s, 95))
+    above = int((s > 5.0).sum())
+    assert e.above == above and e.frac_above == above / s.size
+    assert (e.frac_low, e.frac_high) == pytest.approx(
+        proportion_confint(above, s.size, alpha=0.05, method="wilson"), abs=1e-15
+    )
+    assert e.p_above == above / 200
+    none = risk.energy.set_index(["outcome", "component"]).loc[("struck", "fin")]
+    assert (none.impacts, none.median_J, none.frac_low, none.frac_high) == (0, 0.0, 0.0, 1.0)
+    assert not risk.energy.isna().any().any() and not risk.outcomes.isna().any().any()
+    ing = risk.ingestion.set_index("model")
+    disc = ic.stats.ingestion_probability(
+        np.where(f["outcome"] == "crossed", f["y"], np.nan),
+        np.where(f["outcome"] == "crossed", f["z"], np.nan),
+        3.0,
+        0.5,
+        0.5,
+    )
+    assert ing.loc["plane disc", "k"] == disc.k and ing.loc["plane disc", "low"] == disc.low
+    faces = risk.ingestion[risk.ingestion["model"] == "inlet face"]
+    assert list(faces["engine"]) == ["nacelle_r", "nacelle_l"]
+
+
+def test_risk_of_a_study(res):
+    risk = res.risk(energy_threshold=1.0)
+    o = risk.outcomes.set_index(["outcome", "component"])
+    assert set(o.loc["struck"].index) >= {"all", "wing", "fuselage", "nacelle"}
+    assert o.loc[("struck", "all"), "k"] == res.outcome_counts()["struck"]
+    assert list(risk.ingestion["engine"]) == ["nacelle"]
+    assert risk.ingestion["k"].iloc[0] == res.outcome_counts()["ingested"]
+    with pytest.raises(ValueError, match="energy_threshold = -1"):
+        res.risk(energy_threshold=-1.0)
+
+
+def test_cli_runs_an_aircraft_study(tmp_path, capsys, sol):
+    from icecore.cli import main
+    from icecore.specs import save_toml
+
+    save_toml(study(n_trajectories=4), tmp_path / "aircraft.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "aircraft.toml"), "--out", str(out), "--no-figures"]) == 0
+    text = capsys.readouterr().out
+    assert "aircraft 'small test aircraft'" in text and "P(struck)" in text
+    assert (out / "risk_outcomes.csv").exists() and (out / "risk_ingestion.csv").exists()
+    pd.testing.assert_frame_equal(
+        load_study(out).footprints,
+        ic.run_study(study(n_trajectories=4), progress=False, flow=sol).footprints,
+    )
