@@ -8,6 +8,7 @@ decoded as text, size-checked and parsed as data, never executed.
 
 from __future__ import annotations
 
+import math
 import re
 
 import streamlit as st
@@ -75,10 +76,30 @@ def decode_upload(data: bytes, limit: int, what: str) -> str:
         ) from None
 
 
+MAX_DAT_COORDINATE = 1e6  # |x|, |z| of an uploaded .dat (chord units or metres)
+
+
+def _check_magnitudes(text: str, name: str) -> None:
+    """Refuse absurdly large coordinates by line, before parse_dat scales them to the
+    chord (where 1e300 would turn every other point into a duplicate)."""
+    for i, line in enumerate(text.splitlines(), 1):
+        for tok in line.split():
+            try:
+                v = float(tok)
+            except ValueError:
+                continue
+            if math.isfinite(v) and abs(v) > MAX_DAT_COORDINATE:
+                raise ValueError(
+                    f"line {i}: coordinate {tok!r} is out of range "
+                    f"(at most {MAX_DAT_COORDINATE:g} in magnitude)"
+                )
+
+
 def airfoil_from_upload(name: str, data: bytes) -> tuple[str, list[tuple[float, float]]]:
     """(name, coordinates) of an uploaded Selig/Lednicer .dat (``parse_dat`` on the decoded
     text, size limited to ``MAX_DAT_BYTES``); raises ``AirfoilError``/``ValueError``."""
     text = decode_upload(data, af.MAX_DAT_BYTES, f"{name}")
+    _check_magnitudes(text, name)
     stem = re.sub(r"\.(dat|txt)$", "", name, flags=re.IGNORECASE)
     foil = af.parse_dat(text)
     label = (foil.name or stem).strip()[:60] or "uploaded"

@@ -190,6 +190,7 @@ class Browser:
         ).__enter__()
         self.send("Page.enable")
         self.send("Runtime.enable")
+        self.send("DOM.enable")
         self.resize(self.width, self.height)
         return self
 
@@ -268,6 +269,16 @@ class Browser:
             "Input.dispatchMouseEvent",
             {"type": "mouseReleased", "x": x, "y": y, "button": "left", "clickCount": 1},
         )
+
+    def set_file(self, js_input: str, path: Path) -> None:
+        """Put a file into an ``<input type=file>`` (the JavaScript expression
+        ``js_input``), as a user picking it would: ``DOM.setFileInputFiles``, which fires
+        the input's change event."""
+        r = self.send("Runtime.evaluate", {"expression": js_input, "returnByValue": False})
+        obj = r.get("result", {}).get("objectId")
+        if not obj:
+            raise RuntimeError(f"no file input for {js_input}")
+        self.send("DOM.setFileInputFiles", {"files": [str(Path(path).resolve())], "objectId": obj})
 
     def screenshot(self, path: Path) -> Path:
         data = self.send("Page.captureScreenshot", {"format": "png"}, timeout=60)["data"]
@@ -349,6 +360,115 @@ def run_footprint(
         "exceptions": errors,
         "dialogs": dialogs,
     }
+
+
+SIDEBAR = "document.querySelector('[data-testid=\"stSidebar\"]')"
+FILE_INPUTS = f"[...{SIDEBAR}.querySelectorAll('input[type=file]')]"
+
+
+def hostile_files(folder: Path) -> dict[str, list[tuple[Path, str]]]:
+    """Files a careless or hostile user might upload, with the message each must give:
+    for the spec uploader (TOML) and for the airfoil uploader (.dat).  (Streamlit's
+    markdown shows a message's ``<=`` as ``≤``, so the bounds' messages are matched up to
+    "must be".)"""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    foil = (ROOT / "tests" / "data" / "airfoils" / "naca0012_open_te_selig.dat").read_text()
+    lines = foil.splitlines()
+
+    def dat(line: str) -> str:
+        out = list(lines)
+        out[5] = line
+        return "\n".join(out) + "\n"
+
+    spec = {
+        "binary.toml": (bytes(range(256)) * 8, "not UTF-8 text"),
+        "nested.toml": (("x = " + "[" * 5000 + "]" * 5000 + "\n").encode(), "nested too deeply"),
+        "nan.toml": (b"[flow]\nspeed = nan\n", "FlowSpec.speed = nan: must be a finite number"),
+        "huge.toml": (b"[flow]\nspeed = 1e308\n", "FlowSpec.speed = 1e+308: must be"),
+        "hugeint.toml": (
+            b"n_trajectories = 100000000000000000000000000\n",
+            "StudySpec.n_trajectories = 100000000000000000000000000: must be",
+        ),
+        "unknown.toml": (b"bogus_field = 1\n", "StudySpec.bogus_field = 1: is not a known field"),
+    }
+    airfoil = {
+        "binary.dat": (bytes(range(256)) * 8, "not UTF-8 text"),
+        "nested.dat": (("[" * 5000 + "]" * 5000 + "\n").encode(), "no coordinates found"),
+        "nan.dat": (dat("nan 0.01").encode(), "non-finite coordinate 'nan'"),
+        "huge.dat": (dat("0.5 1e300").encode(), "coordinate '1e300' is out of range"),
+        "unknown.dat": (dat("chord = 1").encode(), "cannot read 'chord' as a number"),
+        "big.dat": (b"0 0\n" * 60_000, "the limit is 200,000 bytes"),
+    }
+    out: dict[str, list[tuple[Path, str]]] = {"spec": [], "airfoil": []}
+    for kind, files in (("spec", spec), ("airfoil", airfoil)):
+        for name, (data, message) in files.items():
+            path = folder / name
+            path.write_bytes(data)
+            out[kind].append((path, message))
+    return out
+
+
+def try_uploads(server: AppServer, browser: Browser, files: dict, timeout: float = 60.0) -> list:
+    """Open the app, upload each hostile file into its uploader in the sidebar (the spec
+    uploader, then the airfoil uploader after picking "Uploaded .dat"), and record the
+    message the sidebar shows and whether a traceback appeared."""
+    browser.navigate(f"{server.url}/")
+    browser.wait_for(
+        f"!!{SIDEBAR} && {FILE_INPUTS}.length >= 1", timeout=timeout, what="the sidebar"
+    )
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the first page")
+    # on the footprint page (nothing run) every upload's rerun draws little but the sidebar
+    browser.click(NAV_LINK.format(path="footprints"))
+    browser.wait_for(
+        "!!" + BUTTON.format(label="Run study"), timeout=timeout, what="the Run study button"
+    )
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the footprint page")
+    rows = []
+
+    def upload(path: Path, message: str, index: str) -> None:
+        browser.set_file(f"{FILE_INPUTS}.{index}", path)
+        try:
+            browser.wait_for(
+                f"[...{SIDEBAR}.querySelectorAll('[data-testid=\"stAlert\"]')]"
+                f".some(a => a.textContent.includes({path.name + ':'!r}) && a.textContent.includes({message!r}))",
+                timeout=timeout,
+                what=f"the message for {path.name}",
+            )
+            shown = True
+        except TimeoutError:
+            shown = False
+        browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the rerun")
+        alerts = browser.evaluate(
+            f"[...{SIDEBAR}.querySelectorAll('[data-testid=\"stAlert\"]')].map(a => a.textContent)"
+        )
+        rows.append(
+            {
+                "file": path.name,
+                "expected": message,
+                "shown": shown,
+                "alerts": [a for a in alerts if path.name in a or message in a],
+                "exceptions": browser.evaluate(EXCEPTIONS),
+                "traceback": browser.evaluate("document.body.innerText.includes('Traceback')"),
+            }
+        )
+
+    browser.click(
+        f"[...{SIDEBAR}.querySelectorAll('summary')].find(s => s.textContent.includes('Spec file'))"
+    )
+    for path, message in files["spec"]:
+        upload(path, message, "at(-1)")  # the spec uploader is the last in the sidebar
+    # the airfoil uploader appears once "Uploaded .dat" is picked
+    browser.click(
+        f"[...{SIDEBAR}.querySelectorAll('summary')].find(s => s.textContent.includes('Wing'))"
+    )
+    radio = f"[...{SIDEBAR}.querySelectorAll('label')].find(l => l.textContent.trim() === 'Uploaded .dat')"
+    browser.wait_for(f"!!({radio})", timeout=timeout, what="the airfoil source radio")
+    browser.click(radio)
+    browser.wait_for(f"{FILE_INPUTS}.length >= 2", timeout=timeout, what="the airfoil uploader")
+    for path, message in files["airfoil"]:
+        upload(path, message, "at(0)")
+    return rows
 
 
 if __name__ == "__main__":  # pragma: no cover - a manual check with timings

@@ -55,3 +55,21 @@ def test_default_study_in_a_real_browser(kernels):
     assert any(t.startswith("Density P(Y, Z) of ") for t in result["titles"][1:])
     assert "Pieces  100" in result["metrics"]
     assert shot.stat().st_size > 50_000  # a real picture, not a blank page
+
+
+def test_hostile_uploads_are_messages_in_a_real_browser(kernels, tmp_path):
+    """Each hostile file, uploaded for real into the sidebar's spec uploader and airfoil
+    uploader, gives its own clear message next to the uploader, and never a traceback."""
+    files = B.hostile_files(tmp_path)
+    with (
+        B.AppServer(log=ARTIFACTS / "streamlit_upload_test.log") as server,
+        B.Browser(1400, 1600) as browser,
+    ):
+        rows = B.try_uploads(server, browser, files)
+        shot = browser.screenshot(ARTIFACTS / "hostile_uploads.png")
+    (ARTIFACTS / "hostile_uploads.json").write_text(json.dumps(rows, indent=1))
+    assert [r["file"] for r in rows] == [p.name for p, _ in files["spec"] + files["airfoil"]]
+    for r in rows:
+        assert r["shown"], r
+        assert r["exceptions"] == 0 and not r["traceback"], r
+    assert shot.stat().st_size > 10_000
