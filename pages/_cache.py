@@ -172,8 +172,15 @@ def flow_of(spec: StudySpec, aoa_deg: float | None = None, spinner: bool = True)
     once per process and kept in :data:`FLOWS`."""
     key = _flow_key(spec, aoa_deg)
     if spinner and key not in FLOWS:
-        with st.spinner("Solving the panel flow…"):
-            return FLOWS.get_or_compute(key, lambda: _solve(key))
+        # a page's own solve (not inside a flight, which holds a slot already) takes a run
+        # slot too, before the cache's per-key lock, so that the two never wait in a circle
+        ticket = object()
+        with st.spinner("Waiting for a run slot, then solving the panel flow…"):
+            GATE.acquire(ticket)
+            try:
+                return FLOWS.get_or_compute(key, lambda: _solve(key))
+            finally:
+                GATE.release()
     return FLOWS.get_or_compute(key, lambda: _solve(key))
 
 

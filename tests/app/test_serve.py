@@ -304,3 +304,21 @@ def test_sweep_and_sensitivity_pages_use_the_projected_time(app, monkeypatch):
         c.startswith("icecore sensitivity icecore_study.toml --factors icecore_factors.toml")
         for c in codes
     )
+
+
+def test_settings_come_from_the_environment_then_secrets(monkeypatch):
+    from pages import _cache as cache
+
+    secrets = {"run_budget_s": 30, "single_user": False}
+    monkeypatch.setattr(cache, "_secret", secrets.get)
+    monkeypatch.delenv("ICECORE_RUN_BUDGET_S", raising=False)
+    monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
+    assert cache.run_budget_s() == 30.0  # .streamlit/secrets.toml
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "45")
+    assert cache.run_budget_s() == 45.0  # the environment wins
+    secrets["single_user"] = True
+    assert cache.run_budget_s() is None
+    monkeypatch.setenv("ICECORE_SINGLE_USER", "0")
+    assert cache.run_budget_s() == 45.0
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "lots")
+    assert cache.run_budget_s() == 120.0  # unreadable: the default, never no cap
