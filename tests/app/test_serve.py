@@ -322,3 +322,42 @@ def test_settings_come_from_the_environment_then_secrets(monkeypatch):
     assert cache.run_budget_s() == 45.0
     monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "lots")
     assert cache.run_budget_s() == 120.0  # unreadable: the default, never no cap
+
+
+def test_a_run_waits_in_the_queue_while_the_slots_are_taken(app):
+    """With every run slot held, a click on Run study queues (its place is what the page's
+    progress bar shows) and runs as soon as a slot frees."""
+    from pages import _cache as cache
+
+    at = _footprint(app)
+    at.number_input(key="in_wing_n_chord").set_value(18)
+    at.number_input(key="in_wing_n_span").set_value(5)
+    at.number_input(key="in_study_n_trajectories").set_value(20)
+    at.number_input(key="in_study_dt").set_value(1e-3)
+    at.number_input(key="in_study_seed").set_value(31337)
+    at.selectbox(key="in_study_velocity_model").set_value("exact")
+    at.run()
+    cache.STUDIES.pop(cache.study_key(at.session_state["spec"]))
+    held = [object() for _ in range(cache.GATE.slots)]
+    for h in held:
+        assert cache.GATE.acquire(h)
+    done = threading.Event()
+    thread = threading.Thread(
+        target=lambda: (at.button(key="btn_run_footprint").click().run(), done.set())
+    )
+    try:
+        thread.start()
+        deadline = time.monotonic() + 60
+        queued = []
+        while not queued and time.monotonic() < deadline:
+            queued = [f for f in cache.FLIGHTS.in_flight() if f.position >= 1 and f.queued]
+            time.sleep(0.05)
+        assert queued, "the run did not queue"
+        assert "1st in the queue" in cache.queue_text(queued[0])
+        assert not done.wait(1.0)  # still waiting for a slot
+    finally:
+        for _ in held:
+            cache.GATE.release()
+    thread.join(120)
+    assert done.is_set() and not at.exception and not at.error
+    assert {m.label: m.value for m in at.metric}["Pieces"] == "20"
