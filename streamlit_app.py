@@ -10,8 +10,10 @@ they share are named with a leading underscore, so Streamlit never lists them as
 * ``pages/_spec_form.py``: which widget sets which spec field; widget values -> StudySpec;
 * ``pages/_session.py``: this session's state (defaults, URL, uploads) and its spec;
 * ``pages/_sidebar.py``: the shared sidebar's widgets;
-* ``pages/_cache.py``: kernels, flow solutions, studies and statistics cached per process;
-* ``pages/_run.py``: the Run button, progress bars, which result a page shows;
+* ``pages/_cache.py``: kernels, flow solutions, studies and statistics cached per process,
+  bounded in bytes; the run budget, the run gate and shared runs (``icecore.serve``);
+* ``pages/_run.py``: the Run button, its budget check, queue place, progress and Cancel,
+  which result a page shows;
 * ``pages/_display.py``: figures, downloads and messages.
 """
 
