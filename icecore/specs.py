@@ -312,16 +312,28 @@ class ShedSpec(_Spec):
     """Where pieces leave the wing: the leading edge at span station ``span_y`` (m from the
     root), moved ``offset`` (m) upstream along -x.
 
-    On an aircraft (:attr:`StudySpec.aircraft`), ``surface`` names the lifting surface
-    (a :class:`SurfaceSpec`'s name; ``name_l`` for the image of a mirrored one) and
-    ``span_y`` is measured in that surface's own frame, root to tip; ``None`` (default)
-    is the surface named ``"wing"``.  The offset is along the aircraft's -x.  A wing-alone
-    study has no surface to name.
+    On an aircraft (:attr:`StudySpec.aircraft`):
+
+    * ``surface`` names a lifting surface (a :class:`SurfaceSpec`'s name; ``name_l`` for
+      the image of a mirrored one) and ``span_y`` is measured in that surface's own
+      frame, root to tip; ``None`` (default) is the surface named ``"wing"``.  The offset
+      is along the aircraft's -x.
+    * or ``surface`` names a fuselage (the nose, the windshield): the pieces leave its
+      surface ``station_x`` m behind the nose tip, at ``angle_deg`` round the section (0
+      on top, 90 on the starboard side, 180 underneath, -90 port; default 0), moved
+      ``offset`` out along the surface's normal; ``span_y`` is not used.
+    * or ``point`` (m, aircraft frame): every piece leaves this point (``surface``,
+      ``span_y`` and ``offset`` are not used).
+
+    A wing-alone study has no surface to name and no point.
     """
 
     span_y: float = Field(3.0, ge=0.0)
     offset: float = Field(0.01, ge=0.0, le=10.0)
     surface: str | None = Field(None, pattern=r"^[A-Za-z][A-Za-z0-9_]{0,39}$")
+    station_x: float | None = Field(None, gt=0.0, le=1000.0)
+    angle_deg: float | None = Field(None, ge=-180.0, le=180.0)
+    point: tuple[float, float, float] | None = None
 
 
 class SamplingSpec(_Spec):
@@ -389,13 +401,15 @@ class StudySpec(_Spec):
     def _check(self) -> StudySpec:
         if self.aircraft is not None:
             return self._check_aircraft()
-        if self.shed.surface is not None:
-            _fail(
-                "StudySpec",
-                "shed.surface",
-                self.shed.surface,
-                "names a surface of an aircraft: set StudySpec.aircraft (a wing-alone study has none)",
-            )
+        for name in ("surface", "station_x", "angle_deg", "point"):
+            value = getattr(self.shed, name)
+            if value is not None:
+                _fail(
+                    "StudySpec",
+                    f"shed.{name}",
+                    value,
+                    "places pieces on an aircraft: set StudySpec.aircraft (a wing-alone study sheds from its wing)",
+                )
         w = self.wing
         if self.shed.span_y > w.span:
             _fail(
@@ -441,6 +455,64 @@ class StudySpec(_Spec):
                 self.velocity_model,
                 "must be 'exact' with an aircraft: the fast field does not cover one yet",
             )
+        shed = self.shed
+        if shed.point is not None:
+            if any(abs(v) > 1000.0 for v in shed.point):
+                _fail(
+                    "StudySpec",
+                    "shed.point",
+                    shed.point,
+                    "each coordinate must lie within +-1000 m",
+                )
+            if self.sampling.span_jitter:
+                _fail(
+                    "StudySpec",
+                    "sampling.span_jitter",
+                    self.sampling.span_jitter,
+                    "must be 0 when shedding from a point (a station along a lifting surface only)",
+                )
+            x_shed = shed.point[0]
+        elif isinstance(self.shed_component, FuselageSpec):
+            fus = self.shed_component
+            if shed.station_x is None or shed.station_x >= fus.length:
+                _fail(
+                    "StudySpec",
+                    "shed.station_x",
+                    shed.station_x,
+                    f"must be set within the fuselage {fus.name!r}: 0 < station_x < length ({fus.length})",
+                )
+            if self.sampling.span_jitter:
+                _fail(
+                    "StudySpec",
+                    "sampling.span_jitter",
+                    self.sampling.span_jitter,
+                    "must be 0 when shedding from a fuselage (a station along a lifting surface only)",
+                )
+            x_shed = fus.position[0] + shed.station_x - shed.offset
+        else:
+            for name in ("station_x", "angle_deg"):
+                if getattr(shed, name) is not None:
+                    _fail(
+                        "StudySpec",
+                        f"shed.{name}",
+                        getattr(shed, name),
+                        f"places pieces on a fuselage; {self.shed_surface_name!r} is a lifting surface (use span_y)",
+                    )
+            x_shed = self._surface_x_shed()
+        if self.plane_x <= x_shed:
+            _fail(
+                "StudySpec",
+                "plane_x",
+                self.plane_x,
+                f"must be downstream of the shed point (x > {x_shed:.4g} m)",
+            )
+        if self.t_end / self.dt > 5e6:
+            _fail(
+                "StudySpec", "dt", self.dt, f"t_end/dt must be <= 5e6 steps (t_end = {self.t_end})"
+            )
+        return self
+
+    def _surface_x_shed(self) -> float:
         surf, image = self.shed_surface
         span = surf.wing.span
         jit = self.sampling.span_jitter
@@ -467,25 +539,26 @@ class StudySpec(_Spec):
             y,
             y * math.tan(math.radians(w.dihedral_deg)),
         )
-        x_shed = surface_point(surf, local)[0] - self.shed.offset
-        if self.plane_x <= x_shed:
-            _fail(
-                "StudySpec",
-                "plane_x",
-                self.plane_x,
-                f"must be downstream of the shed point (x > {x_shed:.4g} m)",
-            )
-        if self.t_end / self.dt > 5e6:
-            _fail(
-                "StudySpec", "dt", self.dt, f"t_end/dt must be <= 5e6 steps (t_end = {self.t_end})"
-            )
-        return self
+        return surface_point(surf, local)[0] - self.shed.offset
 
     @property
     def shed_surface_name(self) -> str:
         """The name of the lifting surface pieces are shed from (``shed.surface`` or
         ``"wing"``); meaningful with an aircraft only."""
         return self.shed.surface or "wing"
+
+    @property
+    def shed_component(self):
+        """With an aircraft and no ``shed.point``: the component pieces leave, a
+        :class:`SurfaceSpec` or a :class:`FuselageSpec` (:class:`SpecError` naming
+        ``shed.surface`` for any other name)."""
+        ac = self.aircraft
+        name = self.shed_surface_name
+        if ac is not None:
+            for c in ac.components:
+                if isinstance(c, FuselageSpec) and c.name == name:
+                    return c
+        return self.shed_surface[0]
 
     @property
     def shed_surface(self) -> tuple[SurfaceSpec, bool]:
@@ -506,8 +579,9 @@ class StudySpec(_Spec):
             for c in ac.surfaces
             for n in ([f"{c.name}_r", f"{c.name}_l"] if c.mirror else [c.name])
         ]
+        names += [c.name for c in ac.components if isinstance(c, FuselageSpec)]
         raise SpecError(
-            f"StudySpec.shed.surface = {name!r}: must name a lifting surface of the aircraft, one of {names}"
+            f"StudySpec.shed.surface = {name!r}: must name a lifting surface or a fuselage of the aircraft, one of {names}"
         )
 
     @property

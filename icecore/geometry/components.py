@@ -27,6 +27,7 @@ from icecore.specs import FuselageSpec, NacelleSpec, SurfaceSpec
 __all__ = [
     "surface_mesh",
     "surface_leading_edge",
+    "fuselage_surface_point",
     "fuselage_mesh",
     "fuselage_sections",
     "nacelle_mesh",
@@ -85,6 +86,33 @@ def surface_leading_edge(spec: SurfaceSpec, y: float, image: bool = False) -> np
     if image:
         p = p * np.array([1.0, -1.0, 1.0])
     return p
+
+
+def fuselage_surface_point(
+    spec: FuselageSpec, station_x: float, angle_deg: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The point (3,) m of the fuselage's surface ``station_x`` m behind its nose tip, at
+    ``angle_deg`` round the section (0 on top, 90 on the starboard side +y, 180 underneath),
+    and the surface's outward unit normal (3,) there (of the smooth shape the mesh is
+    drawn from, :func:`fuselage_sections`)."""
+    th = math.radians(angle_deg)
+
+    def at(s):
+        a, b, zc = (float(v[0]) for v in fuselage_sections(spec, np.array([s])))
+        return np.array([s, a * math.sin(th), zc + b * math.cos(th)])
+
+    s = float(station_x)
+    h = 1e-6 * spec.length
+    lo, hi = max(s - h, 0.0), min(s + h, spec.length)
+    p = at(s)
+    d_s = (at(hi) - at(lo)) / (hi - lo)
+    a, b, _ = (float(v[0]) for v in fuselage_sections(spec, np.array([s])))
+    d_th = np.array([0.0, a * math.cos(th), -b * math.sin(th)])
+    n = np.cross(d_th, d_s)
+    n /= np.linalg.norm(n)
+    if n @ (p - np.array([s, 0.0, p[2] - b * math.cos(th)])) < 0.0:
+        n = -n
+    return p + np.asarray(spec.position, dtype=float), n
 
 
 def _cut_vertex_pairs(mesh: PanelMesh) -> list[tuple[int, int]]:

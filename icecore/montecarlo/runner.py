@@ -198,6 +198,7 @@ def fly_pieces(
     ``start .. stop - 1`` of a study, flown with the study's settings and its fast field
     (the one call behind every runner and every path sample)."""
     flow = flow or flow_for(spec)
+    check_release(spec, flow)
     ic = sample(spec, start, stop)
     batch = simulate_batch(
         flow,
@@ -219,6 +220,32 @@ def fly_pieces(
         y_range=spec.release_y_range,
     )
     return ic, batch
+
+
+def check_release(spec: StudySpec, flow: FlowSolution) -> None:
+    """Refuse an aircraft study whose pieces would start inside a body (a shed station at a
+    wing root inside the fuselage, say): :class:`~icecore.specs.SpecError` naming
+    ``shed`` and the component.  The shed point and both ends of the span jitter are
+    tested against the flow's closed surface (the strike test's own inside test)."""
+    if spec.aircraft is None:
+        return
+    from icecore.montecarlo.sampling import release_points
+    from icecore.particle.kernels import inside_body
+    from icecore.particle.trajectory import nearest_panels
+
+    mesh = flow.mesh
+    body = np.ascontiguousarray(mesh.corners, dtype=np.float64)
+    for p in release_points(spec):
+        if inside_body(p[0], p[1], p[2], body):
+            centre = body.mean(axis=1)
+            radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
+            j = nearest_panels(p[None, :], body, np.column_stack([centre, radius * (1 + 1e-12)]))
+            name = mesh.component_names[mesh.component[j[0]]]
+            raise SpecError(
+                f"StudySpec.shed: the release point ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) m on "
+                f"{spec.shed_surface_name!r} at span_y = {spec.shed.span_y} lies inside the "
+                f"aircraft's surface (next to {name!r}): choose a station clear of it"
+            )
 
 
 def run_chunk(

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from icecore.geometry.components import surface_leading_edge
+from icecore.geometry.components import fuselage_surface_point, surface_leading_edge
 from icecore.geometry.wing import leading_edge
-from icecore.specs import StudySpec
+from icecore.specs import FuselageSpec, StudySpec
 
-__all__ = ["InitialConditions", "shed_point", "sample"]
+__all__ = ["InitialConditions", "shed_point", "release_points", "sample"]
 
 N_DRAWS = 14  # 3 angles, 3 velocity components, span jitter, size jitter, 3 spin rates, 3 for randi
 
@@ -62,10 +62,31 @@ def _leading_edge(spec: StudySpec, y: float) -> np.ndarray:
 
 def shed_point(spec: StudySpec) -> np.ndarray:
     """Release point: the leading edge at ``shed.span_y`` (of the wing, or of the aircraft's
-    surface ``shed.surface``), moved ``shed.offset`` upstream (-x)."""
-    p = _leading_edge(spec, spec.shed.span_y)
-    p[0] -= spec.shed.offset
+    surface ``shed.surface``), moved ``shed.offset`` upstream (-x); on an aircraft's
+    fuselage its surface at ``shed.station_x``, ``shed.angle_deg``, moved ``shed.offset``
+    out along the normal; or ``shed.point``."""
+    shed = spec.shed
+    if spec.aircraft is not None:
+        if shed.point is not None:
+            return np.array(shed.point, dtype=float)
+        body = spec.shed_component
+        if isinstance(body, FuselageSpec):
+            p, n = fuselage_surface_point(body, shed.station_x, shed.angle_deg or 0.0)
+            return p + shed.offset * n
+    p = _leading_edge(spec, shed.span_y)
+    p[0] -= shed.offset
     return p
+
+
+def release_points(spec: StudySpec) -> np.ndarray:
+    """(k, 3) m: the shed point and, with a span jitter, the release points at both ends of
+    the jittered span range (what :func:`icecore.montecarlo.runner.check_release` tests)."""
+    pts = [shed_point(spec)]
+    for y in spec.release_y_range if spec.sampling.span_jitter > 0 else ():
+        p = _leading_edge(spec, y)
+        p[0] -= spec.shed.offset
+        pts.append(p)
+    return np.array(pts)
 
 
 def _draws(seed: int, pieces: np.ndarray) -> np.ndarray:

@@ -19,11 +19,12 @@ code   name        meaning / where the event record is
 3      timeout     t_end reached first; the record is the final state
 4      diverged    non-finite state, |omega| dt > pi, or speed above
                    10 U_inf + |v_0| + g t_end; the record is the last finite state
-5      ingested    a strike whose nearest panel is an engine's inlet (fan) face, a
-                   panel with an inward normal velocity (``mesh.info["vn_per_speed"]
-                   < 0``): the piece went into the duct with the air the nacelle draws
-                   in.  The kernels report it as ``struck``; :func:`simulate_batch`
-                   re-labels it from the panel it hit
+5      ingested    a strike inside an engine's inlet: on its fan face (a panel with
+                   an inward normal velocity, ``mesh.info["vn_per_speed"] < 0``) or on
+                   the inner lip between the highlight and the fan face
+                   (:func:`intake_panels`): the piece went in through the highlight
+                   with the air the nacelle draws in.  The kernels report it as
+                   ``struck``; :func:`simulate_batch` re-labels it from the panel hit
 =====  ==========  ===============================================================
 
 For ``struck`` and ``ingested`` the panel nearest the event point is kept (``panel``;
@@ -56,6 +57,7 @@ __all__ = [
     "simulate_trajectory",
     "simulate_batch",
     "nearest_panels",
+    "intake_panels",
     "euler_to_quaternion",
     "quaternion_to_euler",
     "warmup",
@@ -508,6 +510,37 @@ def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
     return out
 
 
+def intake_panels(mesh) -> np.ndarray:
+    """(N,) bool: the panels inside an engine's inlet -- its fan face and the inner lip from
+    the highlight back to it -- where a strike is an ingestion.
+
+    Found from the mesh alone, per component with inlet-face panels (``info
+    ["vn_per_speed"] < 0``): that face's area-weighted centre and its inward normal give
+    the engine axis; the inner lip is the component's panels ahead of the face whose
+    outward normal points towards the axis (the outer cowl's point away from it)."""
+    n = mesh.n_panels
+    out = np.zeros(n, dtype=bool)
+    vn = mesh.info.get("vn_per_speed")
+    if vn is None:
+        return out
+    face = np.asarray(vn) < 0.0
+    out |= face
+    for c in np.unique(mesh.component[face]):
+        own = mesh.component == c
+        f = face & own
+        a = mesh.areas[f]
+        centre = (mesh.centroids[f] * a[:, None]).sum(axis=0) / a.sum()
+        d = -(mesh.normals[f] * a[:, None]).sum(axis=0)
+        d /= np.linalg.norm(d)  # along the axis, into the engine
+        rel = mesh.centroids - centre
+        axial = rel @ d
+        radial = rel - axial[:, None] * d
+        r = np.linalg.norm(radial, axis=1)
+        towards_axis = np.einsum("ij,ij->i", mesh.normals, radial) < 0.0
+        out |= own & ~face & (axial < 0.0) & (r > 0.0) & towards_axis
+    return out
+
+
 def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
     """The panel hit by each struck piece, and the outcomes with a strike on an inlet face
     re-labelled ``ingested``; (outcome, panel), or (outcome, None) for a bare free stream."""
@@ -517,9 +550,8 @@ def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
     hit = np.flatnonzero(outcome == OUTCOME_CODES["struck"])
     if hit.size:
         panel[hit] = nearest_panels(events[hit, 1:4], fl.body, fl.bsph)
-        vn = flow.mesh.info.get("vn_per_speed")
-        if vn is not None:
-            inlet = np.asarray(vn)[panel[hit]] < 0.0
+        if flow.mesh.info.get("vn_per_speed") is not None:
+            inlet = intake_panels(flow.mesh)[panel[hit]]
             outcome = outcome.copy()
             outcome[hit[inlet]] = OUTCOME_CODES["ingested"]
     return outcome, panel

@@ -68,8 +68,10 @@ def flow_key(spec: StudySpec) -> str:
     """Samples with the same key share one flow solution and one fast-field table (the
     table depends on the plane and, where the spec has one, the release span range)."""
     y_range = getattr(spec, "release_y_range", None)
+    # an aircraft study's flow is the aircraft's (its default wing field is not used)
+    body = spec.wing if getattr(spec, "aircraft", None) is None else spec.aircraft
     return (
-        spec.wing.model_dump_json()
+        body.model_dump_json()
         + spec.flow.model_dump_json()
         + f"|{spec.plane_x!r}|{spec.velocity_model}|{y_range!r}"
     )

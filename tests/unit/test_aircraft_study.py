@@ -13,11 +13,16 @@ import pytest
 from statsmodels.stats.proportion import proportion_confint
 
 import icecore as ic
-from icecore.geometry.components import surface_leading_edge, surface_mesh
+from icecore.geometry.components import (
+    fuselage_mesh,
+    fuselage_surface_point,
+    surface_leading_edge,
+    surface_mesh,
+)
 from icecore.montecarlo.runner import COLUMNS, IMPACT_COLUMNS, flow_for, footprint_frame, load_study
 from icecore.montecarlo.sampling import InitialConditions, sample, shed_point
 from icecore.particle.kernels import surface_distance
-from icecore.particle.trajectory import simulate_batch
+from icecore.particle.trajectory import intake_panels, simulate_batch
 from icecore.specs import (
     AircraftSpec,
     FuselageSpec,
@@ -98,7 +103,7 @@ def test_aircraft_study_spec_defaults_and_round_trip():
     [
         (
             {"shed": ic.ShedSpec(surface="tail")},
-            r"StudySpec.shed.surface = 'tail': must name a lifting surface .*\['wing'\]",
+            r"StudySpec.shed.surface = 'tail': must name a lifting surface .*\['wing', 'fuselage'\]",
         ),
         (
             {"shed": ic.ShedSpec(span_y=5.5)},
@@ -123,7 +128,7 @@ def test_bad_aircraft_study_names_the_field(kw, match):
 
 def test_wing_alone_study_has_no_surface_to_name():
     with pytest.raises(
-        SpecError, match=r"StudySpec.shed.surface = 'wing': names a surface of an aircraft"
+        SpecError, match=r"StudySpec.shed.surface = 'wing': places pieces on an aircraft"
     ):
         ic.StudySpec(shed=ic.ShedSpec(surface="wing"))
 
@@ -172,6 +177,7 @@ def test_every_piece_has_one_outcome_and_its_component(res, sol):
     counts = res.outcome_counts()
     assert counts["struck"] > 0 and counts["crossed"] > 0 and sum(counts.values()) == 24
     mesh = sol.mesh
+    intake = intake_panels(mesh)
     hit = f["outcome"].isin(["struck", "ingested"]).to_numpy()
     assert (f.loc[~hit, "component"] == "").all() and (f.loc[~hit, "panel"] == -1).all()
     assert (f.loc[~hit, IMPACT_COLUMNS[2:]] == 0.0).all().all()
@@ -190,8 +196,7 @@ def test_every_piece_has_one_outcome_and_its_component(res, sol):
         assert r.impact_energy == pytest.approx(0.5 * r.mass * speed**2, rel=1e-12)
         n = mesh.normals[r.panel]
         assert r.impact_normal_speed == pytest.approx(-(r.u * n[0] + r.v * n[1] + r.w * n[2]))
-        vn = mesh.info["vn_per_speed"][r.panel]
-        assert (r.outcome == "ingested") == (vn < 0)
+        assert (r.outcome == "ingested") == intake[r.panel]
 
 
 def _fly(sol, position, velocity, n=1):
@@ -228,6 +233,31 @@ def test_piece_aimed_into_the_inlet_is_ingested(sol):
     assert sol.mesh.info["vn_per_speed"][r.panel] < 0
     # at the fan face, 0.5 m behind the highlight
     assert r.x == pytest.approx(3.0, abs=0.01)
+
+
+def test_piece_hitting_the_inner_lip_is_ingested(sol):
+    """A piece through the highlight that grazes the converging inner lip before the fan
+    face (highlight radius 0.5 m, fan 0.43 m) has gone into the engine."""
+    f = _fly(sol, (1.5, 3.0, 0.2 + 0.47), (113.0, 0.0, 0.0))
+    r = f.iloc[0]
+    assert r.outcome == "ingested" and r.component == "nacelle"
+    assert sol.mesh.info["vn_per_speed"][r.panel] == 0.0 and 2.5 < r.x < 2.99
+    # just outside the highlight it strikes the lip's outer side, or passes
+    g = _fly(sol, (1.5, 3.0, 0.2 + 0.56), (113.0, 0.0, 0.0)).iloc[0]
+    assert g.outcome in ("struck", "crossed") and not intake_panels(sol.mesh)[g.panel]
+
+
+def test_intake_panels_are_the_fan_face_and_the_inner_lip(sol):
+    mesh = sol.mesh
+    k = intake_panels(mesh)
+    vn = mesh.info["vn_per_speed"]
+    assert np.all(k[vn < 0]) and not np.any(k[vn > 0])
+    lip = k & (vn == 0)
+    assert set(mesh.component[k]) == {mesh.component_names.index("nacelle")}
+    c = mesh.centroids[lip]
+    r = np.hypot(c[:, 1] - 3.0, c[:, 2] - 0.2)
+    # between the highlight (x = 2.5) and the fan face (x = 3.0), inside the highlight
+    assert lip.sum() >= 24 and np.all((c[:, 0] > 2.5) & (c[:, 0] < 3.0) & (r < 0.5))
 
 
 def test_piece_on_a_collision_course_with_the_fuselage_is_struck(sol):
@@ -377,3 +407,111 @@ def test_cli_runs_an_aircraft_study(tmp_path, capsys, sol):
         load_study(out).footprints,
         ic.run_study(study(n_trajectories=4), progress=False, flow=sol).footprints,
     )
+
+
+def test_release_point_inside_a_body_is_refused(sol):
+    # the wing's root is inside the fuselage (1 m across)
+    s = study(shed=ic.ShedSpec(span_y=0.2))
+    with pytest.raises(
+        SpecError, match=r"StudySpec.shed: the release point .* inside .*'fuselage'"
+    ):
+        ic.run_study(s, progress=False, flow=sol)
+    # the jittered range is tested at both ends
+    s = study(shed=ic.ShedSpec(span_y=0.8), sampling=ic.SamplingSpec(span_jitter=0.5))
+    with pytest.raises(SpecError, match=r"release point \(-0.01, 0.3,"):
+        ic.run_study(s, progress=False, flow=sol)
+
+
+def test_dask_runner_flies_an_aircraft_study_bitwise_alike(sol):
+    """The Dask runner gives the in-process footprints, impact columns included.
+
+    The flow is solved here and shipped (``flow_on="client"``): a worker that solves it
+    itself runs the dense LU on one BLAS thread, and on 584 panels that changes the
+    doublets in the last bit (and the footprints at 1e-15 m) against a two-thread solve."""
+    pytest.importorskip("distributed")
+    from distributed import Client, LocalCluster
+
+    from icecore.montecarlo import distributed as D
+
+    s = study(n_trajectories=6)
+    ref = ic.run_study(s, progress=False, flow=sol)
+    with (
+        LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        res = D.run_study(s, client, chunk_size=3, flow_on="client", progress=False)
+    pd.testing.assert_frame_equal(res.footprints, ref.footprints, check_exact=True)
+
+
+# --------------------------------------------------------------------------- shed from anywhere
+def test_shed_from_the_fuselage_nose():
+    """Shimoi (2010) shed from the upper, lower and side nose: a station behind the nose
+    tip and an angle round the section, moved out along the normal."""
+    fus = AC.components[1]
+    mesh = fuselage_mesh(fus)
+    body = np.ascontiguousarray(mesh.corners)
+    centre = body.mean(axis=1)
+    rad = np.linalg.norm(body - centre[:, None], axis=2).max(axis=1)
+    bsph = np.concatenate([centre, rad[:, None] * (1 + 1e-12)], axis=1)
+    for angle in (0.0, 90.0, 180.0, -90.0):
+        p, n = fuselage_surface_point(fus, 1.0, angle)
+        assert np.linalg.norm(n) == pytest.approx(1.0)
+        # on the smooth shape, so within the faceting of the 12-sided mesh of it
+        assert surface_distance(*p, body, bsph) < 0.02
+        s = study(shed=ic.ShedSpec(surface="fuselage", station_x=1.0, angle_deg=angle, offset=0.05))
+        np.testing.assert_allclose(shed_point(s), p + 0.05 * n)
+    top, n = fuselage_surface_point(fus, 1.0, 0.0)
+    assert top[2] > 0.4 and n[2] > 0.9 and n[0] < 0  # on top, facing up and forward
+    side, n = fuselage_surface_point(fus, 1.0, 90.0)
+    assert side[1] > 0.4 and n[1] > 0.9
+
+
+def test_a_nose_study_runs_and_keeps_its_shed_point(sol):
+    s = study(n_trajectories=4, shed=ic.ShedSpec(surface="fuselage", station_x=1.0, angle_deg=90.0))
+    f = ic.run_study(s, progress=False, flow=sol).footprints
+    np.testing.assert_allclose(f[["x0", "y0", "z0"]].to_numpy(), np.tile(shed_point(s), (4, 1)))
+    assert set(f["outcome"].astype(str)) <= {"crossed", "struck", "ingested", "timeout"}
+
+
+def test_shed_from_a_point(sol):
+    s = study(n_trajectories=3, shed=ic.ShedSpec(point=(-4.0, 0.5, 0.8)))
+    np.testing.assert_allclose(sample(s, 0, 3).position, [[-4.0, 0.5, 0.8]] * 3)
+    inside = study(shed=ic.ShedSpec(point=(0.0, 0.0, 0.0)))
+    with pytest.raises(SpecError, match=r"release point \(0, 0, 0\) .* inside"):
+        ic.run_study(inside, progress=False, flow=sol)
+
+
+@pytest.mark.parametrize(
+    ("shed", "match"),
+    [
+        (
+            {"surface": "fuselage"},
+            r"StudySpec.shed.station_x = None: must be set within the fuselage",
+        ),
+        ({"surface": "fuselage", "station_x": 9.5}, r"station_x = 9.5: must be set within"),
+        (
+            {"station_x": 1.0},
+            r"shed.station_x = 1.0: places pieces on a fuselage; 'wing' is a lifting",
+        ),
+        ({"point": (0.0, 0.0, 2000.0)}, r"StudySpec.shed.point .* within \+-1000 m"),
+    ],
+)
+def test_bad_shed_places_name_the_field(shed, match):
+    with pytest.raises(SpecError, match=match):
+        study(shed=ic.ShedSpec(**shed))
+    with pytest.raises(SpecError, match=r"sampling.span_jitter"):
+        study(
+            shed=ic.ShedSpec(surface="fuselage", station_x=1.0),
+            sampling=ic.SamplingSpec(span_jitter=0.1),
+        )
+
+
+def test_wing_alone_study_takes_no_point():
+    with pytest.raises(SpecError, match=r"StudySpec.shed.point .* set StudySpec.aircraft"):
+        ic.StudySpec(shed=ic.ShedSpec(point=(0.0, 3.0, 0.0)))
