@@ -84,6 +84,12 @@ class FlowSolution:
     aircraft: AircraftSpec | None = None
     solver_info: dict = field(default_factory=dict)
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the NumPy arrays this solution holds: mesh, strengths, wake, and the
+        field tables and fast fields cached on it (what a cache bounded in bytes counts)."""
+        return _array_nbytes(self.__dict__, set())
+
     # ----------------------------------------------------------------- field velocity
     @property
     def qinf(self) -> np.ndarray:
@@ -337,6 +343,24 @@ class FlowSolution:
 
     def _repr_html_(self) -> str | None:
         return _hooks.render("flow_html", self, lambda _: None)
+
+
+def _array_nbytes(obj, seen: set[int]) -> int:
+    """Bytes of the arrays reachable from ``obj`` through containers and icecore objects,
+    each counted once."""
+    if id(obj) in seen:
+        return 0
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        return int(obj.nbytes)
+    if isinstance(obj, dict):
+        return sum(_array_nbytes(v, seen) for v in obj.values())
+    if isinstance(obj, (list, tuple)):
+        return sum(_array_nbytes(v, seen) for v in obj)
+    contents = getattr(obj, "__dict__", None)
+    if isinstance(contents, dict) and type(obj).__module__.startswith("icecore"):
+        return _array_nbytes(contents, seen)
+    return 0
 
 
 def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:

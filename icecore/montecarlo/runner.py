@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -99,16 +100,21 @@ _FLOW_LOCK = threading.Lock()
 
 def flow_for(spec: StudySpec) -> FlowSolution:
     """The flow solution of a study's wing (or aircraft) and flow (solved once per process
-    and cached)."""
+    and cached; the cache is bounded by its flows' bytes, ``ICECORE_PROCESS_FLOW_CACHE_MB``
+    (default 1000), least recently used evicted first, the newest always kept)."""
     body = spec.wing if spec.aircraft is None else spec.aircraft
     key = body.model_dump_json() + spec.flow.model_dump_json()
     with _FLOW_LOCK:
         sol = _FLOW_CACHE.get(key)
         if sol is None:
             sol = solve_flow(body, spec.flow)
-            if len(_FLOW_CACHE) >= 4:  # each flow may carry a ~35 MB fast-field table
-                _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
             _FLOW_CACHE[key] = sol
+        _FLOW_CACHE[key] = _FLOW_CACHE.pop(key)  # most recently used last
+        # bounded in bytes (an aircraft flow with its tables is hundreds of MB), oldest first;
+        # a flow's tables grow as pieces reach new cells, so this is re-checked on every use
+        budget = float(os.environ.get("ICECORE_PROCESS_FLOW_CACHE_MB", "1000")) * 1e6
+        while len(_FLOW_CACHE) > 1 and sum(f.nbytes for f in _FLOW_CACHE.values()) > budget:
+            _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
     return sol
 
 
