@@ -10,7 +10,7 @@ follow the thesis's chapter 3 (figure numbers in each docstring) and the same ru
 * footprint plots use y across and z up at equal scale, with the wing drawn red at the
   plane (as the thesis draws it) and an engine inlet as a circle;
 * outcomes always have the same colours (:data:`OUTCOME_COLORS`): crossed blue, struck
-  orange (dashed paths), time-out grey, diverged purple;
+  orange (dashed paths), time-out grey, diverged purple, ingested (by an engine) green;
 * series (several N, several AOA) cycle through :data:`SERIES_COLORS`, which holds no red.
 
 :func:`save_figure` writes HTML (plotly.js shared once per folder) and, where the
@@ -38,6 +38,7 @@ __all__ = [
     "cl_alpha_figure",
     "aircraft_cp_figure",
     "component_loads_figure",
+    "impact_figure",
     "trajectories_figure",
     "footprint_figure",
     "density_figure",
@@ -55,9 +56,16 @@ OUTCOME_COLORS = {
     "struck": "#ff7f0e",
     "timeout": "#7f7f7f",
     "diverged": "#9467bd",
+    "ingested": "#2ca02c",
 }
 #: Line style of each outcome's trajectories.
-OUTCOME_DASH = {"crossed": "solid", "struck": "dash", "timeout": "dot", "diverged": "dashdot"}
+OUTCOME_DASH = {
+    "crossed": "solid",
+    "struck": "dash",
+    "timeout": "dot",
+    "diverged": "dashdot",
+    "ingested": "longdash",
+}
 #: Series colours (no red: red is the wing).
 SERIES_COLORS = [
     "#1f77b4",
@@ -1445,4 +1453,113 @@ def component_loads_figure(loads, coefficients: Sequence[str] = ("CL", "CD", "CM
     ref = f" (on S = {area:g} m²)" if area else ""
     fig.update_xaxes(title_text="component")
     fig.update_yaxes(title_text="coefficient" + ref, zeroline=True, zerolinecolor="#888888")
+    return fig
+
+
+def impact_figure(result, flow=None, color: str = "energy"):
+    """A 3D hit map: where the pieces of an aircraft study struck it or were ingested.
+
+    Parameters
+    ----------
+    result : StudyResult
+        A study whose footprints have the impact columns (``component``, ``panel``,
+        ``impact_energy``); its ``flow`` draws the surface unless ``flow`` is given.
+    flow : FlowSolution, optional
+        The solved flow the pieces flew through (its mesh is drawn).
+    color : {"energy", "count"}
+        ``"energy"``: each impact a marker coloured by its kinetic energy (J), the surface
+        grey; ``"count"``: the surface's panels coloured by the impacts on each, with the
+        impacts as small black markers.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+        One translucent ``Mesh3d`` of the surface, one ``Scatter3d`` of the ``struck``
+        impacts (circles) and one of the ``ingested`` (diamonds); hover gives the piece,
+        component, energy and normal speed.  Equal aspect in x, y, z (m).
+    """
+    if color not in ("energy", "count"):
+        raise ValueError(f"color must be 'energy' or 'count', got {color!r}")
+    sol = flow if flow is not None else getattr(result, "flow", None)
+    if sol is None:
+        raise ValueError("impact_figure needs the study's flow: pass flow= (the result has none)")
+    f = _footprints(result)
+    if "panel" not in f.columns:
+        raise ValueError("the footprints have no impact columns (saved by an older icecore?)")
+    mesh = sol.mesh
+    hit = f[f["outcome"].astype(str).isin(["struck", "ingested"])]
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    tri, owner = _panel_triangles(np.asarray(mesh.quads, dtype=np.int64))
+    counts = np.bincount(hit["panel"].to_numpy(dtype=np.int64), minlength=mesh.n_panels)
+    fig = go.Figure()
+    surface = dict(
+        x=vertices[:, 0],
+        y=vertices[:, 1],
+        z=vertices[:, 2],
+        i=tri[:, 0],
+        j=tri[:, 1],
+        k=tri[:, 2],
+        name="aircraft",
+        flatshading=True,
+        lighting=dict(ambient=0.7, diffuse=0.5, specular=0.05),
+    )
+    if color == "count":
+        fig.add_trace(
+            go.Mesh3d(
+                **surface,
+                intensity=counts[owner].astype(float),
+                intensitymode="cell",
+                colorscale="Reds",
+                cmin=0.0,
+                cmax=max(1.0, float(counts.max())),
+                colorbar=dict(title=dict(text="impacts per panel"), len=0.75),
+                opacity=0.9,
+                hovertemplate="%{intensity:.0f} impacts<extra></extra>",
+            )
+        )
+    else:
+        fig.add_trace(go.Mesh3d(**surface, color="#c8c8c8", opacity=0.35, hoverinfo="skip"))
+    e_max = float(hit["impact_energy"].max()) if len(hit) else 1.0
+    for name, symbol in (("struck", "circle"), ("ingested", "diamond")):
+        h = hit[hit["outcome"].astype(str) == name]
+        if h.empty:
+            continue
+        marker = (
+            dict(
+                size=4,
+                color=h["impact_energy"].to_numpy(),
+                colorscale="Viridis",
+                cmin=0.0,
+                cmax=e_max,
+                colorbar=dict(title=dict(text="energy (J)"), len=0.75, x=1.02),
+                symbol=symbol,
+            )
+            if color == "energy"
+            else dict(size=2.5, color="black", symbol=symbol)
+        )
+        fig.add_trace(
+            go.Scatter3d(
+                x=h["x"],
+                y=h["y"],
+                z=h["z"],
+                mode="markers",
+                marker=marker,
+                name=f"{name} ({len(h)})",
+                customdata=np.column_stack(
+                    [h["piece"], h["component"], h["impact_energy"], h["impact_normal_speed"]]
+                ),
+                hovertemplate=(
+                    "piece %{customdata[0]}<br>%{customdata[1]}<br>"
+                    "%{customdata[2]:.3g} J, normal %{customdata[3]:.3g} m/s<extra></extra>"
+                ),
+            )
+        )
+    n_s = int((hit["outcome"].astype(str) == "struck").sum())
+    _layout(
+        fig,
+        f"{n_s} struck and {len(hit) - n_s} ingested of {len(f)} pieces",
+        height=620,
+    )
+    scene = _equal_scene(vertices, min_frac=0.1)
+    fig.update_layout(scene=scene, margin=dict(l=0, r=0, t=60, b=40))
     return fig

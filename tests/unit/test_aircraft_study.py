@@ -515,3 +515,20 @@ def test_bad_shed_places_name_the_field(shed, match):
 def test_wing_alone_study_takes_no_point():
     with pytest.raises(SpecError, match=r"StudySpec.shed.point .* set StudySpec.aircraft"):
         ic.StudySpec(shed=ic.ShedSpec(point=(0.0, 3.0, 0.0)))
+
+
+def test_hit_map(res):
+    from icecore import plots
+
+    fig = plots.impact_figure(res)
+    kinds = [type(t).__name__ for t in fig.data]
+    assert kinds[0] == "Mesh3d" and set(kinds[1:]) == {"Scatter3d"}
+    struck = [t for t in fig.data if t.name and t.name.startswith("struck")][0]
+    assert len(struck.x) == res.outcome_counts()["struck"]
+    np.testing.assert_array_equal(
+        struck.marker.color, res.footprints.query("outcome == 'struck'")["impact_energy"]
+    )
+    fig = plots.impact_figure(res, color="count")
+    assert sum(fig.data[0].intensity) > 0
+    with pytest.raises(ValueError, match="color must be"):
+        plots.impact_figure(res, color="speed")
