@@ -152,12 +152,27 @@ def flow_line(flow) -> str:
 def case_line(spec) -> str:
     """A study in one line: wing · flow · plate · shed point · plane · N."""
     p = spec.plate
+    ac = getattr(spec, "aircraft", None)
+    if ac is None:
+        body, shed = wing_line(spec.wing), f"shed at y = {spec.shed.span_y:g} m"
+    else:
+        body = f"aircraft {ac.name!r} ({len(ac.component_names)} components)"
+        shed = (
+            f"shed at {tuple(float(v) for v in spec.shed.point)} m"
+            if spec.shed.point is not None
+            else f"shed from {spec.shed_surface_name!r}"
+            + (
+                f" at x = {spec.shed.station_x:g} m, {spec.shed.angle_deg or 0.0:g}°"
+                if spec.shed.station_x is not None
+                else f" at y = {spec.shed.span_y:g} m"
+            )
+        )
     return " · ".join(
         [
-            wing_line(spec.wing),
+            body,
             flow_line(spec.flow),
             f"plate {1000 * p.length:g} × {1000 * p.width:g} × {1000 * p.thickness:g} mm, {1000 * p.mass_kg:.3g} g",
-            f"shed at y = {spec.shed.span_y:g} m",
+            shed,
             f"plane x = {spec.plane_x:g} m",
             f"N = {spec.n_trajectories:,}, seed {spec.seed}",
         ]

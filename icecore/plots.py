@@ -213,13 +213,14 @@ def _wing_spec_of(obj: Any):
     if isinstance(obj, WingSpec):
         return obj
     if isinstance(obj, StudySpec):
-        return obj.wing
+        # an aircraft study has no one wing to outline (its default wing is not flown)
+        return obj.wing if obj.aircraft is None else None
     for attr in ("wing", "spec"):
         inner = getattr(obj, attr, None)
         if isinstance(inner, WingSpec):
             return inner
         if isinstance(inner, StudySpec):
-            return inner.wing
+            return inner.wing if inner.aircraft is None else None
     return None
 
 

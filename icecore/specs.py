@@ -373,8 +373,8 @@ class StudySpec(_Spec):
     defaults to ``"exact"`` there and ``"fast"`` is refused.
     """
 
-    aircraft: AircraftSpec | None = None
     wing: WingSpec = WingSpec()
+    aircraft: AircraftSpec | None = None
     flow: FlowSpec = FlowSpec()
     plate: PlateSpec = PlateSpec()
     shed: ShedSpec = ShedSpec()
