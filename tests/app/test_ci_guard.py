@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Tests in test_browser.py (the default study, the hostile uploads): each must skip or fail.
+BROWSER_TESTS = (ROOT / "tests" / "app" / "test_browser.py").read_text().count("\ndef test_")
 
 
 @pytest.mark.parametrize("ci", ["true", ""])
@@ -37,10 +39,13 @@ def test_missing_browser_fails_only_under_ci(tmp_path, ci):
         timeout=300,
     )
     out = p.stdout + p.stderr
+    n = BROWSER_TESTS
     assert "no browser on PATH" in out, out[-3000:]
     if ci:
         assert (
-            p.returncode != 0 and "1 error" in out and "CI=true: the browser test must run" in out
+            p.returncode != 0
+            and f"{n} error{'s' if n > 1 else ''}" in out
+            and "CI=true: the browser test must run" in out
         ), out[-3000:]
     else:
-        assert p.returncode == 0 and "1 skipped" in out, out[-3000:]
+        assert p.returncode == 0 and f"{n} skipped" in out, out[-3000:]

@@ -243,6 +243,7 @@ def test_largest_study_returns_at_once_with_the_budget_message(app, monkeypatch)
 def test_budget_from_the_environment_and_single_user_mode(app, monkeypatch):
     monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "0.001")
     at = _footprint(app)
+    at.number_input(key="in_study_seed").set_value(90_001).run()  # a study not run before
     at.button(key="btn_run_footprint").click().run()
     assert any("Not started" in w.value and "cap of 0.0 s" in w.value for w in at.warning)
     monkeypatch.setenv("ICECORE_SINGLE_USER", "1")
