@@ -134,7 +134,7 @@ def impact_columns(ic: InitialConditions, batch, mesh=None) -> dict[str, np.ndar
         normal[hit] = -np.einsum("ij,ij->i", vel[hit], mesh.normals[panel[hit]])
         names[hit] = np.asarray(mesh.component_names, dtype=object)[mesh.component[panel[hit]]]
     return {
-        "component": pd.Series(names, dtype=object).astype(str).to_numpy(),
+        "component": names,
         "panel": panel,
         "impact_speed": speed,
         "impact_normal_speed": normal,
@@ -188,7 +188,10 @@ def footprint_frame(ic: InitialConditions, batch, mesh=None) -> pd.DataFrame:
         "mass": ic.masses,
         **impact_columns(ic, batch, mesh),
     }
-    return pd.DataFrame(data, columns=COLUMNS)
+    frame = pd.DataFrame(data, columns=COLUMNS)
+    # text whatever the length (an empty object column would stay object on pandas 3)
+    frame["component"] = frame["component"].astype(str)
+    return frame
 
 
 def fly_pieces(
