@@ -34,6 +34,7 @@ def test_the_examples_are_there():
         "02_your_wing.ipynb",
         "03_sweeps_at_scale.ipynb",
         "04_what_matters.ipynb",
+        "05_whole_aircraft.ipynb",
     ]
     assert (EXAMPLES / "naca4415.dat").is_file()
 
