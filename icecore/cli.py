@@ -46,7 +46,7 @@ def _progress_bar(desc: str):
 
 
 def _study_from_args(args: argparse.Namespace):
-    from icecore.specs import StudySpec, load_toml
+    from icecore.specs import SpecError, StudySpec, load_toml
 
     spec = load_toml(args.spec, StudySpec) if args.spec else StudySpec()
     changes = {}
@@ -61,6 +61,11 @@ def _study_from_args(args: argparse.Namespace):
         if args.aoa is not None:
             data["flow"]["aoa_deg"] = args.aoa
         if args.sweep is not None:
+            if spec.aircraft is not None:
+                raise SpecError(
+                    "--sweep sets the wing-alone study's wing; an aircraft's surfaces carry "
+                    "their own sweep (StudySpec.aircraft in the TOML)"
+                )
             data["wing"]["sweep_deg"] = args.sweep
         data.update(changes)
         return StudySpec(**data)

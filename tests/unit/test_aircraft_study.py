@@ -532,3 +532,14 @@ def test_hit_map(res):
     assert sum(fig.data[0].intensity) > 0
     with pytest.raises(ValueError, match="color must be"):
         plots.impact_figure(res, color="speed")
+
+
+def test_cli_sweep_flag_is_refused_for_an_aircraft(tmp_path, capsys):
+    from icecore.cli import main
+    from icecore.specs import save_toml
+
+    save_toml(study(n_trajectories=2), tmp_path / "aircraft.toml")
+    code = main(
+        ["run", str(tmp_path / "aircraft.toml"), "--sweep", "10", "--out", str(tmp_path / "o")]
+    )
+    assert code != 0 and "--sweep sets the wing-alone study's wing" in capsys.readouterr().err
