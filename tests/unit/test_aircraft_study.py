@@ -543,3 +543,17 @@ def test_cli_sweep_flag_is_refused_for_an_aircraft(tmp_path, capsys):
         ["run", str(tmp_path / "aircraft.toml"), "--sweep", "10", "--out", str(tmp_path / "o")]
     )
     assert code != 0 and "--sweep sets the wing-alone study's wing" in capsys.readouterr().err
+
+
+def test_sensitivity_runs_on_an_aircraft_study(sol):
+    """A Morris screening of factors that keep the flow, on an aircraft base (its flow key
+    names the aircraft, so every sample shares the one solved flow)."""
+    from icecore.sensitivity import default_factors, run_sensitivity
+    from icecore.sensitivity.studies import flow_key
+
+    base = study(n_trajectories=4)
+    assert flow_key(base) != flow_key(ic.StudySpec())
+    assert AC.model_dump_json() in flow_key(base)
+    factors = default_factors(base).subset(["k_dm", "shed_offset"])
+    res = run_sensitivity(base, factors, "morris", 2, progress=False, report=False)
+    assert set(res.indices["factor"]) == {"k_dm", "shed_offset"}
