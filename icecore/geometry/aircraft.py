@@ -122,6 +122,14 @@ def unite(
     vn_of_quad = np.concatenate(
         [np.asarray(m.info.get("vn_per_speed", np.zeros(m.n_panels))) for _, m in named]
     )
+    # which panels are a nacelle's inlet (1) and exhaust (2) faces, kept through the union
+    # even where they carry no flow (mfr = 0): a piece that reaches an idle engine's fan
+    # face is still ingested (icecore.particle.trajectory.intake_panels)
+    face_of_quad = np.zeros(len(vn_of_quad), dtype=np.int8)
+    for k, (_, m) in enumerate(named):
+        for code, key in ((1, "inlet_panels"), (2, "exhaust_panels")):
+            idx = np.asarray(m.info.get(key, ()), dtype=np.int64)
+            face_of_quad[quad_offset[k] + idx] = code
     solids = []
     for k, (name, m) in enumerate(named):
         if not m.closed:
@@ -151,6 +159,8 @@ def unite(
     vn = vn_of_quad[origin]
     result_info = dict(info or {})
     result_info.update(body="aircraft", components=names)
+    if np.any(face_of_quad):
+        result_info["face"] = face_of_quad[origin]
     if np.any(vn):
         result_info["vn_per_speed"] = vn
         _check_face_flux(named, quad_offset, vn_of_quad, origin, verts, quads)

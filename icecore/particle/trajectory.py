@@ -514,16 +514,21 @@ def intake_panels(mesh) -> np.ndarray:
     """(N,) bool: the panels inside an engine's inlet -- its fan face and the inner lip from
     the highlight back to it -- where a strike is an ingestion.
 
-    Found from the mesh alone, per component with inlet-face panels (``info
-    ["vn_per_speed"] < 0``): that face's area-weighted centre and its inward normal give
+    Found from the mesh alone, per component with inlet-face panels (``info["face"] == 1``,
+    or ``info["vn_per_speed"] < 0`` on a mesh without face tags): that face's
+    area-weighted centre and its inward normal give
     the engine axis; the inner lip is the component's panels ahead of the face whose
     outward normal points towards the axis (the outer cowl's point away from it)."""
     n = mesh.n_panels
     out = np.zeros(n, dtype=bool)
+    tags = mesh.info.get("face")  # 1 on inlet faces, kept by the union even at mfr = 0
     vn = mesh.info.get("vn_per_speed")
-    if vn is None:
+    if tags is not None:
+        face = np.asarray(tags) == 1
+    elif vn is not None:
+        face = np.asarray(vn) < 0.0
+    else:
         return out
-    face = np.asarray(vn) < 0.0
     out |= face
     for c in np.unique(mesh.component[face]):
         own = mesh.component == c
@@ -550,7 +555,8 @@ def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
     hit = np.flatnonzero(outcome == OUTCOME_CODES["struck"])
     if hit.size:
         panel[hit] = nearest_panels(events[hit, 1:4], fl.body, fl.bsph)
-        if flow.mesh.info.get("vn_per_speed") is not None:
+        info = flow.mesh.info
+        if info.get("face") is not None or info.get("vn_per_speed") is not None:
             inlet = intake_panels(flow.mesh)[panel[hit]]
             outcome = outcome.copy()
             outcome[hit[inlet]] = OUTCOME_CODES["ingested"]

@@ -557,3 +557,15 @@ def test_sensitivity_runs_on_an_aircraft_study(sol):
     factors = default_factors(base).subset(["k_dm", "shed_offset"])
     res = run_sensitivity(base, factors, "morris", 2, progress=False, report=False)
     assert set(res.indices["factor"]) == {"k_dm", "shed_offset"}
+
+
+def test_an_idle_engine_still_ingests():
+    """At mfr = 0 the fan face draws no air, but the union keeps it tagged
+    (``mesh.info["face"]``): a piece that reaches it has gone into the engine."""
+    comps = [c.replace(mfr=0.0) if isinstance(c, NacelleSpec) else c for c in AC.components]
+    idle = ic.solve_flow(AC.replace(components=comps), ic.FlowSpec())
+    assert "vn_per_speed" not in idle.mesh.info
+    assert (idle.mesh.info["face"] == 1).sum() == 36  # the 3 x 12 fan-face panels
+    assert intake_panels(idle.mesh).sum() == 84
+    r = _fly(idle, (1.5, 3.0, 0.2), (113.0, 0.0, 0.0)).iloc[0]
+    assert r.outcome == "ingested" and r.component == "nacelle"
