@@ -277,7 +277,8 @@ def load_session(k, barrier, out, spans):
 def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypatch):
     """Seven sessions run the default 500-piece study at once while an eighth asks for the
     largest one the form allows: the seven finish within twice the time one session takes
-    alone, each with the footprints of ``run_study`` bit for bit; the large one gets the
+    alone (the mean of one session alone just before and just after: the shared machine's
+    load drifts), each with the footprints of ``run_study`` bit for bit; the large one gets the
     budget message at once; no error; peak RSS under the documented bound.  Numbers go to
     ``artifacts/load_test.json`` (the README's "Running a shared server")."""
     import os
@@ -302,7 +303,8 @@ def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypa
     alone_s = click_run(alone)
     print(f"alone {alone_s:.1f} s", flush=True)
     assert not alone.exception and not alone.error, [e.value for e in alone.error]
-    ref = ic.run_study(spec, progress=False)
+    ref = ic.run_study(spec, progress=False, flow=sol)  # the flow of ic.solve_flow(spec...)
+    alone_run_s = cache.study_by_key(key).timings["total_s"]
     pd.testing.assert_frame_equal(
         cache.study_by_key(key).footprints, ref.footprints, check_exact=True
     )
@@ -328,6 +330,13 @@ def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypa
     peak.halt.set()
     peak.join()
     load_after = os.getloadavg()
+    computations = cache.FLIGHTS.started - flights_before
+    # alone again (the machine's load drifts): "alone" is the mean of before and after
+    cache.STUDIES.pop(key)
+    alone_after_s = click_run(footprint_session(large=False))
+    alone_before_s = alone_s
+    alone_s = 0.5 * (alone_before_s + alone_after_s)
+    probe_after = probe_s()
 
     assert sorted(out) == list(range(LOAD_SESSIONS)), out
     for k, at in out.items():
@@ -372,12 +381,18 @@ def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypa
         "default_slots_for_cpus": heavy_run_slots(),
         "flow_and_table_warmup_s": round(warm_s, 2),
         "alone_s": round(alone_s, 2),
+        "alone_before_s": round(alone_before_s, 2),
+        "alone_after_s": round(alone_after_s, 2),
+        "probe_after_s": round(probe_after, 4),
+        "alone_run_s": round(alone_run_s, 2),
+        "shared_run_s": round(cache.study_by_key(key).timings["total_s"], 2),
+        "reference_run_study_s": round(ref.timings["total_s"], 2),
         "default_sessions_s": [round(times[k], 2) for k in range(1, LOAD_SESSIONS)],
         "largest_request_s": round(times[0], 3),
         "ratio_slowest_to_alone": round(
             max(times[k] for k in range(1, LOAD_SESSIONS)) / alone_s, 2
         ),
-        "computations_started": cache.FLIGHTS.started - flights_before,
+        "computations_started": computations,
         "wall_s": round(wall, 2),
         "rss_before_mb": round(base_rss, 1),
         "peak_rss_mb": round(peak.peak, 1),
