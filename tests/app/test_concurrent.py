@@ -87,7 +87,8 @@ def server(monkeypatch):
 
     monkeypatch.setattr(Runtime, "_instance", runtime)
     monkeypatch.setattr(app_test, "Runtime", SessionsRuntime)
-    with patch_config_options({"global.appTest": True}):
+    # as .streamlit/config.toml: no magic, whose concurrent ast.parse fails on CPython 3.11
+    with patch_config_options({"global.appTest": True, "runner.magicEnabled": False}):
         monkeypatch.setattr(
             app_test, "patch_config_options", lambda options: contextlib.nullcontext()
         )
