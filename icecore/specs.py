@@ -427,6 +427,11 @@ class StudySpec(_Spec):
                 f"must keep span_y +- span_jitter within the wing [0, {w.span}] (span_y = {self.shed.span_y})",
             )
         x_shed = self.shed.span_y * math.tan(math.radians(w.sweep_deg)) - self.shed.offset
+        return self._check_plane_and_steps(x_shed)
+
+    def _check_plane_and_steps(self, x_shed: float) -> StudySpec:
+        """The collection plane downstream of the shed point (x_shed, m), and a bounded
+        number of steps: common to wing and aircraft studies."""
         if self.plane_x <= x_shed:
             _fail(
                 "StudySpec",
@@ -499,18 +504,7 @@ class StudySpec(_Spec):
                         f"places pieces on a fuselage; {self.shed_surface_name!r} is a lifting surface (use span_y)",
                     )
             x_shed = self._surface_x_shed()
-        if self.plane_x <= x_shed:
-            _fail(
-                "StudySpec",
-                "plane_x",
-                self.plane_x,
-                f"must be downstream of the shed point (x > {x_shed:.4g} m)",
-            )
-        if self.t_end / self.dt > 5e6:
-            _fail(
-                "StudySpec", "dt", self.dt, f"t_end/dt must be <= 5e6 steps (t_end = {self.t_end})"
-            )
-        return self
+        return self._check_plane_and_steps(x_shed)
 
     def _surface_x_shed(self) -> float:
         surf, image = self.shed_surface
