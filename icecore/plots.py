@@ -121,6 +121,21 @@ def _mesh_triangles(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     return np.asarray(mesh.vertices), i[order], j[order], k[order]
 
 
+def _edge_trace(corners: np.ndarray, color: str, width: float, **kw) -> go.Scatter3d:
+    """The panels' edges (corners (N, 4, 3)) as one line trace named "panels"."""
+    xs, ys, zs = _edge_lines(corners)
+    return go.Scatter3d(
+        x=xs,
+        y=ys,
+        z=zs,
+        mode="lines",
+        line=dict(color=color, width=width),
+        name="panels",
+        hoverinfo="skip",
+        **kw,
+    )
+
+
 def _edge_lines(corners: np.ndarray) -> tuple[list, list, list]:
     """x, y, z lists (None-separated) tracing every panel's edges once per panel."""
     xs: list = []
@@ -335,19 +350,7 @@ def wing_figure(
     fig = go.Figure()
     fig.add_trace(_wing_mesh3d(sol, color))
     if edges:
-        xs, ys, zs = _edge_lines(mesh.corners)
-        fig.add_trace(
-            go.Scatter3d(
-                x=xs,
-                y=ys,
-                z=zs,
-                mode="lines",
-                line=dict(color="rgba(30,30,30,0.55)", width=2),
-                name="panels",
-                hoverinfo="skip",
-                showlegend=False,
-            )
-        )
+        fig.add_trace(_edge_trace(mesh.corners, "rgba(30,30,30,0.55)", 2, showlegend=False))
     if shed_point is not None:
         p = np.asarray(shed_point, dtype=float).ravel()
         fig.add_trace(
@@ -1370,18 +1373,7 @@ def aircraft_cp_figure(sol, components: Sequence[str] | None = None, *, edges: b
                 )
             )
     if edges:
-        xs, ys, zs = _edge_lines(np.asarray(mesh.corners)[drawn])
-        fig.add_trace(
-            go.Scatter3d(
-                x=xs,
-                y=ys,
-                z=zs,
-                mode="lines",
-                line=dict(color="rgba(30,30,30,0.45)", width=1),
-                name="panels",
-                hoverinfo="skip",
-            )
-        )
+        fig.add_trace(_edge_trace(np.asarray(mesh.corners)[drawn], "rgba(30,30,30,0.45)", 1))
     n = int(drawn.sum())
     title = (
         f"Cp on {len(chosen)} of {len(names)} components, {n:,} panels "
