@@ -53,6 +53,7 @@ __all__ = [
     "MAX_DENSE",
     "NearField",
     "cluster_labels",
+    "dense_matrices",
     "near_field",
     "solve_doublets",
     "system_operator",
@@ -248,9 +249,8 @@ def system_operator(nf: NearField) -> scipy.sparse.linalg.LinearOperator:
     return scipy.sparse.linalg.LinearOperator((nf.n, nf.n), matvec=nf.matvec, dtype=np.float64)
 
 
-def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
-    # exactly the dense path solve_flow always had (same calls, same order of operations)
-    t0 = time.perf_counter()
+def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
+    """The dense ``C_eff`` (the wake's doublet columns folded in) and ``B``, (N, N) each."""
     n = mesh.n_panels
     C, B = kernels.influence_matrices(
         mesh.centroids,
@@ -275,6 +275,13 @@ def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
         )
         np.add.at(C, (slice(None), te_upper), Cw)
         np.subtract.at(C, (slice(None), te_lower), Cw)
+    return C, B
+
+
+def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
+    # exactly the dense path solve_flow always had (same calls, same order of operations)
+    t0 = time.perf_counter()
+    C, B = dense_matrices(mesh, wake, te_upper, te_lower, far_factor)
     t_assemble = time.perf_counter() - t0
     rhs = -(B @ sigma)
     peak = C.nbytes + B.nbytes

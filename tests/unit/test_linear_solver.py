@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import icecore as ic
-from icecore.flow import kernels, linear
+from icecore.flow import linear
 from icecore.flow.solution import PanelSet
 from icecore.flow.solver import solve_flow, wake_panels
 from icecore.geometry.mesh import PanelMesh
@@ -101,28 +101,7 @@ def test_fast_matvec_equals_dense_product():
     flow = FLOW
     wake, up, lo, sigma = _system(mesh, flow)
     n = mesh.n_panels
-    C, B = kernels.influence_matrices(
-        mesh.centroids,
-        np.arange(n, dtype=np.int64),
-        mesh.corners,
-        mesh.centroids,
-        mesh.normals,
-        mesh.areas,
-        mesh.sizes,
-        flow.far_factor,
-    )
-    Cw, _ = kernels.influence_matrices(
-        mesh.centroids,
-        -np.ones(n, dtype=np.int64),
-        wake.corners,
-        wake.centroids,
-        wake.normals,
-        wake.areas,
-        wake.sizes,
-        0.0,
-    )
-    np.add.at(C, (slice(None), up), Cw)
-    np.subtract.at(C, (slice(None), lo), Cw)
+    C, B = linear.dense_matrices(mesh, wake, up, lo, flow.far_factor)
     nf = linear.near_field(mesh, wake, up, lo, sigma, flow.far_factor)
     x = np.random.default_rng(3).normal(size=n)
     # the split reproduces every dense entry, far-field switch included: only round-off
