@@ -16,6 +16,7 @@ import os
 import time
 
 import numpy as np
+from _probe import probed
 
 import icecore as ic
 from icecore.validation import NOSE_REFERENCE_MESH, nose_probe_points
@@ -65,4 +66,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

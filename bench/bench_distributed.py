@@ -29,6 +29,8 @@ import argparse
 import os
 import time
 
+from _probe import probed
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -169,4 +171,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

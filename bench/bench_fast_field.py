@@ -16,6 +16,7 @@ import time
 
 import numba
 import numpy as np
+from _probe import probed
 
 from icecore.flow.fastfield import build_fast_field
 from icecore.montecarlo.runner import _FLOW_CACHE, flow_for, run_study
@@ -90,4 +91,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

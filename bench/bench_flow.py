@@ -13,15 +13,17 @@ import time
 
 import numba
 import numpy as np
+from _probe import probed
 
-from icecore.flow import kernels
+from icecore.flow.kernels.velocity import field_velocity
 from icecore.flow.solver import solve_flow
 from icecore.specs import FlowSpec, WingSpec
 
 
 def numpy_field_velocity(points, corners, normals, sigma, mu, qinf, core_ratio, sizes):
     """The exact near-field kernel (no far-field switch) written with NumPy broadcasting:
-    the same formulas as icecore.flow.kernels.quad_velocities, vectorised over points x panels."""
+    the same formulas as icecore.flow.kernels.influence.quad_velocities, vectorised over
+    points x panels."""
     P = points[:, None, None, :]  # (M,1,1,3)
     a = P - corners[None]  # (M,N,4,3) P - c_k
     r = np.linalg.norm(a, axis=-1)  # (M,N,4)
@@ -116,13 +118,13 @@ def main():
     np_rate = n_np * n_panels / t_np
     exact_args = (p.corners, p.centroids, p.normals, p.areas, p.sizes, sig, mu, 0.0, core, sol.qinf)
     far_args = exact_args[:7] + (sol.flow.far_factor,) + exact_args[8:]
-    ref = kernels.field_velocity(pts[:n_np], *exact_args)
+    ref = field_velocity(pts[:n_np], *exact_args)
     check = numpy_field_velocity(pts[:n_np], p.corners, p.normals, sig, mu, sol.qinf, core, p.sizes)
     assert np.allclose(ref, check, atol=1e-9), "NumPy and Numba kernels disagree"
     bare = sol.field_tables(0.0)
     assert np.allclose(
         bare.velocity(pts[:n_np]),
-        kernels.field_velocity(pts[:n_np], *(exact_args[:8] + (0.0, sol.qinf))),
+        field_velocity(pts[:n_np], *(exact_args[:8] + (0.0, sol.qinf))),
         atol=1e-9,
     )
     tables = sol.field_tables()
@@ -130,10 +132,10 @@ def main():
         numba.set_num_threads(threads)
         cases = (
             ("edge (exact)", lambda: tables.velocity(pts)),
-            ("panel (exact)", lambda: kernels.field_velocity(pts, *exact_args)),
+            ("panel (exact)", lambda: field_velocity(pts, *exact_args)),
             (
                 f"panel (far x{sol.flow.far_factor:g})",
-                lambda: kernels.field_velocity(pts, *far_args),
+                lambda: field_velocity(pts, *far_args),
             ),
         )
         for label, fn in cases:
@@ -143,8 +145,8 @@ def main():
                 f"| {threads} | {label} | {rate / 1e6:.1f} | {np_rate / 1e6:.2f} | {rate / np_rate:.0f}x |",
                 flush=True,
             )
-    far = kernels.field_velocity(pts, *far_args)
-    exact = kernels.field_velocity(pts, *exact_args)
+    far = field_velocity(pts, *far_args)
+    exact = field_velocity(pts, *exact_args)
     print(
         f"\nfar-field switch at {sol.flow.far_factor:g} sizes: max |dV| = {np.abs(far - exact).max():.3g} m/s "
         f"({np.abs(far - exact).max() / sol.flow.speed:.2g} U)"
@@ -155,4 +157,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

@@ -29,6 +29,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from _probe import probed
+
 DEFAULT_8 = [
     "k_dm",
     "cn_scale",
@@ -111,4 +113,5 @@ def _timed(fn) -> float:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

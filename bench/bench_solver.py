@@ -10,10 +10,11 @@ the table gives that peak and the part above the process's footprint before the 
 compile is timed).  The meshes are a mirrored wing (with its Kutta wake) beside a
 fuselage-like spheroid below it: a lifting surface and a body, as in an aircraft.
 
-The machine probe: ``sol.velocity`` at 20,000 fixed points about the solved
-``WingSpec.thesis_mesh()`` flow on 2 threads, in M panel-point evaluations per second
-(panels x points / time), and the load average.  The machine is shared: a low probe
-means someone else was busy and the row's time is inflated by about the same factor.
+The machine probe (``bench/_probe.py``, printed at the start, at the end and beside every
+row): ``sol.velocity`` at 20,000 fixed points about the solved ``WingSpec.thesis_mesh()``
+flow on 2 threads, in M panel-point evaluations per second, and the load average.  The
+machine is shared: a low probe means someone else was busy and the row's time is
+inflated by about the same factor (a quiet 2-core machine: about 32 M/s).
 The issue's targets (a quiet 2-core machine): >= 5,000 panels in <= 20 s at <= 2 GB;
 20,000 panels in <= 90 s at <= 4 GB.
 """
@@ -22,15 +23,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
+from _probe import probe, probed
 
 #: (n_chord, n_span) of the mirrored wing and (n_theta, n_phi) of the spheroid per size
 SIZES = {
@@ -79,31 +81,6 @@ def _system(mesh, flow):
     wake = PanelSet.from_corners(wake_panels(mesh, flow))
     sigma = -(mesh.normals @ np.asarray(flow.freestream))
     return wake, mesh.trailing_edge.upper, mesh.trailing_edge.lower, sigma
-
-
-def probe(threads: int = 2) -> dict:
-    """M panel-point evaluations per second of ``sol.velocity`` (thesis mesh, 20,000
-    points, ``threads`` threads) and the load average."""
-    import icecore as ic
-    from icecore._jit import set_threads
-
-    sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
-    rng = np.random.default_rng(0)
-    pts = np.column_stack(
-        [rng.uniform(-2, 8, 20000), rng.uniform(-1, 6, 20000), rng.uniform(-2, 2, 20000)]
-    )
-    before = set_threads(None)
-    set_threads(threads)
-    sol.velocity(pts[:100])
-    t = time.perf_counter()
-    sol.velocity(pts)
-    dt = time.perf_counter() - t
-    set_threads(before)
-    return {
-        "mevals_per_s": sol.panels.n * len(pts) / dt / 1e6,
-        "probe_s": dt,
-        "load": os.getloadavg(),
-    }
 
 
 def run_case(n: str, method: str, out: str) -> dict:
@@ -163,12 +140,6 @@ def main():
         print(json.dumps(run_case(n, method, out)))
         return
     sizes = args.sizes.split(",")
-    p0 = probe()
-    print(
-        f"machine probe: {p0['mevals_per_s']:.0f} M panel-point evaluations/s "
-        f"(thesis mesh, 20,000 points, 2 threads), load average {p0['load'][0]:.2f}; "
-        f"{os.cpu_count()} CPUs"
-    )
     print(
         "\n| panels | method | wall s | CPU s | assemble s | solve s | GMRES it | peak RSS GB | "
         "above baseline GB | matrices GB | max |mu - mu_direct| / max |mu_direct| | probe M/s | load |"
@@ -203,9 +174,9 @@ def main():
                 f"{p['load'][0]:.2f} |",
                 flush=True,
             )
-    p1 = probe()
-    print(f"\nprobe at the end: {p1['mevals_per_s']:.0f} M/s, load average {p1['load'][0]:.2f}")
 
 
 if __name__ == "__main__":
-    main()
+    # a --case run prints one JSON line for its parent: no probe there
+    with nullcontext() if "--case" in sys.argv else probed():
+        main()

@@ -35,6 +35,7 @@ import numba
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _probe import probed  # noqa: E402
 from dt_study import initial_conditions  # noqa: E402
 
 from icecore.flow.solver import solve_flow  # noqa: E402
@@ -49,7 +50,7 @@ FOUR_PI = 4.0 * math.pi
 # --------------------------------------------------------------------------- NumPy reference
 def numpy_field_velocity(points: np.ndarray, field: tuple) -> np.ndarray:
     """Total velocity (n, 3) m/s at ``points`` (n, 3) m: the edge/vertex sum of
-    :func:`icecore.flow.kernels.edge_point_velocity`, vectorised over points x edges."""
+    :func:`icecore.flow.kernels.velocity.edge_point_velocity`, vectorised over points x edges."""
     verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf = field
     rel = points[:, None, :] - verts[None, :, :]  # (n, V, 3) P - v
     r2 = np.einsum("nvk,nvk->nv", rel, rel)
@@ -310,4 +311,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

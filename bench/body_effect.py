@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.stats
+from _probe import probed
 
 import icecore as ic
 from icecore import plots
@@ -132,4 +133,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

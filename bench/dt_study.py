@@ -40,6 +40,7 @@ import argparse
 import time
 
 import numpy as np
+from _probe import probed
 
 from icecore.flow.solver import solve_flow
 from icecore.particle import OUTCOME_CODES, simulate_batch
@@ -167,4 +168,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

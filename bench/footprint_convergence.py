@@ -22,6 +22,8 @@ import math
 import time
 from pathlib import Path
 
+from _probe import probed
+
 import icecore as ic
 
 
@@ -156,4 +158,5 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()

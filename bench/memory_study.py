@@ -28,6 +28,9 @@ import resource
 import subprocess
 import sys
 import time
+from contextlib import nullcontext
+
+from _probe import probed
 
 
 def _status_kib(field: str) -> int:
@@ -152,4 +155,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # a --child run prints one JSON line for its parent: no probe there
+    with nullcontext() if "--child" in sys.argv else probed():
+        main()

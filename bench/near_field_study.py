@@ -15,6 +15,7 @@ import argparse
 import time
 
 import numpy as np
+from _probe import probed
 
 import icecore as ic
 from icecore.specs import THESIS_MESH
@@ -71,4 +72,5 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with probed():
+        main()
