@@ -41,8 +41,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.cluster.vq
 
-from icecore.flow import kernels
 from icecore.flow.field import FieldTables
+from icecore.flow.kernels.tables import (
+    fast_field_velocity,
+    grid_cell_values,
+    tree_field_velocity,
+)
 from icecore.geometry.mesh import panel_geometry
 
 __all__ = ["FastField", "build_fast_field", "exact_field"]
@@ -50,7 +54,7 @@ __all__ = ["FastField", "build_fast_field", "exact_field"]
 
 @dataclass(frozen=True, eq=False)
 class Grids:
-    """Nested uniform grid levels (see :func:`icecore.flow.kernels.grid_lookup`)."""
+    """Nested uniform grid levels (see :func:`icecore.flow.kernels.tables.grid_lookup`)."""
 
     origin: np.ndarray
     h: np.ndarray
@@ -90,7 +94,7 @@ class Grids:
 
 @dataclass(frozen=True, eq=False)
 class FastField:
-    """Everything :func:`icecore.flow.kernels.fast_point_velocity` needs.
+    """Everything :func:`icecore.flow.kernels.tables.fast_point_velocity` needs.
 
     Attributes
     ----------
@@ -125,7 +129,7 @@ class FastField:
 
     def flat_args(self) -> tuple:
         """The kernels' field tuple (37 arrays; the layout is in
-        :func:`icecore.flow.kernels.body_velocity`)."""
+        :func:`icecore.flow.kernels.tables.body_velocity`)."""
         c = self.clusters
         return (
             *self.grid.args(),
@@ -149,7 +153,7 @@ class FastField:
     def velocity(self, points) -> np.ndarray:
         """Total velocity (m/s) at ``points`` (n, 3) m."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        return kernels.fast_field_velocity(pts, self.flat_args())
+        return fast_field_velocity(pts, self.flat_args())
 
     @property
     def nbytes(self) -> int:
@@ -193,7 +197,7 @@ def _cluster_tables(sol, labels: np.ndarray) -> tuple[FieldTables, np.ndarray, n
 @dataclass(frozen=True, eq=False)
 class ClusterTree:
     """The clusters' exact tables plus, per cluster, its vertices, centre, radius and
-    multipole coefficients (:func:`icecore.flow.kernels.tree_field_velocity`)."""
+    multipole coefficients (:func:`icecore.flow.kernels.tables.tree_field_velocity`)."""
 
     tables: FieldTables
     e_off: np.ndarray
@@ -212,7 +216,7 @@ class ClusterTree:
     def velocity(self, points: np.ndarray, c0: int = 0, c1: int | None = None) -> np.ndarray:
         """Perturbation velocity (M, 3) m/s of clusters c0 .. c1-1 at ``points`` (M, 3) m."""
         t = self.tables
-        return kernels.tree_field_velocity(
+        return tree_field_velocity(
             np.ascontiguousarray(points, dtype=np.float64),
             t.verts,
             t.vcore2,
@@ -240,7 +244,7 @@ def multipole_coefficients(
     corners: np.ndarray, sigma: np.ndarray, mu: np.ndarray, centre: np.ndarray
 ) -> np.ndarray:
     """(10,) expansion of constant source (``sigma``) and doublet (``mu``) quads (N, 4, 3)
-    about ``centre``, as :func:`icecore.flow.kernels.cluster_multipole_velocity` takes it.
+    about ``centre``, as :func:`icecore.flow.kernels.tables.cluster_multipole_velocity` takes it.
 
     Each quad is the two triangles (c0, c1, c2), (c0, c2, c3) the kernels use.  Sources give
     the monopole q = sum sigma A, the dipole sum sigma int s dS and the second moment
@@ -376,7 +380,7 @@ def _tabulate(levels, hs, evaluate, limit: float) -> Grids:
     flags = []
     for lev in range(len(levels)):
         ncell = int(np.prod(shape[lev] - 1))
-        interp = kernels.grid_cell_values(
+        interp = grid_cell_values(
             origin, h, shape, node_off, values, lev, ncell, _needs_check(origin, h, shape, lev)
         )
         # cells without a full stencil, or served by a finer level, are not checked (inf)

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from icecore.flow import kernels
+from icecore.flow.kernels.influence import EDGE_EPS
+from icecore.flow.kernels.velocity import edge_field_velocity
 from icecore.geometry.mesh import panel_geometry
 
 __all__ = ["FieldTables", "FieldTopology", "edge_widths"]
@@ -21,7 +22,8 @@ __all__ = ["FieldTables", "FieldTopology", "edge_widths"]
 
 @dataclass(frozen=True, eq=False)
 class FieldTables:
-    """Arrays for :func:`icecore.flow.kernels.edge_point_velocity`, in its argument order."""
+    """Arrays for :func:`icecore.flow.kernels.velocity.edge_point_velocity`, in its argument
+    order."""
 
     verts: np.ndarray
     vcore2: np.ndarray
@@ -49,9 +51,7 @@ class FieldTables:
         )
 
     def velocity(self, points: np.ndarray) -> np.ndarray:
-        return kernels.edge_field_velocity(
-            np.ascontiguousarray(points, dtype=np.float64), *self.args()
-        )
+        return edge_field_velocity(np.ascontiguousarray(points, dtype=np.float64), *self.args())
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,7 +156,7 @@ class FieldTopology:
         # drop edges that carry nothing (the Kutta edge's circulation cancels with the wake's)
         scale = max(float(np.abs(mu).max(initial=0.0)), 1e-300)
         live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
-        live &= self.elen >= kernels.EDGE_EPS
+        live &= self.elen >= EDGE_EPS
         src = np.flatnonzero(sigma != 0.0)
         used = (
             np.unique(np.concatenate([self.pair[live].ravel(), self.quads[src].ravel()]))
@@ -185,4 +185,4 @@ def edge_widths(corners: np.ndarray) -> np.ndarray:
     edge shorter than ``EDGE_EPS`` gets 0."""
     areas = panel_geometry(corners)[2]
     d = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
-    return np.where(d >= kernels.EDGE_EPS, areas[:, None] / np.maximum(d, kernels.EDGE_EPS), 0.0)
+    return np.where(d >= EDGE_EPS, areas[:, None] / np.maximum(d, EDGE_EPS), 0.0)

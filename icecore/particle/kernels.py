@@ -19,7 +19,7 @@ Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the ta
 C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
 
 Field ``field`` : ``FastField.flat_args()``, one flat tuple of 37 arrays (a parallel loop
-cannot take nested tuples) laid out as :func:`icecore.flow.kernels.body_velocity` says:
+cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.body_velocity` says:
 grids (none for the exact velocity model), the body's and the wake's edge tables (empty
 for a uniform free stream with no body) and the free stream; ``scratch`` (Vb + Vw, 5)
 float64 is the field kernel's work array, one per piece.  :func:`field_velocity_at` is the one place
@@ -41,7 +41,8 @@ import math
 import numpy as np
 
 from icecore._jit import jit, prange
-from icecore.flow.kernels import FOUR_PI, fast_point_velocity, quad_solid_angle
+from icecore.flow.kernels.influence import FOUR_PI, quad_solid_angle
+from icecore.flow.kernels.tables import fast_point_velocity
 
 # --------------------------------------------------------------------------- layouts
 N_STATE = 13

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import icecore as ic
-from icecore.flow.kernels import solid_angle_sum
+from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.aircraft import aircraft_mesh, component_meshes, unite
 from icecore.geometry.components import nacelle_mesh, surface_mesh
 from icecore.specs import (

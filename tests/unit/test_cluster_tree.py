@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import scipy.cluster.vq
 
-from icecore.flow import kernels
 from icecore.flow.fastfield import _tables, cluster_tree, multipole_coefficients
 from icecore.flow.field import FieldTopology
+from icecore.flow.kernels.tables import cluster_multipole_velocity
 from icecore.flow.solver import solve_flow
 from icecore.specs import FlowSpec, WingSpec
 
@@ -33,7 +33,7 @@ def test_expansion_of_one_quad_converges_at_its_order(quad, sigma, mu):
         p = centre + r * direction
         exact = tables.velocity(p[None])[0]
         errs.append(
-            np.linalg.norm(np.array(kernels.cluster_multipole_velocity(*p, centre, coef)) - exact)
+            np.linalg.norm(np.array(cluster_multipole_velocity(*p, centre, coef)) - exact)
             / np.linalg.norm(exact)
         )
     order = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
@@ -49,7 +49,7 @@ def test_source_expansion_of_a_non_planar_quad():
         p = centre + r * np.array([0.48, -0.6, 0.64])
         exact = tables.velocity(p[None])[0]
         err = np.linalg.norm(
-            np.array(kernels.cluster_multipole_velocity(*p, centre, coef)) - exact
+            np.array(cluster_multipole_velocity(*p, centre, coef)) - exact
         ) / np.linalg.norm(exact)
         assert err < 1e-4  # measured 7e-5 .. 1e-5
 

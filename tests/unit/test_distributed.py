@@ -62,12 +62,12 @@ def test_bitwise_equal_to_in_process_runner(client, ref, flow_on):
 
 def test_kernels_compiled_once_per_worker_not_per_task(client):
     def signatures():
-        from icecore.flow import kernels as FK
+        from icecore.flow.kernels import influence, tables, velocity
         from icecore.particle import kernels as PK
 
         return sum(
             len(getattr(m, k).signatures)
-            for m in (FK, PK)
+            for m in (influence, velocity, tables, PK)
             for k in dir(m)
             if hasattr(getattr(m, k), "signatures")
         )

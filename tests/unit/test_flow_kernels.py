@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from icecore.flow import kernels as K
+from icecore.flow.kernels import influence as K
+from icecore.flow.kernels.velocity import solid_angle_sum
 
 # A planar, non-rectangular quad, counter-clockwise about +z.
 QUAD = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.2, 0.8, 0.0], [0.1, 1.0, 0.0]])
@@ -97,7 +98,7 @@ def test_solid_angle_closed_surface():
     from icecore.geometry import bodies
 
     m = bodies.sphere(1.0, 8, 16)
-    inside = K.solid_angle_sum(np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.4]]), m.corners)
-    outside = K.solid_angle_sum(np.array([[3.0, 0.0, 0.0], [0.0, 1.5, 0.0]]), m.corners)
+    inside = solid_angle_sum(np.array([[0.0, 0.0, 0.0], [0.3, -0.2, 0.4]]), m.corners)
+    outside = solid_angle_sum(np.array([[3.0, 0.0, 0.0], [0.0, 1.5, 0.0]]), m.corners)
     np.testing.assert_allclose(inside, 1.0, atol=1e-12)  # exact for a watertight mesh
     np.testing.assert_allclose(outside, 0.0, atol=1e-12)

@@ -7,8 +7,9 @@ import of the module ``a.b.c`` when that is a module, else of ``a.b``. The impli
 of a parent package (Python runs ``icecore/__init__`` before any submodule) is not counted:
 it is how packages work, and ``icecore/__init__`` is the facade at the top.
 
-The kernels additionally import nothing but NumPy, Numba, math and each other (the same
-rule as the import-linter contract in pyproject.toml, checked here without the tool).
+The kernels (``*/kernels.py`` and the modules of the ``*/kernels/`` packages) additionally
+import nothing but NumPy, Numba, math and each other (the same rule as the import-linter
+contract in pyproject.toml, checked here without the tool).
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 ROOT = REPO / "icecore"
-ALLOWED = {"math", "numpy", "numba", "__future__", "icecore._jit", "icecore.flow.kernels"}
+ALLOWED = {"math", "numpy", "numba", "__future__", "icecore._jit"}
+#: kernel modules may import each other: any module of these packages
+KERNEL_PACKAGES = ("icecore.flow.kernels", "icecore.particle.kernels")
+KERNEL_FILES = sorted([*ROOT.glob("*/kernels.py"), *ROOT.glob("*/kernels/*.py")])
 
 #: The layer of each package or module, lowest first; a module is classified by its longest
 #: dotted prefix here (so a new module under icecore/geometry/ is in the geometry layer).
@@ -205,7 +209,24 @@ def test_cycle_finder_finds_cycles():
     assert _cycles({"a": {"b"}, "b": set()}) == []
 
 
-@pytest.mark.parametrize("path", sorted(ROOT.glob("*/kernels.py")), ids=lambda p: p.parent.name)
+def test_the_kernel_scan_sees_every_kernel_module():
+    found = {".".join(p.relative_to(REPO).with_suffix("").parts) for p in KERNEL_FILES}
+    assert {
+        "icecore.flow.kernels.influence",
+        "icecore.flow.kernels.velocity",
+        "icecore.flow.kernels.tables",
+    } <= found
+
+
+def _allowed(name: str) -> bool:
+    return name in ALLOWED or any(
+        name == pkg or name.startswith(pkg + ".") for pkg in KERNEL_PACKAGES
+    )
+
+
+@pytest.mark.parametrize(
+    "path", KERNEL_FILES, ids=lambda p: ".".join(p.relative_to(ROOT).with_suffix("").parts)
+)
 def test_kernel_imports(path):
     tree = ast.parse(path.read_text())
     names = set()
@@ -214,4 +235,5 @@ def test_kernel_imports(path):
             names.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             names.add(node.module)
-    assert names <= ALLOWED, f"{path} imports {sorted(names - ALLOWED)}"
+    bad = sorted(n for n in names if not _allowed(n))
+    assert not bad, f"{path} imports {bad}"

@@ -89,7 +89,7 @@ def test_open_tips_mesh_is_open():
 def test_normals_point_outward():
     m = wing_mesh(WingSpec.thesis_mesh(sweep_deg=15, dihedral_deg=5, taper=0.6))
     # offset centroids along their normals: all land outside the body
-    from icecore.flow.kernels import solid_angle_sum
+    from icecore.flow.kernels.velocity import solid_angle_sum
 
     out = solid_angle_sum(m.centroids + 1e-3 * m.normals, m.corners)
     inside = solid_angle_sum(m.centroids - 1e-3 * m.normals, m.corners)

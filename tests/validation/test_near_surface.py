@@ -4,7 +4,7 @@ to the potential flow where the pieces start (PHYSICS.md 3, "Near-surface veloci
 import numpy as np
 import pytest
 
-from icecore.flow import kernels
+from icecore.flow.kernels.velocity import point_velocity
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for
 from icecore.specs import FlowSpec, StudySpec, WingSpec
@@ -66,7 +66,7 @@ def test_edge_kernel_equals_panel_sum():
     sigma, mu = sol.strengths
     ref = np.array(
         [
-            kernels.point_velocity(
+            point_velocity(
                 *x,
                 p.corners,
                 p.centroids,

@@ -1,0 +1,413 @@
+"""Jitted kernels of the tabulated ("fast") field velocity and of the sums that fill it.
+
+Catmull-Rom tricubic interpolation on nested uniform grids (:func:`grid_lookup`), the
+body's perturbation velocity from those grids or, next to the body, from its exact edge
+sums (:func:`body_velocity`), the total velocity with the exact Kutta-wake sum
+(:func:`fast_point_velocity`, :func:`fast_field_velocity`), the cluster-tree multipole sum
+used to tabulate it (:func:`tree_point_velocity`, :func:`tree_field_velocity`), and the
+grid values themselves (:func:`grid_cell_values`).  The Python side is
+:mod:`icecore.flow.fastfield`; the exact sums are in :mod:`icecore.flow.kernels.velocity`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from icecore._jit import jit, prange
+from icecore.flow.kernels.influence import FOUR_PI
+from icecore.flow.kernels.velocity import (
+    edge_point_velocity,
+    edge_sum,
+    source_sum,
+    vertex_offset,
+    vertex_offsets,
+)
+
+# --------------------------------------------------------------------------------------
+# Tabulated perturbation velocity (the "fast" field): Catmull-Rom tricubic interpolation
+# on nested uniform grids, the exact sum in cells flagged as too close to the body.
+# --------------------------------------------------------------------------------------
+
+
+@jit
+def _cr_weights(t):
+    t2 = t * t
+    t3 = t2 * t
+    return (
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    )
+
+
+@jit
+def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags):
+    """Interpolated perturbation velocity at P from the finest grid level that holds it.
+
+    Parameters
+    ----------
+    origin : (L, 3) float64; h : (L,) float64; shape : (L, 3) int64
+        Level l's node (i, j, k) sits at ``origin[l] + h[l] * (i, j, k)``, finest level first.
+    node_off, cell_off : (L,) int64
+        Offsets of each level's nodes in ``values`` and cells in ``flags``.
+    values : (total nodes, 3) float64
+        Perturbation velocity at the nodes (m/s), C order (i, j, k).
+    flags : (total cells,) uint8
+        1 where the interpolation does not meet the tolerance (use the exact sum).
+
+    Returns
+    -------
+    (found, u, v, w) : (bool, float, float, float)
+        ``found`` is False when no level holds P with a clean cell: evaluate exactly.
+    """
+    for lev in range(origin.shape[0]):
+        hh = h[lev]
+        fx = (px - origin[lev, 0]) / hh
+        fy = (py - origin[lev, 1]) / hh
+        fz = (pz - origin[lev, 2]) / hh
+        nx = shape[lev, 0]
+        ny = shape[lev, 1]
+        nz = shape[lev, 2]
+        # the 4-node stencil needs i-1 .. i+2 inside the level
+        if not (
+            fx >= 1.0
+            and fy >= 1.0
+            and fz >= 1.0
+            and fx < nx - 2.0
+            and fy < ny - 2.0
+            and fz < nz - 2.0
+        ):
+            continue
+        i = int(fx)
+        j = int(fy)
+        k = int(fz)
+        cell = cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k
+        if flags[cell] != 0:
+            return False, 0.0, 0.0, 0.0
+        wx0, wx1, wx2, wx3 = _cr_weights(fx - i)
+        wy0, wy1, wy2, wy3 = _cr_weights(fy - j)
+        wz0, wz1, wz2, wz3 = _cr_weights(fz - k)
+        u = 0.0
+        v = 0.0
+        w = 0.0
+        base = node_off[lev]
+        for a in range(4):
+            wa = wx0 if a == 0 else (wx1 if a == 1 else (wx2 if a == 2 else wx3))
+            for b in range(4):
+                wb = wy0 if b == 0 else (wy1 if b == 1 else (wy2 if b == 2 else wy3))
+                wab = wa * wb
+                row = base + ((i - 1 + a) * ny + (j - 1 + b)) * nz + (k - 1)
+                for c in range(4):
+                    wc = wz0 if c == 0 else (wz1 if c == 1 else (wz2 if c == 2 else wz3))
+                    wt = wab * wc
+                    u += wt * values[row + c, 0]
+                    v += wt * values[row + c, 1]
+                    w += wt * values[row + c, 2]
+        return True, u, v, w
+    return False, 0.0, 0.0, 0.0
+
+
+@jit
+def body_velocity(px, py, pz, field, scratch):
+    """Perturbation velocity of the body panels at P from a fast-field tuple (m/s).
+
+    ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
+    whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
+    levels per cluster (14), the clusters' exact tables on shared vertices with their edge
+    and source-panel offsets (15-25), the wake tables (26-35) and the free stream (36).
+    The whole-body grid answers where it is clean; elsewhere each panel cluster answers from
+    its own grid or, next to its own panels, with its exact sum.
+    """
+    found, u, v, w = grid_lookup(
+        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6]
+    )
+    if found:
+        return u, v, w
+    clevels = field[14][0]
+    e_off = field[24]
+    s_off = field[25]
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    offsets_ready = False
+    for c in range(e_off.shape[0] - 1):
+        ok = False
+        if clevels > 0:
+            l0 = c * clevels
+            l1 = l0 + clevels
+            ok, uc, vc, wc = grid_lookup(
+                px,
+                py,
+                pz,
+                field[7][l0:l1],
+                field[8][l0:l1],
+                field[9][l0:l1],
+                field[10][l0:l1],
+                field[11][l0:l1],
+                field[12],
+                field[13],
+            )
+        if ok:
+            u += uc
+            v += vc
+            w += wc
+            continue
+        if not offsets_ready:
+            vertex_offsets(px, py, pz, field[15], field[16], scratch)
+            offsets_ready = True
+        ue, ve, we = edge_sum(
+            scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1]
+        )
+        us, vs, ws = source_sum(scratch, field[22], field[23], s_off[c], s_off[c + 1])
+        u += (ue + us) / FOUR_PI
+        v += (ve + vs) / FOUR_PI
+        w += (we + ws) / FOUR_PI
+    return u, v, w
+
+
+@jit
+def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
+    """Total velocity at P (m/s): free stream + body part (:func:`body_velocity`) + the
+    exact Kutta-wake sum.  ``body_scratch`` (Vb, 5), ``wake_scratch`` (Vw, 5)."""
+    u, v, w = body_velocity(px, py, pz, field, body_scratch)
+    uw, vw, ww = edge_point_velocity(
+        px,
+        py,
+        pz,
+        field[26],
+        field[27],
+        field[28],
+        field[29],
+        field[30],
+        field[31],
+        field[32],
+        field[33],
+        field[34],
+        field[35],
+        wake_scratch,
+    )
+    q = field[36]
+    return q[0] + u + uw, q[1] + v + vw, q[2] + w + ww
+
+
+@jit(parallel=True)
+def fast_field_velocity(points, field):
+    """:func:`fast_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
+    m = points.shape[0]
+    out = np.empty((m, 3))
+    nb = field[15].shape[0]
+    nw = field[26].shape[0]
+    chunk = 64
+    for c in prange((m + chunk - 1) // chunk):
+        bs = np.empty((nb, 5))
+        ws = np.empty((nw, 5))
+        for i in range(c * chunk, min(m, (c + 1) * chunk)):
+            u, v, w = fast_point_velocity(points[i, 0], points[i, 1], points[i, 2], field, bs, ws)
+            out[i, 0] = u
+            out[i, 1] = v
+            out[i, 2] = w
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Tree sum for tabulating the fast field: a panel cluster far from the point acts through
+# its multipole expansion (monopole, dipole, quadrupole of its sources and doublets), a
+# near one through its exact edge and source sums.
+# --------------------------------------------------------------------------------------
+
+
+@jit
+def cluster_multipole_velocity(px, py, pz, centre, coef):
+    """Velocity (m/s) at P of one cluster's expansion about ``centre`` (3,) m.
+
+    With G(R) = R / |R|^3 and R = P - centre, the source and doublet sheets give
+    ``(1/4pi) [q G - (d . grad) G + T : grad grad G]`` (Taylor expansion of the panel
+    integrals about the centre); ``coef`` (10,) holds q (m³/s), d (3, m⁴/s) and the
+    symmetric T as (xx, yy, zz, xy, xz, yz) (m⁵/s)."""
+    rx = px - centre[0]
+    ry = py - centre[1]
+    rz = pz - centre[2]
+    r2 = rx * rx + ry * ry + rz * rz
+    ir2 = 1.0 / r2
+    ir3 = ir2 / math.sqrt(r2)
+    ir5 = ir3 * ir2
+    ir7 = ir5 * ir2
+    q = coef[0]
+    dx = coef[1]
+    dy = coef[2]
+    dz = coef[3]
+    txx = coef[4]
+    tyy = coef[5]
+    tzz = coef[6]
+    txy = coef[7]
+    txz = coef[8]
+    tyz = coef[9]
+    dr = dx * rx + dy * ry + dz * rz
+    tx = txx * rx + txy * ry + txz * rz
+    ty = txy * rx + tyy * ry + tyz * rz
+    tz = txz * rx + tyz * ry + tzz * rz
+    tr = txx + tyy + tzz
+    rtr = rx * tx + ry * ty + rz * tz
+    a = q * ir3 + 3.0 * dr * ir5 - 3.0 * tr * ir5 + 15.0 * rtr * ir7
+    u = a * rx - dx * ir3 - 6.0 * tx * ir5
+    v = a * ry - dy * ir3 - 6.0 * ty * ir5
+    w = a * rz - dz * ir3 - 6.0 * tz * ir5
+    return u / FOUR_PI, v / FOUR_PI, w / FOUR_PI
+
+
+@jit
+def tree_point_velocity(
+    px,
+    py,
+    pz,
+    verts,
+    vcore2,
+    edges,
+    elen,
+    ecore2,
+    gamma,
+    esrc,
+    squads,
+    ssrc,
+    e_off,
+    s_off,
+    v_list,
+    v_off,
+    centres,
+    radius2,
+    coef,
+    theta2,
+    c0,
+    c1,
+    scratch,
+):
+    """Perturbation velocity (m/s) at P of clusters c0 .. c1-1: exact where
+    ``|P - centre|² <= theta2 * radius2`` of the cluster, by its expansion beyond.
+
+    The tables are the clusters' exact tables on one vertex numbering (cluster c owns
+    edges ``e_off[c]:e_off[c+1]``, source panels ``s_off[c]:s_off[c+1]`` and the vertices
+    ``v_list[v_off[c]:v_off[c+1]]``); ``centres`` (C, 3) m, ``radius2`` (C,) m², ``coef``
+    (C, 10) as in :func:`cluster_multipole_velocity`; ``scratch`` (V, 5)."""
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    for c in range(c0, c1):
+        dx = px - centres[c, 0]
+        dy = py - centres[c, 1]
+        dz = pz - centres[c, 2]
+        if dx * dx + dy * dy + dz * dz > theta2 * radius2[c]:
+            uc, vc, wc = cluster_multipole_velocity(px, py, pz, centres[c], coef[c])
+            u += uc
+            v += vc
+            w += wc
+            continue
+        for k in range(v_off[c], v_off[c + 1]):
+            vertex_offset(px, py, pz, verts, vcore2, scratch, v_list[k])
+        ue, ve, we = edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e_off[c], e_off[c + 1])
+        us, vs, ws = source_sum(scratch, squads, ssrc, s_off[c], s_off[c + 1])
+        u += (ue + us) / FOUR_PI
+        v += (ve + vs) / FOUR_PI
+        w += (we + ws) / FOUR_PI
+    return u, v, w
+
+
+@jit(parallel=True)
+def tree_field_velocity(
+    points,
+    verts,
+    vcore2,
+    edges,
+    elen,
+    ecore2,
+    gamma,
+    esrc,
+    squads,
+    ssrc,
+    e_off,
+    s_off,
+    v_list,
+    v_off,
+    centres,
+    radius2,
+    coef,
+    theta2,
+    c0,
+    c1,
+):
+    """:func:`tree_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
+    m = points.shape[0]
+    out = np.empty((m, 3))
+    nv = verts.shape[0]
+    chunk = 64
+    for b in prange((m + chunk - 1) // chunk):
+        scratch = np.empty((nv, 5))
+        for i in range(b * chunk, min(m, (b + 1) * chunk)):
+            u, v, w = tree_point_velocity(
+                points[i, 0],
+                points[i, 1],
+                points[i, 2],
+                verts,
+                vcore2,
+                edges,
+                elen,
+                ecore2,
+                gamma,
+                esrc,
+                squads,
+                ssrc,
+                e_off,
+                s_off,
+                v_list,
+                v_off,
+                centres,
+                radius2,
+                coef,
+                theta2,
+                c0,
+                c1,
+                scratch,
+            )
+            out[i, 0] = u
+            out[i, 1] = v
+            out[i, 2] = w
+    return out
+
+
+@jit(parallel=True)
+def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
+    """Interpolated values (cells, 3) m/s at the cell centres of level ``lev``; +inf for
+    cells without a full stencil or with ``todo == 0``."""
+    nx = shape[lev, 0]
+    ny = shape[lev, 1]
+    nz = shape[lev, 2]
+    out = np.full((cell_count, 3), np.inf)
+    flags = np.zeros(cell_count, dtype=np.uint8)
+    o1 = np.zeros(1, dtype=np.int64)
+    for i in prange(1, nx - 2):
+        for j in range(1, ny - 2):
+            for k in range(1, nz - 2):
+                cell = (i * (ny - 1) + j) * (nz - 1) + k
+                if todo[cell] == 0:
+                    continue
+                px = origin[lev, 0] + h[lev] * (i + 0.5)
+                py = origin[lev, 1] + h[lev] * (j + 0.5)
+                pz = origin[lev, 2] + h[lev] * (k + 0.5)
+                ok, u, v, w = grid_lookup(
+                    px,
+                    py,
+                    pz,
+                    origin[lev : lev + 1],
+                    h[lev : lev + 1],
+                    shape[lev : lev + 1],
+                    node_off[lev : lev + 1],
+                    o1,
+                    values,
+                    flags,
+                )
+                out[cell, 0] = u
+                out[cell, 1] = v
+                out[cell, 2] = w
+    return out
