@@ -5,7 +5,7 @@ The Dirichlet system (PHYSICS.md section 2) is
     C_eff mu = -B sigma,    C_eff = C + W (E_upper - E_lower),
 
 with C, B the doublet and source potential influence of the body panels at their
-collocation points (:func:`icecore.flow.kernels.influence.influence_matrices`), W (N, S) the doublet
+collocation points (:func:`icecore.flow.kernels.influence_matrices`), W (N, S) the doublet
 influence of the S Kutta-wake panels and ``E_upper``, ``E_lower`` (S, N) the selections
 that make each wake panel's strength ``mu[upper] - mu[lower]``.
 
@@ -19,7 +19,7 @@ exact quad potential.  So
     C mu = P_C mu + (C - P_C)_near mu,
 
 where ``P_C mu`` is the point-doublet potential of *every* other panel, summed on the fly
-(:func:`icecore.flow.kernels.influence.point_potential_sum`, no storage), and the correction
+(:func:`icecore.flow.kernels.point_potential_sum`, no storage), and the correction
 ``C - P_C`` is non-zero only on the near pairs (within ``far_factor`` sizes of panel j, and
 the panel itself), stored as a scipy sparse matrix.  The sum reproduces each dense entry
 to round-off: the iterative solution differs from the direct one only by the GMRES
@@ -47,12 +47,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from icecore.flow.kernels.influence import (
-    influence_matrices,
-    near_pattern,
-    near_potential_entries,
-    point_potential_sum,
-)
+from icecore.flow import kernels
 
 __all__ = [
     "MAX_DENSE",
@@ -61,6 +56,7 @@ __all__ = [
     "dense_matrices",
     "near_field",
     "solve_doublets",
+    "solve_doublets_many",
     "system_operator",
 ]
 
@@ -88,7 +84,7 @@ def _near_pattern(centroids: np.ndarray, sizes: np.ndarray, far_factor: float):
     cell_start = np.searchsorted(ids[cell_points], np.arange(int(np.prod(dims)) + 1)).astype(
         np.int64
     )
-    return near_pattern(
+    return kernels.near_pattern(
         np.ascontiguousarray(centroids), centroids, radius, lo, h, dims, cell_start, cell_points
     )
 
@@ -96,7 +92,7 @@ def _near_pattern(centroids: np.ndarray, sizes: np.ndarray, far_factor: float):
 def _point_doublet_block(x: np.ndarray, c: np.ndarray, an: np.ndarray) -> np.ndarray:
     """Point-doublet potentials (R, K) of panels with centroids ``c`` (K, 3) and area times
     normal ``an`` (K, 3) at points ``x`` (R, 3), 0 at coincident points: the part of C
-    that :func:`icecore.flow.kernels.influence.point_potential_sum` gives."""
+    that :func:`icecore.flow.kernels.point_potential_sum` gives."""
     r = x[:, None, :] - c[None, :, :]
     r2 = np.einsum("ijk,ijk->ij", r, r)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -139,12 +135,16 @@ class NearField:
         self.te_upper = np.asarray(te_upper, dtype=np.int64)
         self.te_lower = np.asarray(te_lower, dtype=np.int64)
         self.sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+        # kept (views, not counted in nbytes) for the right-hand side of another sigma
+        self.corners = mesh.corners
+        self.sizes = mesh.sizes
+        self.far_factor = float(far_factor)
         indptr, indices = _near_pattern(self.centroids, mesh.sizes, far_factor)
         # column ranges of about equal work, several per thread (the columns' lengths vary)
         parts = 64
         col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], parts + 1)).astype(np.int64)
         col_bounds[0], col_bounds[-1] = 0, n
-        dc, self.b_sigma = near_potential_entries(
+        dc, self.b_sigma = kernels.near_potential_entries(
             self.centroids,
             self.self_index,
             indptr,
@@ -163,7 +163,7 @@ class NearField:
         self.dc = scipy.sparse.csc_matrix((dc, indices, indptr), shape=(n, n))
         if wake.n:
             # the wake panels are long (many spans): exact everywhere, as in the dense solve
-            self.wake, _ = influence_matrices(
+            self.wake, _ = kernels.influence_matrices(
                 self.centroids,
                 -np.ones(n, dtype=np.int64),
                 wake.corners,
@@ -184,7 +184,7 @@ class NearField:
 
     def point_part(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Point-panel potentials of every other panel at each collocation point, m²/s."""
-        return point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
+        return kernels.point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
 
     def matvec(self, mu: np.ndarray) -> np.ndarray:
         """``C_eff mu`` (N,), the wake folded in."""
@@ -199,6 +199,36 @@ class NearField:
     def rhs(self) -> np.ndarray:
         """``-B sigma`` (N,)."""
         return -(self.point_part(self.sigma * self.areas, np.zeros((self.n, 3))) + self.b_sigma)
+
+    def source_rhs(self, sigma: np.ndarray) -> np.ndarray:
+        """``-B sigma`` (N,) for another source distribution ``sigma`` (N,) m/s: one more
+        pass of the near-field kernel, over the columns (panels) where ``sigma`` is not
+        zero only (a through-flow face's few panels cost next to nothing)."""
+        sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+        indptr = np.asarray(self.dc.indptr, dtype=np.int64)
+        indices = np.asarray(self.dc.indices, dtype=np.int32)
+        used = sigma != 0.0
+        if not used.all():
+            counts = np.diff(indptr) * used
+            indices = np.ascontiguousarray(indices[np.repeat(used, np.diff(indptr))])
+            indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], 65)).astype(np.int64)
+        col_bounds[0], col_bounds[-1] = 0, self.n
+        _, b_sigma = kernels.near_potential_entries(
+            self.centroids,
+            self.self_index,
+            indptr,
+            indices,
+            self.corners,
+            self.centroids,
+            self.normals,
+            self.areas,
+            self.sizes,
+            self.far_factor,
+            sigma,
+            np.maximum.accumulate(col_bounds),
+        )
+        return -(self.point_part(sigma * self.areas, np.zeros((self.n, 3))) + b_sigma)
 
     def block(self, rows: np.ndarray) -> np.ndarray:
         """The exact ``C_eff[rows][:, rows]`` (dense), wake folded in."""
@@ -257,7 +287,7 @@ def system_operator(nf: NearField) -> scipy.sparse.linalg.LinearOperator:
 def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
     """The dense ``C_eff`` (the wake's doublet columns folded in) and ``B``, (N, N) each."""
     n = mesh.n_panels
-    C, B = influence_matrices(
+    C, B = kernels.influence_matrices(
         mesh.centroids,
         np.arange(n, dtype=np.int64),
         mesh.corners,
@@ -268,7 +298,7 @@ def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
         far_factor,
     )
     if wake.n:
-        Cw, _ = influence_matrices(
+        Cw, _ = kernels.influence_matrices(
             mesh.centroids,
             -np.ones(n, dtype=np.int64),
             wake.corners,
@@ -305,20 +335,8 @@ def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
     return mu, info
 
 
-def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, maxiter):
-    if far_factor <= 0.0:
-        raise ValueError(
-            "the iterative solver needs far_factor > 0 (far_factor = 0 asks for the exact "
-            "quad influence of every pair: a dense operator); use method='direct'"
-        )
-    t0 = time.perf_counter()
-    nf = NearField(mesh, wake, te_upper, te_lower, sigma, far_factor)
-    rhs = nf.rhs()
-    nbytes = nf.nbytes
-    precond, n_blocks = nf.block_jacobi()
-    t_assemble = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    op = system_operator(nf)
+def _gmres(op, precond, rhs, tol, restart, maxiter) -> tuple[np.ndarray, int, float]:
+    """One preconditioned GMRES solve: (mu, inner iterations, relative residual)."""
     count = [0]
 
     def callback(_):
@@ -339,22 +357,87 @@ def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, 
         callback_type="pr_norm",
     )
     residual = float(np.linalg.norm(op.matvec(mu) - rhs) / max(np.linalg.norm(rhs), 1e-300))
-    t_solve = time.perf_counter() - t1
     if status != 0:
         raise RuntimeError(
             f"GMRES did not converge to rtol {tol:g} in {count[0]} iterations "
             f"(relative residual {residual:.3g}); try method='direct'"
         )
+    return mu, count[0], residual
+
+
+def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, maxiter):
+    # sigma (N,) or (N, k): k right-hand sides share the operator and the preconditioner
+    if far_factor <= 0.0:
+        raise ValueError(
+            "the iterative solver needs far_factor > 0 (far_factor = 0 asks for the exact "
+            "quad influence of every pair: a dense operator); use method='direct'"
+        )
+    columns = sigma.reshape(sigma.shape[0], -1)
+    t0 = time.perf_counter()
+    nf = NearField(mesh, wake, te_upper, te_lower, columns[:, 0], far_factor)
+    rhs = [nf.rhs()] + [nf.source_rhs(columns[:, k]) for k in range(1, columns.shape[1])]
+    nbytes = nf.nbytes
+    precond, n_blocks = nf.block_jacobi()
+    t_assemble = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    op = system_operator(nf)
+    solved = [_gmres(op, precond, r, tol, restart, maxiter) for r in rhs]
+    t_solve = time.perf_counter() - t1
+    mu = np.stack([m for m, _, _ in solved], axis=1).reshape(sigma.shape)
     info = {
         "method": "iterative",
-        "iterations": count[0],
-        "residual": residual,
+        "iterations": int(sum(it for _, it, _ in solved)),
+        "residual": float(max(res for _, _, res in solved)),
         "assemble_s": t_assemble,
         "solve_s": t_solve,
         "matrix_bytes": int(nbytes),
         "near_nnz": int(nf.dc.nnz),
         "blocks": n_blocks,
     }
+    return mu, info
+
+
+def solve_doublets_many(
+    mesh,
+    wake,
+    te_upper,
+    te_lower,
+    sigmas,
+    *,
+    far_factor: float,
+    method: Literal["auto", "direct", "iterative"] = "auto",
+    tol: float = 1e-10,
+    max_dense: int = MAX_DENSE,
+    restart: int = 60,
+    maxiter: int = 20,
+) -> tuple[np.ndarray, dict]:
+    """Doublet strengths for several source distributions at once (the columns of
+    ``sigmas``, (N, k) m/s): :func:`solve_doublets` with k right-hand sides.
+
+    The direct method assembles and LU-factorises once and back-substitutes every column;
+    the iterative one builds the near field and the block-Jacobi preconditioner once, adds
+    one near-field pass per further right-hand side (over the panels where that column is
+    not zero) and runs one GMRES per column.  Returns ``mu`` (N, k) m²/s and
+    :func:`solve_doublets`'s ``info`` (``iterations``: summed over the columns,
+    ``residual``: the largest), with ``rhs`` = k.
+    """
+    sigmas = np.ascontiguousarray(sigmas, dtype=np.float64)
+    if sigmas.ndim != 2 or sigmas.shape[0] != mesh.n_panels or sigmas.shape[1] < 1:
+        raise ValueError(f"sigmas must have shape ({mesh.n_panels}, k >= 1); got {sigmas.shape}")
+    mu, info = solve_doublets(
+        mesh,
+        wake,
+        te_upper,
+        te_lower,
+        sigmas,
+        far_factor=far_factor,
+        method=method,
+        tol=tol,
+        max_dense=max_dense,
+        restart=restart,
+        maxiter=maxiter,
+    )
+    info["rhs"] = int(sigmas.shape[1])
     return mu, info
 
 
@@ -384,7 +467,8 @@ def solve_doublets(
         Body panels whose doublet difference ``mu[upper] - mu[lower]`` each wake panel
         carries (Kutta condition).
     sigma : (N,) float64
-        Source strengths, m/s (``-n . Q_inf`` on a wall; faces with transpiration differ).
+        Source strengths, m/s (``-n . Q_inf`` on a wall; faces with transpiration differ);
+        (N, k) solves k right-hand sides (:func:`solve_doublets_many`).
     far_factor : float
         Point-panel switch of the influence, panel sizes (FlowSpec.far_factor).
     method : {"auto", "direct", "iterative"}
@@ -400,7 +484,7 @@ def solve_doublets(
     Returns
     -------
     mu : (N,) float64
-        Doublet strengths, m²/s.
+        Doublet strengths, m²/s ((N, k) for k right-hand sides).
     info : dict
         ``method``, ``iterations`` (GMRES inner iterations; 0 for direct), ``residual``
         (final relative residual; NaN for direct), ``assemble_s``, ``solve_s``,
@@ -409,7 +493,7 @@ def solve_doublets(
     """
     n = mesh.n_panels
     sigma = np.ascontiguousarray(sigma, dtype=np.float64)
-    if sigma.shape != (n,):
+    if sigma.shape[:1] != (n,) or sigma.ndim > 2:
         raise ValueError(f"sigma must have one value per panel ({n},); got {sigma.shape}")
     te_upper = np.asarray(te_upper, dtype=np.int64)
     te_lower = np.asarray(te_lower, dtype=np.int64)

@@ -8,8 +8,8 @@ from functools import cached_property
 import numpy as np
 
 from icecore import _hooks
+from icecore.flow import kernels
 from icecore.flow.field import FieldTables, FieldTopology
-from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
@@ -19,7 +19,7 @@ __all__ = ["PanelSet", "FlowSolution"]
 @dataclass(frozen=True, eq=False)
 class PanelSet:
     """Plain geometry arrays of a set of panels, as the kernels take them (see
-    :mod:`icecore.flow.kernels.influence` for shapes and units)."""
+    :mod:`icecore.flow.kernels` for shapes and units)."""
 
     corners: np.ndarray
     centroids: np.ndarray
@@ -70,7 +70,17 @@ class FlowSolution:
         ``mesh_s``, ``assemble_s`` and ``solve_s``.
     solver_info : dict
         How the linear system was solved (:func:`icecore.flow.linear.solve_doublets`):
-        ``method``, ``iterations``, ``residual``, ``matrix_bytes``, ``peak_bytes``.
+        ``method``, ``iterations``, ``residual``, ``matrix_bytes``, ``peak_bytes``
+        (``from_basis`` True when the strengths were combined from a
+        :class:`~icecore.flow.basis.FlowBasis` rather than solved).
+    freestream : (3,) float64 or None
+        The free stream (m/s) when it is not ``flow.freestream``: the unit free streams and
+        the face solution of a :class:`~icecore.flow.basis.FlowBasis` (which ``FlowSpec``
+        cannot state: 0 m/s, straight up).
+    face_speed : float or None
+        The speed the through-flow faces' normal velocity (``mesh.info["vn_per_speed"]``)
+        is scaled by, when it is not ``flow.speed`` (0 on a basis's unit free streams, 1 on
+        its face solution).
     """
 
     mesh: PanelMesh
@@ -83,6 +93,8 @@ class FlowSolution:
     timings: dict = field(default_factory=dict)
     aircraft: AircraftSpec | None = None
     solver_info: dict = field(default_factory=dict)
+    freestream: np.ndarray | None = None
+    face_speed: float | None = None
 
     @property
     def nbytes(self) -> int:
@@ -93,7 +105,9 @@ class FlowSolution:
     # ----------------------------------------------------------------- field velocity
     @property
     def qinf(self) -> np.ndarray:
-        return np.asarray(self.flow.freestream, dtype=np.float64)
+        """The free stream (3,), m/s."""
+        q = self.flow.freestream if self.freestream is None else self.freestream
+        return np.asarray(q, dtype=np.float64)
 
     @cached_property
     def panels(self) -> PanelSet:
@@ -174,7 +188,7 @@ class FlowSolution:
     def inside(self, points) -> np.ndarray:
         """Boolean mask: which points lie inside the closed body (solid-angle test)."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        return solid_angle_sum(pts, self.mesh.corners) > 0.5
+        return kernels.solid_angle_sum(pts, self.mesh.corners) > 0.5
 
     # ----------------------------------------------------------------- surface values
     @cached_property
@@ -187,7 +201,8 @@ class FlowSolution:
         q = self.qinf
         qt = q[None, :] - (m.normals @ q)[:, None] * m.normals
         # through-flow faces (nacelle inlet and exhaust) also carry their normal velocity
-        vn = np.asarray(m.info.get("vn_per_speed", 0.0)) * self.flow.speed
+        speed = self.flow.speed if self.face_speed is None else self.face_speed
+        vn = np.asarray(m.info.get("vn_per_speed", 0.0)) * speed
         return qt - grad + np.asarray(vn)[..., None] * m.normals
 
     @cached_property

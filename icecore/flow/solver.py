@@ -14,11 +14,13 @@ opposite-signed source potential; the physics is the same (the sphere test check
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
+from icecore.flow.basis import cached_basis, uses_basis
 from icecore.flow.linear import solve_doublets
 from icecore.flow.solution import FlowSolution, PanelSet
 from icecore.geometry.aircraft import aircraft_mesh, unite
@@ -135,9 +137,20 @@ def body_mesh(body: WingSpec | AircraftSpec | PanelMesh | Sequence) -> PanelMesh
 
 
 def solve_flow(
-    body: WingSpec | AircraftSpec | PanelMesh | Sequence, flow: FlowSpec | None = None
+    body: WingSpec | AircraftSpec | PanelMesh | Sequence,
+    flow: FlowSpec | None = None,
+    *,
+    basis: bool = True,
 ) -> FlowSolution:
     """Solve the potential flow about a wing, a whole aircraft, or any closed panel mesh.
+
+    With the wake along the chord (the default) the solution is linear in the free stream:
+    the first call for a geometry solves the unit free streams once
+    (:class:`icecore.flow.basis.FlowBasis`, cached per process, keyed on the body and the
+    flow's geometry settings), and every flow on that geometry, at any angle of attack or
+    speed, is combined from them without a solve (``timings["solve_s"]`` 0,
+    ``solver_info["from_basis"]`` True).  A free-stream wake moves with the flow and is
+    solved per flow.
 
     Parameters
     ----------
@@ -149,12 +162,33 @@ def solve_flow(
         these, united into one surface.
     flow : FlowSpec, optional
         Free stream and panel settings (default: the thesis's Table 3.2 flow).
+    basis : bool
+        Combine the solution from the geometry's cached flow basis where the flow allows
+        it (default); False solves this flow alone, as before.
 
     Returns
     -------
     FlowSolution
     """
     flow = flow or FlowSpec()
+    if basis and uses_basis(body, flow):
+        return _from_basis(body, flow)
+    return _solve_one(body, flow)
+
+
+def _from_basis(body, flow: FlowSpec) -> FlowSolution:
+    base, built = cached_basis(body, flow)
+    sol = base.solution(flow)
+    changes = {}
+    if built:  # this call paid for the basis: say so (mesh, assembly, solve of k columns)
+        changes["timings"] = {**sol.timings, **base.timings}
+    if isinstance(body, PanelMesh) and sol.mesh is not body:
+        changes["mesh"] = body  # an equal mesh (same digest): hand back the caller's own
+    return dataclasses.replace(sol, **changes) if changes else sol
+
+
+def _solve_one(body, flow: FlowSpec) -> FlowSolution:
+    """One flow's own solve (a free-stream wake, or ``solve_flow(basis=False)``)."""
     t0 = time.perf_counter()
     wing = body if isinstance(body, WingSpec) else None
     aircraft = body if isinstance(body, AircraftSpec) else None
