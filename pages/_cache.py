@@ -4,13 +4,17 @@ rules that keep one user from taking the server (:mod:`icecore.serve` does the w
 * kernels: compiled (or loaded from numba's cache) once, behind a spinner;
 * flow solutions: :data:`FLOWS`, keyed on the wing's and flow's TOML text (one object
   shared by every session: FlowSolution is read-only once built, and its fast-field table
-  is built under a lock);
+  is built under a lock); the expensive part, the panel solve, is keyed on the geometry
+  alone: :data:`BASES` holds each wing's flow basis (:class:`icecore.FlowBasis`, the
+  unit free-stream solutions), so a new angle of attack or speed is combined from it
+  without a solve;
 * studies: :data:`STUDIES`, keyed on the study spec's TOML text without the inlet (which
   only changes the post-processing), so moving between pages, or coming back to a case
   already run by anyone, is instant;
 * statistics and trajectory samples of those studies: :data:`RESULTS`.
 
 Every cache is bounded in **bytes** (``ICECORE_STUDY_CACHE_MB``, ``ICECORE_FLOW_CACHE_MB``,
+``ICECORE_BASIS_CACHE_MB``,
 ``ICECORE_RESULT_CACHE_MB``, or ``[icecore]`` ``study_cache_mb`` ... in
 ``.streamlit/secrets.toml``), least recently used evicted first.  A study larger than
 its cache's whole budget is shown to the session that ran it and offered as a download,
@@ -35,6 +39,7 @@ import numpy as np
 import streamlit as st
 
 import icecore as ic
+from icecore.flow.basis import FlowBasis, basis_key, uses_basis
 from icecore.serve import (
     DEFAULT_RUN_BUDGET_S,
     ByteLRU,
@@ -105,6 +110,8 @@ def _mb(env: str, name: str, default: float) -> float:
 STUDIES = ByteLRU("studies", _mb("ICECORE_STUDY_CACHE_MB", "study_cache_mb", 1000))
 #: Flow solutions with their fast-field tables (~35 MB each on the default mesh).
 FLOWS = ByteLRU("flows", _mb("ICECORE_FLOW_CACHE_MB", "flow_cache_mb", 1000))
+#: Flow bases, one per wing and wake geometry (every AOA and speed of it without a solve).
+BASES = ByteLRU("flow bases", _mb("ICECORE_BASIS_CACHE_MB", "basis_cache_mb", 250))
 
 
 def _result_nbytes(value) -> int:
@@ -161,10 +168,19 @@ def _flow_key(spec: StudySpec, aoa_deg: float | None = None) -> tuple[str, str]:
 
 def _solve(key: tuple[str, str]):
     wing, flow = loads_toml(key[0], ic.WingSpec), loads_toml(key[1], ic.FlowSpec)
-    t0 = time.perf_counter()
-    sol = ic.solve_flow(wing, flow)
-    COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
-    return sol
+    if not uses_basis(wing, flow):  # a free-stream wake moves with the flow
+        t0 = time.perf_counter()
+        sol = ic.solve_flow(wing, flow, basis=False)
+        COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
+        return sol
+
+    def build() -> FlowBasis:
+        t0 = time.perf_counter()
+        basis = FlowBasis.build(wing, flow)
+        COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
+        return basis
+
+    return BASES.get_or_compute(basis_key(wing, flow), build).solution(flow)
 
 
 def flow_of(spec: StudySpec, aoa_deg: float | None = None, spinner: bool = True):
@@ -185,7 +201,12 @@ def flow_of(spec: StudySpec, aoa_deg: float | None = None, spinner: bool = True)
 
 
 def is_new_flow(spec: StudySpec, aoa_deg: float | None = None) -> bool:
-    return _flow_key(spec, aoa_deg) not in FLOWS
+    """True when the flow (optionally at another AOA) needs a panel solve: neither it nor
+    its geometry's basis is cached."""
+    if _flow_key(spec, aoa_deg) in FLOWS:
+        return False
+    flow = spec.flow if aoa_deg is None else spec.flow.replace(aoa_deg=float(aoa_deg))
+    return not (uses_basis(spec.wing, flow) and basis_key(spec.wing, flow) in BASES)
 
 
 def _field_key(spec: StudySpec) -> tuple:
