@@ -13,6 +13,7 @@ from importlib import import_module
 from icecore import display as _display  # noqa: F401
 from icecore import geometry
 from icecore._version import __version__
+from icecore.flow.basis import FlowBasis, flow_basis
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
 from icecore.geometry import bodies
@@ -66,6 +67,8 @@ __all__ = [
     "__version__",
     "FlowSolution",
     "solve_flow",
+    "FlowBasis",
+    "flow_basis",
     "bodies",
     "geometry",
     "MeshError",
