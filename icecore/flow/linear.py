@@ -5,7 +5,7 @@ The Dirichlet system (PHYSICS.md section 2) is
     C_eff mu = -B sigma,    C_eff = C + W (E_upper - E_lower),
 
 with C, B the doublet and source potential influence of the body panels at their
-collocation points (:func:`icecore.flow.kernels.influence_matrices`), W (N, S) the doublet
+collocation points (:func:`icecore.flow.kernels.influence.influence_matrices`), W (N, S) the doublet
 influence of the S Kutta-wake panels and ``E_upper``, ``E_lower`` (S, N) the selections
 that make each wake panel's strength ``mu[upper] - mu[lower]``.
 
@@ -19,7 +19,7 @@ exact quad potential.  So
     C mu = P_C mu + (C - P_C)_near mu,
 
 where ``P_C mu`` is the point-doublet potential of *every* other panel, summed on the fly
-(:func:`icecore.flow.kernels.point_potential_sum`, no storage), and the correction
+(:func:`icecore.flow.kernels.influence.point_potential_sum`, no storage), and the correction
 ``C - P_C`` is non-zero only on the near pairs (within ``far_factor`` sizes of panel j, and
 the panel itself), stored as a scipy sparse matrix.  The sum reproduces each dense entry
 to round-off: the iterative solution differs from the direct one only by the GMRES
@@ -47,7 +47,12 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from icecore.flow import kernels
+from icecore.flow.kernels.influence import (
+    influence_matrices,
+    near_pattern,
+    near_potential_entries,
+    point_potential_sum,
+)
 
 __all__ = [
     "MAX_DENSE",
@@ -84,7 +89,7 @@ def _near_pattern(centroids: np.ndarray, sizes: np.ndarray, far_factor: float):
     cell_start = np.searchsorted(ids[cell_points], np.arange(int(np.prod(dims)) + 1)).astype(
         np.int64
     )
-    return kernels.near_pattern(
+    return near_pattern(
         np.ascontiguousarray(centroids), centroids, radius, lo, h, dims, cell_start, cell_points
     )
 
@@ -92,7 +97,7 @@ def _near_pattern(centroids: np.ndarray, sizes: np.ndarray, far_factor: float):
 def _point_doublet_block(x: np.ndarray, c: np.ndarray, an: np.ndarray) -> np.ndarray:
     """Point-doublet potentials (R, K) of panels with centroids ``c`` (K, 3) and area times
     normal ``an`` (K, 3) at points ``x`` (R, 3), 0 at coincident points: the part of C
-    that :func:`icecore.flow.kernels.point_potential_sum` gives."""
+    that :func:`icecore.flow.kernels.influence.point_potential_sum` gives."""
     r = x[:, None, :] - c[None, :, :]
     r2 = np.einsum("ijk,ijk->ij", r, r)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -144,7 +149,7 @@ class NearField:
         parts = 64
         col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], parts + 1)).astype(np.int64)
         col_bounds[0], col_bounds[-1] = 0, n
-        dc, self.b_sigma = kernels.near_potential_entries(
+        dc, self.b_sigma = near_potential_entries(
             self.centroids,
             self.self_index,
             indptr,
@@ -163,7 +168,7 @@ class NearField:
         self.dc = scipy.sparse.csc_matrix((dc, indices, indptr), shape=(n, n))
         if wake.n:
             # the wake panels are long (many spans): exact everywhere, as in the dense solve
-            self.wake, _ = kernels.influence_matrices(
+            self.wake, _ = influence_matrices(
                 self.centroids,
                 -np.ones(n, dtype=np.int64),
                 wake.corners,
@@ -184,7 +189,7 @@ class NearField:
 
     def point_part(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Point-panel potentials of every other panel at each collocation point, m²/s."""
-        return kernels.point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
+        return point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
 
     def matvec(self, mu: np.ndarray) -> np.ndarray:
         """``C_eff mu`` (N,), the wake folded in."""
@@ -214,7 +219,7 @@ class NearField:
             indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], 65)).astype(np.int64)
         col_bounds[0], col_bounds[-1] = 0, self.n
-        _, b_sigma = kernels.near_potential_entries(
+        _, b_sigma = near_potential_entries(
             self.centroids,
             self.self_index,
             indptr,
@@ -287,7 +292,7 @@ def system_operator(nf: NearField) -> scipy.sparse.linalg.LinearOperator:
 def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
     """The dense ``C_eff`` (the wake's doublet columns folded in) and ``B``, (N, N) each."""
     n = mesh.n_panels
-    C, B = kernels.influence_matrices(
+    C, B = influence_matrices(
         mesh.centroids,
         np.arange(n, dtype=np.int64),
         mesh.corners,
@@ -298,7 +303,7 @@ def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
         far_factor,
     )
     if wake.n:
-        Cw, _ = kernels.influence_matrices(
+        Cw, _ = influence_matrices(
             mesh.centroids,
             -np.ones(n, dtype=np.int64),
             wake.corners,

@@ -8,8 +8,8 @@ from functools import cached_property
 import numpy as np
 
 from icecore import _hooks
-from icecore.flow import kernels
 from icecore.flow.field import FieldTables, FieldTopology
+from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
@@ -19,7 +19,7 @@ __all__ = ["PanelSet", "FlowSolution"]
 @dataclass(frozen=True, eq=False)
 class PanelSet:
     """Plain geometry arrays of a set of panels, as the kernels take them (see
-    :mod:`icecore.flow.kernels` for shapes and units)."""
+    :mod:`icecore.flow.kernels.influence` for shapes and units)."""
 
     corners: np.ndarray
     centroids: np.ndarray
@@ -188,7 +188,7 @@ class FlowSolution:
     def inside(self, points) -> np.ndarray:
         """Boolean mask: which points lie inside the closed body (solid-angle test)."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        return kernels.solid_angle_sum(pts, self.mesh.corners) > 0.5
+        return solid_angle_sum(pts, self.mesh.corners) > 0.5
 
     # ----------------------------------------------------------------- surface values
     @cached_property
