@@ -99,9 +99,15 @@ _FLOW_LOCK = threading.Lock()
 
 
 def flow_for(spec: StudySpec) -> FlowSolution:
-    """The flow solution of a study's wing (or aircraft) and flow (solved once per process
+    """The flow solution of a study's wing (or aircraft) and flow (built once per process
     and cached; the cache is bounded by its flows' bytes, ``ICECORE_PROCESS_FLOW_CACHE_MB``
-    (default 1000), least recently used evicted first, the newest always kept)."""
+    (default 1000), least recently used evicted first, the newest always kept).
+
+    The expensive part is keyed on the geometry, not on the flow: ``solve_flow`` combines
+    a chordwise-wake flow from the body's cached flow basis
+    (:func:`icecore.flow.basis.flow_basis`, solved once per body and wake settings), so a
+    study at a new angle of attack or speed (a sweep, a sensitivity factor) costs no panel
+    solve; what stays per flow here is the solution with its fast-field tables."""
     body = spec.wing if spec.aircraft is None else spec.aircraft
     key = body.model_dump_json() + spec.flow.model_dump_json()
     with _FLOW_LOCK:
