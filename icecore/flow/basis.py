@@ -42,6 +42,7 @@ from functools import cached_property
 import numpy as np
 
 from icecore.flow.linear import MAX_DENSE, solve_doublets_many
+from icecore.flow.problem import body_mesh, wake_panels
 from icecore.flow.solution import FlowSolution, PanelSet, _array_nbytes
 from icecore.geometry.mesh import PanelMesh
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
@@ -110,8 +111,6 @@ def basis_key(body, flow: FlowSpec) -> str:
     if isinstance(body, (WingSpec, AircraftSpec)):
         what = f"{type(body).__name__}:{body.model_dump_json()}"
     else:
-        from icecore.flow.solver import body_mesh
-
         what = f"mesh:{_mesh_digest(body_mesh(body))}"
     return f"{what}|{settings}|max_dense={MAX_DENSE}"
 
@@ -184,8 +183,6 @@ class FlowBasis:
         ValueError
             For a free-stream wake on a lifting body (its geometry moves with the flow).
         """
-        from icecore.flow.solver import body_mesh, wake_panels
-
         flow = flow or FlowSpec()
         t0 = time.perf_counter()
         wing = body if isinstance(body, WingSpec) else None

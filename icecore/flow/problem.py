@@ -1,0 +1,125 @@
+"""The panel problem's geometry: the body's mesh and its flat Kutta wake.
+
+:func:`body_mesh` meshes whatever :func:`icecore.flow.solver.solve_flow` is given (a wing,
+an aircraft, a mesh or a list of them); :func:`wake_panels` sheds the flat wake from its
+trailing edges.  Both the per-flow solve and the flow basis (:mod:`icecore.flow.basis`)
+build their linear system on them (re-exported by :mod:`icecore.flow.solver`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from icecore.geometry.aircraft import aircraft_mesh, unite
+from icecore.geometry.mesh import PanelMesh
+from icecore.geometry.wing import wing_mesh
+from icecore.specs import AircraftSpec, FlowSpec, WingSpec
+
+__all__ = ["body_mesh", "wake_panels"]
+
+
+def wake_panels(mesh: PanelMesh, flow: FlowSpec) -> np.ndarray:
+    """Corners (S, 4, 3) of the flat wake panels shed from the mesh's trailing edge.
+
+    Each panel runs from its trailing-edge segment ``wake_length`` spans downstream, along
+    +x (``wake_direction="chord"``) or along the free stream (``"freestream"``), ordered so
+    its normal points to the upper side.
+    """
+    te = mesh.trailing_edge
+    if te is None:
+        return np.empty((0, 4, 3))
+    span = float(mesh.info.get("span", np.ptp(mesh.vertices[:, 1]) or 1.0))
+    length = flow.wake_length * span
+    if flow.wake_direction == "chord":
+        direction = np.array([1.0, 0.0, 0.0])
+    else:
+        direction = np.asarray(flow.freestream) / flow.speed
+    reach = np.full(te.n_strips, length)
+    if len(mesh.component_names) > 1:
+        reach = np.minimum(reach, _reach_before_bodies(mesh, direction))
+    far_start = te.start + reach[:, None] * direction
+    far_end = te.end + reach[:, None] * direction
+    # start -> downstream -> across -> back: counter-clockwise seen from above
+    return np.ascontiguousarray(np.stack([te.start, far_start, far_end, te.end], axis=1))
+
+
+def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray) -> np.ndarray:
+    """How far (m) each wake strip runs before it would enter a body of the surface.
+
+    A flat wake does not bend round the bodies behind it (a wing's wake through a
+    nacelle's lip gave Cp of -240 there), so a strip stops where it meets one: rays from
+    1/10, 1/2 and 9/10 of the way along its trailing-edge segment are cast downstream, and
+    the strip ends a little (1 % of the hit distance, at most 5 cm) before the first
+    panel a ray enters through (its outward normal facing the ray), ignoring the
+    surface the strip leaves from (hits within 1 mm).
+    """
+    te = mesh.trailing_edge
+    c = mesh.corners
+    tris = np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+    out = np.full(te.n_strips, np.inf)
+    across = np.array([0.1, 0.5, 0.9])
+    for s in range(te.n_strips):
+        origins = te.start[s][None, :] + across[:, None] * (te.end[s] - te.start[s])[None, :]
+        hit = _first_entry(origins, direction, tris, skip=1e-3)
+        if np.isfinite(hit):
+            out[s] = hit - min(0.05, 0.01 * hit)
+    return out
+
+
+def _first_entry(origins: np.ndarray, d: np.ndarray, tris: np.ndarray, skip: float) -> float:
+    """Smallest distance beyond ``skip`` at which rays from ``origins`` (k, 3) along the
+    unit vector ``d`` enter a closed surface of triangles (T, 3, 3) (Moller-Trumbore)."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    e1, e2 = b - a, c - a
+    entering = np.cross(e1, e2) @ d < 0.0  # the outward normal faces the ray
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = entering & (np.abs(det) > 1e-300)
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    best = np.inf
+    for o in origins:
+        t_vec = o - a
+        u = np.einsum("ij,ij->i", t_vec, p) * inv
+        q = np.cross(t_vec, e1)
+        v = (q @ d) * inv
+        t = np.einsum("ij,ij->i", e2, q) * inv
+        sel = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > skip)
+        if sel.any():
+            best = min(best, float(t[sel].min()))
+    return best
+
+
+def body_mesh(body: WingSpec | AircraftSpec | PanelMesh | Sequence) -> PanelMesh:
+    """The panel mesh of a wing, an aircraft, a mesh, or a list of them united into one
+    watertight surface (:func:`icecore.geometry.aircraft.unite`; list items are named by
+    their component names, or ``body<k>``)."""
+    if isinstance(body, PanelMesh):
+        return body
+    if isinstance(body, WingSpec):
+        return wing_mesh(body)
+    if isinstance(body, AircraftSpec):
+        return aircraft_mesh(body)
+    if isinstance(body, (list, tuple)) and body:
+        named = []
+        for k, item in enumerate(body):
+            mesh = body_mesh(item)
+            names = mesh.component_names
+            if len(names) > 1:
+                raise TypeError(
+                    f"solve_flow list item {k} is already a multi-component surface: "
+                    "give its components instead"
+                )
+            name = names[0] if names[0] not in (n for n, _ in named) else f"body{k}"
+            named.append((name, mesh))
+        ref = {
+            key: named[0][1].info[key]
+            for key in ("area", "mean_chord", "span", "moment_ref")
+            if key in named[0][1].info
+        }
+        return unite(named, info=ref)
+    raise TypeError(
+        "solve_flow needs a WingSpec, an AircraftSpec, a PanelMesh or a list of them, "
+        f"not {type(body).__name__}"
+    )
