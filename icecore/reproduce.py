@@ -196,8 +196,19 @@ def _comparison_rows(
     return rows
 
 
-def _figures(results: dict[str, StudyResult], out: Path, name: str, png: bool) -> list[str]:
-    """Write footprint and PDF figures; returns Markdown links (empty if plots are unavailable)."""
+#: figures each :func:`_figures` call writes (footprints, P(Z), P(Y))
+FIGURES_PER_SET = 3
+
+
+def _figures(
+    results: dict[str, StudyResult],
+    out: Path,
+    name: str,
+    png: bool,
+    done: Callable[[], None] | None = None,
+) -> list[str]:
+    """Write footprint and PDF figures (``done()`` after each); returns Markdown links
+    (empty if plots are unavailable)."""
     try:
         from icecore import plots
     except ImportError:  # pragma: no cover - plots ships with the package
@@ -215,6 +226,8 @@ def _figures(results: dict[str, StudyResult], out: Path, name: str, png: bool) -
     }
     for stem, fig in figs.items():
         written = plots.save_figure(fig, out / f"{stem}.html", png=png)
+        if done is not None:
+            done()
         for p in written:
             if p.suffix == ".png":
                 links.append(f"![{stem}]({p.name})")
@@ -284,86 +297,104 @@ def reproduce(
     )
     elapsed = time.perf_counter() - t0
 
-    lines = [
-        "# icecore reproduce: thesis chapter 3.2",
-        "",
-        f"icecore {__version__}.",
-        "",
-        f"Table 3.2 wing (NACA 0012, 5 m x 1 m, closed tips) on the converged {conv[0.0].spec.wing.n_chord} x "
-        f"{conv[0.0].spec.wing.n_span} mesh ('nose' spacing; the thesis mesh 18 x 5 in its own column), 113 m/s, rho 0.77, g 9.671, "
-        f"plate 0.2122 x 0.1061 x 0.002 m, 7.6 g, shed 0.01 m ahead of the leading edge at y = 3 m, plane x = 6.5 m. "
-        f"Documented model defaults (C_N `lindenburg`, F_DM `linear` k = 0.1), dt = {conv[0.0].spec.dt:g} s. "
-        f"Wall time {elapsed:.0f} s{' (quick mode)' if quick else ''}.",
-        "",
-    ]
-    for sweep, res in conv.items():
-        c = res.outcome_counts()
-        lines += [
-            f"## AOA 5°, sweep {sweep:g}°: convergence in N (thesis 3.2.{1 if sweep == 0 else 2})",
+    from icecore import plots
+
+    # a figure set per convergence case, one for the AOA and one for the sweep series;
+    # counted in the progress display (with PNGs each takes seconds) under "figures"
+    n_figs = FIGURES_PER_SET * (len(conv) + 2)
+    made = [0]
+
+    def fig_done() -> None:
+        made[0] += 1
+        if progress is not None:
+            progress("figures", made[0], n_figs)
+
+    # one PNG exporter (one browser start) for every figure of the report
+    with plots.png_exporter():
+        lines = [
+            "# icecore reproduce: thesis chapter 3.2",
             "",
-            f"{res.spec.n_trajectories} pieces: "
-            + ", ".join(f"{k} {v}" for k, v in c.items())
-            + ".",
+            f"icecore {__version__}.",
             "",
-        ]
-        lines += _comparison_rows(res, THESIS[sweep], NS, coarse[sweep])
-        y, z = res.plane_coordinates()
-        ns = tuple(n for n in NS if n <= res.spec.n_trajectories)
-        lines += [
-            "",
-            "icecore's own convergence table (first N pieces; half-widths at 95 %):",
-            "",
-            _md_table(convergence_table(y, ns=ns)),
-            "",
-            _md_table(component_convergence(z, ns=ns)),
+            f"Table 3.2 wing (NACA 0012, 5 m x 1 m, closed tips) on the converged {conv[0.0].spec.wing.n_chord} x "
+            f"{conv[0.0].spec.wing.n_span} mesh ('nose' spacing; the thesis mesh 18 x 5 in its own column), 113 m/s, rho 0.77, g 9.671, "
+            f"plate 0.2122 x 0.1061 x 0.002 m, 7.6 g, shed 0.01 m ahead of the leading edge at y = 3 m, plane x = 6.5 m. "
+            f"Documented model defaults (C_N `lindenburg`, F_DM `linear` k = 0.1), dt = {conv[0.0].spec.dt:g} s. "
+            f"Wall time {elapsed:.0f} s{' (quick mode)' if quick else ''}.",
             "",
         ]
-        lines += _figures(
-            {f"N {n}": res for n in (res.spec.n_trajectories,)}, out, f"sweep{int(sweep)}", png
-        )
-        lines.append("")
-    lines += [
-        "## Effect of angle of attack (thesis 3.2.1, figure 3.8)",
-        "",
-        f"N = {n_series} per case.",
-        "",
-        "| case | crossed | struck | mean z above | mean z below | mean y |",
-        "|---|---:|---:|---:|---:|---:|",
-    ]
-    for label, res in aoa_series.items():
-        n = min(res.spec.n_trajectories, n_series)
-        st = _stats_at(res, n)
-        c = _counts_at(res, n)
-        lines.append(
-            f"| {label} | {c['crossed']} | {c['struck']} | {_fmt(st.get('z_mean2'))} | {_fmt(st.get('z_mean1'))} | {_fmt(st.get('y_mean'))} |"
-        )
-    lines += [""] + _figures(aoa_series, out, "aoa", png) + [""]
-    lines += [
-        "## Effect of sweep (thesis 3.2.2, figure 3.20)",
-        "",
-        f"N = {n_series} per case.",
-        "",
-        "| case | crossed | z below: thesis | icecore | z above: thesis | icecore |",
-        "|---|---:|---:|---:|---:|---:|",
-    ]
-    for (label, res), sweep in zip(sweep_series.items(), (0.0, 15.0, 30.0, 45.0)):
-        n = min(res.spec.n_trajectories, n_series)
-        st = _stats_at(res, n)
-        below, above = THESIS_SWEEP_RANGES[sweep]
-        lines.append(
-            f"| {label} | {_counts_at(res, n)['crossed']} | {_fmt(below)} | {_fmt(st.get('z_below'))} | {_fmt(above)} | {_fmt(st.get('z_above'))} |"
-        )
-    lines += [""] + _figures(sweep_series, out, "sweep", png) + [""]
-    st = _stats_at(variant, variant.spec.n_trajectories)
-    lines += [
-        "## Labelled variant: the thesis's numerical settings",
-        "",
-        f"Same case with dt = 1e-3 s and the MATLAB angle recipe (R - 0.5) randi(180), N = {variant.spec.n_trajectories}: "
-        f"crossed {variant.outcome_counts()['crossed']}, P(Z) means {_fmt(st.get('z_mean1'))} / {_fmt(st.get('z_mean2'))}, "
-        f"P(Y) mean {_fmt(st.get('y_mean'))}, variance {_fmt(st.get('y_var'))}.",
-        "",
-    ]
-    lines += ["## Why the numbers differ", "", DIFFERENCES, ""]
+        for sweep, res in conv.items():
+            c = res.outcome_counts()
+            lines += [
+                f"## AOA 5°, sweep {sweep:g}°: convergence in N (thesis 3.2.{1 if sweep == 0 else 2})",
+                "",
+                f"{res.spec.n_trajectories} pieces: "
+                + ", ".join(f"{k} {v}" for k, v in c.items())
+                + ".",
+                "",
+            ]
+            lines += _comparison_rows(res, THESIS[sweep], NS, coarse[sweep])
+            y, z = res.plane_coordinates()
+            ns = tuple(n for n in NS if n <= res.spec.n_trajectories)
+            lines += [
+                "",
+                "icecore's own convergence table (first N pieces; half-widths at 95 %):",
+                "",
+                _md_table(convergence_table(y, ns=ns)),
+                "",
+                _md_table(component_convergence(z, ns=ns)),
+                "",
+            ]
+            lines += _figures(
+                {f"N {n}": res for n in (res.spec.n_trajectories,)},
+                out,
+                f"sweep{int(sweep)}",
+                png,
+                fig_done,
+            )
+            lines.append("")
+        lines += [
+            "## Effect of angle of attack (thesis 3.2.1, figure 3.8)",
+            "",
+            f"N = {n_series} per case.",
+            "",
+            "| case | crossed | struck | mean z above | mean z below | mean y |",
+            "|---|---:|---:|---:|---:|---:|",
+        ]
+        for label, res in aoa_series.items():
+            n = min(res.spec.n_trajectories, n_series)
+            st = _stats_at(res, n)
+            c = _counts_at(res, n)
+            lines.append(
+                f"| {label} | {c['crossed']} | {c['struck']} | {_fmt(st.get('z_mean2'))} | {_fmt(st.get('z_mean1'))} | {_fmt(st.get('y_mean'))} |"
+            )
+        lines += [""] + _figures(aoa_series, out, "aoa", png, fig_done) + [""]
+        lines += [
+            "## Effect of sweep (thesis 3.2.2, figure 3.20)",
+            "",
+            f"N = {n_series} per case.",
+            "",
+            "| case | crossed | z below: thesis | icecore | z above: thesis | icecore |",
+            "|---|---:|---:|---:|---:|---:|",
+        ]
+        for (label, res), sweep in zip(sweep_series.items(), (0.0, 15.0, 30.0, 45.0)):
+            n = min(res.spec.n_trajectories, n_series)
+            st = _stats_at(res, n)
+            below, above = THESIS_SWEEP_RANGES[sweep]
+            lines.append(
+                f"| {label} | {_counts_at(res, n)['crossed']} | {_fmt(below)} | {_fmt(st.get('z_below'))} | {_fmt(above)} | {_fmt(st.get('z_above'))} |"
+            )
+        lines += [""] + _figures(sweep_series, out, "sweep", png, fig_done) + [""]
+        st = _stats_at(variant, variant.spec.n_trajectories)
+        lines += [
+            "## Labelled variant: the thesis's numerical settings",
+            "",
+            f"Same case with dt = 1e-3 s and the MATLAB angle recipe (R - 0.5) randi(180), N = {variant.spec.n_trajectories}: "
+            f"crossed {variant.outcome_counts()['crossed']}, P(Z) means {_fmt(st.get('z_mean1'))} / {_fmt(st.get('z_mean2'))}, "
+            f"P(Y) mean {_fmt(st.get('y_mean'))}, variance {_fmt(st.get('y_var'))}.",
+            "",
+        ]
+        lines += ["## Why the numbers differ", "", DIFFERENCES, ""]
     atomic_write_bytes(out / "report.md", "\n".join(lines).encode())
     return out / "report.md"
 

@@ -134,6 +134,7 @@ def run_sensitivity(
     report: bool = True,
     png: bool = True,
     flow_cache=None,
+    figure_progress: Callable[[int, int], None] | None = None,
 ) -> SensitivityResult:
     """Sample a Morris or Sobol' design over ``factors``, run one study of ``base`` per row
     (same seed in all: common random numbers), and compute the indices with CIs.
@@ -142,6 +143,8 @@ def run_sensitivity(
     ``out_dir`` every study is kept there (resumable with ``resume=True``), and
     ``samples.parquet``, ``indices.parquet``/``.csv`` and (``report``) ``report.md`` with
     figures are written.  ``dask`` / ``client`` run the studies on a Dask cluster.
+    ``progress(done, total)`` counts the studies; ``figure_progress(done, total)`` the
+    report's figures after them (their PNGs take seconds each; one exporter for all).
     """
     t0 = time.perf_counter()
     factors.check(base)
@@ -181,5 +184,5 @@ def run_sensitivity(
 
         indices_table(result).to_csv(out / "indices.csv", index=False)
         if report:
-            write_report(result, out, png=png)
+            write_report(result, out, png=png, progress=figure_progress)
     return result

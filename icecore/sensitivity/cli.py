@@ -57,20 +57,37 @@ def _bar(desc: str, total: int, unit: str):
     return tqdm(total=total, desc=desc, unit=unit, dynamic_ncols=True, leave=True)
 
 
-def projection_lines(spec, factors, design, specs, proj) -> list[str]:
+def figures_seconds(n_figures: int, png: bool = True) -> float:
+    """Projected seconds to write ``n_figures`` report figures: with PNGs, one exporter
+    start and a render each (:data:`icecore.plots.PNG_START_S`, ``PNG_FIGURE_S``); the
+    HTML alone is negligible."""
+    from icecore.plots import PNG_FIGURE_S, PNG_START_S
+
+    return PNG_START_S + n_figures * PNG_FIGURE_S if png and n_figures else 0.0
+
+
+def projection_lines(spec, factors, design, specs, proj, png: bool = True) -> list[str]:
     """What the design costs here, and what a Sobol' design of base 256 would cost here and
-    on a 64-worker Dask cluster."""
+    on a 64-worker Dask cluster; the report's figures (``png``: their PNGs too) are in
+    both totals (they are written here, after the studies)."""
+    from icecore.sensitivity import sensitivity_outputs
     from icecore.sensitivity.design import make_design, n_runs
+    from icecore.sensitivity.report import report_figure_count
     from icecore.sensitivity.studies import count_flows, sample_specs
 
     flows = count_flows(specs)
+    n_figs = report_figure_count(len(sensitivity_outputs(spec)))
+    figs_s = figures_seconds(n_figs, png)
     lines = [
         f"design: {design.method}, {'r' if design.method == 'morris' else 'base N'} = {design.n}, {len(factors)} factors -> "
-        f"{design.n_runs} studies of {spec.n_trajectories} pieces, {flows} distinct flow(s)",
+        f"{design.n_runs} studies of {spec.n_trajectories} pieces, {flows} distinct flow(s); "
+        f"{n_figs} figures{' with PNGs' if png else ' (HTML only)'}",
         f"measured here: {proj.piece_s * 1e3:.2f} ms a piece on {proj.cores} core(s), {proj.flow_s:.1f} s a new flow "
-        "(panel solve + fast-field table)",
-        f"projected wall time of this design: {format_duration(proj.local(design.n_runs, flows))} here "
-        f"({proj.cores} cores), {format_duration(proj.cluster(design.n_runs, flows, REFERENCE_WORKERS))} on a "
+        "(panel solve + fast-field table)"
+        + (f"; figures ~{format_duration(figs_s)} (one PNG exporter for all)" if png else ""),
+        f"projected wall time of this design: {format_duration(proj.local(design.n_runs, flows) + figs_s)} here "
+        f"({proj.cores} cores), "
+        f"{format_duration(proj.cluster(design.n_runs, flows, REFERENCE_WORKERS) + figs_s)} on a "
         f"{REFERENCE_WORKERS}-worker Dask cluster",
     ]
     ref = make_design(factors, "sobol", SOBOL_REFERENCE_N, seed=design.seed)
@@ -78,8 +95,8 @@ def projection_lines(spec, factors, design, specs, proj) -> list[str]:
     runs = n_runs("sobol", SOBOL_REFERENCE_N, len(factors))
     lines.append(
         f"Sobol' base {SOBOL_REFERENCE_N} with these factors: {runs} studies, {ref_flows} distinct flow(s): "
-        f"{format_duration(proj.local(runs, ref_flows))} on {proj.cores} cores, "
-        f"{format_duration(proj.cluster(runs, ref_flows, REFERENCE_WORKERS))} on {REFERENCE_WORKERS} Dask workers "
+        f"{format_duration(proj.local(runs, ref_flows) + figs_s)} on {proj.cores} cores, "
+        f"{format_duration(proj.cluster(runs, ref_flows, REFERENCE_WORKERS) + figs_s)} on {REFERENCE_WORKERS} Dask workers "
         "(one core each, this machine's speed)"
     )
     return lines
@@ -103,7 +120,7 @@ def _sensitivity(args: argparse.Namespace) -> int:
     )
     print(f"kernels ready in {warmup():.1f} s", flush=True)
     proj, sol = project_time(spec, probe_pieces=min(200, spec.n_trajectories), threads=args.threads)
-    for line in projection_lines(spec, factors, design, specs, proj):
+    for line in projection_lines(spec, factors, design, specs, proj, png=not args.no_png):
         print(line, flush=True)
     if args.dry_run:
         return 0
@@ -112,6 +129,16 @@ def _sensitivity(args: argparse.Namespace) -> int:
     cache = FlowCache()
     cache.put(spec, sol)
     bar = _bar("studies", design.n_runs, "study")
+    # the report's figures (seconds each with PNGs) get a bar of their own once the
+    # studies are done, so the studies bar does not sit full while they are written
+    fig_bar = []
+
+    def figure_progress(done: int, total: int) -> None:
+        if not fig_bar:
+            bar.close()
+            fig_bar.append(_bar("figures", total, "figure"))
+        fig_bar[0].update(done - fig_bar[0].n)
+
     t0 = time.perf_counter()
     try:
         res = run_sensitivity(
@@ -130,9 +157,12 @@ def _sensitivity(args: argparse.Namespace) -> int:
             n_workers=args.workers,
             png=not args.no_png,
             flow_cache=cache,
+            figure_progress=figure_progress,
         )
     finally:
         bar.close()
+        for b in fig_bar:
+            b.close()
     print(f"{design.n_runs} studies in {format_duration(time.perf_counter() - t0)}")
     key = "mu_star" if args.method == "morris" else "ST"
     for o in sensitivity_outputs(spec):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,13 @@ from plotly.subplots import make_subplots
 
 from icecore.sensitivity.design import SensitivityResult
 
-__all__ = ["indices_figure", "scatter_figure", "write_report", "indices_table"]
+__all__ = [
+    "indices_figure",
+    "scatter_figure",
+    "write_report",
+    "report_figure_count",
+    "indices_table",
+]
 
 OUTPUT_LABELS = {
     "crossed_fraction": "crossed fraction",
@@ -204,21 +211,40 @@ def markdown_indices(result: SensitivityResult) -> list[str]:
     return lines
 
 
-def write_report(result: SensitivityResult, out: str | Path, png: bool = True) -> Path:
+def report_figure_count(n_outputs: int) -> int:
+    """Figures :func:`write_report` writes for ``n_outputs`` outputs: the indices chart and
+    one scatter per output (each as HTML, and as PNG unless ``png=False``)."""
+    return 1 + n_outputs
+
+
+def write_report(
+    result: SensitivityResult,
+    out: str | Path,
+    png: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
     """Write ``report.md`` and the figures (``figures/indices.html`` + ``.png``,
-    ``figures/scatter_<output>.html`` + ``.png``) into ``out``; returns the report's path."""
+    ``figures/scatter_<output>.html`` + ``.png``) into ``out``; returns the report's path.
+
+    All PNGs share one exporter (:func:`icecore.plots.png_exporter`: one browser start, not
+    one per figure); ``progress(done, total)`` is called after each figure."""
     from icecore import plots
     from icecore.store import atomic_write_bytes
 
     out = Path(out)
     figs = out / "figures"
-    saved = plots.save_figure(indices_figure(result), figs / "indices.html", png=png)
-    notes = (
-        [f"PNG skipped: {saved.png_skipped}"] if png and getattr(saved, "png_skipped", None) else []
-    )
     outs = list(dict.fromkeys(result.indices["output"]))
-    for o in outs:
-        plots.save_figure(scatter_figure(result, o), figs / f"scatter_{o}.html", png=png)
+    todo = [("indices", lambda: indices_figure(result))] + [
+        (f"scatter_{o}", lambda o=o: scatter_figure(result, o)) for o in outs
+    ]
+    skipped = None
+    with plots.png_exporter():
+        for k, (stem, make) in enumerate(todo, 1):
+            saved = plots.save_figure(make(), figs / f"{stem}.html", png=png)
+            skipped = skipped or saved.png_skipped
+            if progress is not None:
+                progress(k, len(todo))
+    notes = [f"PNG skipped: {skipped}"] if png and skipped else []
     d = result.design
     info = result.info
     lines = [

@@ -287,3 +287,73 @@ def test_png_export_writes_a_real_png(tmp_path, study):
 def test_figure_html_is_standalone(study):
     html = plots.figure_html(plots.footprint_figure(study))
     assert "<html>" in html[:100] and len(html) > 1_000_000  # plotly.js inlined
+
+
+class _FakeExporter:
+    """Stands in for kaleido's browser: a PNG signature and the size asked for."""
+
+    skipped = None
+
+    def __init__(self, starts: list):
+        starts.append(self)
+        self.closed = False
+        self.figures = 0
+
+    def to_png(self, fig, width, height, scale):
+        self.figures += 1
+        return b"\x89PNG\r\n\x1a\n" + f"{width}x{height}@{scale}".encode()
+
+    def close(self):
+        self.closed = True
+
+
+def test_png_exporter_starts_once_for_many_figures(tmp_path, monkeypatch):
+    """A figure each starting its own browser cost seconds apiece (issue 19): inside one
+    ``png_exporter`` block the exporter starts once, lazily, and is closed at the end."""
+    starts: list[_FakeExporter] = []
+    monkeypatch.setattr(plots, "_start_png_exporter", lambda: _FakeExporter(starts))
+    fig = go.Figure(go.Scatter(x=[0, 1], y=[1, 0]))
+    with plots.png_exporter():
+        assert starts == []  # nothing started before a PNG is asked for
+        with plots.png_exporter():  # nested: the outer one is shared
+            outs = [plots.save_figure(fig, tmp_path / f"f{i}.html", png=True) for i in range(4)]
+        outs.append(plots.save_figure(fig, tmp_path / "g.html", png=True))
+    assert len(starts) == 1 and starts[0].figures == 5 and starts[0].closed
+    assert all(
+        o.png_skipped is None and o[-1].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for o in outs
+    )
+    # a lone figure outside a block: an exporter of its own, closed again
+    plots.save_figure(fig, tmp_path / "h.html", png=True)
+    assert len(starts) == 2 and starts[1].closed
+
+
+def test_png_exporter_that_fails_to_start_skips_every_png_once(tmp_path, monkeypatch):
+    class Broken(_FakeExporter):
+        skipped = "kaleido failed: BrowserFailedError: no browser"
+
+    starts: list = []
+    monkeypatch.setattr(plots, "_start_png_exporter", lambda: Broken(starts))
+    fig = go.Figure(go.Scatter(x=[0, 1], y=[1, 0]))
+    with plots.png_exporter():
+        outs = [plots.save_figure(fig, tmp_path / f"f{i}.html", png=True) for i in range(3)]
+    assert len(starts) == 1  # not retried for every figure
+    assert all(len(o) == 1 and o.png_skipped == Broken.skipped for o in outs)  # HTML only, said why
+
+
+def test_sensitivity_report_figures_share_one_exporter(tmp_path, monkeypatch):
+    """``write_report`` (``icecore sensitivity``) writes every figure's PNG with one exporter
+    and reports each figure to ``progress``."""
+    from icecore.sensitivity import Factor, FactorSet, sensitivity
+    from icecore.sensitivity.report import report_figure_count, write_report
+
+    starts: list[_FakeExporter] = []
+    monkeypatch.setattr(plots, "_start_png_exporter", lambda: _FakeExporter(starts))
+    factors = FactorSet((Factor("a", "dummy", 0.0, 1.0), Factor("b", "dummy", 0.0, 1.0)))
+    res = sensitivity(lambda x: {"f": x[0] + 2 * x[1], "g": x[0] * x[1]}, factors, "morris", 4)
+    calls = []
+    report = write_report(res, tmp_path, png=True, progress=lambda d, n: calls.append((d, n)))
+    n = report_figure_count(2)
+    assert len(starts) == 1 and starts[0].figures == n == 3
+    assert calls == [(k, n) for k in range(1, n + 1)]
+    assert len(list((tmp_path / "figures").glob("*.png"))) == n
+    assert "PNG skipped" not in report.read_text()
