@@ -238,6 +238,21 @@ class FlowBasis:
             solver_info=info,
         )
 
+    @classmethod
+    def of(cls, sol: FlowSolution) -> FlowBasis:
+        """The (cached) basis of a solution's geometry, built if the process has none:
+        what a per-basis consumer (a fast-field table) needs from a ``FlowSolution``.
+
+        Raises
+        ------
+        ValueError
+            For a solution with a free-stream wake (it has no basis).
+        """
+        body = sol.wing or sol.aircraft or sol.mesh
+        if not uses_basis(body, sol.flow):
+            raise ValueError("a flow with wake_direction='freestream' has no flow basis")
+        return flow_basis(body, sol.flow)
+
     # ------------------------------------------------------------------ combining
     @property
     def keys(self) -> tuple[str, ...]:

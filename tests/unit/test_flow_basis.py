@@ -177,6 +177,15 @@ def test_solve_flow_uses_the_cached_basis():
     assert s1.mesh is mesh and s2.mesh is copy and s2.timings["solve_s"] == 0.0
 
 
+def test_basis_of_a_solution_is_the_cached_one():
+    fb.clear_basis_cache()
+    sol = solve_flow(WING, FlowSpec(aoa_deg=4.0))
+    b = fb.FlowBasis.of(sol)
+    assert b is fb.flow_basis(WING, FlowSpec(aoa_deg=-2.0)) and b.mesh is sol.mesh
+    with pytest.raises(ValueError, match="freestream"):
+        fb.FlowBasis.of(solve_flow(WING, FlowSpec(wake_direction="freestream")))
+
+
 def test_basis_key_is_the_geometry():
     k = fb.basis_key(WING, FlowSpec())
     assert k == fb.basis_key(WING, FlowSpec(aoa_deg=-7.0, speed=20.0, density=0.3))
