@@ -76,8 +76,13 @@ def _from_basis(body, flow: FlowSpec) -> FlowSolution:
     changes = {}
     if built:  # this call paid for the basis: say so (mesh, assembly, solve of k columns)
         changes["timings"] = {**sol.timings, **base.timings}
+    # an equal body (same spec JSON, same mesh digest): hand back the caller's own object
     if isinstance(body, PanelMesh) and sol.mesh is not body:
-        changes["mesh"] = body  # an equal mesh (same digest): hand back the caller's own
+        changes["mesh"] = body
+    elif isinstance(body, WingSpec) and sol.wing is not body:
+        changes["wing"] = body
+    elif isinstance(body, AircraftSpec) and sol.aircraft is not body:
+        changes["aircraft"] = body
     return dataclasses.replace(sol, **changes) if changes else sol
 
 
