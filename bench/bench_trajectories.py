@@ -40,7 +40,7 @@ from dt_study import initial_conditions  # noqa: E402
 
 from icecore.flow.solver import solve_flow  # noqa: E402
 from icecore.particle import DEFAULT_DT, euler_to_quaternion, simulate_batch  # noqa: E402
-from icecore.particle import kernels as K  # noqa: E402
+from icecore.particle.kernels import aero, integrator  # noqa: E402
 from icecore.particle.plate import plate_params  # noqa: E402
 from icecore.specs import FlowSpec, PlateSpec, WingSpec  # noqa: E402
 
@@ -95,13 +95,19 @@ def numpy_field_velocity(points: np.ndarray, field: tuple) -> np.ndarray:
 
 
 def numpy_rhs(y: np.ndarray, p: np.ndarray, field: tuple, rho: float, g: float) -> np.ndarray:
-    """Vectorised :func:`icecore.particle.kernels.plate_rhs` for the default laws
+    """Vectorised :func:`icecore.particle.kernels.integrator.plate_rhs` for the default laws
     (``lindenburg``, ``linear`` centre of pressure, ``linear`` spin law); y (n, 13)."""
-    assert np.all(p[:, K.P_CN_LAW] == K.CN_LINDENBURG) and np.all(
-        p[:, K.P_MOMENT_LAW] == K.MOMENT_LINEAR
+    assert np.all(p[:, aero.P_CN_LAW] == aero.CN_LINDENBURG) and np.all(
+        p[:, aero.P_MOMENT_LAW] == aero.MOMENT_LINEAR
     )
-    L, l, m = p[:, K.P_LENGTH], p[:, K.P_WIDTH], p[:, K.P_MASS]
-    ix, iy, iz, k, f = p[:, K.P_IX], p[:, K.P_IY], p[:, K.P_IZ], p[:, K.P_K], p[:, K.P_P0_FACTOR]
+    L, l, m = p[:, aero.P_LENGTH], p[:, aero.P_WIDTH], p[:, aero.P_MASS]
+    ix, iy, iz, k, f = (
+        p[:, aero.P_IX],
+        p[:, aero.P_IY],
+        p[:, aero.P_IZ],
+        p[:, aero.P_K],
+        p[:, aero.P_P0_FACTOR],
+    )
     qw, qx, qy, qz = y[:, 6], y[:, 7], y[:, 8], y[:, 9]
     P, Q, R = y[:, 10], y[:, 11], y[:, 12]
     rel = numpy_field_velocity(y[:, 0:3], field) - y[:, 3:6]
@@ -120,7 +126,7 @@ def numpy_rhs(y: np.ndarray, p: np.ndarray, field: tuple, rho: float, g: float) 
     ub, vb, wb = body[:, 0], body[:, 1], body[:, 2]
     v2 = ub * ub + vb * vb + wb * wb
     vv = np.sqrt(v2)
-    live = vv > K.VR_EPS
+    live = vv > aero.VR_EPS
     vs = np.where(live, vv, 1.0)
     sa = np.minimum(1.0, np.abs(wb) / vs)
     s = np.sqrt(ub * ub + vb * vb)
@@ -139,7 +145,7 @@ def numpy_rhs(y: np.ndarray, p: np.ndarray, field: tuple, rho: float, g: float) 
         live, 0.5 * rho * l * l * L * k * (v2 * np.sign(P) - vv * P * l / (2 * f)), 0.0
     )
     my = -xcp * fz + np.where(
-        live, 0.5 * rho * L * L * l * k * (v2 * np.sign(Q) - vv * Q * L / K.Q0_FACTOR), 0.0
+        live, 0.5 * rho * L * L * l * k * (v2 * np.sign(Q) - vv * Q * L / aero.Q0_FACTOR), 0.0
     )
     dy = np.empty_like(y)
     dy[:, 0:3] = y[:, 3:6]
@@ -273,10 +279,12 @@ def main() -> None:
     y1, _ = numpy_rk4_step(y, k1, 1e-3, p, field, flow.density, flow.gravity)
     for i in range(min(args.n, 50)):
         kk = np.zeros(16)
-        K.plate_rhs(y[i], kk, p[i], ta, tb, tcn, kfield, scratch, flow.density, flow.gravity)
+        integrator.plate_rhs(
+            y[i], kk, p[i], ta, tb, tcn, kfield, scratch, flow.density, flow.gravity
+        )
         out = np.zeros(16)
         w = np.zeros((4, 16))
-        K.rk4_step(
+        integrator.rk4_step(
             y[i],
             kk,
             1e-3,

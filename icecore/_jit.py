@@ -10,11 +10,11 @@ and threading are set once.  Environment overrides (read at import time):
                         parallel kernel at once (several Streamlit sessions), where the
                         ``workqueue`` fallback aborts the process.
 ``NUMBA_CACHE_DIR``     defaults to ``~/.cache/icecore/numba/<hash>``, the hash taken over
-                        every kernel module (``*/kernels.py``, ``*/kernels/*.py``) and this
-                        file.  Numba checks only the source file of the function it loads
-                        from its cache, so a trajectory kernel that inlines a field kernel
-                        from another file would otherwise keep running stale code after
-                        that file changed.
+                        every kernel module (``*/kernels/*.py``) and this file.  Numba
+                        checks only the source file of the function it loads from its
+                        cache, so a trajectory kernel that inlines a field kernel from
+                        another file would otherwise keep running stale code after that
+                        file changed.
 """
 
 from __future__ import annotations
@@ -29,8 +29,7 @@ os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 def _kernel_hash() -> str:
     root = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    kernels = sorted([*root.glob("*/kernels.py"), *root.glob("*/kernels/*.py")])
-    for f in [*kernels, Path(__file__).resolve()]:
+    for f in [*sorted(root.glob("*/kernels/*.py")), Path(__file__).resolve()]:
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
 

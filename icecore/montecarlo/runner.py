@@ -245,7 +245,7 @@ def check_release(spec: StudySpec, flow: FlowSolution) -> None:
     if spec.aircraft is None:
         return
     from icecore.montecarlo.sampling import release_points
-    from icecore.particle.kernels import inside_body
+    from icecore.particle.kernels.events import inside_body
     from icecore.particle.trajectory import nearest_panels
 
     mesh = flow.mesh

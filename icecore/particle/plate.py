@@ -14,7 +14,7 @@ normal (eq. 2.39):
 * ``"lindenburg"`` (default): Lindenburg (ECN-RX--01-004, 2001),
   ``C_N = 2 sin a [1/(0.56 + 0.44 sin a) - 0.41 (1 - exp(-17/AR_eff))]`` with
   ``AR_eff = L l / c²`` and c the plate's extent along the in-plane wind
-  (:func:`icecore.particle.kernels.wind_chord`).  C_N(90 deg) = 1.18 for a square plate.
+  (:func:`icecore.particle.kernels.aero.wind_chord`).  C_N(90 deg) = 1.18 for a square plate.
   The thesis uses the correlations of Richards et al. (2008), which it does not print.
 * ``"sin"``: ``C_N = cn90 |sin alpha|`` (Hoerner), ``cn90`` a parameter (default 1.18).
 * ``"table"``: C_N(|alpha|, beta) read from ``cn_table``, CSV text whose header row holds
@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from icecore.particle import kernels as K
+from icecore.particle.kernels import aero
 from icecore.specs import FlowSpec, PlateSpec, SpecError
 
 __all__ = [
@@ -71,9 +71,13 @@ THICKNESS_RATIO_LIMIT = 0.41
 # Rate-scale floor of the ``damping`` law for thick plates (see the module docstring).
 DAMPING_P0_FACTOR_MIN = 0.1
 
-_CN_CODES = {"lindenburg": K.CN_LINDENBURG, "sin": K.CN_SIN, "table": K.CN_TABLE}
-_MOMENT_CODES = {"linear": K.MOMENT_LINEAR, "damping": K.MOMENT_DAMPING, "none": K.MOMENT_NONE}
-_CP_CODES = {"linear": K.CP_LINEAR}
+_CN_CODES = {"lindenburg": aero.CN_LINDENBURG, "sin": aero.CN_SIN, "table": aero.CN_TABLE}
+_MOMENT_CODES = {
+    "linear": aero.MOMENT_LINEAR,
+    "damping": aero.MOMENT_DAMPING,
+    "none": aero.MOMENT_NONE,
+}
+_CP_CODES = {"linear": aero.CP_LINEAR}
 MAX_TABLE_BYTES = 1_000_000
 
 
@@ -228,26 +232,26 @@ def plate_params(
         if not np.all(np.isfinite(m)) or np.any(m <= 0.0):
             raise SpecError("plate masses must be finite and > 0 kg")
     check_plate_for_flow(plate, flow, thickness=e, width=l)
-    p = np.empty((n, K.N_PARAMS))
-    p[:, K.P_LENGTH] = L
-    p[:, K.P_WIDTH] = l
-    p[:, K.P_THICKNESS] = e
-    p[:, K.P_MASS] = m
-    p[:, K.P_IX] = m * (l * l + e * e) / 12.0
-    p[:, K.P_IY] = m * (L * L + e * e) / 12.0
-    p[:, K.P_IZ] = m * (L * L + l * l) / 12.0
-    p[:, K.P_CN_LAW] = _CN_CODES[plate.cn_law]
-    p[:, K.P_CN90] = plate.cn90
-    p[:, K.P_MOMENT_LAW] = _MOMENT_CODES[plate.moment_law]
-    p[:, K.P_K] = plate.k_dm if plate.moment_law == "linear" else plate.k_damp
+    p = np.empty((n, aero.N_PARAMS))
+    p[:, aero.P_LENGTH] = L
+    p[:, aero.P_WIDTH] = l
+    p[:, aero.P_THICKNESS] = e
+    p[:, aero.P_MASS] = m
+    p[:, aero.P_IX] = m * (l * l + e * e) / 12.0
+    p[:, aero.P_IY] = m * (L * L + e * e) / 12.0
+    p[:, aero.P_IZ] = m * (L * L + l * l) / 12.0
+    p[:, aero.P_CN_LAW] = _CN_CODES[plate.cn_law]
+    p[:, aero.P_CN90] = plate.cn90
+    p[:, aero.P_MOMENT_LAW] = _MOMENT_CODES[plate.moment_law]
+    p[:, aero.P_K] = plate.k_dm if plate.moment_law == "linear" else plate.k_damp
     factor = 0.516 - 1.25 * e / l
     if plate.moment_law != "linear" or flow.density <= 0.0:
         # only a rate scale here (or unused in vacuum): keep it positive and bounded
         factor = np.maximum(factor, DAMPING_P0_FACTOR_MIN)
-    p[:, K.P_P0_FACTOR] = factor
-    p[:, K.P_CP_LAW] = _CP_CODES[plate.cp_law]
-    p[:, K.P_CN_SCALE] = plate.cn_scale
-    p[:, K.P_CP_OFFSET] = plate.cp_offset
+    p[:, aero.P_P0_FACTOR] = factor
+    p[:, aero.P_CP_LAW] = _CP_CODES[plate.cp_law]
+    p[:, aero.P_CN_SCALE] = plate.cn_scale
+    p[:, aero.P_CP_OFFSET] = plate.cp_offset
     return np.ascontiguousarray(p)
 
 
@@ -267,7 +271,7 @@ def normal_force_coefficient(plate: PlateSpec, alpha_deg, beta_deg=0.0) -> np.nd
     out = np.empty(a.shape)
     for idx in np.ndindex(a.shape):
         u, v, w = _wind(float(a[idx]), float(b[idx]))
-        out[idx] = K.normal_force_coefficient(u, v, w, p, ta, tb, tcn)
+        out[idx] = aero.normal_force_coefficient(u, v, w, p, ta, tb, tcn)
     return out
 
 
@@ -280,5 +284,5 @@ def centre_of_pressure(plate: PlateSpec, alpha_deg, beta_deg=0.0) -> np.ndarray:
     out = np.empty(a.shape + (2,))
     for idx in np.ndindex(a.shape):
         u, v, w = _wind(float(a[idx]), float(b[idx]))
-        out[idx] = K.centre_of_pressure(u, v, w, plate.length, plate.width)
+        out[idx] = aero.centre_of_pressure(u, v, w, plate.length, plate.width)
     return out * (plate.cp_offset / 0.25)

@@ -43,7 +43,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from icecore.particle import kernels as K
+from icecore.particle.kernels.aero import N_STATE
+from icecore.particle.kernels.events import triangle_distance2
+from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import cn_table_arrays, plate_params
 from icecore.specs import FlowSpec, PlateSpec
 
@@ -439,7 +441,7 @@ def _run(
     om = np.zeros((n, 3)) if omegas is None else _as_rows("omegas", omegas, n, 3)
     params = plate_params(plate, fl.spec, n, sizes=sizes, masses=masses)
     ta, tb, tcn = cn_table_arrays(plate)
-    states = np.empty((n, K.N_STATE))
+    states = np.empty((n, N_STATE))
     states[:, 0:3] = pos
     states[:, 3:6] = vel
     states[:, 6:10] = euler_to_quaternion(eul)
@@ -455,9 +457,9 @@ def _run(
         raise ValueError(
             f"paths for {n} pieces x {m} rows exceed {MAX_PATH_ROWS} rows: raise record_every"
         )
-    path_buf = np.zeros((n, m, K.N_PATH))
+    path_buf = np.zeros((n, m, N_PATH))
     with _threads(threads):
-        events, outcome, steps, n_path = K.integrate_batch(
+        events, outcome, steps, n_path = integrate_batch(
             np.ascontiguousarray(states),
             params,
             ta,
@@ -485,7 +487,7 @@ def _run(
 def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
     """The panel of ``body`` (Nb, 4, 3) m nearest each point (n, 3) m, by the strike test's
     own distance (each quad as its triangles (c0, c1, c2), (c0, c2, c3),
-    :func:`~icecore.particle.kernels.triangle_distance2`); ``bsph`` (Nb, 4) m: the panels'
+    :func:`~icecore.particle.kernels.events.triangle_distance2`); ``bsph`` (Nb, 4) m: the panels'
     bounding spheres, which prune the candidates to those that may be nearest.  Ties go
     to the lower index.  Returns (n,) int64 (-1 for no panels)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
@@ -502,8 +504,8 @@ def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
         for j in cand:
             c = body[j]
             d = min(
-                K.triangle_distance2(*p, *c[0], *c[1], *c[2]),
-                K.triangle_distance2(*p, *c[0], *c[2], *c[3]),
+                triangle_distance2(*p, *c[0], *c[1], *c[2]),
+                triangle_distance2(*p, *c[0], *c[2], *c[3]),
             )
             if d < best:
                 best, out[i] = d, j

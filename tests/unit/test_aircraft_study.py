@@ -21,7 +21,7 @@ from icecore.geometry.components import (
 )
 from icecore.montecarlo.runner import COLUMNS, IMPACT_COLUMNS, flow_for, footprint_frame, load_study
 from icecore.montecarlo.sampling import InitialConditions, sample, shed_point
-from icecore.particle.kernels import surface_distance
+from icecore.particle.kernels.events import surface_distance
 from icecore.particle.trajectory import intake_panels, simulate_batch
 from icecore.specs import (
     AircraftSpec,

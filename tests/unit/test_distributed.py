@@ -63,11 +63,11 @@ def test_bitwise_equal_to_in_process_runner(client, ref, flow_on):
 def test_kernels_compiled_once_per_worker_not_per_task(client):
     def signatures():
         from icecore.flow.kernels import influence, tables, velocity
-        from icecore.particle import kernels as PK
+        from icecore.particle.kernels import aero, events, integrator
 
         return sum(
             len(getattr(m, k).signatures)
-            for m in (influence, velocity, tables, PK)
+            for m in (influence, velocity, tables, aero, events, integrator)
             for k in dir(m)
             if hasattr(getattr(m, k), "signatures")
         )

@@ -7,9 +7,9 @@ import of the module ``a.b.c`` when that is a module, else of ``a.b``. The impli
 of a parent package (Python runs ``icecore/__init__`` before any submodule) is not counted:
 it is how packages work, and ``icecore/__init__`` is the facade at the top.
 
-The kernels (``*/kernels.py`` and the modules of the ``*/kernels/`` packages) additionally
-import nothing but NumPy, Numba, math and each other (the same rule as the import-linter
-contract in pyproject.toml, checked here without the tool).
+The kernels (the modules of the ``*/kernels/`` packages) additionally import nothing but
+NumPy, Numba, math and each other (the same rule as the import-linter contract in
+pyproject.toml, checked here without the tool).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ ROOT = REPO / "icecore"
 ALLOWED = {"math", "numpy", "numba", "__future__", "icecore._jit"}
 #: kernel modules may import each other: any module of these packages
 KERNEL_PACKAGES = ("icecore.flow.kernels", "icecore.particle.kernels")
-KERNEL_FILES = sorted([*ROOT.glob("*/kernels.py"), *ROOT.glob("*/kernels/*.py")])
+KERNEL_FILES = sorted(ROOT.glob("*/kernels/*.py"))
 
 #: The layer of each package or module, lowest first; a module is classified by its longest
 #: dotted prefix here (so a new module under icecore/geometry/ is in the geometry layer).
@@ -215,6 +215,9 @@ def test_the_kernel_scan_sees_every_kernel_module():
         "icecore.flow.kernels.influence",
         "icecore.flow.kernels.velocity",
         "icecore.flow.kernels.tables",
+        "icecore.particle.kernels.aero",
+        "icecore.particle.kernels.events",
+        "icecore.particle.kernels.integrator",
     } <= found
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from icecore.particle import kernels as K
+from icecore.particle.kernels import aero, integrator
 from icecore.particle.plate import (
     THICKNESS_RATIO_LIMIT,
     centre_of_pressure,
@@ -30,10 +30,10 @@ def test_inertia_of_a_homogeneous_plate():
     # closed form I = m (a² + b²) / 12 about the centroid (PHYSICS.md section 3)
     p = plate_params(PlateSpec(), FlowSpec())[0]
     m, L, l, e = 0.0076, 0.2122, 0.1061, 0.002
-    assert p[K.P_IX] == pytest.approx(m * (l * l + e * e) / 12, rel=1e-14)
-    assert p[K.P_IY] == pytest.approx(m * (L * L + e * e) / 12, rel=1e-14)
-    assert p[K.P_IZ] == pytest.approx(m * (L * L + l * l) / 12, rel=1e-14)
-    assert np.allclose(p[[K.P_IX, K.P_IY, K.P_IZ]], PlateSpec().inertia, rtol=1e-14)
+    assert p[aero.P_IX] == pytest.approx(m * (l * l + e * e) / 12, rel=1e-14)
+    assert p[aero.P_IY] == pytest.approx(m * (L * L + e * e) / 12, rel=1e-14)
+    assert p[aero.P_IZ] == pytest.approx(m * (L * L + l * l) / 12, rel=1e-14)
+    assert np.allclose(p[[aero.P_IX, aero.P_IY, aero.P_IZ]], PlateSpec().inertia, rtol=1e-14)
 
 
 def test_lindenburg_square_plate_at_90_deg_is_1_18():
@@ -53,9 +53,9 @@ def test_lindenburg_formula_and_effective_aspect_ratio():
             ar = L * l / c**2
             want = 2 * sa * (1 / (0.56 + 0.44 * sa) - 0.41 * (1 - math.exp(-17 / ar)))
             assert float(normal_force_coefficient(plate, a, beta)) == pytest.approx(want, rel=1e-12)
-    assert K.wind_chord(1.0, 0.0, L, l) == pytest.approx(L, rel=1e-15)
-    assert K.wind_chord(0.0, 1.0, L, l) == pytest.approx(l, rel=1e-15)
-    assert K.wind_chord(0.0, 0.0, L, l) == L  # no in-plane wind: the documented convention
+    assert aero.wind_chord(1.0, 0.0, L, l) == pytest.approx(L, rel=1e-15)
+    assert aero.wind_chord(0.0, 1.0, L, l) == pytest.approx(l, rel=1e-15)
+    assert aero.wind_chord(0.0, 0.0, L, l) == L  # no in-plane wind: the documented convention
 
 
 def test_sin_law():
@@ -166,7 +166,7 @@ def test_normal_force_pushes_with_the_wind_for_any_orientation():
         n_pos = 0
         for i in range(300):
             y = np.concatenate([[0.0, 0.0, 0.0], v[i], q[i], w[i]])
-            K.plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, flow.density, flow.gravity)
+            integrator.plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, flow.density, flow.gravity)
             vrel = np.asarray(flow.freestream) - v[i]
             fv = float(dy[3:6] @ vrel)
             assert fv >= -1e-12 * np.linalg.norm(dy[3:6]) * np.linalg.norm(vrel)
@@ -184,12 +184,12 @@ def test_angles_and_loads_are_finite_in_degenerate_winds():
         (1e-300, 0.0, 0.0),
         (0.0, 3.0, 0.0),
     ):
-        out = K.aero_loads(u, v, w, 10.0, -3.0, 1.0, p, ta, tb, tcn, 1.2)
+        out = aero.aero_loads(u, v, w, 10.0, -3.0, 1.0, p, ta, tb, tcn, 1.2)
         assert all(math.isfinite(x) for x in out)
-    assert K.aero_loads(0.0, 0.0, 0.0, 10.0, 10.0, 0.0, p, ta, tb, tcn, 1.2) == (0.0,) * 6
+    assert aero.aero_loads(0.0, 0.0, 0.0, 10.0, 10.0, 0.0, p, ta, tb, tcn, 1.2) == (0.0,) * 6
     # alpha = 90: beta is 0 by convention, and the centre of pressure is at the centroid
-    assert K.relative_angles(0.0, 0.0, 2.0) == (pytest.approx(math.pi / 2), 0.0)
-    assert K.centre_of_pressure(0.0, 0.0, 2.0, 0.2, 0.1) == (0.0, 0.0)
+    assert aero.relative_angles(0.0, 0.0, 2.0) == (pytest.approx(math.pi / 2), 0.0)
+    assert aero.centre_of_pressure(0.0, 0.0, 2.0, 0.2, 0.1) == (0.0, 0.0)
 
 
 def test_rotational_moment_laws():
@@ -204,7 +204,7 @@ def test_rotational_moment_laws():
     wind = (V, 0.0, 0.0)  # alpha = 0: no normal force, only the rotational moment
 
     def mx(params, P):
-        return K.aero_loads(*wind, P, 0.0, 0.0, params, ta, tb, tcn, rho)[1]
+        return aero.aero_loads(*wind, P, 0.0, 0.0, params, ta, tb, tcn, rho)[1]
 
     q = 0.5 * rho * V * V * l * l * L
     assert mx(p, p0) == pytest.approx(0.0, abs=1e-15)
@@ -213,7 +213,7 @@ def test_rotational_moment_laws():
     assert mx(p, 2.0 * p0) == pytest.approx(-q * 0.1, rel=1e-12)
     assert mx(pd, 0.5 * p0) == pytest.approx(-q * 0.3 * 0.5, rel=1e-12)
     q0 = 0.8 * V / L
-    my = K.aero_loads(*wind, 0.0, 0.25 * q0, 0.0, p, ta, tb, tcn, rho)[2]
+    my = aero.aero_loads(*wind, 0.0, 0.25 * q0, 0.0, p, ta, tb, tcn, rho)[2]
     assert my == pytest.approx(0.5 * rho * V * V * L * L * l * 0.1 * 0.75, rel=1e-12)
 
 
@@ -228,7 +228,7 @@ def test_thick_plate_with_linear_spin_law_in_air_is_refused():
     # fine in vacuum, or with the damping law
     check_plate_for_flow(thick, FlowSpec(density=0.0))
     p = plate_params(thick.replace(moment_law="damping"), FlowSpec())
-    assert p[0, K.P_P0_FACTOR] > 0
+    assert p[0, aero.P_P0_FACTOR] > 0
     # per-piece sizes are checked too
     with pytest.raises(SpecError):
         plate_params(PlateSpec(), FlowSpec(), n=2, sizes=[[0.2, 0.1, 0.002], [0.1, 0.1, 0.05]])
@@ -242,8 +242,8 @@ def test_per_piece_sizes_keep_the_density():
         n=2,
         sizes=[[plate.length, plate.width, plate.thickness], [0.1, 0.05, 0.001]],
     )
-    assert p[0, K.P_MASS] == pytest.approx(plate.mass_kg, rel=1e-14)
-    assert p[1, K.P_MASS] == pytest.approx(
+    assert p[0, aero.P_MASS] == pytest.approx(plate.mass_kg, rel=1e-14)
+    assert p[1, aero.P_MASS] == pytest.approx(
         plate.mass_kg / plate.volume * 0.1 * 0.05 * 0.001, rel=1e-14
     )
     with pytest.raises(SpecError):
@@ -258,7 +258,9 @@ def test_euler_quaternion_round_trip_and_convention():
     assert np.allclose(quaternion_to_euler(euler_to_quaternion(e)), e, atol=1e-9)
     # a pure pitch of +90 deg turns the body z axis (the normal) onto inertial +x
     q = euler_to_quaternion([0.0, 90.0, 0.0])
-    r = K.rotation_matrix(*q)
+    r = aero.rotation_matrix(*q)
     assert np.allclose([r[2], r[5], r[8]], [1.0, 0.0, 0.0], atol=1e-15)
     # kernel and NumPy conversions agree
-    assert np.allclose(K.quat_from_euler(*np.radians(e[0])), euler_to_quaternion(e[0]), atol=1e-15)
+    assert np.allclose(
+        aero.quat_from_euler(*np.radians(e[0])), euler_to_quaternion(e[0]), atol=1e-15
+    )

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from icecore.particle import OUTCOME_CODES, simulate_batch, simulate_trajectory
-from icecore.particle import kernels as K
+from icecore.particle.kernels.aero import rotation_matrix
 from icecore.specs import FlowSpec, PlateSpec
 
 VACUUM = FlowSpec(speed=50.0, aoa_deg=0.0, density=0.0, gravity=9.81)
@@ -69,7 +69,7 @@ def test_vacuum_spin_conserves_energy_and_angular_momentum():
 
 
 def _rot(q):
-    r = K.rotation_matrix(*q)
+    r = rotation_matrix(*q)
     return np.array(r).reshape(3, 3)
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from icecore.cli import main
 from icecore.montecarlo.runner import run_study
-from icecore.particle import kernels as K
+from icecore.particle.kernels.aero import P_CN_SCALE, P_CP_OFFSET
 from icecore.particle.plate import centre_of_pressure, normal_force_coefficient, plate_params
 from icecore.sensitivity import (
     Factor,
@@ -184,7 +184,7 @@ def test_range_checked_against_the_given_spec():
 def test_cn_scale_and_cp_offset_scale_the_laws_and_default_to_the_published_ones():
     plate = PlateSpec()
     p = plate_params(plate, FlowSpec())[0]
-    assert p[K.P_CN_SCALE] == 1.0 and p[K.P_CP_OFFSET] == 0.25
+    assert p[P_CN_SCALE] == 1.0 and p[P_CP_OFFSET] == 0.25
     a = np.array([10.0, 45.0, 80.0])
     for law in ("lindenburg", "sin"):
         base = normal_force_coefficient(plate.replace(cn_law=law), a)

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 from scipy.special import ellipj, ellipkinc
 
-from icecore.particle import kernels as K
 from icecore.particle import simulate_batch, simulate_trajectory
+from icecore.particle.kernels.aero import P_IX, P_IY, P_IZ
+from icecore.particle.kernels.events import OUTCOME_TIMEOUT, surface_distance, triangle_distance2
+from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import plate_params
 from icecore.particle.trajectory import _empty_field
 from icecore.specs import FlowSpec, PlateSpec
@@ -53,15 +55,15 @@ def test_tumbling_brick_matches_the_analytic_torque_free_solution():
     w0 = np.radians([10.0, 20.0, 30.0])
     flow = FlowSpec(density=0.0, gravity=0.0)
     p = plate_params(PlateSpec(), flow)
-    p[0, K.P_IX], p[0, K.P_IY], p[0, K.P_IZ] = inertia
+    p[0, P_IX], p[0, P_IY], p[0, P_IZ] = inertia
     y0 = np.zeros((1, 13))
     y0[0, 6] = 1.0
     y0[0, 10:13] = w0
     dt, n_steps = 0.01, 6000
-    paths = np.zeros((1, n_steps // 10 + 2, K.N_PATH))
+    paths = np.zeros((1, n_steps // 10 + 2, N_PATH))
     empty = np.zeros((0, 4, 3))
     box = np.array([np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf])
-    _, outcome, steps, n_path = K.integrate_batch(
+    _, outcome, steps, n_path = integrate_batch(
         y0,
         p,
         np.zeros(1),
@@ -82,7 +84,7 @@ def test_tumbling_brick_matches_the_analytic_torque_free_solution():
         paths,
     )
     rows = paths[0, : n_path[0]]
-    assert outcome[0] == K.OUTCOME_TIMEOUT and rows[-1, 0] == pytest.approx(60.0)
+    assert outcome[0] == OUTCOME_TIMEOUT and rows[-1, 0] == pytest.approx(60.0)
     want = _euler_torque_free(inertia, w0, rows[:, 0])
     assert np.allclose(want[0], w0, atol=1e-14)  # the phase of the closed form is right
     assert np.max(np.abs(rows[:, 11:14] - want)) < 1e-6
@@ -133,11 +135,11 @@ def test_triangle_distance_kernel_matches_brute_force():
     for _ in range(30):
         tri = rng.normal(size=(3, 3))
         p = rng.normal(size=3) * 2
-        d = np.sqrt(K.triangle_distance2(*p, *tri[0], *tri[1], *tri[2]))
+        d = np.sqrt(triangle_distance2(*p, *tri[0], *tri[1], *tri[2]))
         brute = _brute_distance(p, np.array([[tri[0], tri[1], tri[2], tri[2]]]), n=300)
         assert d <= brute + 1e-12 and brute - d < 0.02
     # degenerate (repeated corner) triangle: distance to its segment
-    d = np.sqrt(K.triangle_distance2(0.0, 1.0, 0.0, 0, 0, 0, 1, 0, 0, 1, 0, 0))
+    d = np.sqrt(triangle_distance2(0.0, 1.0, 0.0, 0, 0, 0, 1, 0, 0, 1, 0, 0))
     assert d == pytest.approx(1.0, abs=1e-15)
 
 
@@ -169,7 +171,7 @@ def test_piece_fired_at_the_wing_is_struck_at_the_surface(table32_flow, dt):
     for i in range(2):
         p = res.final_position[i]
         travel = np.linalg.norm(res.final_velocity[i]) * dt
-        d_kernel = K.surface_distance(
+        d_kernel = surface_distance(
             *p, corners, np.column_stack([corners.mean(1), np.full(len(corners), 10.0)])
         )
         assert d_kernel <= contact * (1 + 1e-6) + 1e-12

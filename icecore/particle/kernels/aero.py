@@ -1,0 +1,322 @@
+"""Jitted flat-plate model: state and parameter layouts, attitude, aerodynamic loads.
+
+The model is PHYSICS.md sections 3-4 (thesis 2.2 and 2.5).  Everything in
+:mod:`icecore.particle.kernels` works on plain float64 arrays and scalars and imports only
+the flow kernels below it (:mod:`icecore.flow.kernels`); the Python layer
+(:mod:`icecore.particle.plate`, :mod:`icecore.particle.trajectory`) packs specs into these
+arrays.  The right-hand side, RK4 step and batch driver are in
+:mod:`icecore.particle.kernels.integrator`, the event tests in
+:mod:`icecore.particle.kernels.events`.
+
+Conventions
+-----------
+State ``y`` (13,) : position (m, inertial), velocity (m/s, inertial), unit quaternion
+``(w, x, y, z)`` (scalar first, Hamilton product, rotates body vectors into the inertial
+frame), body rates ``(P, Q, R)`` (rad/s).  Body axes: x along the plate length L, y along
+its width l, z along its normal (thickness e).
+
+Plate parameters ``p`` (N_PARAMS,) : one float64 vector per piece, laid out by the
+``P_*`` indices below (sizes m, mass kg, inertias kg m², law codes stored as floats).
+
+Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the tabulated
+C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
+"""
+
+from __future__ import annotations
+
+import math
+
+from icecore._jit import jit
+
+# --------------------------------------------------------------------------- layouts
+N_STATE = 13
+
+P_LENGTH = 0  # L, m (body x)
+P_WIDTH = 1  # l, m (body y)
+P_THICKNESS = 2  # e, m (body z)
+P_MASS = 3  # kg
+P_IX = 4  # kg m²
+P_IY = 5
+P_IZ = 6
+P_CN_LAW = 7  # CN_* code
+P_CN90 = 8  # C_N at 90 deg for the ``sin`` law
+P_MOMENT_LAW = 9  # MOMENT_* code
+P_K = 10  # k_dm (linear law) or k (damping law)
+P_P0_FACTOR = 11  # (0.516 - 1.25 e/l) of P0 = 2 (0.516 - 1.25 e/l) |V_r| / l, > 0
+P_CP_LAW = 12  # CP_* code
+P_CN_SCALE = 13  # multiplies C_N of every law (PlateSpec.cn_scale, 1 = the law as published)
+P_CP_OFFSET = 14  # centre-of-pressure offset at alpha = 0, fraction of the wind chord (0.25)
+N_PARAMS = 15
+
+CN_LINDENBURG = 0
+CN_SIN = 1
+CN_TABLE = 2
+MOMENT_LINEAR = 0
+MOMENT_DAMPING = 1
+MOMENT_NONE = 2
+CP_LINEAR = 0
+
+# Q0 = Q0_FACTOR |V_r| / L (eq. 2.50)
+Q0_FACTOR = 0.8
+
+# Below this relative wind (m/s) the plate feels no aerodynamic load: alpha, beta and
+# P0, Q0 are undefined there, and every load vanishes continuously as |V_r| -> 0 anyway.
+VR_EPS = 1e-12
+
+HALF_PI = 0.5 * math.pi
+
+
+# --------------------------------------------------------------------------- attitude
+@jit
+def quat_from_euler(roll, pitch, yaw):
+    """Unit quaternion (w, x, y, z) of aerospace Z-Y-X Euler angles (rad): body -> inertial.
+
+    ``q = q_z(yaw) (x) q_y(pitch) (x) q_x(roll)``.  The thesis's eq. 2.42-2.43 is the same
+    rotation written for the inverse (inertial -> body) with its own sign convention.
+    """
+    cr = math.cos(0.5 * roll)
+    sr = math.sin(0.5 * roll)
+    cp = math.cos(0.5 * pitch)
+    sp = math.sin(0.5 * pitch)
+    cy = math.cos(0.5 * yaw)
+    sy = math.sin(0.5 * yaw)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+@jit
+def rotation_matrix(qw, qx, qy, qz):
+    """Body -> inertial rotation matrix entries (r00, r01, ..., r22) of the quaternion,
+    divided by |q|² so that the RK4 stages, whose q is not exactly unit, still rotate."""
+    inv = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    return (
+        (qw * qw + qx * qx - qy * qy - qz * qz) * inv,
+        2.0 * (qx * qy - qw * qz) * inv,
+        2.0 * (qx * qz + qw * qy) * inv,
+        2.0 * (qx * qy + qw * qz) * inv,
+        (qw * qw - qx * qx + qy * qy - qz * qz) * inv,
+        2.0 * (qy * qz - qw * qx) * inv,
+        2.0 * (qx * qz - qw * qy) * inv,
+        2.0 * (qy * qz + qw * qx) * inv,
+        (qw * qw - qx * qx - qy * qy + qz * qz) * inv,
+    )
+
+
+@jit
+def _normalise_quaternion(y):
+    n = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
+    if n > 0.0:
+        y[6] /= n
+        y[7] /= n
+        y[8] /= n
+        y[9] /= n
+
+
+# --------------------------------------------------------------------------- aerodynamics
+@jit
+def relative_angles(ub, vb, wb):
+    """Local angles (eq. 2.40) of the relative wind (ub, vb, wb) m/s in body axes.
+
+    Returns
+    -------
+    alpha, beta : float, rad
+        ``alpha = asin(w_r / |V_r|)`` in [-pi/2, pi/2], ``beta = asin(v_r / (|V_r| cos alpha))``
+        in [-pi/2, pi/2]; both 0 for |V_r| -> 0 and beta 0 when the wind is along the
+        normal (cos alpha -> 0), never NaN.
+    """
+    vv = math.sqrt(ub * ub + vb * vb + wb * wb)
+    if not vv > VR_EPS:
+        return 0.0, 0.0
+    sa = min(1.0, max(-1.0, wb / vv))
+    s = math.sqrt(ub * ub + vb * vb)
+    beta = 0.0
+    if s > 0.0:
+        beta = math.asin(min(1.0, max(-1.0, vb / s)))
+    return math.asin(sa), beta
+
+
+@jit
+def wind_chord(ub, vb, length, width):
+    """Mean extent c (m) of the plate along the in-plane wind (ub, vb), eq. 2.45 corrected.
+
+    ``c = L l / (L |sin beta| + l |cos beta|)``, beta from the body x (length) axis, so
+    ``c = L`` for a wind along the length and ``c = l`` across it.  The thesis's eq. 2.45
+    prints ``L |cos beta| + l |sin beta|``, which gives c = l for a wind along the length:
+    with x along L (which P0 ~ 1/l about x and the l² L, L² l factors of eq. 2.48 imply)
+    that is a slip.  With no in-plane wind (alpha = 90 deg) c = L by convention (the centre
+    of pressure is at the centroid there whatever c is).
+    """
+    s = math.sqrt(ub * ub + vb * vb)
+    den = length * abs(vb) + width * abs(ub)
+    if den > 0.0:
+        return length * width * s / den
+    return length
+
+
+@jit
+def _locate(x, grid):
+    """Index i and weight w with ``x ~ (1-w) grid[i] + w grid[i+1]``, clamped to the ends."""
+    n = grid.shape[0]
+    if n < 2 or x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if grid[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
+
+
+@jit
+def table_cn(abs_alpha, beta, ta, tb, tcn):
+    """Bilinear C_N from the table ``tcn`` (na, nb) over |alpha| ``ta`` (na,) rad and beta
+    ``tb`` (nb,) rad, clamped at the table's edges.  A table whose beta column starts at or
+    above 0 is read at |beta| (the plate is symmetric about its x axis)."""
+    b = beta
+    if tb[0] >= 0.0:
+        b = abs(beta)
+    i, wa = _locate(abs_alpha, ta)
+    if tb.shape[0] < 2:
+        if ta.shape[0] < 2:
+            return tcn[0, 0]
+        return (1.0 - wa) * tcn[i, 0] + wa * tcn[i + 1, 0]
+    j, wb = _locate(b, tb)
+    if ta.shape[0] < 2:
+        return (1.0 - wb) * tcn[0, j] + wb * tcn[0, j + 1]
+    return (1.0 - wa) * ((1.0 - wb) * tcn[i, j] + wb * tcn[i, j + 1]) + wa * (
+        (1.0 - wb) * tcn[i + 1, j] + wb * tcn[i + 1, j + 1]
+    )
+
+
+@jit
+def lindenburg_cn(sin_alpha, aspect_ratio):
+    """Lindenburg (ECN-RX--01-004, 2001) large-angle flat-plate normal-force coefficient.
+
+    ``C_N = 2 sin a [1 / (0.56 + 0.44 sin a) - 0.41 (1 - exp(-17 / AR))]`` for ``sin a``
+    = |sin alpha| in [0, 1]; >= 0 everywhere, 1.18 at 90 deg for AR <= ~2 (square plate).
+    """
+    return (
+        2.0
+        * sin_alpha
+        * (1.0 / (0.56 + 0.44 * sin_alpha) - 0.41 * (1.0 - math.exp(-17.0 / aspect_ratio)))
+    )
+
+
+@jit
+def normal_force_coefficient(ub, vb, wb, p, ta, tb, tcn):
+    """C_N (>= 0 for the built-in laws) of the plate ``p`` in the relative wind
+    (ub, vb, wb) m/s, body axes; 0 when |V_r| -> 0.
+
+    ``p[P_CN_LAW]``: ``CN_LINDENBURG`` (aspect ratio seen by the in-plane wind,
+    AR_eff = L l / c², see :func:`wind_chord`), ``CN_SIN`` (``cn90 |sin alpha|``, Hoerner) or
+    ``CN_TABLE`` (:func:`table_cn`); every law is multiplied by ``p[P_CN_SCALE]``.
+    """
+    vv = math.sqrt(ub * ub + vb * vb + wb * wb)
+    if not vv > VR_EPS:
+        return 0.0
+    sa = min(1.0, abs(wb) / vv)
+    law = int(p[P_CN_LAW])
+    if law == CN_SIN:
+        return p[P_CN_SCALE] * p[P_CN90] * sa
+    if law == CN_TABLE:
+        alpha, beta = relative_angles(ub, vb, wb)
+        return p[P_CN_SCALE] * table_cn(abs(alpha), beta, ta, tb, tcn)
+    c = wind_chord(ub, vb, p[P_LENGTH], p[P_WIDTH])
+    return p[P_CN_SCALE] * lindenburg_cn(sa, p[P_LENGTH] * p[P_WIDTH] / (c * c))
+
+
+@jit
+def centre_of_pressure(ub, vb, wb, length, width):
+    """Centre-of-pressure offset (x_cp, y_cp) m from the centroid in the plate plane
+    (eq. 2.44-2.45, the ``linear`` law).
+
+    ``d = (c/4) (90 deg - |alpha|) / 90 deg`` (quarter chord at alpha = 0, centroid at 90),
+    along ``(cos zeta, sin zeta)`` with ``tan zeta = tan beta / (L / l)``, signed so that the
+    offset points to the upwind edge (against the in-plane wind).
+    """
+    vv = math.sqrt(ub * ub + vb * vb + wb * wb)
+    if not vv > VR_EPS:
+        return 0.0, 0.0
+    ex = length * ub
+    ey = width * vb
+    en = math.sqrt(ex * ex + ey * ey)
+    if not en > 0.0:
+        return 0.0, 0.0
+    alpha = math.asin(min(1.0, abs(wb) / vv))
+    d = 0.25 * wind_chord(ub, vb, length, width) * (1.0 - alpha / HALF_PI)
+    return -d * ex / en, -d * ey / en
+
+
+@jit
+def _sign(x):
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@jit
+def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
+    """Aerodynamic force and moment on the plate, body axes.
+
+    Parameters
+    ----------
+    ub, vb, wb : float
+        Relative wind V_air - v in body axes, m/s.
+    P, Q, R : float
+        Body rates, rad/s.
+    p : (N_PARAMS,) float64
+        Plate parameters.
+    ta, tb, tcn : (na,) rad, (nb,) rad, (na, nb)
+        C_N table (``table`` law only).
+    rho : float
+        Air density, kg/m³.
+
+    Returns
+    -------
+    fz, mx, my, mz, alpha, beta : float
+        Normal force (N, body z; eq. 2.39 ``0.5 rho |V_r|² L l C_N sign(w_r)``: it pushes the
+        plate with the wind), moment (N m: centre-of-pressure moment r_cp x F, eq. 2.47, plus
+        the rotational moment, eq. 2.48-2.50) and the local angles (rad).
+    """
+    v2 = ub * ub + vb * vb + wb * wb
+    vv = math.sqrt(v2)
+    if not vv > VR_EPS:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    L = p[P_LENGTH]
+    l = p[P_WIDTH]
+    alpha, beta = relative_angles(ub, vb, wb)
+    cn = normal_force_coefficient(ub, vb, wb, p, ta, tb, tcn)
+    fz = 0.5 * rho * v2 * L * l * cn * _sign(wb)
+    xcp, ycp = centre_of_pressure(ub, vb, wb, L, l)
+    cps = p[P_CP_OFFSET] / 0.25  # PlateSpec.cp_offset relative to the quarter chord of eq. 2.44
+    mx = cps * ycp * fz
+    my = -cps * xcp * fz
+    law = int(p[P_MOMENT_LAW])
+    if law != MOMENT_NONE:
+        k = p[P_K]
+        # x = |P| / P0 with P0 = 2 f |V_r| / l; every term is multiplied out by |V_r|² so
+        # that |V_r| -> 0 gives no moment and no division (|V_r|² x = |V_r| |P| l / (2 f)).
+        cx = 0.5 * rho * l * l * L * k
+        cy = 0.5 * rho * L * L * l * k
+        px = vv * P * l / (2.0 * p[P_P0_FACTOR])
+        qy = vv * Q * L / Q0_FACTOR
+        if law == MOMENT_LINEAR:
+            # F_DM(x) = k (1 - x): drives the spin below P0, brakes it above (autorotation).
+            mx += cx * (v2 * _sign(P) - px)
+            my += cy * (v2 * _sign(Q) - qy)
+        else:
+            # F_DM(x) = -k x: pure rotary damping.
+            mx -= cx * px
+            my -= cy * qy
+    return fz, mx, my, 0.0, alpha, beta

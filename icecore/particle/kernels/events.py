@@ -1,0 +1,297 @@
+"""Jitted event tests of a piece's step: plane crossing and strike on the body.
+
+Both are located on the step's cubic Hermite interpolant of the state (:func:`hermite_state`,
+from the states and derivatives at both ends of the step).  The outcome codes of a
+finished piece are here too.  State layout: :mod:`icecore.particle.kernels.aero`.
+
+Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
+``bsph`` (Nb, 4) m : each panel's bounding sphere (centre x, y, z, radius), and
+``box`` (6,) m : its axis-aligned bounding box ``(xmin, ymin, zmin, xmax, ymax, zmax)``
+already grown by the contact distance (an empty box, min > max, disables strikes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from icecore._jit import jit
+from icecore.flow.kernels.influence import FOUR_PI, quad_solid_angle
+from icecore.particle.kernels.aero import N_STATE, _normalise_quaternion
+
+# Outcome codes (int8).  0 is never returned for a finished piece.
+OUTCOME_NONE = 0
+OUTCOME_CROSSED = 1
+OUTCOME_STRUCK = 2
+OUTCOME_TIMEOUT = 3
+OUTCOME_DIVERGED = 4
+
+# Bisection steps that locate a strike inside its sub-interval (2^-20 of it).
+_STRIKE_BISECT = 20
+# Smallest advance (fraction of a step) of the strike search: a path that dips into the
+# contact shell and out again within 1/256 of one step's travel can be missed.
+_STRIKE_MIN_ADVANCE = 1.0 / 256.0
+_STRIKE_MAX_SAMPLES = 400
+
+
+# --------------------------------------------------------------------------- interpolation
+@jit
+def _hermite_basis(s):
+    s2 = s * s
+    s3 = s2 * s
+    return 2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2
+
+
+@jit
+def hermite_state(y0, f0, y1, f1, s, dt, out):
+    """Cubic Hermite interpolation of the state inside a step at fraction ``s`` in [0, 1].
+
+    Each component uses its own value and derivative at both ends, so the position is
+    interpolated from position and velocity and the velocity from velocity and
+    acceleration (fourth-order local error, like the RK4 step itself); the quaternion is
+    renormalised.  ``y0, f0, y1, f1`` (13,), ``dt`` s, ``out`` (>= 13,).
+    """
+    h00, h10, h01, h11 = _hermite_basis(s)
+    for j in range(N_STATE):
+        out[j] = h00 * y0[j] + h10 * dt * f0[j] + h01 * y1[j] + h11 * dt * f1[j]
+    _normalise_quaternion(out)
+
+
+@jit
+def _hermite_component(y0, f0, y1, f1, s, dt, j):
+    h00, h10, h01, h11 = _hermite_basis(s)
+    return h00 * y0[j] + h10 * dt * f0[j] + h01 * y1[j] + h11 * dt * f1[j]
+
+
+@jit
+def plane_crossing_fraction(y0, f0, y1, f1, dt, plane_x):
+    """Fraction s in [0, 1] of the step at which the Hermite path crosses x = plane_x,
+    given ``y0[0] < plane_x <= y1[0]`` (safeguarded Newton on the bracketing cubic)."""
+    lo = 0.0
+    hi = 1.0
+    flo = y0[0] - plane_x
+    fhi = y1[0] - plane_x
+    if fhi == 0.0:
+        return 1.0
+    s = flo / (flo - fhi)
+    for _ in range(60):
+        h00, h10, h01, h11 = _hermite_basis(s)
+        fs = h00 * y0[0] + h10 * dt * f0[0] + h01 * y1[0] + h11 * dt * f1[0] - plane_x
+        if fs == 0.0:
+            return s
+        if fs < 0.0:
+            lo = s
+        else:
+            hi = s
+        d00 = 6.0 * s * s - 6.0 * s
+        d10 = 3.0 * s * s - 4.0 * s + 1.0
+        d11 = 3.0 * s * s - 2.0 * s
+        dfs = d00 * (y0[0] - y1[0]) + d10 * dt * f0[0] + d11 * dt * f1[0]
+        sn = s - fs / dfs if dfs != 0.0 else 0.5 * (lo + hi)
+        if not (lo < sn < hi):
+            sn = 0.5 * (lo + hi)
+        if abs(sn - s) <= 1e-15:
+            return sn
+        s = sn
+    return s
+
+
+# --------------------------------------------------------------------------- strike test
+@jit
+def _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz):
+    ex = bx - ax
+    ey = by - ay
+    ez = bz - az
+    wx = px - ax
+    wy = py - ay
+    wz = pz - az
+    ee = ex * ex + ey * ey + ez * ez
+    t = 0.0
+    if ee > 0.0:
+        t = min(1.0, max(0.0, (wx * ex + wy * ey + wz * ez) / ee))
+    dx = wx - t * ex
+    dy = wy - t * ey
+    dz = wz - t * ez
+    return dx * dx + dy * dy + dz * dz
+
+
+@jit
+def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Squared distance (m²) from P to the triangle (a, b, c); a degenerate triangle (a
+    repeated corner of a quad) is treated as its edges."""
+    e1x = bx - ax
+    e1y = by - ay
+    e1z = bz - az
+    e2x = cx - ax
+    e2y = cy - ay
+    e2z = cz - az
+    nx = e1y * e2z - e1z * e2y
+    ny = e1z * e2x - e1x * e2z
+    nz = e1x * e2y - e1y * e2x
+    nn = nx * nx + ny * ny + nz * nz
+    scale = e1x * e1x + e1y * e1y + e1z * e1z + e2x * e2x + e2y * e2y + e2z * e2z
+    if nn > 1e-24 * scale * scale:
+        wx = px - ax
+        wy = py - ay
+        wz = pz - az
+        # P projects inside when it lies on the inner side of all three edges.
+        s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
+        fx = cx - bx
+        fy = cy - by
+        fz = cz - bz
+        vx = px - bx
+        vy = py - by
+        vz = pz - bz
+        s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
+        gx = ax - cx
+        gy = ay - cy
+        gz = az - cz
+        ux = px - cx
+        uy = py - cy
+        uz = pz - cz
+        s3 = (gy * uz - gz * uy) * nx + (gz * ux - gx * uz) * ny + (gx * uy - gy * ux) * nz
+        if s1 >= 0.0 and s2 >= 0.0 and s3 >= 0.0:
+            h = wx * nx + wy * ny + wz * nz
+            return h * h / nn
+    d = _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz)
+    d = min(d, _segment_distance2(px, py, pz, bx, by, bz, cx, cy, cz))
+    return min(d, _segment_distance2(px, py, pz, cx, cy, cz, ax, ay, az))
+
+
+@jit
+def surface_distance(px, py, pz, body, bsph):
+    """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m, each quad split into
+    the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits it; inf for
+    no panels.  ``bsph`` (Nb, 4) m: each panel's bounding sphere, which lets panels that
+    cannot be nearer than the best so far be skipped."""
+    best = np.inf
+    for j in range(body.shape[0]):
+        dx = px - bsph[j, 0]
+        dy = py - bsph[j, 1]
+        dz = pz - bsph[j, 2]
+        lower = math.sqrt(dx * dx + dy * dy + dz * dz) - bsph[j, 3]
+        if lower > 0.0 and lower * lower >= best:
+            continue
+        c = body[j]
+        d = triangle_distance2(
+            px,
+            py,
+            pz,
+            c[0, 0],
+            c[0, 1],
+            c[0, 2],
+            c[1, 0],
+            c[1, 1],
+            c[1, 2],
+            c[2, 0],
+            c[2, 1],
+            c[2, 2],
+        )
+        if d < best:
+            best = d
+        d = triangle_distance2(
+            px,
+            py,
+            pz,
+            c[0, 0],
+            c[0, 1],
+            c[0, 2],
+            c[2, 0],
+            c[2, 1],
+            c[2, 2],
+            c[3, 0],
+            c[3, 1],
+            c[3, 2],
+        )
+        if d < best:
+            best = d
+    return math.sqrt(best)
+
+
+@jit
+def inside_body(px, py, pz, body):
+    """True when P lies inside the closed outward surface ``body`` (Nb, 4, 3) m: the sum of
+    unit doublet potentials, -sum(Omega) / 4 pi, is +1 inside and 0 outside."""
+    acc = 0.0
+    for j in range(body.shape[0]):
+        acc += quad_solid_angle(px, py, pz, body[j])
+    return -acc / FOUR_PI > 0.5
+
+
+@jit
+def _in_box(px, py, pz, box):
+    return box[0] <= px <= box[3] and box[1] <= py <= box[4] and box[2] <= pz <= box[5]
+
+
+@jit
+def _hit(px, py, pz, body, bsph, contact, depth_limit):
+    """Within ``contact`` of the surface, or inside it.  The (costlier) inside test is run
+    only where the point is within ``depth_limit`` of the surface: a point reached from
+    outside in one step cannot be deeper than that step's travel."""
+    d = surface_distance(px, py, pz, body, bsph)
+    if d <= contact:
+        return True
+    if d <= depth_limit:
+        return inside_body(px, py, pz, body)
+    return False
+
+
+@jit
+def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
+    """First fraction s in [0, 1] of the step at which the Hermite path comes within
+    ``contact`` (m) of ``body`` or enters it; -1 if it stays clear.
+
+    Conservative advancement: from a point at distance d the path cannot reach the contact
+    shell before it has moved d - contact, and it moves at most ``path_speed`` (m per unit
+    s; a bound on |dp/ds|) so the next sample is (d - contact) / path_speed further on
+    (at least ``_STRIKE_MIN_ADVANCE``).  Far from the body one distance evaluation clears
+    the whole step.  The hit is then located by bisection; the point returned is the one
+    just within the shell (outside the body unless ``contact`` is 0).
+    ``y0, f0, y1, f1`` (13,): the step's ends and their derivatives; ``tmp`` (>= 13,) scratch.
+    """
+    d = surface_distance(y0[0], y0[1], y0[2], body, bsph)
+    if d <= contact:
+        return 0.0
+    if not path_speed > 0.0:
+        return -1.0
+    s_lo = 0.0
+    for _ in range(_STRIKE_MAX_SAMPLES):
+        ds = (d - contact) / path_speed
+        guaranteed = ds >= _STRIKE_MIN_ADVANCE
+        if not guaranteed:
+            ds = _STRIKE_MIN_ADVANCE
+        if s_lo + ds >= 1.0:
+            if guaranteed:
+                return -1.0
+            s = 1.0
+        else:
+            s = s_lo + ds
+        hermite_state(y0, f0, y1, f1, s, dt, tmp)
+        d = surface_distance(tmp[0], tmp[1], tmp[2], body, bsph)
+        hit = d <= contact
+        if not hit and not guaranteed and d <= (s - s_lo) * path_speed + contact:
+            # a floored advance may have jumped through the shell: check for inside
+            hit = inside_body(tmp[0], tmp[1], tmp[2], body)
+        if hit:
+            s_hi = s
+            for _ in range(_STRIKE_BISECT):
+                sm = 0.5 * (s_lo + s_hi)
+                hermite_state(y0, f0, y1, f1, sm, dt, tmp)
+                if _hit(
+                    tmp[0],
+                    tmp[1],
+                    tmp[2],
+                    body,
+                    bsph,
+                    contact,
+                    (s_hi - s_lo) * path_speed + contact,
+                ):
+                    s_hi = sm
+                else:
+                    s_lo = sm
+            return s_hi
+        if s >= 1.0:
+            return -1.0
+        s_lo = s
+    return -1.0

@@ -1,0 +1,426 @@
+"""Jitted 6-DOF integrator: the plate's right-hand side, the RK4 step, the batch driver.
+
+State, parameter and table layouts are those of :mod:`icecore.particle.kernels.aero`; the
+events a step is checked for (plane crossing, strike) are located by
+:mod:`icecore.particle.kernels.events`.
+
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of 37 arrays (a parallel loop
+cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.body_velocity`
+says: grids (none for the exact velocity model), the body's and the wake's edge tables
+(empty for a uniform free stream with no body) and the free stream; ``scratch``
+(Vb + Vw, 5) float64 is the field kernel's work array, one per piece.
+:func:`field_velocity_at` is the one place that calls the field kernel.
+
+Body ``body``, ``bsph``, ``box``: as :mod:`icecore.particle.kernels.events` says.
+
+Event record ``ev`` (N_EVENT,) : ``t`` (s) then the 13-number state at the event.
+Path rows (N_PATH,) : ``t``, the 13-number state, then alpha and beta (rad).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from icecore._jit import jit, prange
+from icecore.flow.kernels.tables import fast_point_velocity
+from icecore.particle.kernels.aero import (
+    N_STATE,
+    P_IX,
+    P_IY,
+    P_IZ,
+    P_MASS,
+    _normalise_quaternion,
+    aero_loads,
+    rotation_matrix,
+)
+from icecore.particle.kernels.events import (
+    OUTCOME_CROSSED,
+    OUTCOME_DIVERGED,
+    OUTCOME_STRUCK,
+    OUTCOME_TIMEOUT,
+    _hit,
+    _in_box,
+    hermite_state,
+    plane_crossing_fraction,
+    strike_fraction,
+)
+
+# --------------------------------------------------------------------------- layouts
+N_EVENT = 14
+N_PATH = 16
+N_WORK = 8  # rows of the per-piece scratch array (state, derivatives, stages)
+
+
+# --------------------------------------------------------------------------- dynamics
+@jit
+def field_velocity_at(px, py, pz, field, scratch):
+    """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
+    layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
+    nb = field[15].shape[0]
+    return fast_point_velocity(px, py, pz, field, scratch[:nb], scratch[nb:])
+
+
+@jit
+def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
+    """Time derivative of the 13-number state, written into ``dy``.
+
+    Parameters
+    ----------
+    y : (13,) float64
+        State (see the module docstring).
+    dy : (>= 13,) float64
+        Output: d(state)/dt (m/s, m/s², 1/s, rad/s²).
+    p : (N_PARAMS,) float64
+        Plate parameters.
+    ta, tb, tcn : arrays
+        C_N table.
+    field : tuple
+        Field-velocity arrays (``FastField.flat_args()``, see the module docstring).
+    scratch : (V, 5) float64
+        Work array of the field kernel.
+    rho : float
+        Air density, kg/m³.
+    g : float
+        Gravity, m/s² (acts along -z).
+
+    Returns
+    -------
+    alpha, beta : float
+        Local angles of the relative wind, rad.
+    """
+    qw = y[6]
+    qx = y[7]
+    qy = y[8]
+    qz = y[9]
+    P = y[10]
+    Q = y[11]
+    R = y[12]
+    ua, va, wa = field_velocity_at(y[0], y[1], y[2], field, scratch)
+    rx = ua - y[3]
+    ry = va - y[4]
+    rz = wa - y[5]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_matrix(qw, qx, qy, qz)
+    ub = r00 * rx + r10 * ry + r20 * rz
+    vb = r01 * rx + r11 * ry + r21 * rz
+    wb = r02 * rx + r12 * ry + r22 * rz
+    fz, mx, my, mz, alpha, beta = aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho)
+    fm = fz / p[P_MASS]
+    ix = p[P_IX]
+    iy = p[P_IY]
+    iz = p[P_IZ]
+    dy[0] = y[3]
+    dy[1] = y[4]
+    dy[2] = y[5]
+    dy[3] = r02 * fm
+    dy[4] = r12 * fm
+    dy[5] = r22 * fm - g
+    dy[6] = 0.5 * (-qx * P - qy * Q - qz * R)
+    dy[7] = 0.5 * (qw * P + qy * R - qz * Q)
+    dy[8] = 0.5 * (qw * Q + qz * P - qx * R)
+    dy[9] = 0.5 * (qw * R + qx * Q - qy * P)
+    # Euler's equations, I dw/dt = M - w x (I w) (eq. 2.38), principal axes.
+    dy[10] = (mx - (iz - iy) * Q * R) / ix
+    dy[11] = (my - (ix - iz) * R * P) / iy
+    dy[12] = (mz - (iy - ix) * P * Q) / iz
+    return alpha, beta
+
+
+@jit
+def rk4_step(y, k1, dt, out, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g):
+    """One classical RK4 step of :func:`plate_rhs` from ``y`` with ``k1 = f(y)`` given
+    (the caller reuses the end-of-step derivative as the next step's k1), the quaternion
+    renormalised afterwards.
+
+    ``y, k1`` (13,) in; ``out`` (13,) the new state; ``k2, k3, k4, tmp`` (>= 13,) scratch;
+    ``dt`` s; the remaining arguments as for :func:`plate_rhs`.
+    """
+    h = 0.5 * dt
+    for j in range(N_STATE):
+        tmp[j] = y[j] + h * k1[j]
+    plate_rhs(tmp, k2, p, ta, tb, tcn, field, scratch, rho, g)
+    for j in range(N_STATE):
+        tmp[j] = y[j] + h * k2[j]
+    plate_rhs(tmp, k3, p, ta, tb, tcn, field, scratch, rho, g)
+    for j in range(N_STATE):
+        tmp[j] = y[j] + dt * k3[j]
+    plate_rhs(tmp, k4, p, ta, tb, tcn, field, scratch, rho, g)
+    c = dt / 6.0
+    for j in range(N_STATE):
+        out[j] = y[j] + c * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+    _normalise_quaternion(out)
+
+
+# --------------------------------------------------------------------------- integrator
+@jit
+def _write_event(ev, t, y):
+    ev[0] = t
+    for j in range(N_STATE):
+        ev[j + 1] = y[j]
+
+
+@jit
+def _write_path(path, k, t, y, alpha, beta):
+    path[k, 0] = t
+    for j in range(N_STATE):
+        path[k, j + 1] = y[j]
+    path[k, 14] = alpha
+    path[k, 15] = beta
+
+
+@jit
+def _finite_state(y):
+    for j in range(N_STATE):
+        if not math.isfinite(y[j]):
+            return False
+    return True
+
+
+@jit
+def integrate_piece(
+    y_init,
+    p,
+    ta,
+    tb,
+    tcn,
+    field,
+    scratch,
+    rho,
+    g,
+    body,
+    bsph,
+    box,
+    dt,
+    n_steps,
+    plane_x,
+    contact,
+    vmax,
+    record_every,
+    path,
+    ev,
+    work,
+):
+    """Fly one piece with fixed-step RK4 until an event.
+
+    Parameters
+    ----------
+    y_init : (13,) float64
+        Initial state (the quaternion is normalised here).
+    p, ta, tb, tcn, field, scratch, rho, g :
+        As for :func:`plate_rhs`.
+    body : (Nb, 4, 3) float64
+        Closed wing surface for the strike test, m.
+    bsph : (Nb, 4) float64
+        Its panels' bounding spheres, m.
+    box : (6,) float64
+        Its bounding box grown by ``contact``, m.
+    dt : float
+        Time step, s.
+    n_steps : int
+        Steps before ``timeout`` (t_end = n_steps dt).
+    plane_x : float
+        Collection plane x, m; ``crossed`` when x passes it going downstream.
+    contact : float
+        Contact distance, m.
+    vmax : float
+        Speed (m/s) beyond which the piece is ``diverged``.
+    record_every : int
+        Keep every k-th step in ``path``.
+    path : (M, N_PATH) float64
+        Output path rows (M = 0: no path); M >= n_steps // record_every + 2.
+    ev : (N_EVENT,) float64
+        Output: time and state at the event (the located crossing or strike point, the
+        final state at timeout, the last finite state when diverged).
+    work : (N_WORK, N_PATH) float64
+        Scratch.
+
+    Returns
+    -------
+    outcome, steps, n_path : int
+        Outcome code, steps taken, path rows written.
+    """
+    y = work[0]
+    k1 = work[1]
+    yn = work[2]
+    kn = work[3]
+    k2 = work[4]
+    k3 = work[5]
+    k4 = work[6]
+    tmp = work[7]
+    for j in range(N_STATE):
+        y[j] = y_init[j]
+    _normalise_quaternion(y)
+    record = path.shape[0] > 0
+    n_path = 0
+    alpha, beta = plate_rhs(y, k1, p, ta, tb, tcn, field, scratch, rho, g)
+    if not _finite_state(y):
+        _write_event(ev, 0.0, y)
+        return OUTCOME_DIVERGED, 0, n_path
+    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, bsph, contact, np.inf):
+        _write_event(ev, 0.0, y)
+        if record:
+            _write_path(path, 0, 0.0, y, alpha, beta)
+            n_path = 1
+        return OUTCOME_STRUCK, 0, n_path
+    outcome = OUTCOME_TIMEOUT
+    steps = n_steps
+    t_event = n_steps * dt
+    s_event = -1.0
+    for i in range(n_steps):
+        t0 = i * dt
+        if record and i % record_every == 0:
+            _write_path(path, n_path, t0, y, alpha, beta)
+            n_path += 1
+        rk4_step(y, k1, dt, yn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g)
+        wn = math.sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12])
+        sp = math.sqrt(yn[3] * yn[3] + yn[4] * yn[4] + yn[5] * yn[5])
+        if not _finite_state(yn) or wn * dt > math.pi or sp > vmax:
+            _write_event(ev, t0, y)
+            outcome = OUTCOME_DIVERGED
+            steps = i
+            break
+        alpha, beta = plate_rhs(yn, kn, p, ta, tb, tcn, field, scratch, rho, g)
+        # ---- crossing of the collection plane, located on the Hermite path
+        s_cross = -1.0
+        if y[0] < plane_x and yn[0] >= plane_x:
+            s_cross = plane_crossing_fraction(y, k1, yn, kn, dt, plane_x)
+        # ---- strike: only when the step (its Hermite path's bounding box) meets the box
+        s_strike = -1.0
+        ex = yn[0] - y[0]
+        ey = yn[1] - y[1]
+        ez = yn[2] - y[2]
+        ell = math.sqrt(ex * ex + ey * ey + ez * ez)
+        # how far the cubic may bow away from its chord (its velocities' spread about the
+        # chord's mean velocity, times dt / 4): a conservative margin
+        vbx = ex / dt
+        vby = ey / dt
+        vbz = ez / dt
+        bow = (
+            0.25
+            * dt
+            * (
+                math.sqrt((y[3] - vbx) ** 2 + (y[4] - vby) ** 2 + (y[5] - vbz) ** 2)
+                + math.sqrt((yn[3] - vbx) ** 2 + (yn[4] - vby) ** 2 + (yn[5] - vbz) ** 2)
+            )
+        )
+        if (
+            min(y[0], yn[0]) - bow <= box[3]
+            and max(y[0], yn[0]) + bow >= box[0]
+            and min(y[1], yn[1]) - bow <= box[4]
+            and max(y[1], yn[1]) + bow >= box[1]
+            and min(y[2], yn[2]) - bow <= box[5]
+            and max(y[2], yn[2]) + bow >= box[2]
+        ):
+            s_strike = strike_fraction(y, k1, yn, kn, dt, body, bsph, contact, ell + 4.0 * bow, tmp)
+        if s_strike >= 0.0 and (s_cross < 0.0 or s_strike <= s_cross):
+            s_event = s_strike
+            outcome = OUTCOME_STRUCK
+        elif s_cross >= 0.0:
+            s_event = s_cross
+            outcome = OUTCOME_CROSSED
+        if s_event >= 0.0:
+            hermite_state(y, k1, yn, kn, s_event, dt, tmp)
+            if outcome == OUTCOME_CROSSED:
+                tmp[0] = plane_x
+            t_event = t0 + s_event * dt
+            _write_event(ev, t_event, tmp)
+            steps = i + 1
+            break
+        for j in range(N_STATE):
+            y[j] = yn[j]
+            k1[j] = kn[j]
+    if outcome == OUTCOME_TIMEOUT:
+        _write_event(ev, t_event, y)
+    if record and n_path < path.shape[0]:
+        for j in range(N_STATE):
+            tmp[j] = ev[j + 1]
+        a_ev, b_ev = plate_rhs(tmp, kn, p, ta, tb, tcn, field, scratch, rho, g)
+        if n_path == 0 or path[n_path - 1, 0] < ev[0]:
+            _write_path(path, n_path, ev[0], tmp, a_ev, b_ev)
+            n_path += 1
+    return outcome, steps, n_path
+
+
+@jit(parallel=True)
+def integrate_batch(
+    states,
+    params,
+    ta,
+    tb,
+    tcn,
+    field,
+    rho,
+    g,
+    body,
+    bsph,
+    box,
+    dt,
+    n_steps,
+    plane_x,
+    contact,
+    vmax,
+    record_every,
+    paths,
+):
+    """Fly many pieces in parallel (one ``prange`` iteration per piece).
+
+    Parameters
+    ----------
+    states : (n, 13) float64
+        Initial states.
+    params : (n, N_PARAMS) float64
+        Per-piece plate parameters.
+    ta, tb, tcn, field, rho, g, body, bsph, box, dt, n_steps, plane_x, contact :
+        As for :func:`integrate_piece` (shared by all pieces).
+    vmax : (n,) float64
+        Divergence speed per piece, m/s.
+    record_every : int
+        Path decimation.
+    paths : (n, M, N_PATH) float64
+        Output paths (M = 0: none recorded).
+
+    Returns
+    -------
+    events : (n, N_EVENT) float64
+        Time (s) and state at each piece's event.
+    outcome : (n,) int8
+        Outcome codes.
+    steps, n_path : (n,) int64
+        Steps taken; path rows written.
+    """
+    n = states.shape[0]
+    events = np.empty((n, N_EVENT))
+    outcome = np.zeros(n, dtype=np.int8)
+    steps = np.zeros(n, dtype=np.int64)
+    n_path = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        work = np.empty((N_WORK, N_PATH))
+        scratch = np.empty((field[15].shape[0] + field[26].shape[0], 5))
+        o, st, npth = integrate_piece(
+            states[i],
+            params[i],
+            ta,
+            tb,
+            tcn,
+            field,
+            scratch,
+            rho,
+            g,
+            body,
+            bsph,
+            box,
+            dt,
+            n_steps,
+            plane_x,
+            contact,
+            vmax[i],
+            record_every,
+            paths[i],
+            events[i],
+            work,
+        )
+        outcome[i] = o
+        steps[i] = st
+        n_path[i] = npth
+    return events, outcome, steps, n_path
