@@ -215,3 +215,16 @@ def test_cache_is_bounded_in_bytes(monkeypatch):
     assert len(fb._CACHE) == 1 and next(iter(fb._CACHE.values())) is b
     assert a.nbytes > 0
     fb.clear_basis_cache()
+
+
+def test_study_runner_solves_once_per_geometry():
+    """A sweep's or a sensitivity sample's new AOA or speed costs the runner no solve."""
+    from icecore.montecarlo.runner import flow_for
+
+    fb.clear_basis_cache()
+    wing = ic.WingSpec(n_chord=12, n_span=3)
+    base = ic.StudySpec(wing=wing, n_trajectories=4)
+    first = flow_for(base)
+    other = flow_for(base.replace(flow=base.flow.replace(aoa_deg=9.0, speed=80.0)))
+    assert first.timings["solve_s"] > 0.0 and other.timings["solve_s"] == 0.0
+    assert other.mesh is first.mesh and other.flow.aoa_deg == 9.0
