@@ -368,9 +368,7 @@ class StudySpec(_Spec):
     ``aircraft``: fly the pieces past a whole aircraft (:class:`AircraftSpec`) instead of
     ``wing`` (which must then be left at its default); they are shed from the lifting
     surface ``shed.surface`` and can strike every component or be ingested by an engine
-    (docs/aircraft.md, "Ice past the aircraft").  An aircraft study flies through the exact
-    panel field: the fast field does not cover an aircraft yet, so ``velocity_model``
-    defaults to ``"exact"`` there and ``"fast"`` is refused.
+    (docs/aircraft.md, "Ice past the aircraft").
     """
 
     wing: WingSpec = WingSpec()
@@ -387,15 +385,6 @@ class StudySpec(_Spec):
     t_end: float = Field(1.0, gt=0, le=100.0)
     contact_distance: float = Field(0.002, ge=0.0, le=1.0)
     velocity_model: Literal["fast", "exact"] = "fast"
-
-    @model_validator(mode="before")
-    @classmethod
-    def _aircraft_default_model(cls, data: Any) -> Any:
-        # the fast field does not cover an aircraft yet (issue 17, item 6): an aircraft
-        # study flies through the exact field unless told otherwise (and "fast" is refused)
-        if isinstance(data, dict) and data.get("aircraft") is not None:
-            data = {"velocity_model": "exact", **data}
-        return data
 
     @model_validator(mode="after")
     def _check(self) -> StudySpec:
@@ -452,13 +441,6 @@ class StudySpec(_Spec):
                 "wing",
                 "(set)",
                 "give the wing or an aircraft, not both: the aircraft's surfaces are its wings",
-            )
-        if self.velocity_model != "exact":
-            _fail(
-                "StudySpec",
-                "velocity_model",
-                self.velocity_model,
-                "must be 'exact' with an aircraft: the fast field does not cover one yet",
             )
         shed = self.shed
         if shed.point is not None:

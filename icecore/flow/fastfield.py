@@ -399,52 +399,34 @@ def _tabulate(levels, hs, evaluate, limit: float) -> Grids:
     )
 
 
-def build_fast_field(
-    sol,
-    plane_x: float | None = None,
-    tol: float = 1e-3,
-    h_fine: float | None = None,
-    h_coarse: float | None = None,
-    safety: float = 0.5,
-    panels_per_cluster: int = 48,
-    near_level: bool = True,
-    y_range: tuple[float, float] | None = None,
-    theta: float = 6.0,
-) -> FastField:
-    """Tabulate the body's perturbation velocity of a solved flow.
+@dataclass(frozen=True, eq=False)
+class _Plan:
+    """Where the grids go and how the panels are grouped (:func:`build_fast_field`).
 
-    Parameters
-    ----------
-    sol : FlowSolution
-    plane_x : float, optional
-        Collection plane; the coarse grid reaches 0.5 chord past it (default: 6.5 mean
-        chords behind the trailing edge).
-    tol : float
-        Error contract, as a fraction of the free-stream speed.
-    h_fine, h_coarse : float, optional
-        Grid spacings, m (default 0.05 and 0.25 mean chords; the middle level is twice the
-        fine one, the cluster grids use the fine one).
-    safety : float
-        Cells are flagged where the centre error exceeds ``safety * tol * U``.
-    panels_per_cluster : int
-        Average cluster size of the cluster tier and of the tree that tabulates the grids
-        (8 to 63 clusters; <= 0: no cluster tier).  A point next to the wing sums every
-        cluster's grid, so fewer, larger clusters fly faster (measured on the default
-        mesh: 19 clusters of 48 fly 1.25x faster than 56 of 16).
-    near_level : bool
-        Add a level of half the fine spacing within 0.15 chord of the wing (where the
-        pieces start; ~20 % faster flights for ~15 % more set-up).
-    theta : float
-        Tree acceptance: a cluster acts by its multipole expansion at points beyond
-        ``theta`` × its radius from its centre (its exact sum nearer).
-    y_range : (float, float), optional
-        Span stations (m) the pieces are released from.  The grids next to the wing then
-        cover only these stations plus a quarter chord (a piece drifts millimetres spanwise
-        while it is that close to the wing), and the coarse grid the flight domain around
-        them; a point outside every grid takes the exact sum, so the contract holds
-        everywhere.  Default: the whole span.
-    """
-    t0 = time.perf_counter()
+    ``boxes``/``spacings``: the whole-body levels, finest first.  ``labels`` (N_body,):
+    the tree's panel clusters, ordered so that each of the first ``own`` clusters is its
+    own cluster-tier group and the rest form one more group (none when ``own`` equals the
+    cluster count).  ``tier_box``/``tier_h``: the cluster tier's grid."""
+
+    boxes: list
+    spacings: list
+    labels: np.ndarray
+    own: int
+    tier_box: tuple
+    tier_h: float
+    info: dict
+
+
+def _kmeans(points: np.ndarray, k: int) -> np.ndarray:
+    """Labels 0 .. k'-1 (k' <= k: empty clusters dropped) of a seeded k-means."""
+    if k <= 1 or len(points) <= 1:
+        return np.zeros(len(points), dtype=np.int64)
+    _, labels = scipy.cluster.vq.kmeans2(points, k, seed=0, minit="++")
+    return np.unique(labels, return_inverse=True)[1].reshape(-1).astype(np.int64)
+
+
+def _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range):
+    """The one-wing plan: nested boxes about the whole wing, every cluster its own group."""
     mesh = sol.mesh
     chord = float(mesh.info.get("mean_chord", np.ptp(mesh.vertices[:, 0]) or 1.0))
     h1 = float(h_fine or 0.05 * chord)
@@ -454,17 +436,9 @@ def build_fast_field(
     if plane_x is None:
         plane_x = float(hi[0] + 6.5 * chord)
     span = float(np.ptp(mesh.vertices[:, 1]))
-    limit = safety * tol * sol.flow.speed
-    n = sol.panels.n
     nb = mesh.n_panels
-    wake = _tables(sol, np.arange(n) >= nb)
-    # panel clusters: the cluster tier, and the tree that tabulates every grid (a cluster
-    # acts by its multipole expansion beyond theta radii: ~1e-5 U, far inside the budget)
     k = int(np.clip(round(nb / max(panels_per_cluster, 1)), min(8, nb), 63))
-    _, labels = scipy.cluster.vq.kmeans2(mesh.centroids, k, seed=0, minit="++")
-    labels = np.unique(labels, return_inverse=True)[1].reshape(-1)  # drop empty clusters
-    tree = cluster_tree(sol, labels, theta)
-
+    labels = _kmeans(mesh.centroids, k)
     # whole-body tier: finest first; the coarse level covers the flight domain
     lo2 = np.array([lo[0] - 1.5 * chord, lo[1] - 0.4 * span - chord, lo[2] - 3.5 * chord])
     hi2 = np.array(
@@ -488,24 +462,189 @@ def build_fast_field(
         hi2[1] = min(hi2[1], y1 + 0.4 * span + chord)
     spacings = ([0.5 * h1] if near_level else []) + [h1, 2.0 * h1, h0]
     boxes.append((lo2, hi2))
+    own = int(labels.max()) + 1
+    info = {"plane_x": plane_x, "y_range": y_range}
+    return _Plan(boxes, spacings, labels, own, boxes[0], h1, info)
+
+
+def _plan_bodies(sol, plane_x, panels_per_cluster, release):
+    """The plan for several bodies (an aircraft), around where the pieces go.
+
+    The surface the pieces leave (the component nearest the release points) gets the
+    wing plan's three levels next to it, cut to the release stations along its span, and
+    the cluster tier; every other component gets a fine and a middle level scaled on its
+    own size (the median of its bounding-box extents: a tail's chord, a fuselage's or
+    nacelle's diameter).  All levels are cut to the flight corridor, the coarse level:
+    from just upstream of the release points to past the collection plane, the
+    footprint's spread across and above.  What lies outside every grid takes the exact
+    sum, so this only decides speed."""
+    mesh = sol.mesh
+    comp = mesh.component
+    corners = mesh.corners
+    rel = np.atleast_2d(np.asarray(release, dtype=np.float64))
+    r_lo, r_hi = rel.min(axis=0), rel.max(axis=0)
+    centre = 0.5 * (r_lo + r_hi)
+    s = int(comp[np.argmin(np.sum((mesh.centroids - centre) ** 2, axis=1))])
+    n_comp = int(comp.max()) + 1
+    lo_k = np.array([corners[comp == k].reshape(-1, 3).min(axis=0) for k in range(n_comp)])
+    hi_k = np.array([corners[comp == k].reshape(-1, 3).max(axis=0) for k in range(n_comp)])
+    ext = hi_k - lo_k
+    scale = np.median(ext, axis=1)
+    # the shed surface's span axis (its longest extent across the stream) and its chord
+    # at the stations: the streamwise extent of its panels there
+    ax = 1 + int(np.argmax(ext[s, 1:]))
+    band = (comp == s) & (
+        np.abs(mesh.centroids[:, ax] - centre[ax]) <= 0.5 * (r_hi - r_lo)[ax] + 0.5 * scale[s]
+    )
+    chord = float(np.ptp(corners[band][:, :, 0])) if band.any() else float(scale[s])
+    scale[s] = chord
+    if plane_x is None:
+        plane_x = float(r_hi[0] + 6.5 * chord)
+    spread = 0.4 * float(ext[s, ax]) + chord
+    lo2 = r_lo - np.array([1.5 * chord, spread, 3.5 * chord])
+    hi2 = r_hi + np.array([0.0, spread, 3.5 * chord])
+    hi2[0] = max(r_hi[0], plane_x) + 0.5 * chord
+    levels = []
+    for k in range(n_comp):
+        h = 0.05 * float(scale[k])
+        spec = [(0.5 * h, 0.15), (h, 0.3), (2.0 * h, 1.2)] if k == s else [(h, 0.3), (2.0 * h, 1.2)]
+        for hh, frac in spec:
+            m = frac * float(scale[k])
+            a, b = lo_k[k] - m, hi_k[k] + m
+            if k == s:
+                a[ax] = max(a[ax], r_lo[ax] - m - 0.25 * chord)
+                b[ax] = min(b[ax], r_hi[ax] + m + 0.25 * chord)
+            a, b = np.maximum(a, lo2), np.minimum(b, hi2)
+            if np.all(b > a):
+                levels.append((hh, k == s, a, b))
+    # finest first; at equal spacing the shed surface's level first
+    levels.sort(key=lambda lv: (lv[0], not lv[1]))
+    boxes = [(a, b) for _, _, a, b in levels] + [(lo2, hi2)]
+    spacings = [hh for hh, _, _, _ in levels] + [0.25 * chord]
+    tier_box = boxes[0]
+    # panel clusters per component (a cluster never straddles two bodies)
+    ppc = max(panels_per_cluster, 1)
+    labels = np.empty(mesh.n_panels, dtype=np.int64)
+    nxt = 0
+    for k in range(n_comp):
+        idx = np.flatnonzero(comp == k)
+        lab = _kmeans(mesh.centroids[idx], max(1, round(len(idx) / ppc)))
+        labels[idx] = lab + nxt
+        nxt += int(lab.max()) + 1
+    # the cluster tier's own groups: the shed surface's clusters that reach its box (a
+    # cluster further away is smooth there, and joins the rest)
+    reach = 0.5 * chord
+    own_mask = np.zeros(nxt, dtype=bool)
+    for c in range(nxt):
+        sel = labels == c
+        if comp[sel][0] != s:
+            continue
+        pts = corners[sel].reshape(-1, 3)
+        own_mask[c] = bool(
+            np.all(pts.max(axis=0) >= tier_box[0] - reach)
+            and np.all(pts.min(axis=0) <= tier_box[1] + reach)
+        )
+    order = np.concatenate([np.flatnonzero(own_mask), np.flatnonzero(~own_mask)])
+    rank = np.empty(nxt, dtype=np.int64)
+    rank[order] = np.arange(nxt)
+    labels = rank[labels]
+    info = {
+        "plane_x": plane_x,
+        "release": rel.tolist(),
+        "shed_component": mesh.component_names[s],
+        "scales": {mesh.component_names[k]: float(scale[k]) for k in range(n_comp)},
+    }
+    return _Plan(boxes, spacings, labels, int(own_mask.sum()), tier_box, 0.05 * chord, info)
+
+
+def build_fast_field(
+    sol,
+    plane_x: float | None = None,
+    tol: float = 1e-3,
+    h_fine: float | None = None,
+    h_coarse: float | None = None,
+    safety: float = 0.5,
+    panels_per_cluster: int = 48,
+    near_level: bool = True,
+    y_range: tuple[float, float] | None = None,
+    theta: float = 6.0,
+    release=None,
+) -> FastField:
+    """Tabulate the body's perturbation velocity of a solved flow.
+
+    Parameters
+    ----------
+    sol : FlowSolution
+    plane_x : float, optional
+        Collection plane; the coarse grid reaches 0.5 chord past it (default: 6.5 mean
+        chords behind the trailing edge).
+    tol : float
+        Error contract, as a fraction of the free-stream speed.
+    h_fine, h_coarse : float, optional
+        Grid spacings of a wing, m (default 0.05 and 0.25 mean chords; the middle level is
+        twice the fine one, the cluster grids use the fine one).
+    safety : float
+        Cells are flagged where the centre error exceeds ``safety * tol * U``.
+    panels_per_cluster : int
+        Average cluster size of the cluster tier and of the tree that tabulates the grids
+        (for a wing 8 to 63 clusters; <= 0: no cluster tier).  A point next to the wing
+        sums every cluster's grid, so fewer, larger clusters fly faster (measured on the
+        default mesh: 19 clusters of 48 fly 1.25x faster than 56 of 16).
+    near_level : bool
+        Add a level of half the fine spacing within 0.15 chord of the wing (where the
+        pieces start; ~20 % faster flights for ~15 % more set-up).
+    theta : float
+        Tree acceptance: a cluster acts by its multipole expansion at points beyond
+        ``theta`` × its radius from its centre (its exact sum nearer).
+    y_range : (float, float), optional
+        Span stations (m) the pieces are released from, for a wing.  The grids next to the
+        wing then cover only these stations plus a quarter chord (a piece drifts
+        millimetres spanwise while it is that close to the wing), and the coarse grid the
+        flight domain around them; a point outside every grid takes the exact sum, so the
+        contract holds everywhere.  Default: the whole span.
+    release : (k, 3) array, optional
+        Release points (m) of the pieces, for a body of several components (an aircraft):
+        the grids are planned around the surface they leave and the corridor they fly
+        through (:func:`_plan_bodies`).  Default: every component's centre, that is
+        everywhere (slow to set up).  Ignored for a single wing.
+    """
+    t0 = time.perf_counter()
+    mesh = sol.mesh
+    multi = int(mesh.component.max()) > 0
+    if multi:
+        if release is None:
+            lo_c = [
+                mesh.centroids[mesh.component == k].mean(axis=0)
+                for k in range(int(mesh.component.max()) + 1)
+            ]
+            release = np.array(lo_c)
+        plan = _plan_bodies(sol, plane_x, panels_per_cluster, release)
+    else:
+        plan = _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range)
+    limit = safety * tol * sol.flow.speed
+    n = sol.panels.n
+    nb = mesh.n_panels
+    wake = _tables(sol, np.arange(n) >= nb)
+    # the tree that tabulates every grid: a cluster acts by its multipole expansion beyond
+    # theta radii (~1e-5 U, far inside the budget)
+    tree = cluster_tree(sol, plan.labels, theta)
     grid = _tabulate(
-        [_level(a, b, hh) for (a, b), hh in zip(boxes, spacings)], spacings, tree.velocity, limit
+        [_level(a, b, hh) for (a, b), hh in zip(plan.boxes, plan.spacings)],
+        plan.spacings,
+        tree.velocity,
+        limit,
     )
     t_grid = time.perf_counter() - t0
-
-    # cluster tier over the finest box
+    info = {
+        "grid_s": t_grid,
+        "nodes": int(grid.values.shape[0]),
+        "flagged_fraction": [float(f.mean()) for f in np.split(grid.flags, grid.cell_off[1:])],
+        "h": plan.spacings,
+        **plan.info,
+    }
     if panels_per_cluster <= 0:
         ex = exact_field(sol)
-        info = {
-            "setup_s": time.perf_counter() - t0,
-            "grid_s": t_grid,
-            "nodes": int(grid.values.shape[0]),
-            "clusters": 0,
-            "flagged_fraction": [float(f.mean()) for f in np.split(grid.flags, grid.cell_off[1:])],
-            "h": spacings,
-            "plane_x": plane_x,
-            "y_range": y_range,
-        }
+        info.update(setup_s=time.perf_counter() - t0, clusters=0)
         return FastField(
             grid,
             Grids.empty(),
@@ -518,12 +657,24 @@ def build_fast_field(
             tol,
             info,
         )
-    clusters, e_off, s_off = tree.tables, tree.e_off, tree.s_off
-    fine = _level(*boxes[0], h1)
-    # a point in this tier sums every cluster's part: each gets an equal share of the budget
+    # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
+    # one (if any) the rest of the body
+    ranges = [(c, c + 1) for c in range(plan.own)]
+    if plan.own < tree.n:
+        ranges.append((plan.own, tree.n))
+    e_off = np.ascontiguousarray(
+        np.array([tree.e_off[a] for a, _ in ranges] + [tree.e_off[-1]], dtype=np.int64)
+    )
+    s_off = np.ascontiguousarray(
+        np.array([tree.s_off[a] for a, _ in ranges] + [tree.s_off[-1]], dtype=np.int64)
+    )
+    fine = _level(*plan.tier_box, plan.tier_h)
+    # a point in this tier sums every group's part: each gets an equal share of the budget
     cgrids = [
-        _tabulate([fine], [h1], lambda p, c=c: tree.velocity(p, c, c + 1), limit / tree.n)
-        for c in range(tree.n)
+        _tabulate(
+            [fine], [plan.tier_h], lambda p, a=a, b=b: tree.velocity(p, a, b), limit / len(ranges)
+        )
+        for a, b in ranges
     ]
     node_base = np.cumsum([0] + [g.values.shape[0] for g in cgrids[:-1]])
     cell_base = np.cumsum([0] + [g.flags.shape[0] for g in cgrids[:-1]])
@@ -540,24 +691,19 @@ def build_fast_field(
         np.ascontiguousarray(np.concatenate([g.values for g in cgrids])),
         np.ascontiguousarray(np.concatenate([g.flags for g in cgrids])),
     )
-    info = {
-        "setup_s": time.perf_counter() - t0,
-        "grid_s": t_grid,
-        "nodes": int(grid.values.shape[0]),
-        "cluster_nodes": int(cluster_grids.values.shape[0]),
-        "clusters": tree.n,
-        "theta": theta,
-        "flagged_fraction": [float(f.mean()) for f in np.split(grid.flags, grid.cell_off[1:])],
-        "cluster_flagged_fraction": float(cluster_grids.flags.mean()),
-        "h": spacings,
-        "plane_x": plane_x,
-        "y_range": y_range,
-    }
+    info.update(
+        setup_s=time.perf_counter() - t0,
+        cluster_nodes=int(cluster_grids.values.shape[0]),
+        clusters=len(ranges),
+        tree_clusters=tree.n,
+        theta=theta,
+        cluster_flagged_fraction=float(cluster_grids.flags.mean()),
+    )
     return FastField(
         grid,
         cluster_grids,
         1,
-        clusters,
+        tree.tables,
         e_off,
         s_off,
         wake,

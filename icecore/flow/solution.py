@@ -143,17 +143,30 @@ class FlowSolution:
         plane_x: float | None = None,
         tol: float = 1e-3,
         y_range: tuple[float, float] | None = None,
+        release=None,
     ):
         """The tabulated fast field (:mod:`icecore.flow.fastfield`), built once per
-        (plane_x, tol, y_range) and cached on this solution; ``y_range`` (m) is the span
-        stations pieces are released from (None: the whole span)."""
+        (plane_x, tol, y_range, release) and cached on this solution; ``y_range`` (m) is
+        the span stations a wing's pieces are released from (None: the whole span),
+        ``release`` (k, 3) m an aircraft's release points (None: everywhere)."""
         from icecore.flow.fastfield import build_fast_field
 
         cache = self.__dict__.setdefault("_fast", {})
         yr = None if y_range is None else tuple(sorted(float(v) for v in y_range))
-        key = (None if plane_x is None else float(plane_x), float(tol), yr)
+        rel = (
+            None
+            if release is None
+            else tuple(map(tuple, np.asarray(release, dtype=np.float64).reshape(-1, 3).tolist()))
+        )
+        key = (None if plane_x is None else float(plane_x), float(tol), yr, rel)
         if key not in cache:
-            cache[key] = build_fast_field(self, plane_x=plane_x, tol=tol, y_range=yr)
+            cache[key] = build_fast_field(
+                self,
+                plane_x=plane_x,
+                tol=tol,
+                y_range=yr,
+                release=None if rel is None else np.array(rel),
+            )
         return cache[key]
 
     def exact_field(self):

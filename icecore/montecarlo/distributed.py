@@ -123,7 +123,7 @@ from icecore.montecarlo.runner import (  # noqa: F401  (MIN_CHUNK, MAX_CHUNK, de
     read_chunk,
     run_chunk,
 )
-from icecore.montecarlo.sampling import sample
+from icecore.montecarlo.sampling import field_region, sample
 from icecore.particle.trajectory import OUTCOME_NAMES
 from icecore.progress import progress_callback, progress_close, progress_stage
 from icecore.specs import SpecError, StudySpec, dumps_toml
@@ -273,7 +273,7 @@ def _prime_flow(flow: FlowSolution, spec: StudySpec) -> FlowSolution:
     """Build the velocity tables the pieces will use (cached on the solution), so they are
     built once and travel with the flow instead of being rebuilt by every worker."""
     if spec.velocity_model == "fast":
-        flow.fast_field(spec.plane_x, y_range=spec.release_y_range)
+        flow.fast_field(spec.plane_x, **field_region(spec))
     else:
         flow.exact_field()
     return flow

@@ -24,7 +24,7 @@ from icecore import _hooks
 from icecore._version import __version__
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
-from icecore.montecarlo.sampling import InitialConditions, sample
+from icecore.montecarlo.sampling import InitialConditions, field_region, sample
 from icecore.particle.trajectory import OUTCOME_NAMES, simulate_batch
 from icecore.progress import progress_callback, progress_close, progress_stage
 from icecore.specs import SpecError, StudySpec, dumps_toml, loads_toml
@@ -232,7 +232,7 @@ def fly_pieces(
         paths=paths,
         record_every=record_every,
         velocity_model=spec.velocity_model,
-        y_range=spec.release_y_range,
+        **field_region(spec),
     )
     return ic, batch
 
@@ -628,9 +628,8 @@ def run_study(
     t_flow = time.perf_counter() - t0
     if spec.velocity_model == "fast":
         progress_stage(progress, "tabulating the flow field (fast velocity model)", 1, 2)
-        flow.fast_field(
-            spec.plane_x, y_range=spec.release_y_range
-        )  # built once per flow, plane and release span, cached on the flow
+        # built once per flow, plane and release region, cached on the flow
+        flow.fast_field(spec.plane_x, **field_region(spec))
     t_field = time.perf_counter() - t0 - t_flow
     is_cancelled = (
         cancel.is_set if isinstance(cancel, threading.Event) else (cancel or (lambda: False))

@@ -89,6 +89,16 @@ def release_points(spec: StudySpec) -> np.ndarray:
     return np.array(pts)
 
 
+def field_region(spec: StudySpec) -> dict:
+    """Where the study's pieces start, as :meth:`FlowSolution.fast_field` plans its grids
+    around it: the release span stations of a wing (``y_range``), the release points on an
+    aircraft (``release``).  A function of the spec alone, so every chunk, worker and
+    resumed run builds the same field."""
+    if spec.aircraft is None:
+        return {"y_range": spec.release_y_range}
+    return {"release": release_points(spec)}
+
+
 def _draws(seed: int, pieces: np.ndarray) -> np.ndarray:
     out = np.empty((len(pieces), N_DRAWS))
     for k, i in enumerate(pieces):

@@ -336,7 +336,7 @@ def _empty_field(flow: FlowSpec) -> tuple:
 
 
 def _pack_flow(
-    flow, velocity_model: str = "fast", plane_x: float | None = None, y_range=None
+    flow, velocity_model: str = "fast", plane_x: float | None = None, y_range=None, release=None
 ) -> _Flow:
     if velocity_model not in VELOCITY_MODELS:
         raise ValueError(f"velocity_model = {velocity_model!r}: must be one of {VELOCITY_MODELS}")
@@ -352,7 +352,7 @@ def _pack_flow(
     if not (hasattr(flow, "fast_field") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
         raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
     field = (
-        flow.fast_field(plane_x, y_range=y_range)
+        flow.fast_field(plane_x, y_range=y_range, release=release)
         if velocity_model == "fast"
         else flow.exact_field()
     ).flat_args()
@@ -429,11 +429,12 @@ def _run(
     record_every,
     velocity_model="fast",
     y_range=None,
+    release=None,
 ):
     if not isinstance(plate, PlateSpec):
         raise TypeError(f"plate must be a PlateSpec, not {type(plate).__name__}")
     n_steps = _check_settings(dt, t_end, plane_x, contact_distance, record_every)
-    fl = _pack_flow(flow, velocity_model, float(plane_x), y_range)
+    fl = _pack_flow(flow, velocity_model, float(plane_x), y_range, release)
     pos = _as_rows("positions", positions, None, 3)
     n = pos.shape[0]
     vel = _as_rows("velocities", velocities, n, 3)
@@ -640,6 +641,8 @@ def simulate_trajectory(
         True,
         record_every,
         velocity_model,
+        None,
+        np.asarray(position, dtype=np.float64).reshape(1, 3),
     )
     rows = buf[0, : int(n_path[0])]
     code = int(outcome[0])
@@ -688,6 +691,7 @@ def simulate_batch(
     record_every: int = 10,
     velocity_model: str = "fast",
     y_range: tuple[float, float] | None = None,
+    release=None,
 ) -> BatchResult:
     """Fly many ice pieces in parallel; one event record per piece.
 
@@ -716,6 +720,10 @@ def simulate_batch(
         Span stations (m) the fast field's near-wing grids cover (the study's release
         stations, :attr:`StudySpec.release_y_range`); default the whole span.  Only speed
         depends on it: outside its grids the fast field takes the exact sum.
+    release : (k, 3) array, optional
+        On an aircraft, the release points (m) the fast field's grids are planned around
+        (:func:`icecore.montecarlo.sampling.field_region`); default: the pieces'
+        positions.  Only speed depends on it.
 
     Returns
     -------
@@ -740,6 +748,7 @@ def simulate_batch(
         record_every,
         velocity_model,
         y_range,
+        positions if release is None else release,
     )
     crossed = outcome == OUTCOME_CODES["crossed"]
     cross = np.where(crossed[:, None], events, np.nan)

@@ -73,7 +73,9 @@ AC = small_aircraft()
 
 
 def study(**kw) -> ic.StudySpec:
-    return ic.StudySpec(**{"aircraft": AC, "n_trajectories": 24, **kw})
+    # the exact field: these tests are about outcomes, not the tables (a few pieces do
+    # not repay a fast-field set-up; tests/unit/test_aircraft_fast_field.py checks it)
+    return ic.StudySpec(**{"aircraft": AC, "n_trajectories": 24, "velocity_model": "exact", **kw})
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +91,8 @@ def res(sol):
 # --------------------------------------------------------------------------- specs
 def test_aircraft_study_spec_defaults_and_round_trip():
     s = study()
-    assert s.velocity_model == "exact" and s.shed_surface == (AC.surfaces[0], False)
+    assert s.shed_surface == (AC.surfaces[0], False)
+    assert ic.StudySpec(aircraft=AC).velocity_model == "fast"
     assert loads_toml(dumps_toml(s)) == s
     assert "[StudySpec.aircraft]" in dumps_toml(s)
     # the wing-alone default is untouched: no aircraft and no surface in its TOML
@@ -108,10 +111,6 @@ def test_aircraft_study_spec_defaults_and_round_trip():
         (
             {"shed": ic.ShedSpec(span_y=5.5)},
             r"StudySpec.shed.span_y = 5.5: must be within the surface 'wing'",
-        ),
-        (
-            {"velocity_model": "fast"},
-            r"StudySpec.velocity_model = 'fast': must be 'exact' with an aircraft",
         ),
         (
             {"wing": ic.WingSpec(span=4.0)},
