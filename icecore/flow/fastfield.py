@@ -43,6 +43,7 @@ import scipy.cluster.vq
 
 from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tables import (
+    fast_field_tiers,
     fast_field_velocity,
     grid_cell_values,
     tree_field_velocity,
@@ -154,6 +155,21 @@ class FastField:
         """Total velocity (m/s) at ``points`` (n, 3) m."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         return fast_field_velocity(pts, self.flat_args())
+
+    def tiers(self, points) -> dict:
+        """How the body part at ``points`` (n, 3) m is served: the fractions taken from
+        the whole-body grid, from the cluster tier's grids alone and by at least one exact
+        cluster sum, and the mean number of panel edges summed exactly per point (the
+        cost of the exact sums; a grid lookup reads 64 nodes)."""
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        t = fast_field_tiers(pts, self.flat_args())
+        n = max(len(pts), 1)
+        return {
+            "grid": float(np.sum(t[:, 0] == 0) / n),
+            "cluster_grids": float(np.sum(t[:, 0] == 1) / n),
+            "exact": float(np.sum(t[:, 0] == 2) / n),
+            "exact_edges_per_point": float(t[:, 1].sum() / n),
+        }
 
     @property
     def nbytes(self) -> int:
@@ -467,7 +483,7 @@ def _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y
     return _Plan(boxes, spacings, labels, own, boxes[0], h1, info)
 
 
-def _plan_bodies(sol, plane_x, panels_per_cluster, release):
+def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
     """The plan for several bodies (an aircraft), around where the pieces go.
 
     The surface the pieces leave (the component nearest the release points) gets the
@@ -500,13 +516,17 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release):
     scale[s] = chord
     if plane_x is None:
         plane_x = float(r_hi[0] + 6.5 * chord)
-    spread = 0.4 * float(ext[s, ax]) + chord
+    # the footprint spreads with the span on the release side (a wing's half, not both)
+    half = float(ext[s, ax])
+    if lo_k[s, ax] < centre[ax] < hi_k[s, ax] and lo_k[s, ax] < 0.0 < hi_k[s, ax]:
+        half = float(hi_k[s, ax] if centre[ax] >= 0.0 else -lo_k[s, ax])
+    spread = 0.4 * half + chord
     lo2 = r_lo - np.array([1.5 * chord, spread, 3.5 * chord])
     hi2 = r_hi + np.array([0.0, spread, 3.5 * chord])
     hi2[0] = max(r_hi[0], plane_x) + 0.5 * chord
     levels = []
     for k in range(n_comp):
-        h = 0.05 * float(scale[k])
+        h = (0.05 if k == s else body_h) * float(scale[k])
         spec = [(0.5 * h, 0.15), (h, 0.3), (2.0 * h, 1.2)] if k == s else [(h, 0.3), (2.0 * h, 1.2)]
         for hh, frac in spec:
             m = frac * float(scale[k])
@@ -569,6 +589,7 @@ def build_fast_field(
     y_range: tuple[float, float] | None = None,
     theta: float = 6.0,
     release=None,
+    body_h: float = 0.1,
 ) -> FastField:
     """Tabulate the body's perturbation velocity of a solved flow.
 
@@ -603,10 +624,16 @@ def build_fast_field(
         flight domain around them; a point outside every grid takes the exact sum, so the
         contract holds everywhere.  Default: the whole span.
     release : (k, 3) array, optional
-        Release points (m) of the pieces, for a body of several components (an aircraft):
-        the grids are planned around the surface they leave and the corridor they fly
-        through (:func:`_plan_bodies`).  Default: every component's centre, that is
-        everywhere (slow to set up).  Ignored for a single wing.
+        Release points (m) of the pieces.  On a body of several components (an
+        aircraft) the grids are planned around the surface they leave and the corridor
+        they fly through (:func:`_plan_bodies`; default: every component's centre, that
+        is everywhere, slow to set up).  Ignored for a single wing.
+    body_h : float
+        On several bodies, the fine spacing next to each component but the shed surface,
+        in units of its size (the middle level twice that).  Measured on
+        ``thesis_wing_body``: 0.1 against 0.05 halves the nodes (442,000 to 210,000) and
+        the set-up CPU time (145 to 89 s on a loaded machine) for the same outcomes; the
+        pieces that pass close to a body take more exact sums there.
     """
     t0 = time.perf_counter()
     mesh = sol.mesh
@@ -618,7 +645,7 @@ def build_fast_field(
                 for k in range(int(mesh.component.max()) + 1)
             ]
             release = np.array(lo_c)
-        plan = _plan_bodies(sol, plane_x, panels_per_cluster, release)
+        plan = _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h)
     else:
         plan = _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range)
     limit = safety * tol * sol.flow.speed

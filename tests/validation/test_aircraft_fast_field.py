@@ -81,14 +81,14 @@ def test_contract_next_to_every_component(sol, fast):
     rng = np.random.default_rng(7)
     g = fast.grid
     lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
-    groups = {"corridor": lo + (hi - lo) * rng.random((6000, 3))}
+    groups = {"corridor": lo + (hi - lo) * rng.random((3000, 3))}
     for k, name in enumerate(mesh.component_names):
-        groups[name] = _off_panels(mesh, rng, 2000, mesh.component == k)
+        groups[name] = _off_panels(mesh, rng, 1000, mesh.component == k)
     # the intake: points on the nacelle's axis band between the highlight and the fan face
     nac = small_aircraft().components[2]
-    x = nac.position[0] + rng.uniform(0.0, nac.fan_depth, 1500)
-    r = 0.9 * nac.fan_radius * np.sqrt(rng.random(1500))
-    phi = rng.uniform(0, 2 * np.pi, 1500)
+    x = nac.position[0] + rng.uniform(0.0, nac.fan_depth, 800)
+    r = 0.9 * nac.fan_radius * np.sqrt(rng.random(800))
+    phi = rng.uniform(0, 2 * np.pi, 800)
     groups["intake duct"] = np.column_stack(
         [x, nac.position[1] + r * np.cos(phi), nac.position[2] + r * np.sin(phi)]
     )

@@ -411,3 +411,44 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
                 out[cell, 1] = v
                 out[cell, 2] = w
     return out
+
+
+@jit(parallel=True)
+def fast_field_tiers(points, field):
+    """Which tier of :func:`body_velocity` serves each point (M, 3): (M, 2) int64 rows
+    (tier, exact edges), tier 0 the whole-body grid, 1 the cluster tier's grids alone, 2
+    at least one cluster's exact sum; the edges are those the exact sums visit (their
+    cost, with the vertex offsets they need)."""
+    m = points.shape[0]
+    out = np.zeros((m, 2), dtype=np.int64)
+    clevels = field[14][0]
+    e_off = field[24]
+    for i in prange(m):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        found, _, _, _ = grid_lookup(
+            px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6]
+        )
+        if found:
+            continue
+        out[i, 0] = 1
+        for c in range(e_off.shape[0] - 1):
+            ok = False
+            if clevels > 0:
+                l0 = c * clevels
+                l1 = l0 + clevels
+                ok, _, _, _ = grid_lookup(
+                    px,
+                    py,
+                    pz,
+                    field[7][l0:l1],
+                    field[8][l0:l1],
+                    field[9][l0:l1],
+                    field[10][l0:l1],
+                    field[11][l0:l1],
+                    field[12],
+                    field[13],
+                )
+            if not ok:
+                out[i, 0] = 2
+                out[i, 1] += e_off[c + 1] - e_off[c]
+    return out
