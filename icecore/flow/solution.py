@@ -152,22 +152,32 @@ class FlowSolution:
         from icecore.flow.fastfield import build_fast_field
 
         cache = self.__dict__.setdefault("_fast", {})
+        key = self.fast_field_key(plane_x, tol, y_range, release)
+        if key not in cache:
+            cache[key] = build_fast_field(
+                self,
+                plane_x=plane_x,
+                tol=tol,
+                y_range=key[2],
+                release=None if key[3] is None else np.array(key[3]),
+            )
+        return cache[key]
+
+    @staticmethod
+    def fast_field_key(plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> tuple:
+        """The key :meth:`fast_field` caches a table under (hashable, by value)."""
         yr = None if y_range is None else tuple(sorted(float(v) for v in y_range))
         rel = (
             None
             if release is None
             else tuple(map(tuple, np.asarray(release, dtype=np.float64).reshape(-1, 3).tolist()))
         )
-        key = (None if plane_x is None else float(plane_x), float(tol), yr, rel)
-        if key not in cache:
-            cache[key] = build_fast_field(
-                self,
-                plane_x=plane_x,
-                tol=tol,
-                y_range=yr,
-                release=None if rel is None else np.array(rel),
-            )
-        return cache[key]
+        return (None if plane_x is None else float(plane_x), float(tol), yr, rel)
+
+    def has_fast_field(self, plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> bool:
+        """Whether :meth:`fast_field` with these arguments is already built."""
+        key = self.fast_field_key(plane_x, tol, y_range, release)
+        return key in self.__dict__.get("_fast", {})
 
     def exact_field(self):
         """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`)."""
