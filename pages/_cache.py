@@ -40,6 +40,7 @@ import streamlit as st
 
 import icecore as ic
 from icecore.flow.basis import FlowBasis, basis_key, uses_basis
+from icecore.montecarlo.sampling import field_region
 from icecore.serve import (
     DEFAULT_RUN_BUDGET_S,
     ByteLRU,
@@ -209,9 +210,9 @@ def is_new_flow(spec: StudySpec, aoa_deg: float | None = None) -> bool:
     return not (uses_basis(spec.wing, flow) and basis_key(spec.wing, flow) in BASES)
 
 
-def _field_key(spec: StudySpec) -> tuple:
-    y_range = tuple(sorted(float(v) for v in spec.release_y_range))
-    return (float(spec.plane_x), 1e-3, y_range)  # FlowSolution.fast_field's cache key
+def _field_args(spec: StudySpec) -> dict:
+    """The arguments of the study's fast field (:meth:`FlowSolution.fast_field`)."""
+    return {"plane_x": float(spec.plane_x), "tol": 1e-3, **field_region(spec)}
 
 
 def is_new_field(spec: StudySpec) -> bool:
@@ -219,7 +220,7 @@ def is_new_field(spec: StudySpec) -> bool:
     if spec.velocity_model != "fast":
         return False
     sol = FLOWS.peek(_flow_key(spec))
-    return sol is None or _field_key(spec) not in sol.__dict__.get("_fast", {})
+    return sol is None or not sol.has_fast_field(**_field_args(spec))
 
 
 _FIELD_LOCK = threading.Lock()
@@ -231,17 +232,17 @@ def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = Non
     the first chunk of trajectories."""
     if spec.velocity_model != "fast":
         return
-    if _field_key(spec) in sol.__dict__.get("_fast", {}):
+    if sol.has_fast_field(**_field_args(spec)):
         return
     if note:
         note(
             "Tabulating the flow field for the fast velocity model (once per wing, flow and plane)…"
         )
     with _FIELD_LOCK:  # two sessions asking for the same new field build it once
-        if _field_key(spec) in sol.__dict__.get("_fast", {}):
+        if sol.has_fast_field(**_field_args(spec)):
             return
         t0 = time.perf_counter()
-        sol.fast_field(spec.plane_x, y_range=spec.release_y_range)
+        sol.fast_field(**_field_args(spec))
         COST.learn_flow(spec, field_s=time.perf_counter() - t0)
     FLOWS.refresh(_flow_key(spec))  # the solution grew by its table
 
