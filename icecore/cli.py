@@ -80,10 +80,12 @@ def _run(args: argparse.Namespace) -> int:
 
     spec = _study_from_args(args)
     out = Path(args.out)
+    line = spec.shed.line
+    along = f" along {line.start:g}-{line.end:g} m, {line.distribution}" if line is not None else ""
     body = (
-        f"sweep {spec.wing.sweep_deg:g} deg"
+        f"sweep {spec.wing.sweep_deg:g} deg{along.replace(' along', ', shed along')}"
         if spec.aircraft is None
-        else f"aircraft {spec.aircraft.name!r} (shed from {spec.shed_surface_name!r}, {spec.velocity_model} field)"
+        else f"aircraft {spec.aircraft.name!r} (shed from {spec.shed_surface_name!r}{along}, {spec.velocity_model} field)"
     )
     print(
         f"icecore run: {spec.n_trajectories} pieces, AOA {spec.flow.aoa_deg:g} deg, {body}, dt {spec.dt:g} s -> {out}",

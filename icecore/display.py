@@ -62,6 +62,11 @@ UNITS = {
     "angle_range_deg": "°",
     "speed_max": "m/s",
     "span_jitter": "m",
+    "start": "m",
+    "end": "m",
+    "mode": "m",
+    "sd": "m",
+    "station_x": "m",
     "spin_max": "rad/s",
     "y": "m",
     "z": "m",
@@ -153,8 +158,14 @@ def case_line(spec) -> str:
     """A study in one line: wing · flow · plate · shed point · plane · N."""
     p = spec.plate
     ac = getattr(spec, "aircraft", None)
+    line = getattr(spec.shed, "line", None)
+    along = (
+        f" along y = {line.start:g} – {line.end:g} m ({line.distribution})"
+        if line is not None
+        else f" at y = {spec.shed.span_y:g} m"
+    )
     if ac is None:
-        body, shed = wing_line(spec.wing), f"shed at y = {spec.shed.span_y:g} m"
+        body, shed = wing_line(spec.wing), "shed" + along
     else:
         body = f"aircraft {ac.name!r} ({len(ac.component_names)} components)"
         shed = (
@@ -164,7 +175,7 @@ def case_line(spec) -> str:
             + (
                 f" at x = {spec.shed.station_x:g} m, {spec.shed.angle_deg or 0.0:g}°"
                 if spec.shed.station_x is not None
-                else f" at y = {spec.shed.span_y:g} m"
+                else along
             )
         )
     return " · ".join(

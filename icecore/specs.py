@@ -25,6 +25,7 @@ __all__ = [
     "FlowSpec",
     "PlateSpec",
     "ShedSpec",
+    "ShedLineSpec",
     "SamplingSpec",
     "InletSpec",
     "StudySpec",
@@ -308,6 +309,75 @@ class PlateSpec(_Spec):
         return (m * (w * w + e * e) / 12.0, m * (L * L + e * e) / 12.0, m * (L * L + w * w) / 12.0)
 
 
+#: The distributions a shed line draws its span stations from (:class:`ShedLineSpec`).
+SPAN_DISTRIBUTIONS = ("uniform", "normal", "triangular")
+
+
+class ShedLineSpec(_Spec):
+    """A shed line along a lifting surface's leading edge: the span stations from ``start``
+    to ``end`` (m, in the surface's own frame, root to tip, as ``ShedSpec.span_y``), with
+    a distribution of the pieces along it.
+
+    ``distribution``:
+
+    * ``"uniform"``: every station in [start, end] equally likely;
+    * ``"normal"``: a normal of mean ``mode`` and standard deviation ``sd``, truncated to
+      [start, end] (``scipy.stats.truncnorm``);
+    * ``"triangular"``: a triangle from ``start`` to ``end`` with its peak at ``mode``
+      (``scipy.stats.triang``).
+
+    ``mode`` (m) defaults to the middle of the line, ``sd`` (m) to a quarter of its length.
+    Piece i's station is the distribution's quantile at piece i's own uniform draw (the one
+    ``SamplingSpec.span_jitter`` uses), so it is the same for any thread count, chunk size
+    or number of Dask workers.
+    """
+
+    start: float = Field(ge=0.0, le=1000.0)
+    end: float = Field(ge=0.0, le=1000.0)
+    distribution: Literal["uniform", "normal", "triangular"] = "uniform"
+    mode: float | None = Field(None, ge=0.0, le=1000.0)
+    sd: float | None = Field(None, gt=0.0, le=1000.0)
+
+    @model_validator(mode="after")
+    def _check(self) -> ShedLineSpec:
+        if not self.end > self.start:
+            _fail("ShedLineSpec", "end", self.end, f"must be > start ({self.start})")
+        if self.mode is not None:
+            if self.distribution == "uniform":
+                _fail(
+                    "ShedLineSpec",
+                    "mode",
+                    self.mode,
+                    "is not used by a uniform distribution: leave it unset",
+                )
+            if not self.start <= self.mode <= self.end:
+                _fail(
+                    "ShedLineSpec",
+                    "mode",
+                    self.mode,
+                    f"must lie on the line: {self.start} <= mode <= {self.end}",
+                )
+        if self.sd is not None and self.distribution != "normal":
+            _fail(
+                "ShedLineSpec",
+                "sd",
+                self.sd,
+                f"is the normal distribution's only, not {self.distribution!r}: leave it unset",
+            )
+        return self
+
+    @property
+    def peak(self) -> float:
+        """The distribution's mode (m): ``mode`` or the middle of the line."""
+        return 0.5 * (self.start + self.end) if self.mode is None else self.mode
+
+    @property
+    def scale(self) -> float:
+        """The normal distribution's standard deviation (m): ``sd`` or a quarter of the
+        line's length."""
+        return 0.25 * (self.end - self.start) if self.sd is None else self.sd
+
+
 class ShedSpec(_Spec):
     """Where pieces leave the wing: the leading edge at span station ``span_y`` (m from the
     root), moved ``offset`` (m) upstream along -x.
@@ -325,6 +395,10 @@ class ShedSpec(_Spec):
     * or ``point`` (m, aircraft frame): every piece leaves this point (``surface``,
       ``span_y`` and ``offset`` are not used).
 
+    ``line`` (a :class:`ShedLineSpec`): a shed line along the leading edge of the wing or
+    of the lifting surface ``surface`` instead of the one station ``span_y`` (which is then
+    not used): each piece draws its span station from the line's distribution.
+
     A wing-alone study has no surface to name and no point.
     """
 
@@ -334,6 +408,7 @@ class ShedSpec(_Spec):
     station_x: float | None = Field(None, gt=0.0, le=1000.0)
     angle_deg: float | None = Field(None, ge=-180.0, le=180.0)
     point: tuple[float, float, float] | None = None
+    line: ShedLineSpec | None = None
 
 
 class SamplingSpec(_Spec):
@@ -400,33 +475,62 @@ class StudySpec(_Spec):
                     "places pieces on an aircraft: set StudySpec.aircraft (a wing-alone study sheds from its wing)",
                 )
         w = self.wing
-        if self.shed.span_y > w.span:
+        stations = self._check_stations(w.span, "the wing")
+        x_shed = max(y * math.tan(math.radians(w.sweep_deg)) for y in stations) - self.shed.offset
+        return self._check_plane_and_steps(x_shed)
+
+    def _check_stations(self, span: float, where: str) -> tuple[float, ...]:
+        """The span stations (m) that bound a release along a lifting surface of ``span``
+        (``where`` names it): ``span_y``, the ends of ``span_y +- span_jitter`` or of
+        ``shed.line``, each checked to lie on the surface."""
+        shed, jit = self.shed, self.sampling.span_jitter
+        line = shed.line
+        if line is not None:
+            if jit:
+                _fail(
+                    "StudySpec",
+                    "sampling.span_jitter",
+                    jit,
+                    "must be 0 with shed.line (the line's distribution places the pieces along the span)",
+                )
+            if line.end > span:
+                _fail(
+                    "StudySpec",
+                    "shed.line.end",
+                    line.end,
+                    f"must keep the shed line on {where}: 0 <= start < end <= span ({span})",
+                )
+            return (line.start, line.end)
+        if shed.span_y > span:
             _fail(
                 "StudySpec",
                 "shed.span_y",
-                self.shed.span_y,
-                f"must be within the wing: 0 <= span_y <= span ({w.span})",
+                shed.span_y,
+                f"must be within {where}: 0 <= span_y <= span ({span})",
             )
-        jit = self.sampling.span_jitter
-        if jit and not (0.0 <= self.shed.span_y - jit and self.shed.span_y + jit <= w.span):
+        if jit and not (0.0 <= shed.span_y - jit and shed.span_y + jit <= span):
             _fail(
                 "StudySpec",
                 "sampling.span_jitter",
                 jit,
-                f"must keep span_y +- span_jitter within the wing [0, {w.span}] (span_y = {self.shed.span_y})",
+                f"must keep span_y +- span_jitter within {where} [0, {span}] (span_y = {shed.span_y})",
             )
-        x_shed = self.shed.span_y * math.tan(math.radians(w.sweep_deg)) - self.shed.offset
-        return self._check_plane_and_steps(x_shed)
+        return (shed.span_y - jit, shed.span_y + jit) if jit else (shed.span_y,)
 
     def _check_plane_and_steps(self, x_shed: float) -> StudySpec:
         """The collection plane downstream of the shed point (x_shed, m), and a bounded
         number of steps: common to wing and aircraft studies."""
         if self.plane_x <= x_shed:
+            along = ""
+            if self.shed.line is not None:
+                along = " and every point of the shed line"
+            elif self.sampling.span_jitter:
+                along = " and both ends of the span jitter"
             _fail(
                 "StudySpec",
                 "plane_x",
                 self.plane_x,
-                f"must be downstream of the shed point (x > {x_shed:.4g} m)",
+                f"must be downstream of the shed point{along} (x > {x_shed:.4g} m)",
             )
         if self.t_end / self.dt > 5e6:
             _fail(
@@ -458,6 +562,7 @@ class StudySpec(_Spec):
                     self.sampling.span_jitter,
                     "must be 0 when shedding from a point (a station along a lifting surface only)",
                 )
+            self._no_line("a point")
             x_shed = shed.point[0]
         elif isinstance(self.shed_component, FuselageSpec):
             fus = self.shed_component
@@ -475,6 +580,7 @@ class StudySpec(_Spec):
                     self.sampling.span_jitter,
                     "must be 0 when shedding from a fuselage (a station along a lifting surface only)",
                 )
+            self._no_line("a fuselage")
             x_shed = fus.position[0] + shed.station_x - shed.offset
         else:
             for name in ("station_x", "angle_deg"):
@@ -488,34 +594,34 @@ class StudySpec(_Spec):
             x_shed = self._surface_x_shed()
         return self._check_plane_and_steps(x_shed)
 
+    def _no_line(self, what: str) -> None:
+        if self.shed.line is not None:
+            _fail(
+                "StudySpec",
+                "shed.line",
+                "(set)",
+                f"must be unset when shedding from {what}: a shed line runs along a lifting surface's leading edge",
+            )
+
     def _surface_x_shed(self) -> float:
-        surf, image = self.shed_surface
-        span = surf.wing.span
-        jit = self.sampling.span_jitter
-        name = self.shed_surface_name
-        if self.shed.span_y > span:
-            _fail(
-                "StudySpec",
-                "shed.span_y",
-                self.shed.span_y,
-                f"must be within the surface {name!r}: 0 <= span_y <= span ({span})",
-            )
-        if jit and not (0.0 <= self.shed.span_y - jit and self.shed.span_y + jit <= span):
-            _fail(
-                "StudySpec",
-                "sampling.span_jitter",
-                jit,
-                f"must keep span_y +- span_jitter within the surface {name!r} [0, {span}] (span_y = {self.shed.span_y})",
-            )
-        # the leading edge without the section's twist: enough to place the plane
+        """The most downstream x (m) of the release points along the lifting surface."""
+        surf, _ = self.shed_surface
         w = surf.wing
-        y = self.shed.span_y
-        local = (
-            y * math.tan(math.radians(w.sweep_deg)),
-            y,
-            y * math.tan(math.radians(w.dihedral_deg)),
-        )
-        return surface_point(surf, local)[0] - self.shed.offset
+        stations = self._check_stations(w.span, f"the surface {self.shed_surface_name!r}")
+        # the leading edge without the section's twist: enough to place the plane (x does
+        # not depend on the half of a mirrored surface)
+        xs = [
+            surface_point(
+                surf,
+                (
+                    y * math.tan(math.radians(w.sweep_deg)),
+                    y,
+                    y * math.tan(math.radians(w.dihedral_deg)),
+                ),
+            )[0]
+            for y in stations
+        ]
+        return max(xs) - self.shed.offset
 
     @property
     def shed_surface_name(self) -> str:
@@ -539,7 +645,8 @@ class StudySpec(_Spec):
     @property
     def shed_surface(self) -> tuple[SurfaceSpec, bool]:
         """With an aircraft: the :class:`SurfaceSpec` pieces are shed from and whether it is
-        the mirror image (``name_l`` of a mirrored surface).  Raises :class:`SpecError`
+        the mirror image (``name_l``: the image of a ``mirror`` surface, or the port half,
+        y < 0 in its own frame, of a surface whose ``wing.mirror`` is set).  Raises :class:`SpecError`
         naming ``shed.surface`` when the aircraft has no such lifting surface."""
         ac = self.aircraft
         name = self.shed_surface_name
@@ -548,13 +655,14 @@ class StudySpec(_Spec):
         for c in ac.surfaces:
             if name == c.name or (c.mirror and name == f"{c.name}_r"):
                 return c, False
-            if c.mirror and name == f"{c.name}_l":
+            if (c.mirror or c.wing.mirror) and name == f"{c.name}_l":
                 return c, True
-        names = [
-            n
-            for c in ac.surfaces
-            for n in ([f"{c.name}_r", f"{c.name}_l"] if c.mirror else [c.name])
-        ]
+        names = []
+        for c in ac.surfaces:
+            if c.mirror:
+                names += [f"{c.name}_r", f"{c.name}_l"]
+            else:
+                names += [c.name, f"{c.name}_l"] if c.wing.mirror else [c.name]
         names += [c.name for c in ac.components if isinstance(c, FuselageSpec)]
         raise SpecError(
             f"StudySpec.shed.surface = {name!r}: must name a lifting surface or a fuselage of the aircraft, one of {names}"
@@ -562,7 +670,11 @@ class StudySpec(_Spec):
 
     @property
     def release_y_range(self) -> tuple[float, float]:
-        """Span stations (m) pieces are released from: ``span_y`` +- ``span_jitter``."""
+        """Span stations (m) pieces are released from: ``span_y`` +- ``span_jitter``, or the
+        ends of ``shed.line``."""
+        line = self.shed.line
+        if line is not None:
+            return (line.start, line.end)
         jit = self.sampling.span_jitter
         return (self.shed.span_y - jit, self.shed.span_y + jit)
 
@@ -608,6 +720,7 @@ def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
             FlowSpec,
             PlateSpec,
             ShedSpec,
+            ShedLineSpec,
             SamplingSpec,
             InletSpec,
             StudySpec,

@@ -76,12 +76,13 @@ def surface_mesh(spec: SurfaceSpec) -> PanelMesh:
     )
 
 
-def surface_leading_edge(spec: SurfaceSpec, y: float, image: bool = False) -> np.ndarray:
+def surface_leading_edge(spec: SurfaceSpec, y: float, image: bool = False, foil=None) -> np.ndarray:
     """The leading-edge point (3,) m of a placed lifting surface at span station ``y`` (m,
     in the surface's own frame, root to tip): :func:`icecore.geometry.wing.leading_edge`
     moved as :func:`surface_mesh` moves the surface (incidence, roll, position); with
-    ``image`` its mirror image in y -> -y (the ``name_l`` copy of a mirrored surface)."""
-    p = leading_edge(spec.wing, float(y)) @ _rotation(spec.incidence_deg, spec.roll_deg).T
+    ``image`` its mirror image in y -> -y (the ``name_l`` copy of a mirrored surface).
+    ``foil``: the surface's section airfoil, if the caller has it already."""
+    p = leading_edge(spec.wing, float(y), foil) @ _rotation(spec.incidence_deg, spec.roll_deg).T
     p = p + np.asarray(spec.position, dtype=float)
     if image:
         p = p * np.array([1.0, -1.0, 1.0])

@@ -72,10 +72,12 @@ def _section(spec: WingSpec, foil, y: float) -> np.ndarray:
     return np.stack([xr + x_le, np.full_like(xr, y), zr + z_le], axis=1)
 
 
-def leading_edge(spec: WingSpec, y: float) -> np.ndarray:
+def leading_edge(spec: WingSpec, y: float, foil=None) -> np.ndarray:
     """The leading-edge point (3,) of the section at span station ``y`` (m): the
-    most upstream point of the twisted section (x = |y| tan(sweep) without twist)."""
-    foil = section_airfoil(spec)
+    most upstream point of the twisted section (x = |y| tan(sweep) without twist).
+    ``foil``: the wing's :func:`section_airfoil`, when the caller has it already (many
+    stations of one wing: building it is most of the cost)."""
+    foil = section_airfoil(spec) if foil is None else foil
     sec = _section(spec, foil, float(y))
     return sec[int(np.argmin(sec[:, 0]))]
 

@@ -339,7 +339,7 @@ def _open_results_dir(
     chunk, done = _runner.prepare_results_dir(spec, rdir, chunk, resume)
     n = spec.n_trajectories
     frames = {
-        start: read_chunk(path, start, min(n, start + chunk))
+        start: read_chunk(path, start, min(n, start + chunk), spec)
         for start, path in done.items()
         if start % chunk == 0 and 0 <= start < n
     }

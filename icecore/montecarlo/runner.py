@@ -52,6 +52,14 @@ IMPACT_DEFAULTS = {
     "impact_energy": 0.0,
 }
 
+#: Where each piece was shed (issue 17): ``source``, what it left (the lifting surface's
+#: or the fuselage's name, ``"point"`` for ``shed.point``; ``"wing"`` on a wing-alone
+#: study) and ``shed_station`` (m), where along it: the span station on a lifting surface
+#: (its own frame, root to tip: ``span_y``, or the piece's own draw along a span jitter or
+#: a shed line), ``station_x`` behind the nose on a fuselage, 0.0 for a point.  The shed
+#: point itself is the row's ``x0, y0, z0``.
+SOURCE_COLUMNS = ["source", "shed_station"]
+
 #: The footprint table's columns, in order (one row per released piece).
 COLUMNS = [
     "piece",
@@ -87,12 +95,15 @@ COLUMNS = [
     "width",
     "thickness",
     "mass",
+    *SOURCE_COLUMNS,
     *IMPACT_COLUMNS,
 ]
 
-#: The columns every saved footprint table holds (those written before the impact
-#: columns: they read back with :data:`IMPACT_DEFAULTS`).
-LEGACY_COLUMNS = [c for c in COLUMNS if c not in IMPACT_COLUMNS]
+#: The columns every saved footprint table holds (those written before the source and
+#: impact columns: they read back with the study's source and :data:`IMPACT_DEFAULTS`).
+LEGACY_COLUMNS = [c for c in COLUMNS if c not in IMPACT_COLUMNS + SOURCE_COLUMNS]
+#: The footprint columns that hold text.
+TEXT_COLUMNS = ["source", "component"]
 
 _FLOW_CACHE: dict[str, FlowSolution] = {}
 _FLOW_LOCK = threading.Lock()
@@ -192,11 +203,14 @@ def footprint_frame(ic: InitialConditions, batch, mesh=None) -> pd.DataFrame:
         "width": ic.sizes[:, 1],
         "thickness": ic.sizes[:, 2],
         "mass": ic.masses,
+        "source": np.full(len(ic.piece), ic.source, dtype=object),
+        "shed_station": ic.station,
         **impact_columns(ic, batch, mesh),
     }
     frame = pd.DataFrame(data, columns=COLUMNS)
     # text whatever the length (an empty object column would stay object on pandas 3)
-    frame["component"] = frame["component"].astype(str)
+    for c in TEXT_COLUMNS:
+        frame[c] = frame[c].astype(str)
     return frame
 
 
@@ -240,27 +254,71 @@ def fly_pieces(
 def check_release(spec: StudySpec, flow: FlowSolution) -> None:
     """Refuse an aircraft study whose pieces would start inside a body (a shed station at a
     wing root inside the fuselage, say): :class:`~icecore.specs.SpecError` naming
-    ``shed`` and the component.  The shed point and both ends of the span jitter are
-    tested against the flow's closed surface (the strike test's own inside test)."""
+    ``shed`` and the component.  The shed point, both ends of the span jitter and
+    :data:`~icecore.montecarlo.sampling.LINE_CHECK_POINTS` stations along a shed line
+    are tested against the flow's closed surface (the strike test's own inside test).
+    Then :func:`check_engines`."""
     if spec.aircraft is None:
         return
-    from icecore.montecarlo.sampling import release_points
+    from icecore.montecarlo.sampling import release_points, release_stations
     from icecore.particle.kernels.events import inside_body
     from icecore.particle.trajectory import nearest_panels
 
     mesh = flow.mesh
     body = np.ascontiguousarray(mesh.corners, dtype=np.float64)
-    for p in release_points(spec):
+    stations = release_stations(spec)
+    for k, p in enumerate(release_points(spec)):
         if inside_body(p[0], p[1], p[2], body):
             centre = body.mean(axis=1)
             radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
             j = nearest_panels(p[None, :], body, np.column_stack([centre, radius * (1 + 1e-12)]))
             name = mesh.component_names[mesh.component[j[0]]]
+            if stations.size:
+                where = f"on {spec.shed_surface_name!r} at span station {stations[k]:.4g} m"
+            elif spec.shed.point is not None:
+                where = "(shed.point)"
+            else:
+                where = f"on {spec.shed_surface_name!r} at station_x = {spec.shed.station_x}"
             raise SpecError(
-                f"StudySpec.shed: the release point ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) m on "
-                f"{spec.shed_surface_name!r} at span_y = {spec.shed.span_y} lies inside the "
-                f"aircraft's surface (next to {name!r}): choose a station clear of it"
+                f"StudySpec.shed: the release point ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) m "
+                f"{where} lies inside the aircraft's surface (next to {name!r}): choose a "
+                "station clear of it"
             )
+    check_engines(spec, mesh)
+
+
+def check_engines(spec: StudySpec, mesh) -> None:
+    """Refuse an aircraft study with an engine that cannot ingest: a nacelle (or a
+    mirrored nacelle's copy) with no inlet-face panels left in the flow's united surface
+    (``mesh.info["face"] == 1``), because its fan face lies inside another body.  Every
+    aircraft study reports the ingestion of each engine (:meth:`StudyResult.risk`), so
+    :class:`~icecore.specs.SpecError` names the nacelle's entry in
+    ``AircraftSpec.components``."""
+    from icecore.specs import NacelleSpec
+
+    ac = spec.aircraft
+    if ac is None or not ac.nacelles:
+        return
+    tags = mesh.info.get("face")
+    vn = mesh.info.get("vn_per_speed")
+    if tags is not None:
+        face = np.asarray(tags) == 1
+    elif vn is not None:
+        face = np.asarray(vn) < 0.0
+    else:
+        face = np.zeros(mesh.n_panels, dtype=bool)
+    with_face = {mesh.component_names[c] for c in np.unique(mesh.component[face])}
+    for k, c in enumerate(ac.components):
+        if not isinstance(c, NacelleSpec):
+            continue
+        for name in [f"{c.name}_r", f"{c.name}_l"] if c.mirror else [c.name]:
+            if name not in with_face:
+                raise SpecError(
+                    f"AircraftSpec.components[{k}] (nacelle {name!r}): the engine has no inlet "
+                    "face in the aircraft's united surface (its fan face lies inside another "
+                    "body), so no piece could be ingested: move the nacelle clear of the "
+                    "other components"
+                )
 
 
 def run_chunk(
@@ -416,14 +474,20 @@ class StudyResult:
 
 
 def check_footprints(
-    frame: pd.DataFrame, pieces: np.ndarray, where: str, hint: str = ""
+    frame: pd.DataFrame,
+    pieces: np.ndarray,
+    where: str,
+    hint: str = "",
+    spec: StudySpec | None = None,
 ) -> pd.DataFrame:
     """Refuse a footprint table that icecore did not write for these pieces: wrong or
     shuffled piece numbers, unknown outcomes, non-numeric or non-finite values.
 
     The one check of every table read back from disk (a saved study, a chunk of a run
     being resumed by either runner); raises :class:`~icecore.store.StoreError` naming
-    ``where``, with ``hint`` (what to do about it) appended."""
+    ``where``, with ``hint`` (what to do about it) appended.  A table saved before the
+    :data:`SOURCE_COLUMNS` existed gets them from ``spec`` (the pieces' own draws: they
+    are what the run used), or ``""`` and 0.0 without a spec."""
     n = len(pieces)
     span = f"{pieces[0]} .. {pieces[-1]}" if n else "(none)"
     got = frame["piece"].to_numpy()
@@ -437,13 +501,22 @@ def check_footprints(
     for c, value in IMPACT_DEFAULTS.items():
         if c not in frame.columns:  # a table saved before the impact columns existed
             frame[c] = value
+    if any(c not in frame.columns for c in SOURCE_COLUMNS):  # ... or the source columns
+        if spec is not None and n:
+            ic = sample(spec, int(pieces[0]), int(pieces[-1]) + 1)
+            source, station = ic.source, ic.station
+        else:
+            source, station = "", 0.0
+        frame["source"] = source
+        frame["shed_station"] = station
     frame = frame[COLUMNS]
-    comp = frame["component"]
-    if not pd.api.types.is_string_dtype(comp) or not all(isinstance(v, str) for v in comp):
-        raise StoreError(f"{where}: column 'component' must hold text{hint}")
+    for c in TEXT_COLUMNS:
+        col = frame[c]
+        if not pd.api.types.is_string_dtype(col) or not all(isinstance(v, str) for v in col):
+            raise StoreError(f"{where}: column {c!r} must hold text{hint}")
     if frame["panel"].dtype.kind not in "iu":
         raise StoreError(f"{where}: column 'panel' must hold integers{hint}")
-    numeric = [c for c in COLUMNS if c not in ("piece", "outcome", "component")]
+    numeric = [c for c in COLUMNS if c not in ("piece", "outcome", *TEXT_COLUMNS)]
     for c in numeric:
         col = frame[c]
         if not pd.api.types.is_numeric_dtype(col) or not np.all(
@@ -452,7 +525,8 @@ def check_footprints(
             raise StoreError(f"{where}: column {c!r} must hold finite numbers{hint}")
     frame["outcome"] = pd.Categorical(outcome, categories=list(OUTCOME_NAMES))
     # the dtype the DataFrame constructor gives text (str on pandas 3, object before)
-    frame["component"] = comp.astype(str)
+    for c in TEXT_COLUMNS:
+        frame[c] = frame[c].astype(str)
     return frame
 
 
@@ -469,15 +543,16 @@ def _read_footprints(path: Path) -> pd.DataFrame:
     return frame
 
 
-def read_chunk(path: Path, start: int, stop: int) -> pd.DataFrame:
+def read_chunk(path: Path, start: int, stop: int, spec: StudySpec | None = None) -> pd.DataFrame:
     """The footprints of pieces ``start .. stop - 1`` read back from a run's chunk file and
     checked by :func:`check_footprints` (used by the in-process and the Dask runner alike,
-    so a damaged chunk is refused with the same :class:`~icecore.store.StoreError`)."""
+    so a damaged chunk is refused with the same :class:`~icecore.store.StoreError`);
+    ``spec``: the run's study (fills the source columns of an older chunk)."""
     try:
         frame = _read_footprints(path)
     except StoreError as exc:
         raise StoreError(f"{exc}{CHUNK_HINT}") from None
-    return check_footprints(frame, np.arange(start, stop), str(path), CHUNK_HINT)
+    return check_footprints(frame, np.arange(start, stop), str(path), CHUNK_HINT, spec)
 
 
 def load_study(path: str | Path) -> StudyResult:
@@ -503,7 +578,9 @@ def load_study(path: str | Path) -> StudyResult:
     complete = bool(meta.get("complete", True))
     footprints = _read_footprints(path / "footprints.parquet")
     n = spec.n_trajectories if complete else len(footprints)
-    footprints = check_footprints(footprints, np.arange(n), str(path / "footprints.parquet"))
+    footprints = check_footprints(
+        footprints, np.arange(n), str(path / "footprints.parquet"), spec=spec
+    )
     return StudyResult(spec, footprints, complete, dict(timings))
 
 
@@ -642,7 +719,7 @@ def run_study(
     for start in range(0, n, chunk):
         stop = min(n, start + chunk)
         if start in done:
-            frame = read_chunk(done[start], start, stop)
+            frame = read_chunk(done[start], start, stop, spec)
         else:
             if is_cancelled():
                 complete = False

@@ -12,12 +12,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 from icecore.geometry.components import fuselage_surface_point, surface_leading_edge
-from icecore.geometry.wing import leading_edge
-from icecore.specs import FuselageSpec, StudySpec
+from icecore.geometry.wing import leading_edge, section_airfoil
+from icecore.specs import FuselageSpec, ShedLineSpec, StudySpec
 
-__all__ = ["InitialConditions", "shed_point", "release_points", "sample"]
+__all__ = [
+    "InitialConditions",
+    "shed_point",
+    "release_points",
+    "sample",
+    "line_stations",
+    "source_name",
+]
 
 N_DRAWS = 14  # 3 angles, 3 velocity components, span jitter, size jitter, 3 spin rates, 3 for randi
 
@@ -40,6 +48,11 @@ class InitialConditions:
         Plate length, width, thickness, m.
     masses : (n,) float64
         Plate mass, kg (scaled with the volume when the size is jittered).
+    source : str
+        What the pieces are shed from (:func:`source_name`).
+    station : (n,) float64
+        Where along it, m: the span station on a lifting surface, ``station_x`` on a
+        fuselage, 0 for a point (the footprint's ``shed_station``); zeros when not given.
     """
 
     piece: np.ndarray
@@ -49,20 +62,64 @@ class InitialConditions:
     omega: np.ndarray
     sizes: np.ndarray
     masses: np.ndarray
+    source: str = ""
+    station: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.station is None:
+            object.__setattr__(self, "station", np.zeros(len(self.piece)))
 
 
-def _leading_edge(spec: StudySpec, y: float) -> np.ndarray:
+def _shed_foil(spec: StudySpec):
+    """The section airfoil of the wing or surface pieces leave along a span (built once
+    for many stations)."""
+    wing = spec.wing if spec.aircraft is None else spec.shed_surface[0].wing
+    return section_airfoil(wing)
+
+
+def _leading_edge(spec: StudySpec, y: float, foil=None) -> np.ndarray:
     """The leading edge at span station ``y`` of the wing, or on an aircraft of the
-    surface ``shed.surface`` (in the aircraft frame)."""
+    surface ``shed.surface`` (in the aircraft frame; ``name_l`` of a surface whose
+    ``wing.mirror`` is set is its own port half, y -> -y in the surface's frame).
+    ``foil``: :func:`_shed_foil`, when the caller has it."""
     if spec.aircraft is None:
-        return leading_edge(spec.wing, y).copy()
+        return leading_edge(spec.wing, y, foil).copy()
     surface, image = spec.shed_surface
-    return surface_leading_edge(surface, y, image)
+    if image and not surface.mirror:
+        return surface_leading_edge(surface, -y, foil=foil)
+    return surface_leading_edge(surface, y, image, foil)
+
+
+def line_stations(line: ShedLineSpec, u: np.ndarray) -> np.ndarray:
+    """Span stations (m) of a shed line at the uniform draws ``u`` ((n,) in [0, 1)): the
+    quantile function of the line's distribution (``scipy.stats``), elementwise, so a
+    piece's station depends on its own draw only."""
+    u = np.asarray(u, dtype=float)
+    a, b = line.start, line.end
+    if line.distribution == "uniform":
+        y = a + u * (b - a)
+    elif line.distribution == "triangular":
+        y = stats.triang.ppf(u, (line.peak - a) / (b - a), loc=a, scale=b - a)
+    else:
+        m, s = line.peak, line.scale
+        y = stats.truncnorm.ppf(u, (a - m) / s, (b - m) / s, loc=m, scale=s)
+    return np.clip(y, a, b)
+
+
+def source_name(spec: StudySpec) -> str:
+    """What a study's pieces are shed from, the footprint's ``source`` column: ``"point"``
+    (``shed.point``), the fuselage's or lifting surface's name (``shed.surface``, or
+    ``"wing"``); a wing-alone study's is ``"wing"``."""
+    if spec.aircraft is None:
+        return "wing"
+    if spec.shed.point is not None:
+        return "point"
+    return spec.shed_surface_name
 
 
 def shed_point(spec: StudySpec) -> np.ndarray:
-    """Release point: the leading edge at ``shed.span_y`` (of the wing, or of the aircraft's
-    surface ``shed.surface``), moved ``shed.offset`` upstream (-x); on an aircraft's
+    """Release point: the leading edge at ``shed.span_y`` (or at the peak of ``shed.line``;
+    of the wing, or of the aircraft's surface ``shed.surface``), moved ``shed.offset`` upstream (-x); on an aircraft's
     fuselage its surface at ``shed.station_x``, ``shed.angle_deg``, moved ``shed.offset``
     out along the normal; or ``shed.point``."""
     shed = spec.shed
@@ -73,17 +130,43 @@ def shed_point(spec: StudySpec) -> np.ndarray:
         if isinstance(body, FuselageSpec):
             p, n = fuselage_surface_point(body, shed.station_x, shed.angle_deg or 0.0)
             return p + shed.offset * n
-    p = _leading_edge(spec, shed.span_y)
+    p = _leading_edge(spec, shed.span_y if shed.line is None else shed.line.peak)
     p[0] -= shed.offset
     return p
 
 
+#: Release points tested along a shed line (both ends included).
+LINE_CHECK_POINTS = 33
+
+
+def release_stations(spec: StudySpec) -> np.ndarray:
+    """The span stations (m) whose release points
+    :func:`icecore.montecarlo.runner.check_release` tests: ``span_y``, and both ends of a
+    span jitter; along a shed line, :data:`LINE_CHECK_POINTS` evenly from end to end (a
+    line may cross a body between its ends).  Empty for a point or a fuselage."""
+    shed = spec.shed
+    if spec.aircraft is not None and (
+        shed.point is not None or isinstance(spec.shed_component, FuselageSpec)
+    ):
+        return np.empty(0)
+    if shed.line is not None:
+        return np.linspace(shed.line.start, shed.line.end, LINE_CHECK_POINTS)
+    if spec.sampling.span_jitter > 0:
+        return np.array([shed.span_y, *spec.release_y_range])
+    return np.array([shed.span_y])
+
+
 def release_points(spec: StudySpec) -> np.ndarray:
     """(k, 3) m: the shed point and, with a span jitter, the release points at both ends of
-    the jittered span range (what :func:`icecore.montecarlo.runner.check_release` tests)."""
-    pts = [shed_point(spec)]
-    for y in spec.release_y_range if spec.sampling.span_jitter > 0 else ():
-        p = _leading_edge(spec, y)
+    the jittered span range, or along a shed line (:func:`release_stations`): what
+    :func:`icecore.montecarlo.runner.check_release` tests."""
+    ys = release_stations(spec)
+    if not ys.size:
+        return shed_point(spec)[None, :]
+    pts = []
+    foil = _shed_foil(spec)
+    for y in ys:
+        p = _leading_edge(spec, float(y), foil)
         p[0] -= spec.shed.offset
         pts.append(p)
     return np.array(pts)
@@ -123,17 +206,33 @@ def sample(spec: StudySpec, start: int, stop: int) -> InitialConditions:
         angles = (u[:, 0:3] - 0.5) * k
     velocity = s.speed_max * u[:, 3:6]
     n = len(pieces)
-    base = shed_point(spec)
-    position = np.repeat(base[None, :], n, axis=0)
-    if s.span_jitter > 0:
+    shed = spec.shed
+    ys = None
+    if shed.line is not None:
+        ys = line_stations(shed.line, u[:, 6])  # StudySpec keeps the line on the surface
+    elif s.span_jitter > 0:
         dy = (2.0 * u[:, 6] - 1.0) * s.span_jitter
-        ys = spec.shed.span_y + dy  # StudySpec keeps span_y +- span_jitter on the wing
+        ys = shed.span_y + dy  # StudySpec keeps span_y +- span_jitter on the wing
+    if ys is not None:
+        position = np.empty((n, 3))
+        foil = _shed_foil(spec) if n else None
         for k in range(n):
-            p = _leading_edge(spec, ys[k])
-            position[k] = (p[0] - spec.shed.offset, p[1], p[2])
+            p = _leading_edge(spec, ys[k], foil)
+            position[k] = (p[0] - shed.offset, p[1], p[2])
+        station = np.asarray(ys, dtype=float)
+    else:
+        position = np.repeat(shed_point(spec)[None, :], n, axis=0)
+        if spec.aircraft is not None and shed.point is not None:
+            station = np.zeros(n)
+        elif spec.aircraft is not None and isinstance(spec.shed_component, FuselageSpec):
+            station = np.full(n, float(shed.station_x))
+        else:
+            station = np.full(n, float(shed.span_y))
     plate = spec.plate
     scale = 1.0 + (2.0 * u[:, 7] - 1.0) * s.size_jitter
     sizes = np.column_stack([plate.length * scale, plate.width * scale, plate.thickness * scale])
     omega = (2.0 * u[:, 8:11] - 1.0) * s.spin_max
     masses = plate.mass_kg * scale**3
-    return InitialConditions(pieces, position, velocity, angles, omega, sizes, masses)
+    return InitialConditions(
+        pieces, position, velocity, angles, omega, sizes, masses, source_name(spec), station
+    )

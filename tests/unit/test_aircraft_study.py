@@ -19,7 +19,14 @@ from icecore.geometry.components import (
     surface_leading_edge,
     surface_mesh,
 )
-from icecore.montecarlo.runner import COLUMNS, IMPACT_COLUMNS, flow_for, footprint_frame, load_study
+from icecore.montecarlo.runner import (
+    COLUMNS,
+    IMPACT_COLUMNS,
+    LEGACY_COLUMNS,
+    flow_for,
+    footprint_frame,
+    load_study,
+)
 from icecore.montecarlo.sampling import InitialConditions, sample, shed_point
 from icecore.particle.kernels.events import surface_distance
 from icecore.particle.trajectory import intake_panels, simulate_batch
@@ -300,7 +307,7 @@ def test_save_load_and_resume(res, sol, tmp_path):
 def test_table_without_impact_columns_still_loads(tmp_path):
     """A study saved before the impact columns existed loads with no impacts recorded."""
     s = ic.StudySpec(n_trajectories=3)
-    f = pd.DataFrame({c: np.zeros(3) for c in COLUMNS if c not in IMPACT_COLUMNS})
+    f = pd.DataFrame({c: np.zeros(3) for c in LEGACY_COLUMNS})
     f["piece"] = np.arange(3)
     f["outcome"] = "crossed"
     res = ic.StudyResult(s, f)
