@@ -281,19 +281,47 @@ class Projection:
         return "; ".join(out) or "nothing to compute"
 
 
-def _panels_of(spec) -> int:
-    """Body panels of a study's (or flow's) wing; the largest mesh the specs allow when the
-    body is not a plain wing."""
-    from icecore.specs import MAX_PANELS
+#: The united aircraft mesh over its components' panels (the union's cut triangles):
+#: 6,072 / 4,656 on ``aft_engine_jet()``, 4,197 / 3,584 on ``thesis_wing_body()``.
+UNION_PANEL_FACTOR = 1.3
 
+
+def _wing_panels(wing) -> int:
+    return int(
+        wing.n_chord * wing.n_span * (2 if wing.mirror else 1)
+        + (2 * wing.n_chord if wing.close_tips else 0)
+    )
+
+
+def aircraft_panels(aircraft) -> int:
+    """Panels of an :class:`~icecore.specs.AircraftSpec`'s united mesh, estimated from its
+    components' panel counts without meshing it (times :data:`UNION_PANEL_FACTOR`)."""
+    n = 0
+    for c in aircraft.components:
+        twice = 2 if getattr(c, "mirror", False) else 1
+        if c.kind == "surface":
+            n += _wing_panels(c.wing) * twice
+        elif c.kind == "fuselage":
+            n += c.n_axial * c.n_around
+        else:
+            n += c.n_meridian * c.n_around * twice
+    return int(round(UNION_PANEL_FACTOR * n))
+
+
+def _panels_of(spec) -> int:
+    """Body panels of a study's (or flow's) wing or aircraft (:func:`aircraft_panels`);
+    the largest mesh the specs allow when the body is neither."""
+    from icecore.specs import MAX_PANELS, AircraftSpec
+
+    if isinstance(spec, AircraftSpec):
+        return aircraft_panels(spec)
+    if getattr(spec, "aircraft", None) is not None:
+        return aircraft_panels(spec.aircraft)
     wing = getattr(spec, "wing", spec)
-    if getattr(spec, "aircraft", None) is not None or wing is None:
+    if wing is None:
         return int(MAX_PANELS)
     try:
-        return int(
-            wing.n_chord * wing.n_span * (2 if wing.mirror else 1)
-            + (2 * wing.n_chord if wing.close_tips else 0)
-        )
+        return _wing_panels(wing)
     except AttributeError:
         return int(MAX_PANELS)
 
@@ -401,8 +429,9 @@ class CostModel:
         for s in specs:
             traj += self.pieces_s(s)
             pieces += int(s.n_trajectories)
+            body = s.wing if getattr(s, "aircraft", None) is None else s.aircraft
             k = (
-                s.wing.model_dump_json()
+                body.model_dump_json()
                 + s.flow.model_dump_json()
                 + f"|{s.plane_x!r}|{s.velocity_model}"
             )

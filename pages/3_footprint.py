@@ -9,14 +9,16 @@ import streamlit as st
 from icecore import plots
 from icecore.specs import dumps_toml
 from icecore.stats import ingestion_probability
+from pages import _aircraft_study as ac_study
 from pages import _cache as cache
 from pages import _display as display
 from pages import _run as run
 from pages import _session as session
 
 st.title("Footprint on the collection plane")
-spec = session.current_spec()
-st.caption(session.case_caption(spec))
+spec = ac_study.chosen_spec(session.current_spec(), "footprint")
+on_aircraft = spec.aircraft is not None
+st.caption(ac_study.caption(spec) if on_aircraft else session.case_caption(spec))
 
 res = run.run_controls(spec, key="btn_run_footprint")
 if res is None:
@@ -34,13 +36,20 @@ cols[1].metric(
     delta_arrow="off",
 )
 cols[2].metric(
-    "Struck the wing",
+    "Struck" if res.spec.aircraft is not None else "Struck the wing",
     f"{counts['struck']:,}",
     f"{100 * counts['struck'] / max(n, 1):.1f} %",
     delta_color="off",
     delta_arrow="off",
 )
-cols[3].metric("Time-out / diverged", f"{counts['timeout']:,} / {counts['diverged']:,}")
+if res.spec.aircraft is not None:
+    cols[3].metric(
+        "Ingested / time-out",
+        f"{counts.get('ingested', 0):,} / {counts['timeout']:,}",
+        help="Ingested by an engine (its risk table with 95 % intervals is on the Aircraft page).",
+    )
+else:
+    cols[3].metric("Time-out / diverged", f"{counts['timeout']:,} / {counts['diverged']:,}")
 inlet = spec.inlet
 if inlet is not None:
     y, z = res.plane_coordinates()
@@ -60,12 +69,16 @@ else:
         help="Flow solve, flow-field tabulation (first run of a wing, flow and plane) and trajectories, when the study ran.",
     )
 
+# the wing's outline at the plane; an aircraft study draws none
+outline = res.spec.wing if res.spec.aircraft is None else None
 display.show_figure(
     cache.figure_of(
         res,
         f"footprint|{inlet.model_dump_json() if inlet is not None else ''}",
         lambda: plots.footprint_figure(
-            res, wing=res.spec.wing, inlet=inlet if inlet is not None else False
+            res,
+            wing=outline if outline is not None else False,
+            inlet=inlet if inlet is not None else False,
         ),
     ),
     key="fig_footprint",
@@ -82,7 +95,7 @@ if crossed >= 3:
                 cache.figure_of(
                     res,
                     "density_heatmap",
-                    lambda: plots.density_figure(y, z, "heatmap", wing=res.spec.wing),
+                    lambda: plots.density_figure(y, z, "heatmap", wing=outline),
                 ),
                 key="fig_density_heat",
                 download_name="density_heatmap",
@@ -102,7 +115,8 @@ else:
 
 st.subheader("Downloads")
 d = st.columns(3)
-stem = f"footprints_aoa{res.spec.flow.aoa_deg:g}_sweep{res.spec.wing.sweep_deg:g}_n{n}"
+body = "aircraft" if res.spec.aircraft is not None else f"sweep{res.spec.wing.sweep_deg:g}"
+stem = f"footprints_aoa{res.spec.flow.aoa_deg:g}_{body}_n{n}"
 d[0].download_button(
     "Footprints (CSV)",
     data=lambda: res.footprints.to_csv(index=False),

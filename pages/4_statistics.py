@@ -8,14 +8,15 @@ import pandas as pd
 import streamlit as st
 
 from icecore import plots
+from pages import _aircraft_study as ac_study
 from pages import _cache as cache
 from pages import _display as display
 from pages import _run as run
 from pages import _session as session
 
 st.title("Statistics of the footprint")
-spec = session.current_spec()
-st.caption(session.case_caption(spec))
+spec = ac_study.chosen_spec(session.current_spec(), "statistics")
+st.caption(ac_study.caption(spec) if spec.aircraft is not None else session.case_caption(spec))
 
 res = run.run_controls(spec, key="btn_run_statistics")
 if res is None:

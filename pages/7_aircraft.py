@@ -1,6 +1,7 @@
 """Aircraft: the panel flow about a whole aircraft (a preset, an uploaded AircraftSpec TOML or
 an uploaded surface mesh) at the sidebar's flow, its Cp on every component in 3D and the
-loads per component (issue "The whole aircraft in one flow")."""
+loads per component (issue "The whole aircraft in one flow"); then an ice study past it
+(issue 17): outcomes and ingestion per engine with 95 % intervals, and the 3D hit map."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ from icecore import plots
 from icecore.serve import format_duration
 from icecore.specs import dumps_toml
 from pages import _aircraft_flow as aircraft
+from pages import _aircraft_study as ac_study
 from pages import _cache as cache
 from pages import _display as display
+from pages import _run as run
 from pages import _session as session
 
 SOURCE_PRESET, SOURCE_SPEC, SOURCE_MESH = "Preset", "Spec file (TOML)", "Mesh file"
@@ -271,3 +274,29 @@ st.download_button(
     key="dl_ac_loads",
     icon=":material/download:",
 )
+
+# ----------------------------------------------------------------------------- ice study
+st.header("Ice past the aircraft")
+if body.spec is None:
+    st.info(
+        "An ice study needs the aircraft as a spec (a preset or a spec file): a mesh file "
+        "names no lifting surface to shed from.",
+        icon=":material/info:",
+    )
+    st.stop()
+st.caption(
+    "Pieces shed from a lifting surface's leading edge fly through this flow and strike a "
+    "component, are ingested by an engine, or cross the plane. The "
+    "sidebar gives the plate, the random initial conditions, dt and the seed."
+)
+ac_spec = ac_study.form(body.spec, spec)
+if ac_spec is None:
+    st.stop()
+ac_res = run.run_controls(ac_spec, key="btn_ac_study")
+if ac_res is None:
+    st.stop()
+if ac_res.spec.aircraft is not None:
+    ac_study.remember(ac_res.spec)
+    ac_sol = cache.FLOWS.peek(cache.flow_key_of(ac_res.spec))
+    st.caption(ac_study.caption(ac_res.spec))
+    ac_study.results(ac_res, ac_sol)

@@ -212,7 +212,12 @@ PACE = SolvePace()
 
 
 # --------------------------------------------------------------------------- solve
-def flow_key(body: Body, flow: FlowSpec) -> tuple[str, str, str]:
+def flow_key(body: Body, flow: FlowSpec) -> tuple[str, ...]:
+    """The body's solution's key in FLOWS: for an aircraft spec, the key an aircraft study
+    of it uses (``pages._cache._flow_key``: the spec's and the flow's TOML), so a study
+    run from this page flies through the solution solved here."""
+    if body.spec is not None:
+        return (dumps_toml(body.spec), dumps_toml(flow))
     return ("aircraft", body.key, dumps_toml(flow))
 
 

@@ -2,7 +2,8 @@
 rules that keep one user from taking the server (:mod:`icecore.serve` does the work).
 
 * kernels: compiled (or loaded from numba's cache) once, behind a spinner;
-* flow solutions: :data:`FLOWS`, keyed on the wing's and flow's TOML text (one object
+* flow solutions: :data:`FLOWS`, keyed on the TOML text of the study's whole geometry
+  (its wing, or its aircraft: :func:`body_of`) and of its flow (one object
   shared by every session: FlowSolution is read-only once built, and its fast-field table
   is built under a lock); the expensive part, the panel solve, is keyed on the geometry
   alone: :data:`BASES` holds each wing's flow basis (:class:`icecore.FlowBasis`, the
@@ -162,13 +163,25 @@ def ensure_kernels() -> float | None:
 
 
 # --------------------------------------------------------------------------- flows
+def body_of(spec: StudySpec):
+    """What a study flies past: its aircraft (:class:`~icecore.specs.AircraftSpec`), or its
+    wing for a wing-alone study; the flow caches key on the whole of it."""
+    return spec.wing if spec.aircraft is None else spec.aircraft
+
+
 def _flow_key(spec: StudySpec, aoa_deg: float | None = None) -> tuple[str, str]:
     flow = spec.flow if aoa_deg is None else spec.flow.replace(aoa_deg=float(aoa_deg))
-    return dumps_toml(spec.wing), dumps_toml(flow)
+    return dumps_toml(body_of(spec)), dumps_toml(flow)
+
+
+def flow_key_of(spec: StudySpec) -> tuple[str, str]:
+    """The key of a study's flow solution in :data:`FLOWS`."""
+    return _flow_key(spec)
 
 
 def _solve(key: tuple[str, str]):
-    wing, flow = loads_toml(key[0], ic.WingSpec), loads_toml(key[1], ic.FlowSpec)
+    # the body's TOML names its kind: a [WingSpec] or an [AircraftSpec] table
+    wing, flow = loads_toml(key[0]), loads_toml(key[1], ic.FlowSpec)
     if not uses_basis(wing, flow):  # a free-stream wake moves with the flow
         t0 = time.perf_counter()
         sol = ic.solve_flow(wing, flow, basis=False)
@@ -207,7 +220,8 @@ def is_new_flow(spec: StudySpec, aoa_deg: float | None = None) -> bool:
     if _flow_key(spec, aoa_deg) in FLOWS:
         return False
     flow = spec.flow if aoa_deg is None else spec.flow.replace(aoa_deg=float(aoa_deg))
-    return not (uses_basis(spec.wing, flow) and basis_key(spec.wing, flow) in BASES)
+    body = body_of(spec)
+    return not (uses_basis(body, flow) and basis_key(body, flow) in BASES)
 
 
 def _field_args(spec: StudySpec) -> dict:

@@ -1,0 +1,90 @@
+"""An ice study past a small uploaded aircraft on the Aircraft page under AppTest: it runs
+through the flow the page solved, shows the ingestion table with 95 % intervals, the
+outcomes per component and the 3D hit map, and is then on the Footprint and Statistics
+pages.  The aircraft is the unit tests' small one (~580 panels) and the study 4 pieces."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from test_aircraft_page import PAGE, figures, ok, uploader
+
+from icecore.specs import dumps_toml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "unit"))
+from test_aircraft_study import small_aircraft  # noqa: E402
+
+
+def test_aircraft_study_runs_and_reaches_the_footprint_and_statistics_pages(app):
+    at = app()
+    at.switch_page(PAGE).run()
+    at.radio(key="ac_source").set_value("Spec file (TOML)").run()
+    uploader(at, "ac_spec_upload").upload(
+        "small.toml", dumps_toml(small_aircraft()).encode(), "application/toml"
+    )
+    at.run()
+    ok(at)
+    at.button(key="btn_ac_solve").click().run()
+    ok(at)
+    # the study form: the lifting surfaces to shed from, a station or a line
+    assert at.selectbox(key="ac_st_surface").options == ["wing"]
+    at.radio(key="ac_st_how").set_value("Shed line").run()
+    at.selectbox(key="ac_st_dist").set_value("normal")
+    at.number_input(key="ac_st_y0").set_value(2.5)
+    at.number_input(key="ac_st_y1").set_value(3.5)
+    at.number_input(key="ac_st_n").set_value(4)
+    at.selectbox(key="ac_st_model").set_value("exact")  # no fast-field table to build
+    at.number_input(key="ac_st_tend").set_value(0.2).run()
+    ok(at)
+    assert at.number_input(key="ac_st_plane").value == 3.0  # the fan face, 0.5 m in
+    at.button(key="btn_ac_study").click().run()
+    ok(at)
+    tables = [t.value for t in at.dataframe]
+    ing = next(t for t in tables if "engine" in t.columns)  # ingestion per engine
+    assert list(ing["engine"]) == ["nacelle"] and (ing["n"] == 4).all()
+    assert ((ing["low"] <= ing["p"]) & (ing["p"] <= ing["high"])).all()
+    out = next(t for t in tables if "outcome" in t.columns and "low" in t.columns)
+    assert {"crossed", "struck", "ingested"} <= set(out["outcome"])
+    assert int(out[out["component"] == "all"]["k"].sum()) == 4
+    titles = [f["layout"]["title"]["text"] for f in figures(at)]
+    assert any("ingested of 4 pieces" in t for t in titles), titles  # the hit map
+    at.radio(key="ac_hit_colour").set_value("count").run()
+    ok(at)
+
+    # the same study on the Footprint and Statistics pages (from the cache)
+    at.switch_page("pages/3_footprint.py").run()
+    ok(at)
+    at.radio(key="study_pick_footprint").set_value("Aircraft (Aircraft page)").run()
+    ok(at)
+    assert any("aircraft 'small test aircraft'" in c.value for c in at.caption)
+    assert [m.label for m in at.metric][2:4] == ["Struck", "Ingested / time-out"]
+    table = at.dataframe[-1].value
+    assert len(table) == 4 and (table["source"] == "wing").all()
+    assert table["shed_station"].between(2.5, 3.5).all()
+    at.switch_page("pages/4_statistics.py").run()
+    ok(at)
+    at.radio(key="study_pick_statistics").set_value("Aircraft (Aircraft page)").run()
+    ok(at)
+    assert any("aircraft 'small test aircraft'" in c.value for c in at.caption)
+
+
+def test_caches_and_cost_key_on_the_whole_aircraft():
+    """The flow cache keys an aircraft study on the aircraft (not the default wing it
+    carries), and the cost projection counts the aircraft's panels."""
+    import icecore as ic
+    from icecore.serve import CostModel, aircraft_panels
+    from icecore.specs import AircraftSpec
+    from pages import _cache as cache
+
+    jet, body = AircraftSpec.aft_engine_jet(), AircraftSpec.thesis_wing_body()
+    assert abs(aircraft_panels(jet) / 6072 - 1) < 0.05  # the united meshes' counts
+    assert abs(aircraft_panels(body) / 4197 - 1) < 0.15
+    a = ic.StudySpec(aircraft=small_aircraft(), velocity_model="exact")
+    b = ic.StudySpec(
+        aircraft=jet, velocity_model="exact", plane_x=12.3, shed=ic.ShedSpec(span_y=2.0)
+    )
+    assert cache.flow_key_of(a)[0] == dumps_toml(a.aircraft) != cache.flow_key_of(b)[0]
+    assert cache.flow_key_of(ic.StudySpec())[0] == dumps_toml(ic.WingSpec())
+    cost = CostModel()
+    assert cost.flow_s(a) < cost.flow_s(b) < cost.flow_s(ic.StudySpec(wing=ic.WingSpec(n_span=200)))
