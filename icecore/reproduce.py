@@ -3,6 +3,8 @@
 Studies (thesis 3.2.1-3.2.2, Table 3.2 wing and flow): AOA 0/5/10/13 deg at sweep 0;
 sweep 0/15/30/45 deg at AOA 5; N = 50/200/500/1000/5000 at (AOA 5, sweep 0) and
 (AOA 5, sweep 30).  One N = 5000 run per case gives every smaller N as its first pieces.
+Beyond the thesis: the effect of the body (issue 17 item 5), the reference case's first
+pieces flown again past ``AircraftSpec.thesis_wing_body()``.
 The report (Markdown, Plotly HTML figures, PNG where a static exporter works) puts each
 statistic beside the thesis's published value.  Model constants are the documented
 defaults, never tuned to the thesis; one labelled variant re-runs the reference case with
@@ -21,7 +23,7 @@ import numpy as np
 
 from icecore._version import __version__
 from icecore.montecarlo.runner import StudyResult, run_study
-from icecore.specs import THESIS_MESH, StudySpec
+from icecore.specs import THESIS_MESH, AircraftSpec, InletSpec, StudySpec
 from icecore.stats import (
     component_convergence,
     convergence_table,
@@ -32,7 +34,7 @@ from icecore.stats import (
 )
 from icecore.store import atomic_write_bytes
 
-__all__ = ["THESIS", "reproduce"]
+__all__ = ["THESIS", "body_effect", "reproduce"]
 
 NS = (50, 200, 500, 1000, 5000)
 
@@ -196,6 +198,143 @@ def _comparison_rows(
     return rows
 
 
+def _plane_points(res: StudyResult) -> tuple[np.ndarray, np.ndarray]:
+    """y, z of the pieces that reached the engine plane: crossed it, or were ingested at a
+    fan face on it (x within 1 cm of the plane)."""
+    f = res.footprints
+    at = (f["outcome"] == "crossed") | (
+        (f["outcome"] == "ingested") & (np.abs(f["x"] - res.spec.plane_x) < 0.01)
+    )
+    return f.loc[at, "y"].to_numpy(), f.loc[at, "z"].to_numpy()
+
+
+def _moments(v: np.ndarray) -> dict:
+    """n, mean and standard deviation with their standard errors (normal theory)."""
+    n = int(v.size)
+    if n < 2:
+        return {"n": n}
+    m, s = float(v.mean()), float(v.std(ddof=1))
+    return {
+        "n": n,
+        "mean": m,
+        "se_mean": s / math.sqrt(n),
+        "std": s,
+        "se_std": s / math.sqrt(2 * (n - 1)),
+    }
+
+
+def body_effect(wing: StudyResult, body: StudyResult) -> dict:
+    """The same pieces on the wing alone and on a wing-body: per case (``"wing alone"``,
+    ``"wing-body"``) the risk tables (:meth:`StudyResult.risk`: outcomes per component
+    with 95 % Wilson intervals, ingestion through each engine's inlet face beside the
+    plane-disc estimate of ``spec.inlet``), the moments of y and z at the engine plane
+    (:func:`_plane_points`) and their fits (normal P(Y), split binormal P(Z), None where a
+    fit cannot be made); then the difference of the means (wing-body - wing alone) with
+    its standard error, and the two-sample KS test of y and of z (``scipy.stats.ks_2samp``)."""
+    from scipy.stats import ks_2samp
+
+    out: dict = {}
+    points = {}
+    for label, res in (("wing alone", wing), ("wing-body", body)):
+        y, z = _plane_points(res)
+        points[label] = (y, z)
+        case = {"risk": res.risk(), "y": _moments(y), "z": _moments(z), "y_fit": None}
+        case["z_fit"] = None
+        if y.size >= 2 and np.ptp(y) > 0:
+            case["y_fit"] = fit_normal(y)
+        try:
+            case["z_fit"] = fit_binormal(z)
+        except ValueError:
+            pass
+        out[label] = case
+    for ax, k in (("y", 0), ("z", 1)):
+        a, b = out["wing alone"][ax], out["wing-body"][ax]
+        if "mean" in a and "mean" in b:
+            out[f"diff_{ax}"] = (b["mean"] - a["mean"], math.hypot(a["se_mean"], b["se_mean"]))
+            out[f"ks_{ax}"] = ks_2samp(points["wing alone"][k], points["wing-body"][k])
+    out["points"] = points
+    return out
+
+
+def _body_lines(be: dict, n: int) -> list[str]:
+    """The body-effect section's table (Markdown)."""
+    cases = ("wing alone", "wing-body")
+
+    def ci(r) -> str:
+        return f"{r['k']}: {r['p']:.3f} ({r['low']:.3f}–{r['high']:.3f})"
+
+    def outcome_row(name: str, comp: str = "all") -> list[str]:
+        cells = []
+        for c in cases:
+            t = be[c]["risk"].outcomes
+            m = t[(t["outcome"] == name) & (t["component"] == comp)]
+            cells.append(ci(m.iloc[0]) if len(m) else "–")
+        return cells
+
+    rows = [("crossed", outcome_row("crossed"))]
+    rows.append(("struck", outcome_row("struck")))
+    comps = []
+    for c in cases:
+        t = be[c]["risk"].outcomes
+        for comp in t.loc[(t["outcome"] == "struck") & (t["component"] != "all"), "component"]:
+            if comp not in comps:
+                comps.append(comp)
+    rows += [(f"struck: {comp}", outcome_row("struck", comp)) for comp in comps]
+    rows.append(("ingested (inlet face)", outcome_row("ingested")))
+    for ax in ("y", "z"):
+        m = [be[c][ax] for c in cases]
+        rows.append(
+            (
+                f"mean {ax} at the plane, m",
+                [f"{v['mean']:.3f} ± {v['se_mean']:.3f}" if "mean" in v else "–" for v in m],
+            )
+        )
+        rows.append(
+            (
+                f"std of {ax}, m",
+                [f"{v['std']:.3f} ± {v['se_std']:.3f}" if "std" in v else "–" for v in m],
+            )
+        )
+    rows.append(("n at the plane", [str(be[c]["y"]["n"]) for c in cases]))
+    rows.append(
+        (
+            "P(Y) normal fit μ, σ, m",
+            [
+                "–"
+                if be[c]["y_fit"] is None
+                else f"{be[c]['y_fit'].mean:.3f}, {be[c]['y_fit'].std:.3f}"
+                for c in cases
+            ],
+        )
+    )
+    for k, side in ((1, "below"), (2, "above")):
+        cells = []
+        for c in cases:
+            f = be[c]["z_fit"]
+            g = None if f is None else getattr(f, f"function{k}")
+            w = None if f is None else getattr(f, f"weight{k}")
+            cells.append("–" if g is None else f"{g.mean:.3f}, {g.std:.3f}, {w:.3f}")
+        rows.append((f"P(Z) fn {k} ({side} z = 0) μ, σ, weight", cells))
+    disc = []
+    for c in cases:
+        t = be[c]["risk"].ingestion
+        m = t[t["model"] == "plane disc"]
+        disc.append(ci(m.iloc[0]) if len(m) else "–")
+    rows.append(("ingestion, plane disc (same pieces)", disc))
+    lines = ["| | wing alone | wing-body |", "|---|---:|---:|"]
+    lines += [f"| {label} | {a} | {b} |" for label, (a, b) in rows]
+    lines.append("")
+    for ax in ("y", "z"):
+        if f"diff_{ax}" in be:
+            d, se = be[f"diff_{ax}"]
+            ks = be[f"ks_{ax}"]
+            lines.append(
+                f"Mean {ax} at the plane, wing-body - wing alone: {d:+.3f} ± {se:.3f} m; "
+                f"two-sample KS of {ax}: D = {ks.statistic:.3f}, p = {ks.pvalue:.3g}.  "
+            )
+    return lines
+
+
 #: figures each :func:`_figures` call writes (footprints, P(Z), P(Y))
 FIGURES_PER_SET = 3
 
@@ -206,15 +345,17 @@ def _figures(
     name: str,
     png: bool,
     done: Callable[[], None] | None = None,
+    wing=None,
 ) -> list[str]:
     """Write footprint and PDF figures (``done()`` after each); returns Markdown links
-    (empty if plots are unavailable)."""
+    (empty if plots are unavailable).  ``wing``: the outline drawn on the footprints
+    (default the first study's wing; False for none)."""
     try:
         from icecore import plots
     except ImportError:  # pragma: no cover - plots ships with the package
         return []
     links = []
-    wing = next(iter(results.values())).spec.wing
+    wing = next(iter(results.values())).spec.wing if wing is None else wing
     figs = {
         f"{name}_footprints": plots.footprint_figure(results, wing=wing),
         f"{name}_pz": plots.pdf_figure(
@@ -244,18 +385,26 @@ def reproduce(
     *,
     n_convergence: int | None = None,
     n_series: int | None = None,
+    n_body: int | None = None,
+    body: AircraftSpec | None = None,
     **overrides,
 ) -> Path:
     """Run the thesis's studies and write ``report.md`` (+ figures) into ``out_dir``.
 
-    ``quick`` runs N = 500 instead of 5000 for the convergence cases and 100 per series
-    point (a smoke test of the whole pipeline).  ``n_convergence``, ``n_series`` and
+    ``quick`` runs N = 500 instead of 5000 for the convergence cases, 100 per series
+    point and 200 for the effect of the body (a smoke test of the whole pipeline);
+    otherwise the body's comparison flies 1,000 pieces (its panel solve and fast-field
+    set-up cost about as much as the pieces).  ``n_convergence``, ``n_series``,
+    ``n_body``, ``body`` (the aircraft, default ``AircraftSpec.thesis_wing_body()``) and
     ``overrides`` (StudySpec fields, e.g. ``dt``) exist for tests."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     n_big = n_convergence or (500 if quick else 5000)
     n_series = n_series or (100 if quick else 500)
+    # the wing-alone side is the reference case's first pieces, so at most n_big
+    n_body = min(n_body or (200 if quick else 1000), n_big)
+    body = body or AircraftSpec.thesis_wing_body()
 
     def run(label: str, spec: StudySpec) -> StudyResult:
         cb = (lambda d, n: progress(label, d, n)) if progress else None
@@ -295,13 +444,28 @@ def reproduce(
             **{**overrides, "dt": 1e-3, "sampling": {"recipe": "thesis"}},
         ),
     )
+    # the effect of the body: the reference case's first n_body pieces (piece i is the
+    # same in any study of the same seed), past the wing-body, with the inlet disc at the
+    # engine for the old estimate on both
+    inlet = InletSpec()
+    wing_ref = _spec(5.0, 0.0, n_body, inlet=inlet, **overrides)
+    wing_alone = StudyResult(
+        wing_ref,
+        conv[0.0].footprints.iloc[:n_body].reset_index(drop=True),
+        flow=conv[0.0].flow,
+    )
+    wing_body = run(
+        f"wing-body, N {n_body}",
+        _spec(5.0, 0.0, n_body, aircraft=body, inlet=inlet, **overrides),
+    )
     elapsed = time.perf_counter() - t0
 
     from icecore import plots
 
-    # a figure set per convergence case, one for the AOA and one for the sweep series;
-    # counted in the progress display (with PNGs each takes seconds) under "figures"
-    n_figs = FIGURES_PER_SET * (len(conv) + 2)
+    # a figure set per convergence case, one for the AOA and one for the sweep series,
+    # one for the body; counted in the progress display (with PNGs each takes seconds)
+    # under "figures"
+    n_figs = FIGURES_PER_SET * (len(conv) + 3)
     made = [0]
 
     def fig_done() -> None:
@@ -385,6 +549,22 @@ def reproduce(
                 f"| {label} | {_counts_at(res, n)['crossed']} | {_fmt(below)} | {_fmt(st.get('z_below'))} | {_fmt(above)} | {_fmt(st.get('z_above'))} |"
             )
         lines += [""] + _figures(sweep_series, out, "sweep", png, fig_done) + [""]
+        be = body_effect(wing_alone, wing_body)
+        lines += [
+            "## Effect of the body (beyond the thesis)",
+            "",
+            f"The reference case's first {n_body} pieces (seed {wing_ref.seed}) flown again past "
+            f"`AircraftSpec.thesis_wing_body()` ({wing_body.flow.mesh.n_panels} panels: the wing "
+            "through a fuselage, an engine whose fan face is on the plane at the inlet disc). "
+            "At the plane: the pieces that crossed it and those ingested at the fan face "
+            "(mean ± standard error); proportions with 95 % Wilson intervals.",
+            "",
+        ]
+        lines += _body_lines(be, n_body)
+        lines += [""] + _figures(
+            {"wing alone": wing_alone, "wing-body": wing_body}, out, "body", png, fig_done, False
+        )
+        lines.append("")
         st = _stats_at(variant, variant.spec.n_trajectories)
         lines += [
             "## Labelled variant: the thesis's numerical settings",
