@@ -53,13 +53,16 @@ def test_nacelle_captures_its_stream_tube(nacelle_flow):
     spec, sol = nacelle_flow
     r_inf = math.sqrt(spec.mfr) * spec.highlight_radius
     p = np.array([[-15.0, 0.97 * r_inf, 0.0], [-15.0, 1.03 * r_inf, 0.0]])
-    h = 0.02
 
     def direction(q):
         v = sol.velocity(q)
         return v / np.linalg.norm(v, axis=1)[:, None]
 
     while p[:, 0].min() < spec.fan_depth - 0.05:
+        # 0.1 m steps in the nearly uniform stream more than 1.5 m (3 highlight radii)
+        # ahead, 0.02 m from there on: the end points agree with 0.02 m all the way to
+        # 1e-8 m, in 230 steps instead of 774 (each a few ms of Python per call)
+        h = 0.1 if p[:, 0].max() < -1.5 else 0.02
         k1 = direction(p)
         k2 = direction(p + 0.5 * h * k1)
         k3 = direction(p + 0.5 * h * k2)
