@@ -68,12 +68,17 @@ def test_error_contract(name, wing, flow):
 
 
 def test_cached_and_invalidated_with_the_solution():
+    # tabulated for one release station, as a study does: a quarter of the whole span's
+    # nodes (4 s a table instead of 14 s), and caching does not depend on the table's size
+    kw = dict(y_range=StudySpec().release_y_range)
     sol = solve_flow(WingSpec(n_chord=10, n_span=3, chord_spacing="cosine"), FlowSpec())
-    assert sol.fast_field(6.5) is sol.fast_field(6.5)
+    assert sol.fast_field(6.5, **kw) is sol.fast_field(6.5, **kw)
     other = solve_flow(
         WingSpec(n_chord=10, n_span=3, chord_spacing="cosine"), FlowSpec(aoa_deg=2.0)
     )
-    assert other.fast_field(6.5) is not sol.fast_field(6.5)  # a new solution builds its own
+    assert other.fast_field(6.5, **kw) is not sol.fast_field(
+        6.5, **kw
+    )  # a new solution builds its own
     assert (
-        sol.fast_field(6.5).info["setup_s"] < 30
+        sol.fast_field(6.5, **kw).info["setup_s"] < 30
     )  # set-up time is reported (benchmarked in bench/)
