@@ -22,10 +22,10 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bar(desc: str, total: int):
+def _bar(desc: str, total: int, unit: str = "piece"):
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit="piece", dynamic_ncols=True, leave=True)
+    return tqdm(total=total, desc=desc, unit=unit, dynamic_ncols=True, leave=True)
 
 
 def _progress_bar(desc: str):
@@ -174,7 +174,8 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     def progress(label: str, done: int, total: int) -> None:
         if label not in bars:
-            bars[label] = _bar(label, total)
+            # reproduce reports its studies by piece, then its report's figures
+            bars[label] = _bar(label, total, "figure" if label == "figures" else "piece")
         bars[label].update(done - bars[label].n)
 
     try:
