@@ -9,15 +9,14 @@ In this order it times
 1. the flow solve (``flow_for``, which also fills the process's flow cache);
 2. the fast-field set-up (``flow.fast_field`` on the study's plane and release points);
 3. N = 5,000 flights, the first through the fresh field (its tables fill as pieces
-   reach new cells);
-4. N = 500 flights with the flow and field cached (target: <= 3 s on a quiet machine);
-5. N = 5,000 again, flow and field cached (target <= 15 s);
-6. end to end, solve included: 1 + 2 + 3 (target <= 40 s);
-7. N = 1,000, cached, and the checks of issue 17's "done when": every struck or ingested
+   reach new cells); end to end, solve included: 1 + 2 + 3 (target <= 40 s);
+4. N = 1,000, cached, and the checks of issue 17's "done when": every struck or ingested
    piece's impact point lies within the contact distance of a panel of the component it
    names (and that component holds the nearest panel), and every ``impact_energy`` is
    1/2 m v^2 of the row's mass and velocity to 1e-12; the per-component outcome table
-   (``res.risk()``) is printed.
+   (``res.risk()``) is printed;
+5. N = 500 flights with the flow and field cached (target: <= 3 s on a quiet machine);
+6. N = 5,000 again, flow and field cached (target <= 15 s).
 
 The targets are for a quiet 2-core machine.  The machine probe (``_probe.py``) runs before
 every step; each row gives its wall time, the probe's scale factor then (this machine /
@@ -139,19 +138,32 @@ def main() -> None:
     print(f"  {flow.mesh.n_panels} panels")
     step("fast-field set-up", lambda: flow.fast_field(big.plane_x, **field_region(big)))
     first = step(f"N = {n_big}, first flights", lambda: ic.run_study(big, False, flow=flow))
-    small = default_study(n_small)
-    step(f"N = {n_small}, flow and field cached", lambda: ic.run_study(small, False, flow=flow))
-    again = step(f"N = {n_big}, flow and field cached", lambda: ic.run_study(big, False, flow=flow))
     e2e = sum(r[1] for r in rows[:3])
     e2e_q = sum(r[1] * r[2] for r in rows[:3])
-    same = first.footprints.equals(again.footprints)
-    print(f"the two N = {n_big} runs give the same footprints: {same}")
+    print(f"end to end (solve + set-up + first N = {n_big}): {e2e:.1f} s, x scale {e2e_q:.1f} s")
+
+    # the done-when check first (its result should not wait on the cached timings)
     check = default_study(n_check)
     res = step(
         f"N = {n_check}, flow and field cached", lambda: ic.run_study(check, False, flow=flow)
     )
     prefix = res.footprints.equals(first.footprints.iloc[:n_check].reset_index(drop=True))
     print(f"its footprints are the first {n_check} of the N = {n_big} run: {prefix}")
+    print(
+        f"\nN = {n_check} on the default aircraft, seed {check.seed}: outcomes {res.outcome_counts()}"
+    )
+    risk = res.risk()
+    print(risk.outcomes.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    print(risk.energy.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(risk.ingestion.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    ok = check_done_when(res)
+    print(f"done-when check: {'PASS' if ok else 'FAIL'}\n", flush=True)
+
+    small = default_study(n_small)
+    step(f"N = {n_small}, flow and field cached", lambda: ic.run_study(small, False, flow=flow))
+    again = step(f"N = {n_big}, flow and field cached", lambda: ic.run_study(big, False, flow=flow))
+    same = first.footprints.equals(again.footprints)
+    print(f"the two N = {n_big} runs give the same footprints: {same}")
 
     targets = {
         f"N = {n_small}, flow and field cached": 3.0,
@@ -168,15 +180,6 @@ def main() -> None:
             f"{', '.join(f'{x:.2f}' for x in la)} |"
         )
     print(f"| end to end (solve + set-up + first N = {n_big}) | {e2e:.1f} | | {e2e_q:.1f} | 40 | |")
-    print(
-        f"\nN = {n_check} on the default aircraft, seed {check.seed}: outcomes {res.outcome_counts()}"
-    )
-    risk = res.risk()
-    print(risk.outcomes.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-    print(risk.energy.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-    print(risk.ingestion.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-    ok = check_done_when(res)
-    print(f"done-when check: {'PASS' if ok else 'FAIL'}")
 
 
 if __name__ == "__main__":
