@@ -21,10 +21,14 @@ ARTIFACTS = B.ROOT / "artifacts"
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
-@pytest.fixture(autouse=True)
+@pytest.fixture(scope="session", autouse=True)
 def browser_available():
     """Skip where the browser cannot run; under ``CI=true`` (set by ``.ci/run``) fail
-    instead, so CI cannot go green without its one real-browser test."""
+    instead, so CI cannot go green without its one real-browser test.
+
+    Session scope: pytest sets up wider-scoped fixtures first, so as a function fixture
+    this ran only after the session's ``kernels`` warm-up (tens of seconds) that a test
+    without a browser never uses; each test still skips or errors on its own."""
     missing = []
     if B.CHROMIUM is None:
         missing.append(
