@@ -34,6 +34,7 @@ import hashlib
 import os
 import threading
 import time
+import weakref
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -327,7 +328,7 @@ class FlowBasis:
         t0 = time.perf_counter()
         sigma, mu, mu_wake = self.strengths(flow)
         info = {**self.solver_info, "from_basis": True}
-        return FlowSolution(
+        sol = FlowSolution(
             mesh=self.mesh,
             flow=flow,
             wing=self.wing,
@@ -344,6 +345,10 @@ class FlowBasis:
             },
             solver_info=info,
         )
+        # the fast field's tables are combined from the unit solutions' (a weak reference:
+        # a solution does not keep an evicted basis alive, nor count its bytes)
+        sol.__dict__["_basis"] = weakref.ref(self)
+        return sol
 
     @cached_property
     def unit_solutions(self) -> dict[str, FlowSolution]:

@@ -35,6 +35,8 @@ Built once per flow solution and plane position and cached on the solution
 
 from __future__ import annotations
 
+import dataclasses
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -176,21 +178,26 @@ class FastField:
         return self.grid.nbytes + self.cluster_grids.nbytes
 
 
-def _tables(sol, include, compact=True) -> FieldTables:
+def _tables(sol, include, compact=True, structural=False) -> FieldTables:
     sigma, mu = sol.strengths
-    return sol.field_topology().tables(sigma, mu, np.zeros(3), include=include, compact=compact)
+    return sol.field_topology().tables(
+        sigma, mu, np.zeros(3), include=include, compact=compact, structural=structural
+    )
 
 
-def _cluster_tables(sol, labels: np.ndarray) -> tuple[FieldTables, np.ndarray, np.ndarray]:
+def _cluster_tables(
+    sol, labels: np.ndarray, structural: bool = False
+) -> tuple[FieldTables, np.ndarray, np.ndarray]:
     """Per-cluster exact tables, concatenated on the shared vertex set, with the offsets of
-    each cluster's edges and source panels."""
+    each cluster's edges and source panels (``structural``: see
+    :meth:`~icecore.flow.field.FieldTopology.tables`)."""
     nb = sol.mesh.n_panels
     n = sol.panels.n
     parts = []
     for c in range(labels.max() + 1):
         inc = np.zeros(n, dtype=bool)
         inc[:nb] = labels == c
-        parts.append(_tables(sol, inc, compact=False))
+        parts.append(_tables(sol, inc, compact=False, structural=structural))
     cat = lambda name: np.ascontiguousarray(np.concatenate([getattr(t, name) for t in parts]))  # noqa: E731
     e_off = np.cumsum([0] + [len(t.edges) for t in parts]).astype(np.int64)
     s_off = np.cumsum([0] + [len(t.squads) for t in parts]).astype(np.int64)
@@ -213,7 +220,9 @@ def _cluster_tables(sol, labels: np.ndarray) -> tuple[FieldTables, np.ndarray, n
 @dataclass(frozen=True, eq=False)
 class ClusterTree:
     """The clusters' exact tables plus, per cluster, its vertices, centre, radius and
-    multipole coefficients (:func:`icecore.flow.kernels.tables.tree_field_velocity`)."""
+    multipole coefficients (:func:`icecore.flow.kernels.tables.tree_field_velocity`), for
+    K strength sets on the same panels: ``gamma`` (E, K), ``esrc`` (E, K, 3), ``ssrc``
+    (S, K, 3), ``coef`` (C, K, 10) (``tables`` holds the geometry)."""
 
     tables: FieldTables
     e_off: np.ndarray
@@ -224,13 +233,17 @@ class ClusterTree:
     radius2: np.ndarray
     coef: np.ndarray
     theta: float
+    gamma: np.ndarray
+    esrc: np.ndarray
+    ssrc: np.ndarray
 
     @property
     def n(self) -> int:
         return len(self.e_off) - 1
 
     def velocity(self, points: np.ndarray, c0: int = 0, c1: int | None = None) -> np.ndarray:
-        """Perturbation velocity (M, 3) m/s of clusters c0 .. c1-1 at ``points`` (M, 3) m."""
+        """Perturbation velocity (M, K, 3) m/s of clusters c0 .. c1-1 at ``points`` (M, 3)
+        m, for each of the K strength sets."""
         t = self.tables
         return tree_field_velocity(
             np.ascontiguousarray(points, dtype=np.float64),
@@ -239,10 +252,10 @@ class ClusterTree:
             t.edges,
             t.elen,
             t.ecore2,
-            t.gamma,
-            t.esrc,
+            self.gamma,
+            self.esrc,
             t.squads,
-            t.ssrc,
+            self.ssrc,
             self.e_off,
             self.s_off,
             self.v_list,
@@ -286,13 +299,18 @@ def multipole_coefficients(
     return np.array([q, *d, T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]])
 
 
-def cluster_tree(sol, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
-    """The body panels of ``sol`` grouped by ``labels`` (N_body,) for tree sums; a cluster
-    acts by its expansion beyond ``theta`` × its radius."""
-    tables, e_off, s_off = _cluster_tables(sol, labels)
+def cluster_tree(sols, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
+    """The body panels of a solution (or of several on one mesh, ``sols`` a list: their
+    sums are evaluated together) grouped by ``labels`` (N_body,) for tree sums; a
+    cluster acts by its expansion beyond ``theta`` × its radius."""
+    many = isinstance(sols, (list, tuple)) and len(sols) > 1
+    sols = list(sols) if isinstance(sols, (list, tuple)) else [sols]
+    per = [_cluster_tables(s, labels, structural=many) for s in sols]
+    tables, e_off, s_off = per[0]
+    sol = sols[0]
     nb = sol.mesh.n_panels
     corners = sol.mesh.corners
-    sigma, mu = sol.strengths
+    strengths = [s.strengths for s in sols]
     v_list, v_off, centres, radius2, coef = [], [0], [], [], []
     for c in range(len(e_off) - 1):
         used = np.unique(
@@ -310,7 +328,16 @@ def cluster_tree(sol, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
         centre = (area @ corners[sel].mean(axis=1)) / max(area.sum(), 1e-300)
         centres.append(centre)
         radius2.append(float(np.max(np.sum((corners[sel].reshape(-1, 3) - centre) ** 2, axis=1))))
-        coef.append(multipole_coefficients(corners[sel], sigma[:nb][sel], mu[:nb][sel], centre))
+        coef.append(
+            [
+                multipole_coefficients(corners[sel], sigma[:nb][sel], mu[:nb][sel], centre)
+                for sigma, mu in strengths
+            ]
+        )
+
+    def stack(name):
+        return np.ascontiguousarray(np.stack([getattr(t, name) for t, _, _ in per], axis=1))
+
     return ClusterTree(
         tables,
         e_off,
@@ -321,6 +348,9 @@ def cluster_tree(sol, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
         np.array(radius2),
         np.ascontiguousarray(coef),
         float(theta),
+        stack("gamma"),
+        stack("esrc"),
+        stack("ssrc"),
     )
 
 
@@ -373,9 +403,10 @@ def _cell_centres(origin, h, shape, lev) -> np.ndarray:
     return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
 
 
-def _tabulate(levels, hs, evaluate, limit: float) -> Grids:
-    """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, 3)) on the levels and flag the
-    cells whose centre value misses ``limit`` (m/s)."""
+def _tabulate(levels, hs, evaluate) -> list[tuple[Grids, np.ndarray]]:
+    """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of K fields) on the
+    levels: per field, the grids (flags unset) and, per cell, the interpolation's error at
+    its centre (the max over the components, m/s; 0 where a cell is not checked)."""
     values, node_off, cell_off = [], [], []
     n_nodes = n_cells = 0
     for (origin, n), h in zip(levels, hs):
@@ -390,29 +421,44 @@ def _tabulate(levels, hs, evaluate, limit: float) -> Grids:
     origin = np.array([lv[0] for lv in levels])
     shape = np.array([lv[1] for lv in levels], dtype=np.int64)
     h = np.asarray(hs, dtype=np.float64)
-    values = np.ascontiguousarray(np.concatenate(values))
+    values = np.concatenate(values)
     node_off = np.array(node_off, dtype=np.int64)
     cell_off = np.array(cell_off, dtype=np.int64)
-    flags = []
+    fields = [np.ascontiguousarray(values[:, k]) for k in range(values.shape[1])]
+    errs = [[] for _ in fields]
     for lev in range(len(levels)):
         ncell = int(np.prod(shape[lev] - 1))
-        interp = grid_cell_values(
-            origin, h, shape, node_off, values, lev, ncell, _needs_check(origin, h, shape, lev)
-        )
+        todo_lev = _needs_check(origin, h, shape, lev)
+        interps = [
+            grid_cell_values(origin, h, shape, node_off, v, lev, ncell, todo_lev) for v in fields
+        ]
         # cells without a full stencil, or served by a finer level, are not checked (inf)
-        todo = np.isfinite(interp[:, 0])
-        err = np.zeros(ncell)
-        err[todo] = np.abs(interp[todo] - evaluate(_cell_centres(origin, h, shape, lev)[todo])).max(
-            axis=1
+        todo = np.isfinite(interps[0][:, 0])
+        exact = evaluate(_cell_centres(origin, h, shape, lev)[todo])
+        for k, interp in enumerate(interps):
+            err = np.zeros(ncell)
+            err[todo] = np.abs(interp[todo] - exact[:, k]).max(axis=1)
+            errs[k].append(err)
+    return [
+        (
+            Grids(origin, h, shape, node_off, cell_off, v, np.zeros(n_cells, dtype=np.uint8)),
+            np.concatenate(e),
         )
-        bad = (err > limit).reshape(tuple(shape[lev] - 1))
+        for v, e in zip(fields, errs)
+    ]
+
+
+def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
+    """(cells,) uint8: 1 where the centre error ``err`` exceeds ``limit`` (m/s), and next to
+    such a cell (the largest errors of a clean cell sit next to a flagged one)."""
+    flags = []
+    for lev, part in enumerate(np.split(err, grids.cell_off[1:])):
+        bad = (part > limit).reshape(tuple(grids.shape[lev] - 1))
         grown = bad.copy()
         for axis in range(3):
             grown |= np.roll(bad, 1, axis=axis) | np.roll(bad, -1, axis=axis)
         flags.append(grown.ravel().astype(np.uint8))
-    return Grids(
-        origin, h, shape, node_off, cell_off, values, np.ascontiguousarray(np.concatenate(flags))
-    )
+    return np.ascontiguousarray(np.concatenate(flags))
 
 
 @dataclass(frozen=True, eq=False)
@@ -652,21 +698,36 @@ def build_fast_field(
     n = sol.panels.n
     nb = mesh.n_panels
     wake = _tables(sol, np.arange(n) >= nb)
-    # the tree that tabulates every grid: a cluster acts by its multipole expansion beyond
-    # theta radii (~1e-5 U, far inside the budget)
-    tree = cluster_tree(sol, plan.labels, theta)
-    grid = _tabulate(
-        [_level(a, b, hh) for (a, b), hh in zip(plan.boxes, plan.spacings)],
-        plan.spacings,
-        tree.velocity,
-        limit,
+    # the grids: for a flow combined from a basis, built once per geometry for its unit
+    # free streams and combined with this flow's weights (:func:`_basis_parts`: a new AOA
+    # or speed re-tabulates nothing); for a flow without one, tabulated for it alone
+    key = (
+        plan.info["plane_x"],
+        y_range,
+        None if release is None else np.asarray(release, dtype=np.float64).tobytes(),
+        h_fine,
+        h_coarse,
+        panels_per_cluster,
+        near_level,
+        theta,
+        body_h,
     )
+    basis = _basis_of(sol)
+    if basis is not None:
+        coef = {k: c for k, c in basis.coefficients(sol.flow).items() if c != 0.0}
+        parts = _basis_parts(basis, key, coef, lambda u: _raw(u, plan, theta))
+    else:
+        coef = None
+        parts = [(1.0, _raw([sol], plan, theta)[0])]
+    grid, err = _combine([(c, r.grid, r.err) for c, r in parts])
+    grid = dataclasses.replace(grid, flags=_flags(grid, err, limit))
     t_grid = time.perf_counter() - t0
     info = {
         "grid_s": t_grid,
         "nodes": int(grid.values.shape[0]),
         "flagged_fraction": [float(f.mean()) for f in np.split(grid.flags, grid.cell_off[1:])],
         "h": plan.spacings,
+        "basis": coef,
         **plan.info,
     }
     if panels_per_cluster <= 0:
@@ -685,44 +746,21 @@ def build_fast_field(
             info,
         )
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
-    # one (if any) the rest of the body
-    ranges = [(c, c + 1) for c in range(plan.own)]
-    if plan.own < tree.n:
-        ranges.append((plan.own, tree.n))
-    e_off = np.ascontiguousarray(
-        np.array([tree.e_off[a] for a, _ in ranges] + [tree.e_off[-1]], dtype=np.int64)
-    )
-    s_off = np.ascontiguousarray(
-        np.array([tree.s_off[a] for a, _ in ranges] + [tree.s_off[-1]], dtype=np.int64)
-    )
-    fine = _level(*plan.tier_box, plan.tier_h)
-    # a point in this tier sums every group's part: each gets an equal share of the budget
-    cgrids = [
-        _tabulate(
-            [fine], [plan.tier_h], lambda p, a=a, b=b: tree.velocity(p, a, b), limit / len(ranges)
-        )
-        for a, b in ranges
-    ]
-    node_base = np.cumsum([0] + [g.values.shape[0] for g in cgrids[:-1]])
-    cell_base = np.cumsum([0] + [g.flags.shape[0] for g in cgrids[:-1]])
-    cluster_grids = Grids(
-        np.ascontiguousarray(np.concatenate([g.origin for g in cgrids])),
-        np.ascontiguousarray(np.concatenate([g.h for g in cgrids])),
-        np.ascontiguousarray(np.concatenate([g.shape for g in cgrids])),
-        np.ascontiguousarray(
-            np.concatenate([g.node_off + b for g, b in zip(cgrids, node_base)])
-        ).astype(np.int64),
-        np.ascontiguousarray(
-            np.concatenate([g.cell_off + b for g, b in zip(cgrids, cell_base)])
-        ).astype(np.int64),
-        np.ascontiguousarray(np.concatenate([g.values for g in cgrids])),
-        np.ascontiguousarray(np.concatenate([g.flags for g in cgrids])),
+    # one (if any) the rest of the body; each group's share of the budget is equal, since
+    # a point in this tier sums every group's part
+    tables, c_e_off, c_s_off = _cluster_tables(sol, plan.labels)
+    ranges = _group_ranges(plan)
+    e_off = np.array([c_e_off[a] for a, _ in ranges] + [c_e_off[-1]], dtype=np.int64)
+    s_off = np.array([c_s_off[a] for a, _ in ranges] + [c_s_off[-1]], dtype=np.int64)
+    cluster_grids, cerr = _combine([(c, r.cluster_grids, r.cluster_err) for c, r in parts])
+    cluster_grids = dataclasses.replace(
+        cluster_grids, flags=_flags(cluster_grids, cerr, limit / len(ranges))
     )
     info.update(
         setup_s=time.perf_counter() - t0,
         cluster_nodes=int(cluster_grids.values.shape[0]),
         clusters=len(ranges),
-        tree_clusters=tree.n,
+        tree_clusters=int(plan.labels.max()) + 1,
         theta=theta,
         cluster_flagged_fraction=float(cluster_grids.flags.mean()),
     )
@@ -730,11 +768,112 @@ def build_fast_field(
         grid,
         cluster_grids,
         1,
-        tree.tables,
-        e_off,
-        s_off,
+        tables,
+        np.ascontiguousarray(e_off),
+        np.ascontiguousarray(s_off),
         wake,
         np.ascontiguousarray(sol.qinf),
         tol,
         info,
     )
+
+
+def _basis_of(sol):
+    """The :class:`~icecore.flow.basis.FlowBasis` ``sol`` was combined from, while it is
+    alive, or None (a solution solved on its own, or one whose ``core_ratio``, free for the
+    strengths but not for tables next to the body, differs from the basis's)."""
+    ref = sol.__dict__.get("_basis")
+    basis = ref() if ref is not None else None
+    if basis is None or basis.flow.core_ratio != sol.flow.core_ratio:
+        return None
+    return basis
+
+
+def _group_ranges(plan: _Plan) -> list[tuple[int, int]]:
+    """The cluster tier's groups as ranges of tree clusters."""
+    n = int(plan.labels.max()) + 1
+    ranges = [(c, c + 1) for c in range(plan.own)]
+    if plan.own < n:
+        ranges.append((plan.own, n))
+    return ranges
+
+
+@dataclass(frozen=True, eq=False)
+class _Raw:
+    """One solution's grids with their centre errors, before flagging (per unit free
+    stream of a basis, combined by :func:`_combine`)."""
+
+    grid: Grids
+    err: np.ndarray
+    cluster_grids: Grids
+    cluster_err: np.ndarray
+
+
+def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
+    """[(c_k, raw_k)] whose combination is the grids of a flow of weights ``coef`` on
+    ``basis``; ``raw_of(solutions)`` tabulates unit solutions (the ones a flow needs the
+    first time, together), kept on the basis under ``key``.  Every flow's grids are the same sum in the
+    same order whatever was tabulated before, so a footprint does not depend on which
+    flows a process met first (bitwise, on any worker)."""
+    lock = basis.__dict__.setdefault("_raw_lock", threading.Lock())
+    with lock:
+        store = basis.__dict__.setdefault("_raw", {}).setdefault(key, {})
+        # the missing ones together, with the geometry of each exact sum shared
+        missing = [k for k in basis.keys if k in coef and k not in store]
+        if missing:
+            for k, raw in zip(missing, raw_of([basis.unit_solutions[k] for k in missing])):
+                store[k] = raw
+        return [(c, store[k]) for k, c in coef.items()]
+
+
+def _raw(sols, plan: _Plan, theta: float) -> list[_Raw]:
+    """Tabulate the body part of each solution of ``sols`` (on one mesh) on the plan's
+    grids, together: each exact near sum's geometry is evaluated once for all of them."""
+    tree = cluster_tree(list(sols), plan.labels, theta)
+    grids = _tabulate(
+        [_level(a, b, hh) for (a, b), hh in zip(plan.boxes, plan.spacings)],
+        plan.spacings,
+        tree.velocity,
+    )
+    fine = _level(*plan.tier_box, plan.tier_h)
+    # per group, per solution: (grids, err)
+    groups = [
+        _tabulate([fine], [plan.tier_h], lambda p, a=a, b=b: tree.velocity(p, a, b))
+        for a, b in _group_ranges(plan)
+    ]
+    out = []
+    for k, (grid, err) in enumerate(grids):
+        cgrids = [g[k] for g in groups]
+        node_base = np.cumsum([0] + [g.values.shape[0] for g, _ in cgrids[:-1]])
+        cell_base = np.cumsum([0] + [g.flags.shape[0] for g, _ in cgrids[:-1]])
+
+        def cat(name, cgrids=cgrids):
+            return np.ascontiguousarray(np.concatenate([getattr(g, name) for g, _ in cgrids]))
+
+        cluster_grids = Grids(
+            cat("origin"),
+            cat("h"),
+            cat("shape"),
+            np.ascontiguousarray(
+                np.concatenate([g.node_off + b for (g, _), b in zip(cgrids, node_base)])
+            ).astype(np.int64),
+            np.ascontiguousarray(
+                np.concatenate([g.cell_off + b for (g, _), b in zip(cgrids, cell_base)])
+            ).astype(np.int64),
+            cat("values"),
+            cat("flags"),
+        )
+        out.append(_Raw(grid, err, cluster_grids, np.concatenate([e for _, e in cgrids])))
+    return out
+
+
+def _combine(parts) -> tuple[Grids, np.ndarray]:
+    """sum_k c_k grids_k and sum_k |c_k| err_k (a bound of the combination's centre error)
+    of ``parts`` [(c_k, grids_k, err_k)] on the same levels."""
+    c0, g0, e0 = parts[0]
+    values = c0 * g0.values
+    err = abs(c0) * e0
+    for c, g, e in parts[1:]:
+        values = values + c * g.values
+        err = err + abs(c) * e
+    return dataclasses.replace(g0, values=np.ascontiguousarray(values)), err

@@ -134,11 +134,15 @@ class FieldTopology:
         qinf: np.ndarray,
         include: np.ndarray | None = None,
         compact: bool = True,
+        structural: bool = False,
     ) -> FieldTables:
         """Net edge strengths of the panels ``include`` (N,) bool (all by default), with
         source ``sigma`` (m/s) and doublet ``mu`` (m²/s) strengths (N,); the tables of
         complementary subsets add up to the whole.  ``compact``: keep only the vertices
-        these panels use (False: every vertex, one numbering for all subsets)."""
+        these panels use (False: every vertex, one numbering for all subsets).
+        ``structural``: keep every edge and source panel of ``include`` whatever its
+        strength (not only those that carry something), so that the tables of several
+        strength sets on the same panels have the same rows."""
         if include is not None:
             keep_p = np.asarray(include, dtype=bool)
             sigma = np.where(keep_p, sigma, 0.0)
@@ -155,9 +159,14 @@ class FieldTopology:
         np.add.at(esrc, eidx, sigma[panel][:, None] * self.nu[sel])
         # drop edges that carry nothing (the Kutta edge's circulation cancels with the wake's)
         scale = max(float(np.abs(mu).max(initial=0.0)), 1e-300)
-        live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
+        if structural:
+            live = np.zeros(ne, dtype=bool)
+            live[eidx] = True
+            src = np.flatnonzero(keep_p)
+        else:
+            live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
+            src = np.flatnonzero(sigma != 0.0)
         live &= self.elen >= EDGE_EPS
-        src = np.flatnonzero(sigma != 0.0)
         used = (
             np.unique(np.concatenate([self.pair[live].ravel(), self.quads[src].ravel()]))
             if compact

@@ -96,6 +96,14 @@ class FlowSolution:
     freestream: np.ndarray | None = None
     face_speed: float | None = None
 
+    def __getstate__(self):
+        # the weak reference to the basis a solution was combined from does not pickle
+        # (a solution sent to a Dask worker tabulates its own fast field there)
+        return {k: v for k, v in self.__dict__.items() if k != "_basis"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
     @property
     def nbytes(self) -> int:
         """Bytes of the NumPy arrays this solution holds: mesh, strengths, wake, and the

@@ -83,7 +83,11 @@ def _from_basis(body, flow: FlowSpec) -> FlowSolution:
         changes["wing"] = body
     elif isinstance(body, AircraftSpec) and sol.aircraft is not body:
         changes["aircraft"] = body
-    return dataclasses.replace(sol, **changes) if changes else sol
+    if not changes:
+        return sol
+    out = dataclasses.replace(sol, **changes)
+    out.__dict__["_basis"] = sol.__dict__["_basis"]  # what its fast field is combined from
+    return out
 
 
 def _solve_one(body, flow: FlowSpec) -> FlowSolution:

@@ -67,9 +67,35 @@ def test_tree_sum_of_a_wing_is_within_a_tenth_of_the_fast_field_budget():
     pts = pts[~sol.inside(pts)]
     exact = body.velocity(pts)
     tree = cluster_tree(sol, labels, theta=6.0)
-    err = np.abs(tree.velocity(pts) - exact).max(axis=1) / sol.flow.speed
+    err = np.abs(tree.velocity(pts)[:, 0] - exact).max(axis=1) / sol.flow.speed
     assert err.max() < 1e-4  # the cells are flagged at 5e-4 U
     # with every cluster near, the tree is the exact sum itself
     np.testing.assert_allclose(
-        cluster_tree(sol, labels, theta=1e9).velocity(pts), exact, atol=1e-10
+        cluster_tree(sol, labels, theta=1e9).velocity(pts)[:, 0], exact, atol=1e-10
     )
+
+
+def test_several_strength_sets_in_one_tree_sum_are_each_its_own():
+    """The unit solutions of a flow basis summed together (one geometry pass per exact
+    near sum) equal each one summed alone, and add up to the flow's own sum."""
+    from icecore.flow.basis import FlowBasis
+
+    wing = WingSpec(n_chord=16, n_span=4)
+    basis = FlowBasis.build(wing, FlowSpec())
+    units = [basis.unit_solutions[k] for k in ("x", "z")]
+    _, labels = scipy.cluster.vq.kmeans2(units[0].mesh.centroids, 6, seed=0, minit="++")
+    labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
+    rng = np.random.default_rng(3)
+    pts = np.column_stack(
+        [rng.uniform(-0.5, 2, 2000), rng.uniform(0, 4, 2000), rng.uniform(-0.5, 0.5, 2000)]
+    )
+    pts = pts[~units[0].inside(pts)]
+    both = cluster_tree(units, labels, theta=6.0).velocity(pts)
+    assert both.shape == (len(pts), 2, 3)
+    for k, unit in enumerate(units):
+        alone = cluster_tree(unit, labels, theta=6.0).velocity(pts)[:, 0]
+        np.testing.assert_allclose(both[:, k], alone, rtol=0, atol=1e-13)
+    flow = FlowSpec(aoa_deg=7.0)
+    c = basis.coefficients(flow)
+    own = cluster_tree(basis.solution(flow), labels, theta=6.0).velocity(pts)[:, 0]
+    np.testing.assert_allclose(c["x"] * both[:, 0] + c["z"] * both[:, 1], own, atol=1e-11)

@@ -8,6 +8,7 @@ the set-up to seconds; the reference is the exact panel sum (:meth:`FlowSolution
 
 import numpy as np
 import pytest
+from panel_points import off_panel_points
 
 import icecore as ic
 from icecore.montecarlo.runner import flow_for, fly_pieces
@@ -59,23 +60,6 @@ def fast(sol):
     return sol.fast_field(SPEC.plane_x, **field_region(SPEC))
 
 
-def _off_panels(mesh, rng, n, sel=None):
-    """Points 2 mm (the default contact distance) to 10 cm off random panels (of ``sel``,
-    a panel mask), log-spaced, on either side of a through-flow face."""
-    pool = np.flatnonzero(np.ones(mesh.n_panels, bool) if sel is None else sel)
-    idx = rng.choice(pool, n)
-    s, t = rng.random(n), rng.random(n)
-    c = mesh.corners[idx]
-    base = (
-        ((1 - s) * (1 - t))[:, None] * c[:, 0]
-        + (s * (1 - t))[:, None] * c[:, 1]
-        + (s * t)[:, None] * c[:, 2]
-        + ((1 - s) * t)[:, None] * c[:, 3]
-    )
-    h = np.exp(rng.uniform(np.log(2e-3), np.log(1e-1), n))
-    return base + h[:, None] * mesh.normals[idx]
-
-
 def test_contract_next_to_every_component(sol, fast):
     mesh = sol.mesh
     rng = np.random.default_rng(7)
@@ -83,7 +67,7 @@ def test_contract_next_to_every_component(sol, fast):
     lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
     groups = {"corridor": lo + (hi - lo) * rng.random((3000, 3))}
     for k, name in enumerate(mesh.component_names):
-        groups[name] = _off_panels(mesh, rng, 1000, mesh.component == k)
+        groups[name] = off_panel_points(mesh, rng, 1000, h_max=0.1, sel=mesh.component == k)
     # the intake: points on the nacelle's axis band between the highlight and the fan face
     nac = small_aircraft().components[2]
     x = nac.position[0] + rng.uniform(0.0, nac.fan_depth, 800)

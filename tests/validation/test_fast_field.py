@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from panel_points import off_panel_points
 
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for
@@ -31,22 +32,6 @@ CASES = [
 ]
 
 
-def _near_surface(mesh, rng, n):
-    """Points 2 mm (the default contact distance) to 5 cm off random panels, log-spaced."""
-    idx = rng.integers(0, mesh.n_panels, n)
-    # a random point of the panel: bilinear in its corners
-    s, t = rng.random(n), rng.random(n)
-    c = mesh.corners[idx]
-    base = (
-        ((1 - s) * (1 - t))[:, None] * c[:, 0]
-        + (s * (1 - t))[:, None] * c[:, 1]
-        + (s * t)[:, None] * c[:, 2]
-        + ((1 - s) * t)[:, None] * c[:, 3]
-    )
-    h = np.exp(rng.uniform(np.log(2e-3), np.log(5e-2), n))
-    return base + h[:, None] * mesh.normals[idx]
-
-
 @pytest.mark.parametrize("name, wing, flow", CASES, ids=[c[0] for c in CASES])
 def test_error_contract(name, wing, flow):
     if wing is None:
@@ -59,7 +44,7 @@ def test_error_contract(name, wing, flow):
     g = fast.grid
     lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
     far = lo + (hi - lo) * rng.random((30000, 3))
-    pts = np.vstack([far, _near_surface(sol.mesh, rng, 5000)])
+    pts = np.vstack([far, off_panel_points(sol.mesh, rng, 5000)])
     pts = pts[~sol.inside(pts)]
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / flow.speed
     assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U"

@@ -20,6 +20,7 @@ from icecore.flow.kernels.influence import FOUR_PI
 from icecore.flow.kernels.velocity import (
     edge_point_velocity,
     edge_sum,
+    offset_solid_angle,
     source_sum,
     vertex_offset,
     vertex_offsets,
@@ -259,7 +260,64 @@ def cluster_multipole_velocity(px, py, pz, centre, coef):
 
 
 @jit
-def tree_point_velocity(
+def _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, e0, e1, acc):
+    """:func:`icecore.flow.kernels.velocity.edge_sum` for K strength sets at once: the
+    geometry of each edge once, its strengths ``gamma`` (E, K), ``esrc`` (E, K, 3) per set,
+    added into ``acc`` (K, 3) (times 4 pi, m/s; the same operations in the same order as
+    the one-set sum)."""
+    nk = gamma.shape[1]
+    for e in range(e0, e1):
+        ia = edges[e, 0]
+        ib = edges[e, 1]
+        d = elen[e]
+        ax = scratch[ia, 0]
+        ay = scratch[ia, 1]
+        az = scratch[ia, 2]
+        bx = scratch[ib, 0]
+        by = scratch[ib, 1]
+        bz = scratch[ib, 2]
+        ra = scratch[ia, 4]
+        rb = scratch[ib, 4]
+        den = ra + rb - d
+        if den > 1e-14 * d:
+            lg = math.log((ra + rb + d) / den)
+            for k in range(nk):
+                acc[k, 0] += lg * esrc[e, k, 0]
+                acc[k, 1] += lg * esrc[e, k, 1]
+                acc[k, 2] += lg * esrc[e, k, 2]
+        cx = ay * bz - az * by
+        cy = az * bx - ax * bz
+        cz = ax * by - ay * bx
+        c2 = cx * cx + cy * cy + cz * cz + ecore2[e]
+        if c2 > (1e-12 * d) ** 2 and ra > 0.0 and rb > 0.0:
+            ex = ax - bx
+            ey = ay - by
+            ez = az - bz
+            s = ex * (ax / ra - bx / rb) + ey * (ay / ra - by / rb) + ez * (az / ra - bz / rb)
+            for k in range(nk):
+                g = gamma[e, k]
+                if g != 0.0:
+                    f = g * s / c2
+                    acc[k, 0] += f * cx
+                    acc[k, 1] += f * cy
+                    acc[k, 2] += f * cz
+
+
+@jit
+def _source_sums(scratch, squads, ssrc, s0, s1, acc):
+    """:func:`icecore.flow.kernels.velocity.source_sum` for K strength sets ``ssrc``
+    (S, K, 3), added into ``acc`` (K, 3) (times 4 pi, m/s)."""
+    nk = ssrc.shape[1]
+    for s in range(s0, s1):
+        omega = offset_solid_angle(scratch, squads[s, 0], squads[s, 1], squads[s, 2], squads[s, 3])
+        for k in range(nk):
+            acc[k, 0] += omega * ssrc[s, k, 0]
+            acc[k, 1] += omega * ssrc[s, k, 1]
+            acc[k, 2] += omega * ssrc[s, k, 2]
+
+
+@jit
+def tree_point_velocities(
     px,
     py,
     pz,
@@ -283,35 +341,43 @@ def tree_point_velocity(
     c0,
     c1,
     scratch,
+    acc_e,
+    acc_s,
+    out,
 ):
-    """Perturbation velocity (m/s) at P of clusters c0 .. c1-1: exact where
-    ``|P - centre|² <= theta2 * radius2`` of the cluster, by its expansion beyond.
+    """Perturbation velocity (m/s) at P of clusters c0 .. c1-1 for K strength sets at once,
+    into ``out`` (K, 3): exact where ``|P - centre|² <= theta2 * radius2`` of the cluster
+    (its geometry evaluated once for all sets), by its expansion beyond.
 
     The tables are the clusters' exact tables on one vertex numbering (cluster c owns
     edges ``e_off[c]:e_off[c+1]``, source panels ``s_off[c]:s_off[c+1]`` and the vertices
-    ``v_list[v_off[c]:v_off[c+1]]``); ``centres`` (C, 3) m, ``radius2`` (C,) m², ``coef``
-    (C, 10) as in :func:`cluster_multipole_velocity`; ``scratch`` (V, 5)."""
-    u = 0.0
-    v = 0.0
-    w = 0.0
+    ``v_list[v_off[c]:v_off[c+1]]``), with per-set strengths ``gamma`` (E, K), ``esrc``
+    (E, K, 3), ``ssrc`` (S, K, 3); ``centres`` (C, 3) m, ``radius2`` (C,) m², ``coef``
+    (C, K, 10) as in :func:`cluster_multipole_velocity`; ``scratch`` (V, 5), ``acc_e``,
+    ``acc_s`` (K, 3) work space."""
+    nk = out.shape[0]
+    out[:, :] = 0.0
     for c in range(c0, c1):
         dx = px - centres[c, 0]
         dy = py - centres[c, 1]
         dz = pz - centres[c, 2]
         if dx * dx + dy * dy + dz * dz > theta2 * radius2[c]:
-            uc, vc, wc = cluster_multipole_velocity(px, py, pz, centres[c], coef[c])
-            u += uc
-            v += vc
-            w += wc
+            for k in range(nk):
+                uc, vc, wc = cluster_multipole_velocity(px, py, pz, centres[c], coef[c, k])
+                out[k, 0] += uc
+                out[k, 1] += vc
+                out[k, 2] += wc
             continue
-        for k in range(v_off[c], v_off[c + 1]):
-            vertex_offset(px, py, pz, verts, vcore2, scratch, v_list[k])
-        ue, ve, we = edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e_off[c], e_off[c + 1])
-        us, vs, ws = source_sum(scratch, squads, ssrc, s_off[c], s_off[c + 1])
-        u += (ue + us) / FOUR_PI
-        v += (ve + vs) / FOUR_PI
-        w += (we + ws) / FOUR_PI
-    return u, v, w
+        for j in range(v_off[c], v_off[c + 1]):
+            vertex_offset(px, py, pz, verts, vcore2, scratch, v_list[j])
+        acc_e[:, :] = 0.0
+        acc_s[:, :] = 0.0
+        _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, e_off[c], e_off[c + 1], acc_e)
+        _source_sums(scratch, squads, ssrc, s_off[c], s_off[c + 1], acc_s)
+        for k in range(nk):
+            out[k, 0] += (acc_e[k, 0] + acc_s[k, 0]) / FOUR_PI
+            out[k, 1] += (acc_e[k, 1] + acc_s[k, 1]) / FOUR_PI
+            out[k, 2] += (acc_e[k, 2] + acc_s[k, 2]) / FOUR_PI
 
 
 @jit(parallel=True)
@@ -337,15 +403,18 @@ def tree_field_velocity(
     c0,
     c1,
 ):
-    """:func:`tree_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
+    """:func:`tree_point_velocities` at many points (M, 3) -> (M, K, 3) m/s."""
     m = points.shape[0]
-    out = np.empty((m, 3))
+    nk = gamma.shape[1]
+    out = np.empty((m, nk, 3))
     nv = verts.shape[0]
     chunk = 64
     for b in prange((m + chunk - 1) // chunk):
         scratch = np.empty((nv, 5))
+        acc_e = np.empty((nk, 3))
+        acc_s = np.empty((nk, 3))
         for i in range(b * chunk, min(m, (b + 1) * chunk)):
-            u, v, w = tree_point_velocity(
+            tree_point_velocities(
                 points[i, 0],
                 points[i, 1],
                 points[i, 2],
@@ -369,10 +438,10 @@ def tree_field_velocity(
                 c0,
                 c1,
                 scratch,
+                acc_e,
+                acc_s,
+                out[i],
             )
-            out[i, 0] = u
-            out[i, 1] = v
-            out[i, 2] = w
     return out
 
 

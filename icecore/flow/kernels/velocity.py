@@ -191,50 +191,53 @@ def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
 
 
 @jit
+def offset_solid_angle(scratch, i0, i1, i2, i3):
+    """Solid angle (sr, signed) of the quad with vertices i0 .. i3 seen from P, from the
+    vertex offsets in ``scratch`` (:func:`vertex_offsets`)."""
+    # vectors from P to the corners are -(P - c)
+    ax = -scratch[i0, 0]
+    ay = -scratch[i0, 1]
+    az = -scratch[i0, 2]
+    bx = -scratch[i1, 0]
+    by = -scratch[i1, 1]
+    bz = -scratch[i1, 2]
+    cx = -scratch[i2, 0]
+    cy = -scratch[i2, 1]
+    cz = -scratch[i2, 2]
+    dx = -scratch[i3, 0]
+    dy = -scratch[i3, 1]
+    dz = -scratch[i3, 2]
+    ra = scratch[i0, 3]
+    rb = scratch[i1, 3]
+    rc = scratch[i2, 3]
+    rd = scratch[i3, 3]
+    ab = ax * bx + ay * by + az * bz
+    ac = ax * cx + ay * cy + az * cz
+    ad = ax * dx + ay * dy + az * dz
+    bc = bx * cx + by * cy + bz * cz
+    cd = cx * dx + cy * dy + cz * dz
+    n1 = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+    d1 = ra * rb * rc + ab * rc + ac * rb + bc * ra
+    n2 = ax * (cy * dz - cz * dy) + ay * (cz * dx - cx * dz) + az * (cx * dy - cy * dx)
+    d2 = ra * rc * rd + ac * rd + ad * rc + cd * ra
+    if n1 == 0.0 and d1 <= 0.0:
+        n1 = 0.0
+        d1 = 1.0
+    if n2 == 0.0 and d2 <= 0.0:
+        n2 = 0.0
+        d2 = 1.0
+    # the two half-angles add as the arguments of (d1 + i n1)(d2 + i n2): one atan2
+    return -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
+
+
+@jit
 def source_sum(scratch, squads, ssrc, s0, s1):
     """Sum over source panels s0 .. s1-1 of solid angle x sigma n, times 4 pi (m/s)."""
     u = 0.0
     v = 0.0
     w = 0.0
     for s in range(s0, s1):
-        i0 = squads[s, 0]
-        i1 = squads[s, 1]
-        i2 = squads[s, 2]
-        i3 = squads[s, 3]
-        # vectors from P to the corners are -(P - c)
-        ax = -scratch[i0, 0]
-        ay = -scratch[i0, 1]
-        az = -scratch[i0, 2]
-        bx = -scratch[i1, 0]
-        by = -scratch[i1, 1]
-        bz = -scratch[i1, 2]
-        cx = -scratch[i2, 0]
-        cy = -scratch[i2, 1]
-        cz = -scratch[i2, 2]
-        dx = -scratch[i3, 0]
-        dy = -scratch[i3, 1]
-        dz = -scratch[i3, 2]
-        ra = scratch[i0, 3]
-        rb = scratch[i1, 3]
-        rc = scratch[i2, 3]
-        rd = scratch[i3, 3]
-        ab = ax * bx + ay * by + az * bz
-        ac = ax * cx + ay * cy + az * cz
-        ad = ax * dx + ay * dy + az * dz
-        bc = bx * cx + by * cy + bz * cz
-        cd = cx * dx + cy * dy + cz * dz
-        n1 = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
-        d1 = ra * rb * rc + ab * rc + ac * rb + bc * ra
-        n2 = ax * (cy * dz - cz * dy) + ay * (cz * dx - cx * dz) + az * (cx * dy - cy * dx)
-        d2 = ra * rc * rd + ac * rd + ad * rc + cd * ra
-        if n1 == 0.0 and d1 <= 0.0:
-            n1 = 0.0
-            d1 = 1.0
-        if n2 == 0.0 and d2 <= 0.0:
-            n2 = 0.0
-            d2 = 1.0
-        # the two half-angles add as the arguments of (d1 + i n1)(d2 + i n2): one atan2
-        omega = -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
+        omega = offset_solid_angle(scratch, squads[s, 0], squads[s, 1], squads[s, 2], squads[s, 3])
         u += omega * ssrc[s, 0]
         v += omega * ssrc[s, 1]
         w += omega * ssrc[s, 2]

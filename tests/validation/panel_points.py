@@ -1,0 +1,23 @@
+"""Points just off a mesh's panels, for the fast field's error-contract tests."""
+
+import numpy as np
+
+
+def off_panel_points(mesh, rng, n, h_min=2e-3, h_max=5e-2, sel=None):
+    """``n`` points off random panels (of ``sel``, a panel mask; all by default), at a
+    random point of each panel (bilinear in its corners), ``h_min`` (the default contact
+    distance, 2 mm) to ``h_max`` m out along the normal, log-spaced."""
+    if sel is None:
+        idx = rng.integers(0, mesh.n_panels, n)
+    else:
+        idx = rng.choice(np.flatnonzero(sel), n)
+    s, t = rng.random(n), rng.random(n)
+    c = mesh.corners[idx]
+    base = (
+        ((1 - s) * (1 - t))[:, None] * c[:, 0]
+        + (s * (1 - t))[:, None] * c[:, 1]
+        + (s * t)[:, None] * c[:, 2]
+        + ((1 - s) * t)[:, None] * c[:, 3]
+    )
+    h = np.exp(rng.uniform(np.log(h_min), np.log(h_max), n))
+    return base + h[:, None] * mesh.normals[idx]

@@ -1,0 +1,75 @@
+"""A fast field for every angle of attack from one tabulation per unit free stream (issue
+19 item 1): with the chordwise wake the body's perturbation field is linear in the free
+stream, so the grids of the flow basis's unit solutions, combined with a flow's weights,
+are that flow's grids.  Checked against tables tabulated for the flow itself and against
+the exact panel sum (the 1e-3 U contract) at alpha = -5, 0, 5 and 13 degrees."""
+
+import numpy as np
+import pytest
+from panel_points import off_panel_points
+
+from icecore.flow import fastfield
+from icecore.flow.basis import clear_basis_cache
+from icecore.flow.solver import solve_flow
+from icecore.specs import FlowSpec, WingSpec
+
+TOL = 1e-3
+WING = WingSpec(n_chord=16, n_span=6, chord_spacing="cosine")
+PLANE = 6.5
+Y_RANGE = (2.5, 2.5)
+
+
+def _contract_points(sol, fast, rng):
+    g = fast.grid
+    lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
+    far = lo + (hi - lo) * rng.random((3000, 3))
+    pts = np.vstack([far, off_panel_points(sol.mesh, rng, 1500)])
+    return pts[~sol.inside(pts)]
+
+
+@pytest.fixture(scope="module")
+def tabulations():
+    """Each angle's fast field, with the number of tabulations its build ran."""
+    clear_basis_cache()
+    calls = []
+    real = fastfield._tabulate
+
+    def counting(*args):
+        calls.append(1)
+        return real(*args)
+
+    fastfield._tabulate = counting
+    try:
+        out = {}
+        for aoa in (0.0, 5.0, 13.0, -5.0):
+            n0 = len(calls)
+            sol = solve_flow(WING, FlowSpec(aoa_deg=aoa))
+            out[aoa] = (sol, sol.fast_field(PLANE, TOL, y_range=Y_RANGE), len(calls) - n0)
+        return out
+    finally:
+        fastfield._tabulate = real
+
+
+def test_a_new_angle_tabulates_nothing(tabulations):
+    per_build = 1 + tabulations[0.0][1].info["clusters"]  # whole-body grid + each group's
+    assert tabulations[0.0][2] == per_build  # alpha = 0: the x solution only
+    assert tabulations[5.0][2] == per_build  # adds the z solution
+    assert tabulations[13.0][2] == 0 and tabulations[-5.0][2] == 0
+    assert set(tabulations[13.0][1].info["basis"]) == {"x", "z"}
+
+
+@pytest.mark.parametrize("aoa", [-5.0, 0.0, 5.0, 13.0])
+def test_combined_tables_are_the_flows_own_and_meet_the_contract(tabulations, aoa):
+    sol, fast, _ = tabulations[aoa]
+    own = solve_flow(WING, FlowSpec(aoa_deg=aoa), basis=False)
+    direct = fastfield.build_fast_field(own, PLANE, TOL, y_range=Y_RANGE)
+    assert direct.info["basis"] is None
+    U = sol.flow.speed
+    # the same grids up to round-off; the combined flags bound the error by the triangle
+    # inequality, so they flag every cell the flow's own tables flag (and a few more)
+    assert np.abs(fast.grid.values - direct.grid.values).max() <= 1e-12 * U
+    assert np.all(fast.grid.flags >= direct.grid.flags)
+    assert np.mean(fast.grid.flags) <= np.mean(direct.grid.flags) + 0.02
+    pts = _contract_points(sol, fast, np.random.default_rng(int(aoa) + 20))
+    err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / U
+    assert err.max() <= TOL, f"alpha {aoa}: max error {err.max():.2e} U"
