@@ -8,15 +8,16 @@ In this order it times
 
 1. the flow solve (``flow_for``, which also fills the process's flow cache);
 2. the fast-field set-up (``flow.fast_field`` on the study's plane and release points);
-3. N = 5,000 flights, the first through the fresh field (its tables fill as pieces
-   reach new cells); end to end, solve included: 1 + 2 + 3 (target <= 40 s);
+3. N = 5,000 flights, the first after the set-up (flow and field already built, so
+   this is also the cached N = 5,000 of the target <= 15 s); end to end, solve
+   included: 1 + 2 + 3 (target <= 40 s);
 4. N = 1,000, cached, and the checks of issue 17's "done when": every struck or ingested
    piece's impact point lies within the contact distance of a panel of the component it
    names (and that component holds the nearest panel), and every ``impact_energy`` is
    1/2 m v^2 of the row's mass and velocity to 1e-12; the per-component outcome table
    (``res.risk()``) is printed;
 5. N = 500 flights with the flow and field cached (target: <= 3 s on a quiet machine);
-6. N = 5,000 again, flow and field cached (target <= 15 s).
+6. N = 5,000 again, flow and field cached (a repeat of 3; its footprints must equal 3's).
 
 The targets are for a quiet 2-core machine.  The machine probe (``_probe.py``) runs before
 every step; each row gives its wall time, the probe's scale factor then (this machine /
