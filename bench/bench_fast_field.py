@@ -19,10 +19,11 @@ import numpy as np
 from _probe import probed
 
 from icecore.flow.fastfield import build_fast_field
+from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import _FLOW_CACHE, flow_for, run_study
 from icecore.montecarlo.sampling import sample
 from icecore.particle.trajectory import simulate_batch
-from icecore.specs import StudySpec
+from icecore.specs import StudySpec, WingSpec
 
 
 def main():
@@ -32,11 +33,14 @@ def main():
     spec = StudySpec(n_trajectories=args.n)
     sol = flow_for(spec)
     yr = spec.release_y_range
-    build_fast_field(sol, spec.plane_x, y_range=yr)  # compile
+    # the first build tabulates the flow basis's unit solutions (a second would only
+    # combine them: docs/solver.md), so time the first, the kernels warmed on a small wing
+    small = solve_flow(WingSpec(n_chord=10, n_span=3), spec.flow)
+    build_fast_field(small, spec.plane_x, y_range=yr)
     t = time.perf_counter()
     fast = build_fast_field(sol, spec.plane_x, y_range=yr)
     setup = time.perf_counter() - t
-    sol.__dict__.setdefault("_fast", {})[(float(spec.plane_x), 1e-3, tuple(map(float, yr)))] = fast
+    sol.__dict__.setdefault("_fast", {})[sol.fast_field_key(spec.plane_x, 1e-3, yr)] = fast
     print(
         f"fast field: set-up {setup:.2f} s, {fast.nbytes / 1e6:.1f} MB, {fast.info['nodes']} + {fast.info.get('cluster_nodes', 0)} nodes, "
         f"{fast.info['clusters']} clusters, flagged cells per level {[round(f, 3) for f in fast.info['flagged_fraction']]}"

@@ -1,0 +1,98 @@
+"""A new case in seconds (issue 19): what a new wing, a new angle of attack and a cached
+flow cost, Table 3.2 case, with the machine probe.
+
+    python bench/new_case.py [--n 5000] [--n-check 200]
+
+Prints, in one process with the kernels warm:
+
+* the set-up of the fast field for a new geometry (the first flow of a wing: its basis
+  solve, then its tables, every unit solution it uses tabulated in one pass);
+* N pieces on a new wing, end to end (solve, tables, flight);
+* N pieces at a new angle of attack on a known wing (no solve, no tabulation: the tables
+  are combined from the basis's);
+* 500 pieces on a cached flow, and the trajectories per second at dt = 2e-4, 2 threads;
+* a study at a new angle of attack flown with the fast field against the exact panel sum,
+  piece by piece: the fraction of equal outcomes and the median crossing difference.
+
+A new wing is a span a hair off the default (5.0 -> 5.0 + k 1e-6 m), so no cache of an
+earlier run serves it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numba
+import numpy as np
+from _probe import probed
+
+import icecore as ic
+from icecore.montecarlo.runner import flow_for, run_study
+from icecore.montecarlo.sampling import field_region
+
+
+def _timed(f):
+    t = time.perf_counter()
+    out = f()
+    return out, time.perf_counter() - t
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=5000)
+    ap.add_argument("--n-check", type=int, default=200)
+    args = ap.parse_args()
+    numba.set_num_threads(2)
+    base = ic.StudySpec(n_trajectories=args.n)
+    # warm the kernels (compile or load) on a small wing
+    run_study(
+        base.replace(n_trajectories=4, wing=ic.WingSpec(n_chord=10, n_span=3)), progress=False
+    )
+
+    def wing(k):
+        return base.wing.replace(span=base.wing.span + k * 1e-6)
+
+    # the fast field for a new geometry: basis solve + tables
+    spec = base.replace(wing=wing(1))
+    sol, t_solve = _timed(lambda: flow_for(spec))
+    ff, t_table = _timed(lambda: sol.fast_field(spec.plane_x, **field_region(spec)))
+    print(f"new geometry: flow (basis) {t_solve:.2f} s, fast-field tables {t_table:.2f} s")
+    print(f"  tabulated: {sorted(ff.info['basis'] or ['own'])}, {ff.info['nodes']} nodes")
+
+    # N pieces on a new wing, end to end
+    spec2 = base.replace(wing=wing(2))
+    res, t_e2e = _timed(lambda: run_study(spec2, progress=False))
+    print(f"N = {args.n}, new wing, end to end: {t_e2e:.2f} s")
+
+    # N pieces at a new angle of attack on the known wing
+    spec3 = spec2.replace(flow=spec2.flow.replace(aoa_deg=9.0))
+    res3, t_aoa = _timed(lambda: run_study(spec3, progress=False))
+    print(f"N = {args.n}, new AOA (9 deg) on a known wing: {t_aoa:.2f} s")
+
+    # 500 pieces, everything cached
+    spec4 = spec2.replace(n_trajectories=500, seed=7)
+    _, t_500 = _timed(lambda: run_study(spec4, progress=False))
+    print(f"500 pieces, cached flow and tables: {t_500:.2f} s ({500 / t_500:.0f} pieces/s)")
+
+    # fast against exact at the new angle, piece by piece
+    n = args.n_check
+    fast = res3.footprints.iloc[:n]
+    spec5 = spec3.replace(n_trajectories=n, velocity_model="exact")
+    exact, t_exact = _timed(lambda: run_study(spec5, progress=False).footprints)
+    same = np.mean(fast["outcome"].to_numpy() == exact["outcome"].to_numpy())
+    both = (fast["outcome"] == "crossed").to_numpy() & (exact["outcome"] == "crossed").to_numpy()
+    d = np.hypot(
+        fast["y"].to_numpy()[both] - exact["y"].to_numpy()[both],
+        fast["z"].to_numpy()[both] - exact["z"].to_numpy()[both],
+    )
+    print(
+        f"new AOA, fast vs exact, {n} pieces: same outcome {same:.1%}, crossing difference "
+        f"median {np.median(d) * 1e3:.3f} mm, max {d.max() * 1e3:.2f} mm "
+        f"({both.sum()} crossed in both; exact run {t_exact:.0f} s)"
+    )
+
+
+if __name__ == "__main__":
+    with probed():
+        main()
