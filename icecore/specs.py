@@ -517,6 +517,13 @@ class StudySpec(_Spec):
             )
         return (shed.span_y - jit, shed.span_y + jit) if jit else (shed.span_y,)
 
+    def _engine_plane_hint(self) -> str:
+        """On an aircraft with engines, where their fan faces are (the usual plane)."""
+        fans = (
+            [n.position[0] + n.fan_depth for n in self.aircraft.nacelles] if self.aircraft else []
+        )
+        return f"; the aircraft's aftmost fan face is at x = {max(fans):.4g} m" if fans else ""
+
     def _check_plane_and_steps(self, x_shed: float) -> StudySpec:
         """The collection plane downstream of the shed point (x_shed, m), and a bounded
         number of steps: common to wing and aircraft studies."""
@@ -530,7 +537,8 @@ class StudySpec(_Spec):
                 "StudySpec",
                 "plane_x",
                 self.plane_x,
-                f"must be downstream of the shed point{along} (x > {x_shed:.4g} m)",
+                f"must be downstream of the shed point{along} (x > {x_shed:.4g} m)"
+                + self._engine_plane_hint(),
             )
         if self.t_end / self.dt > 5e6:
             _fail(

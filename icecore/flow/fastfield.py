@@ -406,7 +406,8 @@ def _cell_centres(origin, h, shape, lev) -> np.ndarray:
 def _tabulate(levels, hs, evaluate) -> list[tuple[Grids, np.ndarray]]:
     """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of K fields) on the
     levels: per field, the grids (flags unset) and, per cell, the interpolation's error at
-    its centre (the max over the components, m/s; 0 where a cell is not checked)."""
+    its centre ((cells, 3), m/s, signed: linear in the strengths like the values; 0 where
+    a cell is not checked)."""
     values, node_off, cell_off = [], [], []
     n_nodes = n_cells = 0
     for (origin, n), h in zip(levels, hs):
@@ -436,8 +437,8 @@ def _tabulate(levels, hs, evaluate) -> list[tuple[Grids, np.ndarray]]:
         todo = np.isfinite(interps[0][:, 0])
         exact = evaluate(_cell_centres(origin, h, shape, lev)[todo])
         for k, interp in enumerate(interps):
-            err = np.zeros(ncell)
-            err[todo] = np.abs(interp[todo] - exact[:, k]).max(axis=1)
+            err = np.zeros((ncell, 3))
+            err[todo] = interp[todo] - exact[:, k]
             errs[k].append(err)
     return [
         (
@@ -449,10 +450,11 @@ def _tabulate(levels, hs, evaluate) -> list[tuple[Grids, np.ndarray]]:
 
 
 def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
-    """(cells,) uint8: 1 where the centre error ``err`` exceeds ``limit`` (m/s), and next to
-    such a cell (the largest errors of a clean cell sit next to a flagged one)."""
+    """(cells,) uint8: 1 where the centre error ``err`` (cells, 3) exceeds ``limit`` (m/s)
+    in a component, and next to such a cell (the largest errors of a clean cell sit next
+    to a flagged one)."""
     flags = []
-    for lev, part in enumerate(np.split(err, grids.cell_off[1:])):
+    for lev, part in enumerate(np.split(np.abs(err).max(axis=1), grids.cell_off[1:])):
         bad = (part > limit).reshape(tuple(grids.shape[lev] - 1))
         grown = bad.copy()
         for axis in range(3):
@@ -868,12 +870,13 @@ def _raw(sols, plan: _Plan, theta: float) -> list[_Raw]:
 
 
 def _combine(parts) -> tuple[Grids, np.ndarray]:
-    """sum_k c_k grids_k and sum_k |c_k| err_k (a bound of the combination's centre error)
-    of ``parts`` [(c_k, grids_k, err_k)] on the same levels."""
+    """sum_k c_k grids_k and sum_k c_k err_k of ``parts`` [(c_k, grids_k, err_k)] on the
+    same levels: the interpolation and the tree sum are both linear in the strengths, so
+    the second is the combination's own centre error, and its flags are the flow's own."""
     c0, g0, e0 = parts[0]
     values = c0 * g0.values
-    err = abs(c0) * e0
+    err = c0 * e0
     for c, g, e in parts[1:]:
         values = values + c * g.values
-        err = err + abs(c) * e
+        err = err + c * e
     return dataclasses.replace(g0, values=np.ascontiguousarray(values)), err

@@ -65,11 +65,11 @@ def test_combined_tables_are_the_flows_own_and_meet_the_contract(tabulations, ao
     direct = fastfield.build_fast_field(own, PLANE, TOL, y_range=Y_RANGE)
     assert direct.info["basis"] is None
     U = sol.flow.speed
-    # the same grids up to round-off; the combined flags bound the error by the triangle
-    # inequality, so they flag every cell the flow's own tables flag (and a few more)
+    # the same grids and centre errors up to round-off, so the same flags but for cells
+    # whose error sits at the threshold
     assert np.abs(fast.grid.values - direct.grid.values).max() <= 1e-12 * U
-    assert np.all(fast.grid.flags >= direct.grid.flags)
-    assert np.mean(fast.grid.flags) <= np.mean(direct.grid.flags) + 0.02
+    assert np.mean(fast.grid.flags != direct.grid.flags) <= 1e-3
+    assert np.mean(fast.cluster_grids.flags != direct.cluster_grids.flags) <= 1e-3
     pts = _contract_points(sol, fast, np.random.default_rng(int(aoa) + 20))
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / U
     assert err.max() <= TOL, f"alpha {aoa}: max error {err.max():.2e} U"
