@@ -1119,6 +1119,42 @@ class AircraftSpec(_Spec):
         return cls(**{**data, **fields})
 
     @classmethod
+    def small_wing_body(cls, **fields: Any) -> AircraftSpec:
+        """A small, coarse aircraft for tests, CI and quick looks (584 panels once
+        united): a 24 x 5 Table 3.2 wing on a slim fuselage (1 m, from x = -3 to 6 m),
+        with one through-flow nacelle 2.5 m behind the shed station y = 3 m, its
+        highlight (radius 0.5 m) centred 0.2 m above the chord plane.  Pieces shed at
+        y = 3 m strike the wing, are ingested, or cross the plane x = 6.5 m."""
+        data = dict(
+            name="small wing-body",
+            components=[
+                SurfaceSpec(name="wing", wing=WingSpec(n_chord=24, n_span=5)),
+                FuselageSpec(
+                    position=(-3.0, 0.0, 0.0),
+                    length=9.0,
+                    width=1.0,
+                    height=1.0,
+                    nose_length=1.5,
+                    tail_length=3.0,
+                    n_axial=16,
+                    n_around=12,
+                ),
+                NacelleSpec(
+                    position=(2.5, 3.0, 0.2),
+                    length=2.0,
+                    highlight_radius=0.5,
+                    max_radius=0.6,
+                    fan_radius=0.43,
+                    exit_radius=0.42,
+                    fan_depth=0.5,
+                    n_meridian=16,
+                    n_around=12,
+                ),
+            ],
+        )
+        return cls(**{**data, **fields})
+
+    @classmethod
     def thesis_wing_body(cls, **fields: Any) -> AircraftSpec:
         """The thesis's Table 3.2 wing on a fuselage, with an engine at today's inlet.
 

@@ -47,33 +47,7 @@ from icecore.store import write_parquet
 def small_aircraft() -> AircraftSpec:
     """A wing (24 x 5 panels) on a slim fuselage, with a nacelle 2.5 m behind the shed
     station y = 3 m: some pieces strike the wing, some are ingested, some cross."""
-    return AircraftSpec(
-        name="small test aircraft",
-        components=[
-            SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=24, n_span=5)),
-            FuselageSpec(
-                position=(-3.0, 0.0, 0.0),
-                length=9.0,
-                width=1.0,
-                height=1.0,
-                nose_length=1.5,
-                tail_length=3.0,
-                n_axial=16,
-                n_around=12,
-            ),
-            NacelleSpec(
-                position=(2.5, 3.0, 0.2),
-                length=2.0,
-                highlight_radius=0.5,
-                max_radius=0.6,
-                fan_radius=0.43,
-                exit_radius=0.42,
-                fan_depth=0.5,
-                n_meridian=16,
-                n_around=12,
-            ),
-        ],
-    )
+    return AircraftSpec.small_wing_body(name="small test aircraft")
 
 
 AC = small_aircraft()

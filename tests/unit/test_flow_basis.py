@@ -11,7 +11,7 @@ from icecore.flow import basis as fb
 from icecore.flow import linear
 from icecore.flow.solution import PanelSet
 from icecore.flow.solver import body_mesh, solve_flow, wake_panels
-from icecore.specs import AircraftSpec, FlowSpec, FuselageSpec, NacelleSpec, SurfaceSpec
+from icecore.specs import AircraftSpec, FlowSpec
 
 WING = ic.WingSpec(n_chord=24, n_span=4)
 AOAS = (-5.0, 0.0, 5.0, 13.0)
@@ -20,34 +20,8 @@ POINTS = np.array([[1.5, 1.0, 0.3], [3.0, 2.0, -0.5], [-1.0, 0.5, 0.2]])
 
 
 def small_aircraft() -> AircraftSpec:
-    """A wing on a slim fuselage with one through-flow nacelle (about 700 panels)."""
-    return AircraftSpec(
-        name="basis test aircraft",
-        components=[
-            SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=16, n_span=4)),
-            FuselageSpec(
-                position=(-3.0, 0.0, 0.0),
-                length=9.0,
-                width=1.0,
-                height=1.0,
-                nose_length=1.5,
-                tail_length=3.0,
-                n_axial=12,
-                n_around=10,
-            ),
-            NacelleSpec(
-                position=(2.5, 3.0, 0.2),
-                length=2.0,
-                highlight_radius=0.5,
-                max_radius=0.6,
-                fan_radius=0.43,
-                exit_radius=0.42,
-                fan_depth=0.5,
-                n_meridian=12,
-                n_around=10,
-            ),
-        ],
-    )
+    """A wing on a slim fuselage with one through-flow nacelle (584 panels)."""
+    return AircraftSpec.small_wing_body(name="basis test aircraft")
 
 
 AIRCRAFT = small_aircraft()

@@ -18,33 +18,7 @@ TOL = 1e-3
 
 
 def small_aircraft() -> ic.AircraftSpec:
-    return ic.AircraftSpec(
-        name="small test aircraft",
-        components=[
-            ic.SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=24, n_span=5)),
-            ic.FuselageSpec(
-                position=(-3.0, 0.0, 0.0),
-                length=9.0,
-                width=1.0,
-                height=1.0,
-                nose_length=1.5,
-                tail_length=3.0,
-                n_axial=16,
-                n_around=12,
-            ),
-            ic.NacelleSpec(
-                position=(2.5, 3.0, 0.2),
-                length=2.0,
-                highlight_radius=0.5,
-                max_radius=0.6,
-                fan_radius=0.43,
-                exit_radius=0.42,
-                fan_depth=0.5,
-                n_meridian=16,
-                n_around=12,
-            ),
-        ],
-    )
+    return ic.AircraftSpec.small_wing_body()
 
 
 SPEC = ic.StudySpec(aircraft=small_aircraft(), n_trajectories=24)
