@@ -686,6 +686,8 @@ def build_fast_field(
     t0 = time.perf_counter()
     mesh = sol.mesh
     multi = int(mesh.component.max()) > 0
+    if not multi:
+        release = None  # a single body's plan does not use it
     if multi:
         if release is None:
             lo_c = [

@@ -171,10 +171,13 @@ class FlowSolution:
             )
         return cache[key]
 
-    @staticmethod
-    def fast_field_key(plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> tuple:
-        """The key :meth:`fast_field` caches a table under (hashable, by value)."""
+    def fast_field_key(self, plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> tuple:
+        """The key :meth:`fast_field` caches a table under (hashable, by value).  A single
+        body's tables do not depend on ``release`` (only an aircraft's are planned around
+        it), so it is left out of the key there: every caller finds the same table."""
         yr = None if y_range is None else tuple(sorted(float(v) for v in y_range))
+        if int(self.mesh.component.max(initial=0)) == 0:
+            release = None
         rel = (
             None
             if release is None

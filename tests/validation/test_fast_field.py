@@ -5,7 +5,7 @@ import pytest
 from panel_points import off_panel_points
 
 from icecore.flow.solver import solve_flow
-from icecore.montecarlo.runner import flow_for
+from icecore.montecarlo.runner import flow_for, fly_pieces
 from icecore.specs import FlowSpec, StudySpec, WingSpec
 
 TOL = 1e-3
@@ -67,3 +67,15 @@ def test_cached_and_invalidated_with_the_solution():
     assert (
         sol.fast_field(6.5, **kw).info["setup_s"] < 30
     )  # set-up time is reported (benchmarked in bench/)
+
+
+def test_a_study_flies_the_table_it_was_given():
+    """The table a study builds first is the one its chunks fly (one table per flow, not
+    one per chunk): a wing's tables do not depend on the release points the trajectory
+    call passes along, so they share one cache key."""
+    spec = StudySpec(wing=WingSpec(n_chord=10, n_span=3, chord_spacing="cosine"), n_trajectories=8)
+    sol = flow_for(spec)
+    table = sol.fast_field(spec.plane_x, y_range=spec.release_y_range)
+    fly_pieces(spec, 0, 4, flow=sol)
+    fly_pieces(spec, 4, 8, flow=sol)
+    assert list(sol.__dict__["_fast"].values()) == [table]
