@@ -191,10 +191,13 @@ def test_cache_is_bounded_in_bytes(monkeypatch):
     fb.clear_basis_cache()
 
 
-def test_study_runner_solves_once_per_geometry():
+def test_study_runner_solves_once_per_geometry(monkeypatch):
     """A sweep's or a sensitivity sample's new AOA or speed costs the runner no solve."""
+    from icecore.montecarlo import runner
     from icecore.montecarlo.runner import flow_for
 
+    # an earlier test may have left this wing's flow in the runner's cache: start empty
+    monkeypatch.setattr(runner, "_FLOW_CACHE", {})
     fb.clear_basis_cache()
     wing = ic.WingSpec(n_chord=12, n_span=3)
     base = ic.StudySpec(wing=wing, n_trajectories=4)
