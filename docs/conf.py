@@ -44,8 +44,17 @@ for key, value in {
 
 TUTORIALS = DOCS / "tutorials"
 TUTORIALS.mkdir(exist_ok=True)
+# ICECORE_DOCS_EXECUTED: a folder holding every example notebook already executed at these
+# sizes (the notebook tests leave theirs there, so a test session runs each notebook once);
+# the build then renders those outputs instead of executing the notebooks again
+_EXECUTED = Path(os.environ.get("ICECORE_DOCS_EXECUTED") or "/nonexistent")
+PRE_EXECUTED = all(
+    (_EXECUTED / p.name).is_file() for p in sorted((REPO / "examples").glob("*.ipynb"))
+)
 for src in sorted((REPO / "examples").iterdir()):
     if src.suffix in {".ipynb", ".dat"}:
+        if PRE_EXECUTED and src.suffix == ".ipynb":
+            src = _EXECUTED / src.name
         dst = TUTORIALS / src.name
         if not dst.exists() or dst.read_bytes() != src.read_bytes():
             shutil.copyfile(src, dst)
@@ -223,7 +232,7 @@ def setup(app):
 # ---------------------------------------------------------------- MyST and notebooks
 myst_enable_extensions = ["colon_fence", "dollarmath"]
 myst_heading_anchors = 3
-nb_execution_mode = "force"
+nb_execution_mode = "off" if PRE_EXECUTED else "force"
 nb_execution_timeout = 900
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True

@@ -2,8 +2,11 @@
 (``python -m sphinx -W --keep-going -b html docs <out>``, the README's command), its
 notebooks executed at a small size, and its API pages cover the public names.
 
-The build takes a few minutes (it runs the four notebooks), so it runs under CI=true (or
-``ICECORE_TEST_DOCS=1``) and is skipped otherwise.
+The build takes a few minutes (it runs the notebooks), so it runs under CI=true (or
+``ICECORE_TEST_DOCS=1``) and is skipped otherwise.  In a session that has run
+tests/examples first (the whole suite), every notebook has just been executed there at the
+build's sizes and renderer, and the build renders those (``ICECORE_DOCS_EXECUTED``, see
+docs/conf.py) instead of executing them a second time.
 """
 
 from __future__ import annotations
@@ -38,6 +41,9 @@ def site(tmp_path_factory) -> Path:
     # nothing may come from the network: a proxy that refuses every connection
     env.update(http_proxy="http://127.0.0.1:9", https_proxy="http://127.0.0.1:9")
     env.update(HTTP_PROXY="http://127.0.0.1:9", HTTPS_PROXY="http://127.0.0.1:9")
+    executed = tmp_path_factory.getbasetemp() / "executed-notebooks"
+    if all((executed / p.name).is_file() for p in (ROOT / "examples").glob("*.ipynb")):
+        env["ICECORE_DOCS_EXECUTED"] = str(executed)
     t0 = time.perf_counter()
     r = subprocess.run(
         [

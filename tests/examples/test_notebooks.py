@@ -19,9 +19,22 @@ import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 NOTEBOOKS = sorted(EXAMPLES.glob("*.ipynb"))
-#: CI sizes: few pieces, and the thesis's 18 x 5 mesh whatever WingSpec's default is.
-CI_ENV = {"ICECORE_NB_N": "150", "ICECORE_NB_MESH": "18x5", "ICECORE_NB_WORKERS": "2"}
+#: CI sizes: few pieces, and the thesis's 18 x 5 mesh whatever WingSpec's default is; and
+#: the documentation build's figure renderer (docs/conf.py), so that the docs test renders
+#: these executed notebooks instead of running them again (``executed_notebooks``).
+CI_ENV = {
+    "ICECORE_NB_N": "150",
+    "ICECORE_NB_MESH": "18x5",
+    "ICECORE_NB_WORKERS": "2",
+    "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",
+}
 PLOTLY = "application/vnd.plotly.v1+json"
+
+
+def executed_notebooks(tmp_path_factory) -> Path:
+    """Where this test session keeps the notebooks these tests executed (tests/test_docs.py
+    builds the site from them when all are there)."""
+    return tmp_path_factory.getbasetemp() / "executed-notebooks"
 
 
 def _outputs(nb):
@@ -58,9 +71,10 @@ def test_notebook_is_clean(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_runs(path, tmp_path, monkeypatch):
+def test_notebook_runs(path, tmp_path, tmp_path_factory, monkeypatch):
     """Every cell runs without an error at CI size (the kernel inherits the environment)
-    and the notebook shows its rich displays and Plotly figures."""
+    and the notebook shows its rich displays and Plotly figures; the executed notebook is
+    kept for the documentation build."""
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")
@@ -83,6 +97,9 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
             f"{path.name}: no icecore rich display"
         )
     print(f"{path.name}: {seconds:.1f} s, {len(figures)} figures")
+    keep = executed_notebooks(tmp_path_factory)
+    keep.mkdir(exist_ok=True)
+    nbformat.write(nb, keep / path.name)
 
 
 def clean(paths=NOTEBOOKS) -> None:
