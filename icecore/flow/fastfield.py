@@ -110,8 +110,17 @@ class FastField:
         The clusters' exact tables on shared vertices, cluster c owning edges
         ``e_off[c]:e_off[c+1]`` and source panels ``s_off[c]:s_off[c+1]``.
     e_off, s_off : (C + 1,) int64
+    v_list, v_off : int64
+        Derived: the vertices cluster c's edges and source panels use,
+        ``v_list[v_off[c]:v_off[c+1]]`` (an exact cluster sum needs only their offsets).
     wake : FieldTables
         The Kutta wake, always summed exactly.
+    rest : ClusterTree, optional
+        On several bodies, the tree of the cluster tier's last group (the body beyond the
+        shed surface's own clusters): where its grid does not serve, that group is a tree
+        sum (multipole beyond ``theta`` radii, 6e-5 U), not an exact sum of the whole
+        aircraft.  Its tables are ``clusters``; ``rest_group`` is (group, c0, c1), its
+        tree clusters c0 .. c1-1 (-1, 0, 0 without one).
     qinf : (3,) float64
     tol : float
         The contract, in units of the free-stream speed (0 for the exact field).
@@ -129,9 +138,18 @@ class FastField:
     qinf: np.ndarray
     tol: float
     info: dict = field(default_factory=dict)
+    rest: ClusterTree | None = None
+    rest_group: tuple[int, int, int] = (-1, 0, 0)
+    v_list: np.ndarray = field(init=False, repr=False)
+    v_off: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        v_list, v_off = group_vertices(self.clusters, self.e_off, self.s_off)
+        object.__setattr__(self, "v_list", v_list)
+        object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (37 arrays; the layout is in
+        """The kernels' field tuple (51 arrays; the layout is in
         :func:`icecore.flow.kernels.tables.body_velocity`)."""
         c = self.clusters
         return (
@@ -151,6 +169,9 @@ class FastField:
             self.s_off,
             *self.wake.args(),
             self.qinf,
+            self.v_list,
+            self.v_off,
+            *tree_args(self.rest, self.rest_group),
         )
 
     def velocity(self, points) -> np.ndarray:
@@ -176,6 +197,51 @@ class FastField:
     @property
     def nbytes(self) -> int:
         return self.grid.nbytes + self.cluster_grids.nbytes
+
+
+def tree_args(tree: ClusterTree | None, group=(-1, 0, 0)) -> tuple:
+    """The field tuple's tree part (arrays 39-50, see
+    :func:`icecore.flow.kernels.tables.body_velocity`): a one-set :class:`ClusterTree`
+    and the group it sums, or empty arrays."""
+    g = np.array(group, dtype=np.int64)
+    if tree is None:
+        z = np.zeros
+        i0 = np.zeros(1, dtype=np.int64)
+        return (g, i0, i0, z(0, np.int64), i0, z((0, 3)), z(0), z((0, 1, 10)),
+                z(1), z((0, 1)), z((0, 1, 3)), z((0, 1, 3)))  # fmt: skip
+    return (
+        g,
+        tree.e_off,
+        tree.s_off,
+        tree.v_list,
+        tree.v_off,
+        tree.centres,
+        tree.radius2,
+        tree.coef,
+        np.array([tree.theta**2]),
+        tree.gamma,
+        tree.esrc,
+        tree.ssrc,
+    )
+
+
+def group_vertices(tables: FieldTables, e_off, s_off) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices each group of ``tables`` uses (its edges ``e_off[c]:e_off[c+1]`` and
+    source panels ``s_off[c]:s_off[c+1]``): ``v_list[v_off[c]:v_off[c+1]]``, sorted."""
+    used = [
+        np.unique(
+            np.concatenate(
+                [
+                    tables.edges[e_off[c] : e_off[c + 1]].ravel(),
+                    tables.squads[s_off[c] : s_off[c + 1]].ravel(),
+                ]
+            )
+        )
+        for c in range(len(e_off) - 1)
+    ]
+    v_off = np.cumsum([0] + [len(u) for u in used]).astype(np.int64)
+    v_list = np.concatenate(used) if used else np.zeros(0)
+    return np.ascontiguousarray(v_list, dtype=np.int64), v_off
 
 
 def _tables(sol, include, compact=True, structural=False) -> FieldTables:
@@ -311,18 +377,9 @@ def cluster_tree(sols, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
     nb = sol.mesh.n_panels
     corners = sol.mesh.corners
     strengths = [s.strengths for s in sols]
-    v_list, v_off, centres, radius2, coef = [], [0], [], [], []
+    v_list, v_off = group_vertices(tables, e_off, s_off)
+    centres, radius2, coef = [], [], []
     for c in range(len(e_off) - 1):
-        used = np.unique(
-            np.concatenate(
-                [
-                    tables.edges[e_off[c] : e_off[c + 1]].ravel(),
-                    tables.squads[s_off[c] : s_off[c + 1]].ravel(),
-                ]
-            )
-        )
-        v_list.append(used)
-        v_off.append(v_off[-1] + len(used))
         sel = np.flatnonzero(labels == c)
         area = panel_geometry(corners[sel])[2]
         centre = (area @ corners[sel].mean(axis=1)) / max(area.sum(), 1e-300)
@@ -342,8 +399,8 @@ def cluster_tree(sols, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
         tables,
         e_off,
         s_off,
-        np.ascontiguousarray(np.concatenate(v_list)).astype(np.int64),
-        np.array(v_off, dtype=np.int64),
+        v_list,
+        v_off,
         np.ascontiguousarray(centres),
         np.array(radius2),
         np.ascontiguousarray(coef),
@@ -589,7 +646,10 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
     levels.sort(key=lambda lv: (lv[0], not lv[1]))
     boxes = [(a, b) for _, _, a, b in levels] + [(lo2, hi2)]
     spacings = [hh for hh, _, _, _ in levels] + [0.25 * chord]
-    tier_box = boxes[0]
+    # the cluster tier covers the shed surface's finest box, where the pieces start (a small
+    # component, a pylon, may have a finer level of its own elsewhere)
+    shed_boxes = [(a, b) for _, own, a, b in levels if own]
+    tier_box = shed_boxes[0] if shed_boxes else boxes[0]
     # panel clusters per component (a cluster never straddles two bodies)
     ppc = max(panels_per_cluster, 1)
     labels = np.empty(mesh.n_panels, dtype=np.int64)
@@ -752,8 +812,14 @@ def build_fast_field(
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
     # one (if any) the rest of the body; each group's share of the budget is equal, since
     # a point in this tier sums every group's part
-    tables, c_e_off, c_s_off = _cluster_tables(sol, plan.labels)
     ranges = _group_ranges(plan)
+    rest, rest_group = None, (-1, 0, 0)
+    if ranges[-1][1] - ranges[-1][0] > 1:
+        rest = cluster_tree(sol, plan.labels, theta)
+        rest_group = (len(ranges) - 1, *ranges[-1])
+        tables, c_e_off, c_s_off = rest.tables, rest.e_off, rest.s_off
+    else:
+        tables, c_e_off, c_s_off = _cluster_tables(sol, plan.labels)
     e_off = np.array([c_e_off[a] for a, _ in ranges] + [c_e_off[-1]], dtype=np.int64)
     s_off = np.array([c_s_off[a] for a, _ in ranges] + [c_s_off[-1]], dtype=np.int64)
     cluster_grids, cerr = _combine([(c, r.cluster_grids, r.cluster_err) for c, r in parts])
@@ -779,6 +845,8 @@ def build_fast_field(
         np.ascontiguousarray(sol.qinf),
         tol,
         info,
+        rest,
+        rest_group,
     )
 
 

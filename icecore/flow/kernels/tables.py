@@ -23,7 +23,6 @@ from icecore.flow.kernels.velocity import (
     offset_solid_angle,
     source_sum,
     vertex_offset,
-    vertex_offsets,
 )
 
 # --------------------------------------------------------------------------------------
@@ -118,7 +117,9 @@ def body_velocity(px, py, pz, field, scratch):
     ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
     whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
     levels per cluster (14), the clusters' exact tables on shared vertices with their edge
-    and source-panel offsets (15-25), the wake tables (26-35) and the free stream (36).
+    and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
+    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), and the tree of the
+    group ``field[39][0]`` (39-50, :func:`rest_velocity`).
     The whole-body grid answers where it is clean; elsewhere each panel cluster answers from
     its own grid or, next to its own panels, with its exact sum.
     """
@@ -130,10 +131,12 @@ def body_velocity(px, py, pz, field, scratch):
     clevels = field[14][0]
     e_off = field[24]
     s_off = field[25]
+    v_list = field[37]
+    v_off = field[38]
+    rest = field[39]
     u = 0.0
     v = 0.0
     w = 0.0
-    offsets_ready = False
     for c in range(e_off.shape[0] - 1):
         ok = False
         if clevels > 0:
@@ -156,9 +159,16 @@ def body_velocity(px, py, pz, field, scratch):
             v += vc
             w += wc
             continue
-        if not offsets_ready:
-            vertex_offsets(px, py, pz, field[15], field[16], scratch)
-            offsets_ready = True
+        if c == rest[0]:
+            uc, vc, wc = rest_velocity(px, py, pz, field, scratch)
+            u += uc
+            v += vc
+            w += wc
+            continue
+        # only this group's vertices: on an aircraft the whole body's are thousands, and
+        # a group summed exactly here is one nearby cluster of tens of panels
+        for q in range(v_off[c], v_off[c + 1]):
+            vertex_offset(px, py, pz, field[15], field[16], scratch, v_list[q])
         ue, ve, we = edge_sum(
             scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1]
         )
@@ -167,6 +177,47 @@ def body_velocity(px, py, pz, field, scratch):
         v += (ve + vs) / FOUR_PI
         w += (we + ws) / FOUR_PI
     return u, v, w
+
+
+@jit
+def rest_velocity(px, py, pz, field, scratch):
+    """The tree sum (:func:`tree_point_velocities`, one strength set) at P of the group
+    ``field[39] = (group, c0, c1)``: its tree clusters c0 .. c1-1 on the clusters' tables
+    (15-23), with the tree's offsets, vertices, centres, radii, expansions, acceptance,
+    and one-set strengths (40-50)."""
+    rest = field[39]
+    out = np.empty((1, 3))
+    acc_e = np.empty((1, 3))
+    acc_s = np.empty((1, 3))
+    tree_point_velocities(
+        px,
+        py,
+        pz,
+        field[15],
+        field[16],
+        field[17],
+        field[18],
+        field[19],
+        field[48],
+        field[49],
+        field[22],
+        field[50],
+        field[40],
+        field[41],
+        field[42],
+        field[43],
+        field[44],
+        field[45],
+        field[46],
+        field[47][0],
+        rest[1],
+        rest[2],
+        scratch,
+        acc_e,
+        acc_s,
+        out,
+    )
+    return out[0, 0], out[0, 1], out[0, 2]
 
 
 @jit
@@ -487,11 +538,13 @@ def fast_field_tiers(points, field):
     """Which tier of :func:`body_velocity` serves each point (M, 3): (M, 2) int64 rows
     (tier, exact edges), tier 0 the whole-body grid, 1 the cluster tier's grids alone, 2
     at least one cluster's exact sum; the edges are those the exact sums visit (their
-    cost, with the vertex offsets they need)."""
+    cost, with the vertex offsets they need; for the tree-summed group, those of its
+    clusters within the acceptance radius)."""
     m = points.shape[0]
     out = np.zeros((m, 2), dtype=np.int64)
     clevels = field[14][0]
     e_off = field[24]
+    rest = field[39]
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
         found, _, _, _ = grid_lookup(
@@ -517,7 +570,16 @@ def fast_field_tiers(points, field):
                     field[12],
                     field[13],
                 )
-            if not ok:
-                out[i, 0] = 2
+            if ok:
+                continue
+            out[i, 0] = 2
+            if c != rest[0]:
                 out[i, 1] += e_off[c + 1] - e_off[c]
+                continue
+            for t in range(rest[1], rest[2]):
+                dx = px - field[44][t, 0]
+                dy = py - field[44][t, 1]
+                dz = pz - field[44][t, 2]
+                if dx * dx + dy * dy + dz * dz <= field[47][0] * field[45][t]:
+                    out[i, 1] += field[40][t + 1] - field[40][t]
     return out
