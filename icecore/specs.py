@@ -453,6 +453,8 @@ class StudySpec(_Spec):
     shed: ShedSpec = ShedSpec()
     sampling: SamplingSpec = SamplingSpec()
     inlet: InletSpec | None = None
+    #: the collection plane, m (6.5: the thesis's; on an aircraft whose shed point lies
+    #: behind it, the aftmost fan face unless given)
     plane_x: float = Field(6.5, le=1e4)
     n_trajectories: int = Field(500, ge=1, le=MAX_TRAJECTORIES)
     seed: int = Field(1, ge=0, lt=2**63)
@@ -517,16 +519,34 @@ class StudySpec(_Spec):
             )
         return (shed.span_y - jit, shed.span_y + jit) if jit else (shed.span_y,)
 
-    def _engine_plane_hint(self) -> str:
-        """On an aircraft with engines, where their fan faces are (the usual plane)."""
-        fans = (
+    def _fan_faces_x(self) -> list[float]:
+        """x (m) of the fan faces of the aircraft's engines (none for a wing)."""
+        return (
             [n.position[0] + n.fan_depth for n in self.aircraft.nacelles] if self.aircraft else []
         )
+
+    def _engine_plane_hint(self) -> str:
+        """On an aircraft with engines, where their fan faces are (the usual plane)."""
+        fans = self._fan_faces_x()
         return f"; the aircraft's aftmost fan face is at x = {max(fans):.4g} m" if fans else ""
 
     def _check_plane_and_steps(self, x_shed: float) -> StudySpec:
         """The collection plane downstream of the shed point (x_shed, m), and a bounded
-        number of steps: common to wing and aircraft studies."""
+        number of steps: common to wing and aircraft studies.
+
+        On an aircraft whose shed point lies behind the wing's default plane (x = 6.5 m,
+        ``aft_engine_jet``'s wing root is at 7.8 m), a plane left at its default moves to
+        the aftmost fan face, the engines' own plane, when that is downstream of the shed
+        point; a plane the user gave is never moved."""
+        fans = self._fan_faces_x()
+        if (
+            "plane_x" not in self.model_fields_set
+            and self.plane_x <= x_shed
+            and fans
+            and max(fans) > x_shed
+        ):
+            object.__setattr__(self, "plane_x", float(max(fans)))
+            self.model_fields_set.add("plane_x")
         if self.plane_x <= x_shed:
             along = ""
             if self.shed.line is not None:

@@ -83,3 +83,21 @@ def test_bad_toml_text():
         loads_toml("[Foo]\na = 1\n")
     with pytest.raises(SpecError, match="StudySpec.n_trajectories"):
         loads_toml("[StudySpec]\nn_trajectories = -5\n")
+
+
+def test_an_aircraft_behind_the_default_plane_collects_at_its_fan_face():
+    """aft_engine_jet's wing root is at x = 7.8 m, behind the thesis's plane x = 6.5 m: a
+    plane left at its default goes to the aftmost fan face (highlight x + fan depth); a
+    plane the user gives is checked, never moved."""
+    from icecore.specs import AircraftSpec
+
+    jet = AircraftSpec.aft_engine_jet()
+    face = max(n.position[0] + n.fan_depth for n in jet.nacelles)
+    spec = StudySpec(aircraft=jet)
+    assert spec.plane_x == face > 7.8
+    assert loads_toml(dumps_toml(spec)) == spec and spec.replace(seed=2).plane_x == face
+    with pytest.raises(SpecError, match=r"plane_x = 6.5: must be downstream .* fan face"):
+        StudySpec(aircraft=jet, plane_x=6.5)
+    # where the default plane is downstream of the shed point it stays
+    assert StudySpec(aircraft=AircraftSpec.small_wing_body()).plane_x == 6.5
+    assert StudySpec().plane_x == 6.5
