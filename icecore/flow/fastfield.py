@@ -18,7 +18,9 @@ How it is met:
   panels are split into spatial clusters (k-means on the centroids), each with its own
   fine grid.  A point there takes each cluster's part from that cluster's grid, or its exact
   sum when it is next to that cluster's own panels - so only the few nearby clusters are
-  summed exactly.
+  summed exactly.  On several bodies the group holding the rest of the aircraft is, off
+  its grid, a tree sum (multipole beyond ``theta`` radii, as the tabulation), not the
+  exact sum of every far component.
 * Every cell of every grid is checked once at its centre against the sum of what it
   tabulates; a cell whose error exceeds ``safety * tol * U`` is flagged, and so are its
   neighbours (the largest errors of a clean cell sit next to a flagged one).  Flagged
