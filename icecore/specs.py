@@ -316,7 +316,8 @@ SPAN_DISTRIBUTIONS = ("uniform", "normal", "triangular")
 class ShedLineSpec(_Spec):
     """A shed line along a lifting surface's leading edge: the span stations from ``start``
     to ``end`` (m, in the surface's own frame, root to tip, as ``ShedSpec.span_y``), with
-    a distribution of the pieces along it.
+    a distribution of the pieces along it; or along a fuselage, its stations behind the
+    nose tip (as ``ShedSpec.station_x``) at ``ShedSpec.angle_deg`` round the section.
 
     ``distribution``:
 
@@ -397,7 +398,10 @@ class ShedSpec(_Spec):
 
     ``line`` (a :class:`ShedLineSpec`): a shed line along the leading edge of the wing or
     of the lifting surface ``surface`` instead of the one station ``span_y`` (which is then
-    not used): each piece draws its span station from the line's distribution.
+    not used): each piece draws its span station from the line's distribution.  On a
+    fuselage the line runs along its surface at ``angle_deg``, its stations measured
+    behind the nose tip as ``station_x`` (which is then unset): the nose's top, a side or
+    its underside, a windshield.
 
     A wing-alone study has no surface to name and no point.
     """
@@ -594,6 +598,8 @@ class StudySpec(_Spec):
             x_shed = shed.point[0]
         elif isinstance(self.shed_component, FuselageSpec):
             fus = self.shed_component
+            if shed.line is not None:
+                return self._check_fuselage_line(fus)
             if shed.station_x is None or shed.station_x >= fus.length:
                 _fail(
                     "StudySpec",
@@ -608,7 +614,6 @@ class StudySpec(_Spec):
                     self.sampling.span_jitter,
                     "must be 0 when shedding from a fuselage (a station along a lifting surface only)",
                 )
-            self._no_line("a fuselage")
             x_shed = fus.position[0] + shed.station_x - shed.offset
         else:
             for name in ("station_x", "angle_deg"):
@@ -628,8 +633,34 @@ class StudySpec(_Spec):
                 "StudySpec",
                 "shed.line",
                 "(set)",
-                f"must be unset when shedding from {what}: a shed line runs along a lifting surface's leading edge",
+                f"must be unset when shedding from {what}: a shed line runs along a lifting surface's leading edge or a fuselage",
             )
+
+    def _check_fuselage_line(self, fus: FuselageSpec) -> StudySpec:
+        """A shed line along a fuselage: stations behind its nose tip at ``angle_deg``."""
+        line = self.shed.line
+        if self.shed.station_x is not None:
+            _fail(
+                "StudySpec",
+                "shed.station_x",
+                self.shed.station_x,
+                "must be unset with a shed line: the line gives the stations",
+            )
+        if self.sampling.span_jitter:
+            _fail(
+                "StudySpec",
+                "sampling.span_jitter",
+                self.sampling.span_jitter,
+                "must be 0 with a shed line (the line is the spread)",
+            )
+        if not (0.0 < line.start and line.end < fus.length):
+            _fail(
+                "StudySpec",
+                "shed.line",
+                f"{line.start}..{line.end}",
+                f"must keep the shed line on the fuselage {fus.name!r}: 0 < start < end < length ({fus.length})",
+            )
+        return self._check_plane_and_steps(fus.position[0] + line.end - self.shed.offset)
 
     def _surface_x_shed(self) -> float:
         """The most downstream x (m) of the release points along the lifting surface."""

@@ -90,6 +90,24 @@ def _leading_edge(spec: StudySpec, y: float, foil=None) -> np.ndarray:
     return surface_leading_edge(surface, y, image, foil)
 
 
+def _station_point(spec: StudySpec, station: float, foil=None) -> np.ndarray:
+    """The release point (3,) m at a station of the study's shed line or jitter: on a
+    lifting surface its leading edge at span station ``station`` moved ``shed.offset``
+    upstream; on a fuselage its surface ``station`` m behind the nose tip at
+    ``shed.angle_deg``, moved ``shed.offset`` out along the normal."""
+    shed = spec.shed
+    if spec.aircraft is not None and isinstance(spec.shed_component, FuselageSpec):
+        p, n = fuselage_surface_point(spec.shed_component, station, shed.angle_deg or 0.0)
+        return p + shed.offset * n
+    p = _leading_edge(spec, station, foil)
+    p[0] -= shed.offset
+    return p
+
+
+def _on_fuselage(spec: StudySpec) -> bool:
+    return spec.aircraft is not None and isinstance(spec.shed_component, FuselageSpec)
+
+
 def line_stations(line: ShedLineSpec, u: np.ndarray) -> np.ndarray:
     """Span stations (m) of a shed line at the uniform draws ``u`` ((n,) in [0, 1)): the
     quantile function of the line's distribution (``scipy.stats``), elementwise, so a
@@ -126,13 +144,11 @@ def shed_point(spec: StudySpec) -> np.ndarray:
     if spec.aircraft is not None:
         if shed.point is not None:
             return np.array(shed.point, dtype=float)
-        body = spec.shed_component
-        if isinstance(body, FuselageSpec):
-            p, n = fuselage_surface_point(body, shed.station_x, shed.angle_deg or 0.0)
-            return p + shed.offset * n
-    p = _leading_edge(spec, shed.span_y if shed.line is None else shed.line.peak)
-    p[0] -= shed.offset
-    return p
+        if _on_fuselage(spec) and shed.line is None:
+            return _station_point(spec, shed.station_x)
+    if shed.line is not None:
+        return _station_point(spec, shed.line.peak)
+    return _station_point(spec, shed.span_y)
 
 
 #: Release points tested along a shed line (both ends included).
@@ -142,15 +158,14 @@ LINE_CHECK_POINTS = 33
 def release_stations(spec: StudySpec) -> np.ndarray:
     """The span stations (m) whose release points
     :func:`icecore.montecarlo.runner.check_release` tests: ``span_y``, and both ends of a
-    span jitter; along a shed line, :data:`LINE_CHECK_POINTS` evenly from end to end (a
-    line may cross a body between its ends).  Empty for a point or a fuselage."""
+    span jitter; along a shed line (of a surface or a fuselage), :data:`LINE_CHECK_POINTS`
+    evenly from end to end (a line may cross a body between its ends).  Empty for a point
+    or a fuselage's one station."""
     shed = spec.shed
-    if spec.aircraft is not None and (
-        shed.point is not None or isinstance(spec.shed_component, FuselageSpec)
-    ):
-        return np.empty(0)
     if shed.line is not None:
         return np.linspace(shed.line.start, shed.line.end, LINE_CHECK_POINTS)
+    if spec.aircraft is not None and (shed.point is not None or _on_fuselage(spec)):
+        return np.empty(0)
     if spec.sampling.span_jitter > 0:
         return np.array([shed.span_y, *spec.release_y_range])
     return np.array([shed.span_y])
@@ -163,13 +178,8 @@ def release_points(spec: StudySpec) -> np.ndarray:
     ys = release_stations(spec)
     if not ys.size:
         return shed_point(spec)[None, :]
-    pts = []
-    foil = _shed_foil(spec)
-    for y in ys:
-        p = _leading_edge(spec, float(y), foil)
-        p[0] -= spec.shed.offset
-        pts.append(p)
-    return np.array(pts)
+    foil = None if _on_fuselage(spec) else _shed_foil(spec)
+    return np.array([_station_point(spec, float(y), foil) for y in ys])
 
 
 def field_region(spec: StudySpec) -> dict:
@@ -214,17 +224,14 @@ def sample(spec: StudySpec, start: int, stop: int) -> InitialConditions:
         dy = (2.0 * u[:, 6] - 1.0) * s.span_jitter
         ys = shed.span_y + dy  # StudySpec keeps span_y +- span_jitter on the wing
     if ys is not None:
-        position = np.empty((n, 3))
-        foil = _shed_foil(spec) if n else None
-        for k in range(n):
-            p = _leading_edge(spec, ys[k], foil)
-            position[k] = (p[0] - shed.offset, p[1], p[2])
+        foil = _shed_foil(spec) if n and not _on_fuselage(spec) else None
+        position = np.array([_station_point(spec, y, foil) for y in ys]).reshape(n, 3)
         station = np.asarray(ys, dtype=float)
     else:
         position = np.repeat(shed_point(spec)[None, :], n, axis=0)
         if spec.aircraft is not None and shed.point is not None:
             station = np.zeros(n)
-        elif spec.aircraft is not None and isinstance(spec.shed_component, FuselageSpec):
+        elif _on_fuselage(spec):
             station = np.full(n, float(shed.station_x))
         else:
             station = np.full(n, float(shed.span_y))

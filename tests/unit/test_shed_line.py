@@ -198,7 +198,23 @@ def test_pieces_start_on_the_leading_edge_of_any_surface(surface, image, flip):
         (
             {"surface": "fuselage", "station_x": 1.0, "line": Line(start=1.0, end=2.0)},
             {},
-            r"shed.line = '\(set\)': must be unset when shedding from a fuselage",
+            r"StudySpec.shed.station_x = 1.0: must be unset with a shed line",
+        ),
+        (
+            {"surface": "fuselage", "line": Line(start=10.0, end=17.5)},
+            {},
+            r"StudySpec.shed.line = '10.0..17.5': must keep the shed line on the fuselage "
+            r"'fuselage': 0 < start < end < length \(17.0\)",
+        ),
+        (
+            {"surface": "fuselage", "line": Line(start=0.0, end=2.0)},
+            {},
+            r"StudySpec.shed.line = '0.0..2.0': must keep the shed line on the fuselage",
+        ),
+        (
+            {"surface": "fuselage", "line": Line(start=1.0, end=2.0)},
+            {"sampling": ic.SamplingSpec(span_jitter=0.1)},
+            r"StudySpec.sampling.span_jitter = 0.1: must be 0 with a shed line",
         ),
         (
             {"surface": "tail", "line": Line(start=1.0, end=2.0)},
@@ -211,6 +227,37 @@ def test_pieces_start_on_the_leading_edge_of_any_surface(surface, image, flip):
 def test_bad_line_on_an_aircraft_names_the_field(shed, kw, match):
     with pytest.raises(SpecError, match=match):
         ic.StudySpec(aircraft=JET, shed=ic.ShedSpec(**shed), **{"plane_x": 30.0, **kw})
+
+
+def test_a_line_along_a_fuselage():
+    """The nose's top from 1 to 3 m behind the tip: each piece's station is its own draw's
+    quantile, and its release point is the one a single-station study at that station and
+    angle gives (on the surface, the offset out along the normal)."""
+    line = Line(start=1.0, end=3.0, distribution="triangular", mode=1.5)
+    for angle in (0.0, 90.0, 180.0):
+        spec = ic.StudySpec(
+            aircraft=JET,
+            shed=ic.ShedSpec(surface="fuselage", line=line, angle_deg=angle),
+            n_trajectories=2000,
+        )
+        # 2,000 as for the surface lines: seed 1's first 400 draws of this slot are a
+        # 1-in-2,000 fluke (KS p = 5e-4 against uniform; 58 other seeds are not)
+        ic_ = sample(spec, 0, 2000)
+        assert ic_.source == "fuselage"
+        x = ic_.station
+        assert (x >= 1.0).all() and (x <= 3.0).all()
+        assert stats.kstest(x, stats.triang(0.25, loc=1.0, scale=2.0).cdf).pvalue > 1e-3
+        for k in (0, 17, 1999):
+            one = ic.StudySpec(
+                aircraft=JET,
+                shed=ic.ShedSpec(surface="fuselage", station_x=float(x[k]), angle_deg=angle),
+            )
+            np.testing.assert_array_equal(ic_.position[k], sample(one, 0, 1).position[0])
+        # the checked release points run along the line, end to end
+        pts = release_points(spec)
+        assert len(pts) == LINE_CHECK_POINTS and pts[0, 0] < pts[-1, 0]
+    # the nose lies upstream of the default plane, so the plane stays where it is
+    assert spec.plane_x == 6.5
 
 
 def test_wing_alone_line_stays_on_the_wing():
@@ -252,6 +299,20 @@ def test_wing_alone_and_point_sources():
     assert p.source == "point" and (p.station == 0.0).all()
     n = sample(small_study(shed=ic.ShedSpec(surface="fuselage", station_x=1.0)), 0, 3)
     assert n.source == "fuselage" and (n.station == 1.0).all()
+
+
+def test_a_fuselage_line_study_keeps_each_pieces_station(sol):
+    """Pieces shed along the small aircraft's nose: every outcome has its source and its
+    own station, bitwise alike in any chunking."""
+    line = Line(start=0.3, end=1.2)
+    s = small_study(shed=ic.ShedSpec(surface="fuselage", line=line, angle_deg=45.0))
+    res = ic.run_study(s, progress=False, flow=sol, threads=1, chunk_size=3)
+    f = res.footprints
+    assert (f["source"] == "fuselage").all() and f["shed_station"].between(0.3, 1.2).all()
+    np.testing.assert_array_equal(f["shed_station"], sample(s, 0, 8).station)
+    assert set(f["outcome"]) <= {"crossed", "struck", "ingested"}
+    other = ic.run_study(s, progress=False, flow=sol, threads=2, chunk_size=8)
+    pd.testing.assert_frame_equal(other.footprints, f, check_exact=True)
 
 
 def test_older_tables_get_their_source_from_the_spec(tmp_path):
