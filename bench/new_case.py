@@ -1,7 +1,7 @@
 """A new case in seconds (issue 19): what a new wing, a new angle of attack and a cached
 flow cost, Table 3.2 case, with the machine probe.
 
-    python bench/new_case.py [--n 5000] [--n-check 200]
+    python bench/new_case.py [--n 5000] [--n-check 200] [--morris-r 10]
 
 Prints, in one process with the kernels warm:
 
@@ -11,6 +11,8 @@ Prints, in one process with the kernels warm:
 * N pieces at a new angle of attack on a known wing (no solve, no tabulation: the tables
   are combined from the basis's);
 * 500 pieces on a cached flow, and the trajectories per second at dt = 2e-4, 2 threads;
+* the Sweep page's case, 5 new angles of attack x 500 pieces on the known wing, and with
+  ``--morris-r r`` a Morris screening of the default factors (500 pieces a study);
 * a study at a new angle of attack flown with the fast field against the exact panel sum,
   piece by piece: the fraction of equal outcomes and the median crossing difference.
 
@@ -42,6 +44,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=5000)
     ap.add_argument("--n-check", type=int, default=200)
+    ap.add_argument(
+        "--morris-r",
+        type=int,
+        default=0,
+        help="also time a Morris screening of the default factors, r trajectories, 500 "
+        "pieces a study (the issue's target is for r = 10; 0: skip)",
+    )
     args = ap.parse_args()
     numba.set_num_threads(2)
     base = ic.StudySpec(n_trajectories=args.n)
@@ -74,6 +83,31 @@ def main():
     spec4 = spec2.replace(n_trajectories=500, seed=7)
     _, t_500 = _timed(lambda: run_study(spec4, progress=False))
     print(f"500 pieces, cached flow and tables: {t_500:.2f} s ({500 / t_500:.0f} pieces/s)")
+
+    # the Sweep page's case: 5 angles of attack x 500 pieces on the known wing
+    def sweep():
+        for aoa in (1.0, 3.0, 5.0, 7.0, 11.0):
+            run_study(spec4.replace(flow=spec4.flow.replace(aoa_deg=aoa)), progress=False)
+
+    _, t_sweep = _timed(sweep)
+    print(f"sweep, 5 new AOAs x 500 pieces on a known wing: {t_sweep:.2f} s")
+
+    if args.morris_r:
+        from icecore.sensitivity import run_sensitivity
+        from icecore.sensitivity.factors import default_factors
+
+        sbase = spec2.replace(n_trajectories=500)
+        factors = default_factors(sbase)
+        res_m, t_m = _timed(
+            lambda: run_sensitivity(
+                sbase, factors, "morris", n=args.morris_r, report=False, png=False
+            )
+        )
+        k = len(factors)
+        print(
+            f"Morris, {k} factors, r = {args.morris_r}, 500 pieces a study "
+            f"({args.morris_r * (k + 1)} studies): {t_m:.1f} s"
+        )
 
     # fast against exact at the new angle, piece by piece
     n = args.n_check
