@@ -117,6 +117,8 @@ class FastField:
         ``v_list[v_off[c]:v_off[c+1]]`` (an exact cluster sum needs only their offsets).
     wake : FieldTables
         The Kutta wake, always summed exactly.
+    comp : Complements, optional
+        The cluster tier's complement tables (:func:`complements`).
     rest : ClusterTree, optional
         On several bodies, the tree of the cluster tier's last group (the body beyond the
         shed surface's own clusters): where its grid does not serve, that group is a tree
@@ -142,6 +144,7 @@ class FastField:
     info: dict = field(default_factory=dict)
     rest: ClusterTree | None = None
     rest_group: tuple[int, int, int] = (-1, 0, 0)
+    comp: Complements | None = None
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
 
@@ -151,7 +154,7 @@ class FastField:
         object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (51 arrays; the layout is in
+        """The kernels' field tuple (55 arrays; the layout is in
         :func:`icecore.flow.kernels.tables.body_velocity`)."""
         c = self.clusters
         return (
@@ -174,6 +177,7 @@ class FastField:
             self.v_list,
             self.v_off,
             *tree_args(self.rest, self.rest_group),
+            *(self.comp or Complements.empty()).args(),
         )
 
     def velocity(self, points) -> np.ndarray:
@@ -198,7 +202,7 @@ class FastField:
 
     @property
     def nbytes(self) -> int:
-        return self.grid.nbytes + self.cluster_grids.nbytes
+        return self.grid.nbytes + self.cluster_grids.nbytes + (self.comp.nbytes if self.comp else 0)
 
 
 def tree_args(tree: ClusterTree | None, group=(-1, 0, 0)) -> tuple:
@@ -828,6 +832,7 @@ def build_fast_field(
     cluster_grids = dataclasses.replace(
         cluster_grids, flags=_flags(cluster_grids, cerr, limit / len(ranges))
     )
+    comp = complements(cluster_grids, cerr, limit)
     info.update(
         setup_s=time.perf_counter() - t0,
         cluster_nodes=int(cluster_grids.values.shape[0]),
@@ -835,6 +840,8 @@ def build_fast_field(
         tree_clusters=int(plan.labels.max()) + 1,
         theta=theta,
         cluster_flagged_fraction=float(cluster_grids.flags.mean()),
+        complement_sets=len(comp.mem_off) - 1,
+        complement_cells=float(np.mean(comp.cell_set >= 0)) if comp.cell_set.size else 0.0,
     )
     return FastField(
         grid,
@@ -849,6 +856,84 @@ def build_fast_field(
         info,
         rest,
         rest_group,
+        comp,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Complements:
+    """The cluster tier's complement tables: where a cell of the groups' shared level has
+    the flagged groups ``members[mem_off[s]:mem_off[s+1]]`` (set s), the sum of every other
+    group's grid is tabulated once, as grid s of ``values`` (each the shared level's
+    node count), and flagged on its own error at the full budget.  A point in a cell of
+    set s (``cell_set``, -1 where none serves) then reads one grid and sums its flagged
+    groups exactly, instead of reading every group's grid."""
+
+    cell_set: np.ndarray
+    values: np.ndarray
+    mem_off: np.ndarray
+    members: np.ndarray
+
+    @classmethod
+    def empty(cls) -> Complements:
+        i0 = np.zeros(1, dtype=np.int64)
+        return cls(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), i0, np.zeros(0, np.int64))
+
+    def args(self) -> tuple:
+        return (self.cell_set, self.values, self.mem_off, self.members)
+
+    @property
+    def nbytes(self) -> int:
+        return self.values.nbytes + self.cell_set.nbytes
+
+
+def complements(grids: Grids, err: np.ndarray, limit: float, max_sets: int = 64) -> Complements:
+    """The complement tables of cluster-tier grids (one level per group, all on the same
+    nodes) from their values, flags and signed centre errors ``err`` (cells, 3): for the
+    ``max_sets`` sets of flagged groups that most cells have (between one group and all
+    but one), the other groups' sum and its flags (its centre error is the sum of theirs,
+    as the values are)."""
+    g = len(grids.h)
+    if g < 2 or not all(np.array_equal(grids.shape[c], grids.shape[0]) for c in range(g)):
+        return Complements.empty()
+    nn = int(np.prod(grids.shape[0]))
+    nc = int(np.prod(grids.shape[0] - 1))
+    vals = grids.values.reshape(g, nn, 3)
+    errs = err.reshape(g, nc, 3)
+    flags = grids.flags.reshape(g, nc).astype(bool)
+    count = flags.sum(axis=0)
+    keys = np.packbits(flags, axis=0, bitorder="little").T  # (cells, bytes): the set
+    use = (count >= 1) & (count < g)
+    cell_set = np.full(nc, -1, dtype=np.int64)
+    if not use.any():
+        return Complements.empty()
+    uniq, inv, n_cells = np.unique(keys[use], axis=0, return_inverse=True, return_counts=True)
+    order = np.argsort(-n_cells, kind="stable")[:max_sets]
+    total_v, total_e = vals.sum(axis=0), errs.sum(axis=0)
+    level = dataclasses.replace(
+        grids,
+        origin=grids.origin[:1],
+        h=grids.h[:1],
+        shape=grids.shape[:1],
+        node_off=grids.node_off[:1] * 0,
+        cell_off=grids.cell_off[:1] * 0,
+    )
+    values, members, mem_off = [], [], [0]
+    cells = np.flatnonzero(use)
+    for s, u in enumerate(order):
+        member = np.flatnonzero(np.unpackbits(uniq[u], bitorder="little")[:g])
+        w_err = total_e - errs[member].sum(axis=0)
+        clean = _flags(level, w_err, limit) == 0
+        mine = cells[inv.ravel() == u]
+        cell_set[mine[clean[mine]]] = s
+        values.append(total_v - vals[member].sum(axis=0))
+        members.append(member)
+        mem_off.append(mem_off[-1] + len(member))
+    return Complements(
+        cell_set,
+        np.ascontiguousarray(np.concatenate(values)),
+        np.array(mem_off, dtype=np.int64),
+        np.ascontiguousarray(np.concatenate(members)).astype(np.int64),
     )
 
 

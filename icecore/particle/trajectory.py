@@ -308,7 +308,7 @@ VELOCITY_MODELS = ("fast", "exact")
 def _empty_field(flow: FlowSpec) -> tuple:
     """Field of a free stream with no body: ``FastField.flat_args()``'s layout with no
     grids, no panels and no wake."""
-    from icecore.flow.fastfield import Grids, tree_args
+    from icecore.flow.fastfield import Complements, Grids, tree_args
 
     f = np.zeros
     tables = (
@@ -335,6 +335,7 @@ def _empty_field(flow: FlowSpec) -> tuple:
         np.zeros(0, dtype=np.int64),
         np.zeros(1, dtype=np.int64),
         *tree_args(None),
+        *Complements.empty().args(),
     )
 
 

@@ -79,3 +79,26 @@ def test_a_study_flies_the_table_it_was_given():
     fly_pieces(spec, 0, 4, flow=sol)
     fly_pieces(spec, 4, 8, flow=sol)
     assert list(sol.__dict__["_fast"].values()) == [table]
+
+
+def test_complement_tables_are_the_other_groups_sum():
+    """Next to the wing a point reads one complement grid (the sum of the cluster groups
+    that are clean in its cell) and sums the flagged groups exactly; reading every group's
+    grid instead gives the same velocity, to round-off, and both meet the contract."""
+    import dataclasses
+
+    spec = StudySpec(wing=WingSpec(n_chord=16, n_span=4, chord_spacing="cosine"))
+    sol = flow_for(spec)
+    fast = sol.fast_field(plane_x=6.5, tol=TOL, y_range=spec.release_y_range)
+    assert fast.info["complement_sets"] > 0
+    rng = np.random.default_rng(3)
+    near = sol.mesh.centroids[:, 1] < 3.3
+    pts = off_panel_points(sol.mesh, rng, 4000, sel=near & (sol.mesh.centroids[:, 1] > 2.7))
+    pts = pts[~sol.inside(pts)]
+    per_group = dataclasses.replace(fast, comp=None)
+    served = fast.tiers(pts)["exact"]
+    assert served > 0.2  # these points do reach the cluster tier
+    a, b = fast.velocity(pts), per_group.velocity(pts)
+    assert np.abs(a - b).max() <= 1e-12 * spec.flow.speed
+    err = np.abs(a - sol.velocity(pts)).max(axis=1) / spec.flow.speed
+    assert err.max() <= TOL

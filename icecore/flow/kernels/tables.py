@@ -87,27 +87,82 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
         cell = cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k
         if flags[cell] != 0:
             return False, 0.0, 0.0, 0.0
-        wx0, wx1, wx2, wx3 = _cr_weights(fx - i)
-        wy0, wy1, wy2, wy3 = _cr_weights(fy - j)
-        wz0, wz1, wz2, wz3 = _cr_weights(fz - k)
-        u = 0.0
-        v = 0.0
-        w = 0.0
-        base = node_off[lev]
-        for a in range(4):
-            wa = wx0 if a == 0 else (wx1 if a == 1 else (wx2 if a == 2 else wx3))
-            for b in range(4):
-                wb = wy0 if b == 0 else (wy1 if b == 1 else (wy2 if b == 2 else wy3))
-                wab = wa * wb
-                row = base + ((i - 1 + a) * ny + (j - 1 + b)) * nz + (k - 1)
-                for c in range(4):
-                    wc = wz0 if c == 0 else (wz1 if c == 1 else (wz2 if c == 2 else wz3))
-                    wt = wab * wc
-                    u += wt * values[row + c, 0]
-                    v += wt * values[row + c, 1]
-                    w += wt * values[row + c, 2]
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
         return True, u, v, w
     return False, 0.0, 0.0, 0.0
+
+
+@jit
+def interpolate(fx, fy, fz, i, j, k, ny, nz, base, values):
+    """Catmull-Rom tricubic interpolation at grid coordinates (fx, fy, fz) in cell
+    (i, j, k) of a level of ``ny`` x ``nz`` columns whose nodes start at row ``base`` of
+    ``values`` (m/s)."""
+    wx0, wx1, wx2, wx3 = _cr_weights(fx - i)
+    wy0, wy1, wy2, wy3 = _cr_weights(fy - j)
+    wz0, wz1, wz2, wz3 = _cr_weights(fz - k)
+    u = 0.0
+    v = 0.0
+    w = 0.0
+    for a in range(4):
+        wa = wx0 if a == 0 else (wx1 if a == 1 else (wx2 if a == 2 else wx3))
+        for b in range(4):
+            wb = wy0 if b == 0 else (wy1 if b == 1 else (wy2 if b == 2 else wy3))
+            wab = wa * wb
+            row = base + ((i - 1 + a) * ny + (j - 1 + b)) * nz + (k - 1)
+            for c in range(4):
+                wc = wz0 if c == 0 else (wz1 if c == 1 else (wz2 if c == 2 else wz3))
+                wt = wab * wc
+                u += wt * values[row + c, 0]
+                v += wt * values[row + c, 1]
+                w += wt * values[row + c, 2]
+    return u, v, w
+
+
+@jit
+def complement_set(px, py, pz, field):
+    """The complement set (see :class:`icecore.flow.fastfield.Complements`) of the cluster
+    tier's cell holding P, with its grid coordinates: (set, fx, fy, fz, i, j, k); set -1
+    where none serves (no tables, outside the level, or a cell without one)."""
+    cset = field[51]
+    if cset.shape[0] == 0:
+        return -1, 0.0, 0.0, 0.0, 0, 0, 0
+    hh = field[8][0]
+    fx = (px - field[7][0, 0]) / hh
+    fy = (py - field[7][0, 1]) / hh
+    fz = (pz - field[7][0, 2]) / hh
+    nx = field[9][0, 0]
+    ny = field[9][0, 1]
+    nz = field[9][0, 2]
+    if not (
+        fx >= 1.0 and fy >= 1.0 and fz >= 1.0 and fx < nx - 2.0 and fy < ny - 2.0 and fz < nz - 2.0
+    ):
+        return -1, 0.0, 0.0, 0.0, 0, 0, 0
+    i = int(fx)
+    j = int(fy)
+    k = int(fz)
+    return cset[(i * (ny - 1) + j) * (nz - 1) + k], fx, fy, fz, i, j, k
+
+
+@jit
+def group_exact(px, py, pz, field, scratch, c):
+    """The part (m/s) at P of cluster-tier group c, summed without its grid: the tree sum
+    for the rest-of-the-body group ``field[39][0]``, else its exact edge and source sums
+    over its own vertices."""
+    if c == field[39][0]:
+        return rest_velocity(px, py, pz, field, scratch)
+    e_off = field[24]
+    s_off = field[25]
+    v_list = field[37]
+    v_off = field[38]
+    # only this group's vertices: on an aircraft the whole body's are thousands, and
+    # a group summed exactly here is one nearby cluster of tens of panels
+    for q in range(v_off[c], v_off[c + 1]):
+        vertex_offset(px, py, pz, field[15], field[16], scratch, v_list[q])
+    ue, ve, we = edge_sum(
+        scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1]
+    )
+    us, vs, ws = source_sum(scratch, field[22], field[23], s_off[c], s_off[c + 1])
+    return (ue + us) / FOUR_PI, (ve + vs) / FOUR_PI, (we + ws) / FOUR_PI
 
 
 @jit
@@ -118,22 +173,33 @@ def body_velocity(px, py, pz, field, scratch):
     whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
     levels per cluster (14), the clusters' exact tables on shared vertices with their edge
     and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
-    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), and the tree of the
-    group ``field[39][0]`` (39-50, :func:`rest_velocity`).
-    The whole-body grid answers where it is clean; elsewhere each panel cluster answers from
-    its own grid or, next to its own panels, with its exact sum.
+    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), the tree of the
+    group ``field[39][0]`` (39-50, :func:`rest_velocity`) and the complement tables
+    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`).
+    The whole-body grid answers where it is clean; elsewhere, where the cell has a
+    complement set, its grid plus the exact sums of its flagged groups; else each panel
+    cluster answers from its own grid or, next to its own panels, with its exact sum.
     """
     found, u, v, w = grid_lookup(
         px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6]
     )
     if found:
         return u, v, w
+    # one complement grid and the flagged groups' own sums, where the cell has a set
+    sid, fx, fy, fz, i, j, k = complement_set(px, py, pz, field)
+    if sid >= 0:
+        ny = field[9][0, 1]
+        nz = field[9][0, 2]
+        nn = field[9][0, 0] * ny * nz
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, sid * nn, field[52])
+        for q in range(field[53][sid], field[53][sid + 1]):
+            uc, vc, wc = group_exact(px, py, pz, field, scratch, field[54][q])
+            u += uc
+            v += vc
+            w += wc
+        return u, v, w
     clevels = field[14][0]
     e_off = field[24]
-    s_off = field[25]
-    v_list = field[37]
-    v_off = field[38]
-    rest = field[39]
     u = 0.0
     v = 0.0
     w = 0.0
@@ -154,28 +220,11 @@ def body_velocity(px, py, pz, field, scratch):
                 field[12],
                 field[13],
             )
-        if ok:
-            u += uc
-            v += vc
-            w += wc
-            continue
-        if c == rest[0]:
-            uc, vc, wc = rest_velocity(px, py, pz, field, scratch)
-            u += uc
-            v += vc
-            w += wc
-            continue
-        # only this group's vertices: on an aircraft the whole body's are thousands, and
-        # a group summed exactly here is one nearby cluster of tens of panels
-        for q in range(v_off[c], v_off[c + 1]):
-            vertex_offset(px, py, pz, field[15], field[16], scratch, v_list[q])
-        ue, ve, we = edge_sum(
-            scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1]
-        )
-        us, vs, ws = source_sum(scratch, field[22], field[23], s_off[c], s_off[c + 1])
-        u += (ue + us) / FOUR_PI
-        v += (ve + vs) / FOUR_PI
-        w += (we + ws) / FOUR_PI
+        if not ok:
+            uc, vc, wc = group_exact(px, py, pz, field, scratch, c)
+        u += uc
+        v += vc
+        w += wc
     return u, v, w
 
 
@@ -533,6 +582,22 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
     return out
 
 
+@jit
+def _group_edges(px, py, pz, field, c):
+    """The panel edges :func:`group_exact` visits for group c at P."""
+    rest = field[39]
+    if c != rest[0]:
+        return field[24][c + 1] - field[24][c]
+    n = 0
+    for t in range(rest[1], rest[2]):
+        dx = px - field[44][t, 0]
+        dy = py - field[44][t, 1]
+        dz = pz - field[44][t, 2]
+        if dx * dx + dy * dy + dz * dz <= field[47][0] * field[45][t]:
+            n += field[40][t + 1] - field[40][t]
+    return n
+
+
 @jit(parallel=True)
 def fast_field_tiers(points, field):
     """Which tier of :func:`body_velocity` serves each point (M, 3): (M, 2) int64 rows
@@ -544,7 +609,6 @@ def fast_field_tiers(points, field):
     out = np.zeros((m, 2), dtype=np.int64)
     clevels = field[14][0]
     e_off = field[24]
-    rest = field[39]
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
         found, _, _, _ = grid_lookup(
@@ -553,6 +617,12 @@ def fast_field_tiers(points, field):
         if found:
             continue
         out[i, 0] = 1
+        sid = complement_set(px, py, pz, field)[0]
+        if sid >= 0:
+            for q in range(field[53][sid], field[53][sid + 1]):
+                out[i, 0] = 2
+                out[i, 1] += _group_edges(px, py, pz, field, field[54][q])
+            continue
         for c in range(e_off.shape[0] - 1):
             ok = False
             if clevels > 0:
@@ -570,16 +640,7 @@ def fast_field_tiers(points, field):
                     field[12],
                     field[13],
                 )
-            if ok:
-                continue
-            out[i, 0] = 2
-            if c != rest[0]:
-                out[i, 1] += e_off[c + 1] - e_off[c]
-                continue
-            for t in range(rest[1], rest[2]):
-                dx = px - field[44][t, 0]
-                dy = py - field[44][t, 1]
-                dz = pz - field[44][t, 2]
-                if dx * dx + dy * dy + dz * dz <= field[47][0] * field[45][t]:
-                    out[i, 1] += field[40][t + 1] - field[40][t]
+            if not ok:
+                out[i, 0] = 2
+                out[i, 1] += _group_edges(px, py, pz, field, c)
     return out
