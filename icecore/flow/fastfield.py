@@ -8,8 +8,9 @@ How it is met:
 
 * The velocity is split into the free stream, the body panels' part and the Kutta wake's
   part.  The wake is a handful of vortex segments whose trailing lines run downstream
-  through the region the pieces cross, so it is always summed exactly (cheap); only the
-  body's part, smooth away from the body, is tabulated.
+  through the region the pieces cross, so it is always summed exactly; only the body's
+  part, smooth away from the body, is tabulated.  (Not free: the default wing's 19 wake
+  edges cost about as much as the grid lookup itself.)
 * Whole-body tier: three nested uniform grids, a coarse one over the flight domain (shed
   point to past the collection plane), a finer belt around the wing and the finest next to
   it; Catmull-Rom tricubic interpolation (C1, third order) from the finest level holding
