@@ -7,10 +7,12 @@ Contract: at every point outside the contact margin, ``|V_fast - V_exact| <= tol
 How it is met:
 
 * The velocity is split into the free stream, the body panels' part and the Kutta wake's
-  part.  The wake is a handful of vortex segments whose trailing lines run downstream
-  through the region the pieces cross, so it is always summed exactly; only the body's
-  part, smooth away from the body, is tabulated.  (Not free: the default wing's 19 wake
-  edges cost about as much as the grid lookup itself.)
+  part.  The whole-body grid tabulates the body's and the wake's parts together, and the
+  wake's alone beside them.  The wake's trailing lines run downstream through the region
+  the pieces cross; a cell whose error fails only by the wake, next to such a line, is
+  flagged apart and takes the wake's exact sum in place of its table.  Everywhere else
+  off the whole-body grid the wake is summed exactly too.  (Summing it everywhere, as
+  before, cost more than the grid lookup itself: the default wing's 19 wake edges.)
 * Whole-body tier: three nested uniform grids, a coarse one over the flight domain (shed
   point to past the collection plane), a finer belt around the wing and the finest next to
   it; Catmull-Rom tricubic interpolation (C1, third order) from the finest level holding
@@ -48,6 +50,7 @@ import scipy.cluster.vq
 
 from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tables import (
+    WAKE_EXACT,
     fast_field_tiers,
     fast_field_velocity,
     grid_cell_values,
@@ -117,7 +120,7 @@ class FastField:
         Derived: the vertices cluster c's edges and source panels use,
         ``v_list[v_off[c]:v_off[c+1]]`` (an exact cluster sum needs only their offsets).
     wake : FieldTables
-        The Kutta wake, always summed exactly.
+        The Kutta wake, summed exactly where the whole-body grid does not hold it.
     comp : Complements, optional
         The cluster tier's complement tables (:func:`complements`).
     rest : ClusterTree, optional
@@ -131,6 +134,10 @@ class FastField:
         The contract, in units of the free-stream speed (0 for the exact field).
     info : dict
         Set-up time, grid sizes, flagged fractions.
+    grid_wake : (nodes, 3) float64, optional
+        The wake's part alone at the whole-body grid's nodes (``grid.values`` holds the
+        body's and the wake's together): a cell flagged
+        :data:`~icecore.flow.kernels.tables.WAKE_EXACT` subtracts it and sums the wake.
     """
 
     grid: Grids
@@ -146,6 +153,7 @@ class FastField:
     rest: ClusterTree | None = None
     rest_group: tuple[int, int, int] = (-1, 0, 0)
     comp: Complements | None = None
+    grid_wake: np.ndarray | None = None
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
 
@@ -155,8 +163,8 @@ class FastField:
         object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (55 arrays; the layout is in
-        :func:`icecore.flow.kernels.tables.body_velocity`)."""
+        """The kernels' field tuple (56 arrays; the layout is in
+        :func:`icecore.flow.kernels.tables.fast_point_velocity`)."""
         c = self.clusters
         return (
             *self.grid.args(),
@@ -179,6 +187,7 @@ class FastField:
             self.v_off,
             *tree_args(self.rest, self.rest_group),
             *(self.comp or Complements.empty()).args(),
+            np.zeros((0, 3)) if self.grid_wake is None else self.grid_wake,
         )
 
     def velocity(self, points) -> np.ndarray:
@@ -187,10 +196,11 @@ class FastField:
         return fast_field_velocity(pts, self.flat_args())
 
     def tiers(self, points) -> dict:
-        """How the body part at ``points`` (n, 3) m is served: the fractions taken from
-        the whole-body grid, from the cluster tier's grids alone and by at least one exact
-        cluster sum, and the mean number of panel edges summed exactly per point (the
-        cost of the exact sums; a grid lookup reads 64 nodes)."""
+        """How the velocity at ``points`` (n, 3) m is served: the fractions whose body part
+        is taken from the whole-body grid, from the cluster tier's grids alone and by at
+        least one exact cluster sum, the mean number of panel edges summed exactly per
+        point (the cost of the exact sums; a grid lookup reads 64 nodes), and the
+        fraction whose wake is summed exactly."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         t = fast_field_tiers(pts, self.flat_args())
         n = max(len(pts), 1)
@@ -199,16 +209,22 @@ class FastField:
             "cluster_grids": float(np.sum(t[:, 0] == 1) / n),
             "exact": float(np.sum(t[:, 0] == 2) / n),
             "exact_edges_per_point": float(t[:, 1].sum() / n),
+            "wake_exact": float(np.sum(t[:, 2]) / n),
         }
 
     @property
     def nbytes(self) -> int:
-        return self.grid.nbytes + self.cluster_grids.nbytes + (self.comp.nbytes if self.comp else 0)
+        return (
+            self.grid.nbytes
+            + self.cluster_grids.nbytes
+            + (self.comp.nbytes if self.comp else 0)
+            + (self.grid_wake.nbytes if self.grid_wake is not None else 0)
+        )
 
 
 def tree_args(tree: ClusterTree | None, group=(-1, 0, 0)) -> tuple:
     """The field tuple's tree part (arrays 39-50, see
-    :func:`icecore.flow.kernels.tables.body_velocity`): a one-set :class:`ClusterTree`
+    :func:`icecore.flow.kernels.tables.fast_point_velocity`): a one-set :class:`ClusterTree`
     and the group it sums, or empty arrays."""
     g = np.array(group, dtype=np.int64)
     if tree is None:
@@ -446,18 +462,20 @@ def _level(lo: np.ndarray, hi: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
 
 
 def _needs_check(origin, h, shape, lev) -> np.ndarray:
-    """(cells,) uint8: 1 for the cells of level ``lev`` whose centre no finer level serves."""
+    """(cells,) uint8: 1 for the cells of level ``lev`` that some point reads, those not
+    wholly inside a finer level's served region.  (A cell only partly inside one serves
+    the rest of itself, so it is checked even where its centre lies in the finer level.)"""
     n = shape[lev] - 1
-    centres = [origin[lev, d] + h[lev] * (np.arange(n[d]) + 0.5) for d in range(3)]
-    inside = np.ones(tuple(n), dtype=bool)
+    lo = [origin[lev, d] + h[lev] * np.arange(n[d]) for d in range(3)]
     covered = np.zeros(tuple(n), dtype=bool)
     for finer in range(lev):
         masks = []
         for d in range(3):
-            f = (centres[d] - origin[finer, d]) / h[finer]
-            masks.append((f >= 1.0) & (f < shape[finer, d] - 2.0))
+            f0 = (lo[d] - origin[finer, d]) / h[finer]
+            f1 = (lo[d] + h[lev] - origin[finer, d]) / h[finer]
+            masks.append((f0 >= 1.0) & (f1 <= shape[finer, d] - 2.0))
         covered |= masks[0][:, None, None] & masks[1][None, :, None] & masks[2][None, None, :]
-    return np.ascontiguousarray((inside & ~covered).ravel().astype(np.uint8))
+    return np.ascontiguousarray((~covered).ravel().astype(np.uint8))
 
 
 def _cell_centres(origin, h, shape, lev) -> np.ndarray:
@@ -525,6 +543,17 @@ def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
             grown |= np.roll(bad, 1, axis=axis) | np.roll(bad, -1, axis=axis)
         flags.append(grown.ravel().astype(np.uint8))
     return np.ascontiguousarray(np.concatenate(flags))
+
+
+def _whole_body_flags(grids: Grids, err: np.ndarray, wake_err: np.ndarray, limit: float):
+    """(cells,) uint8 flags of the whole-body grid, which holds the body's and the wake's
+    parts: 0 where their sum's centre error ``err`` passes (:func:`_flags`),
+    :data:`~icecore.flow.kernels.tables.WAKE_EXACT` where it fails but the body's alone,
+    ``err - wake_err``, passes (the wake is then summed exactly), 1 where both fail."""
+    total = _flags(grids, err, limit)
+    body = _flags(grids, err - wake_err, limit)
+    flags = np.where(total == 0, 0, np.where(body == 0, WAKE_EXACT, 1))
+    return np.ascontiguousarray(flags.astype(np.uint8))
 
 
 @dataclass(frozen=True, eq=False)
@@ -791,12 +820,18 @@ def build_fast_field(
         coef = None
         parts = [(1.0, _raw([sol], plan, theta)[0])]
     grid, err = _combine([(c, r.grid, r.err) for c, r in parts])
-    grid = dataclasses.replace(grid, flags=_flags(grid, err, limit))
+    wake_grid, wake_err = _combine([(c, r.wake, r.wake_err) for c, r in parts])
+    grid = dataclasses.replace(grid, flags=_whole_body_flags(grid, err, wake_err, limit))
     t_grid = time.perf_counter() - t0
     info = {
         "grid_s": t_grid,
         "nodes": int(grid.values.shape[0]),
-        "flagged_fraction": [float(f.mean()) for f in np.split(grid.flags, grid.cell_off[1:])],
+        "flagged_fraction": [
+            float(np.mean(f == 1)) for f in np.split(grid.flags, grid.cell_off[1:])
+        ],
+        "wake_flagged_fraction": [
+            float(np.mean(f == WAKE_EXACT)) for f in np.split(grid.flags, grid.cell_off[1:])
+        ],
         "h": plan.spacings,
         "basis": coef,
         **plan.info,
@@ -815,6 +850,7 @@ def build_fast_field(
             np.ascontiguousarray(sol.qinf),
             tol,
             info,
+            grid_wake=wake_grid.values,
         )
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
     # one (if any) the rest of the body; each group's share of the budget is equal, since
@@ -858,6 +894,7 @@ def build_fast_field(
         rest,
         rest_group,
         comp,
+        wake_grid.values,
     )
 
 
@@ -965,6 +1002,8 @@ class _Raw:
 
     grid: Grids
     err: np.ndarray
+    wake: Grids
+    wake_err: np.ndarray
     cluster_grids: Grids
     cluster_err: np.ndarray
 
@@ -987,14 +1026,24 @@ def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
 
 
 def _raw(sols, plan: _Plan, theta: float) -> list[_Raw]:
-    """Tabulate the body part of each solution of ``sols`` (on one mesh) on the plan's
-    grids, together: each exact near sum's geometry is evaluated once for all of them."""
+    """Tabulate each solution of ``sols`` (on one mesh) on the plan's grids, together:
+    each exact near sum's geometry is evaluated once for all of them.  The whole-body
+    levels hold the body's and the wake's parts together, and the wake's alone (for the
+    cells where only the wake's fails, :func:`_whole_body_flags`); the cluster tier the
+    body's groups."""
     tree = cluster_tree(list(sols), plan.labels, theta)
-    grids = _tabulate(
+    wakes = [_tables(s, np.arange(s.panels.n) >= s.mesh.n_panels) for s in sols]
+
+    def body_and_wake(p):
+        w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
+        return np.concatenate([tree.velocity(p) + w, w], axis=1)
+
+    tabulated = _tabulate(
         [_level(a, b, hh) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
-        tree.velocity,
+        body_and_wake,
     )
+    grids, wake_grids = tabulated[: len(sols)], tabulated[len(sols) :]
     fine = _level(*plan.tier_box, plan.tier_h)
     # per group, per solution: (grids, err)
     groups = [
@@ -1023,7 +1072,17 @@ def _raw(sols, plan: _Plan, theta: float) -> list[_Raw]:
             cat("values"),
             cat("flags"),
         )
-        out.append(_Raw(grid, err, cluster_grids, np.concatenate([e for _, e in cgrids])))
+        wake, wake_err = wake_grids[k]
+        out.append(
+            _Raw(
+                grid,
+                err,
+                wake,
+                wake_err,
+                cluster_grids,
+                np.concatenate([e for _, e in cgrids]),
+            )
+        )
     return out
 
 

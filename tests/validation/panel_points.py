@@ -21,3 +21,16 @@ def off_panel_points(mesh, rng, n, h_min=2e-3, h_max=5e-2, sel=None):
     )
     h = np.exp(rng.uniform(np.log(h_min), np.log(h_max), n))
     return base + h[:, None] * mesh.normals[idx]
+
+
+def near_wake_points(wake, rng, n, r_min=2e-3, r_max=1e-1):
+    """``n`` points near the Kutta wake's vortex segments (``FastField.wake``, its edge
+    tables): at a random point of a random edge, ``r_min`` to ``r_max`` m away in a random
+    direction, log-spaced (where its trailing lines make the tabulated wake fail)."""
+    ed = wake.edges[rng.integers(0, len(wake.edges), n)]
+    t = rng.random(n)[:, None]
+    base = wake.verts[ed[:, 0]] * (1 - t) + wake.verts[ed[:, 1]] * t
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    r = np.exp(rng.uniform(np.log(r_min), np.log(r_max), n))
+    return base + r[:, None] * d

@@ -8,7 +8,7 @@ the set-up to seconds; the reference is the exact panel sum (:meth:`FlowSolution
 
 import numpy as np
 import pytest
-from panel_points import off_panel_points
+from panel_points import near_wake_points, off_panel_points
 
 import icecore as ic
 from icecore.montecarlo.runner import flow_for, fly_pieces
@@ -42,6 +42,8 @@ def test_contract_next_to_every_component(sol, fast):
     groups = {"corridor": lo + (hi - lo) * rng.random((3000, 3))}
     for k, name in enumerate(mesh.component_names):
         groups[name] = off_panel_points(mesh, rng, 1000, h_max=0.1, sel=mesh.component == k)
+    near = near_wake_points(fast.wake, rng, 2000)
+    groups["wakes"] = near[np.all((near > lo) & (near < hi), axis=1)]
     # the intake: points on the nacelle's axis band between the highlight and the fan face
     nac = small_aircraft().components[2]
     x = nac.position[0] + rng.uniform(0.0, nac.fan_depth, 800)
@@ -55,7 +57,7 @@ def test_contract_next_to_every_component(sol, fast):
         err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
         assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U at {len(pts)} points"
     # and the grids serve most of the corridor (else the field would not be fast)
-    assert np.mean(g.flags[g.cell_off[-1] :]) < 0.1
+    assert np.mean(g.flags[g.cell_off[-1] :] == 1) < 0.1
 
 
 def test_fast_and_exact_fly_the_same_pieces(sol):

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from panel_points import off_panel_points
+from panel_points import near_wake_points, off_panel_points
 
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for, fly_pieces
@@ -44,12 +44,17 @@ def test_error_contract(name, wing, flow):
     g = fast.grid
     lo, hi = g.origin[-1], g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
     far = lo + (hi - lo) * rng.random((30000, 3))
-    pts = np.vstack([far, off_panel_points(sol.mesh, rng, 5000)])
+    # the grid holds the wake too: next to its trailing lines as well
+    wake = near_wake_points(fast.wake, rng, 5000)
+    wake = wake[np.all((wake > lo) & (wake < hi), axis=1)]
+    pts = np.vstack([far, off_panel_points(sol.mesh, rng, 5000), wake])
     pts = pts[~sol.inside(pts)]
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / flow.speed
     assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U"
-    # and the grid really serves most of the flight domain (else it would not be fast)
-    assert np.mean(g.flags[g.cell_off[-1] :]) < 0.1
+    # and the grid really serves most of the flight domain (else it would not be fast),
+    # the wake's table too (a cell flagged 2 sums only the wake exactly)
+    coarse = g.flags[g.cell_off[-1] :]
+    assert np.mean(coarse == 1) < 0.1 and np.mean(coarse != 0) < 0.2
 
 
 def test_cached_and_invalidated_with_the_solution():

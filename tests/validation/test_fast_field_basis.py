@@ -68,6 +68,7 @@ def test_combined_tables_are_the_flows_own_and_meet_the_contract(tabulations, ao
     # the same grids and centre errors up to round-off, so the same flags but for cells
     # whose error sits at the threshold
     assert np.abs(fast.grid.values - direct.grid.values).max() <= 1e-12 * U
+    assert np.abs(fast.grid_wake - direct.grid_wake).max() <= 1e-12 * U
     assert np.mean(fast.grid.flags != direct.grid.flags) <= 1e-3
     assert np.mean(fast.cluster_grids.flags != direct.cluster_grids.flags) <= 1e-3
     pts = _contract_points(sol, fast, np.random.default_rng(int(aoa) + 20))

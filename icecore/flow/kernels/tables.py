@@ -1,11 +1,11 @@
 """Jitted kernels of the tabulated ("fast") field velocity and of the sums that fill it.
 
 Catmull-Rom tricubic interpolation on nested uniform grids (:func:`grid_lookup`), the
-body's perturbation velocity from those grids or, next to the body, from its exact edge
-sums (:func:`body_velocity`), the total velocity with the exact Kutta-wake sum
-(:func:`fast_point_velocity`, :func:`fast_field_velocity`), the cluster-tree multipole sum
-used to tabulate it (:func:`tree_point_velocity`, :func:`tree_field_velocity`), and the
-grid values themselves (:func:`grid_cell_values`).  The Python side is
+total velocity from the whole-body grid, which holds the body's and the wake's parts
+together (:func:`fast_point_velocity`, :func:`fast_field_velocity`), the body's part next
+to it from the cluster tier and exact edge sums (:func:`near_velocity`), the cluster-tree
+multipole sum used to tabulate it (:func:`tree_point_velocity`,
+:func:`tree_field_velocity`), and the grid values themselves (:func:`grid_cell_values`).  The Python side is
 :mod:`icecore.flow.fastfield`; the exact sums are in :mod:`icecore.flow.kernels.velocity`.
 """
 
@@ -30,6 +30,10 @@ from icecore.flow.kernels.velocity import (
 # on nested uniform grids, the exact sum in cells flagged as too close to the body.
 # --------------------------------------------------------------------------------------
 
+# a whole-body cell's flag: 0 clean, 1 the body's part fails there (the near tiers), and
+# this one: the body's part is clean but the wake's, next to a trailing line, is not
+WAKE_EXACT = 2
+
 
 @jit
 def _cr_weights(t):
@@ -41,6 +45,29 @@ def _cr_weights(t):
         0.5 * (-3.0 * t3 + 4.0 * t2 + t),
         0.5 * (t3 - t2),
     )
+
+
+@jit
+def grid_locate(px, py, pz, origin, h, shape):
+    """The finest level holding P with its whole 4-node stencil, and P's grid coordinates
+    there: (level, fx, fy, fz, i, j, k), level -1 where none does (see
+    :func:`grid_lookup` for the layout)."""
+    for lev in range(origin.shape[0]):
+        hh = h[lev]
+        fx = (px - origin[lev, 0]) / hh
+        fy = (py - origin[lev, 1]) / hh
+        fz = (pz - origin[lev, 2]) / hh
+        # the 4-node stencil needs i-1 .. i+2 inside the level
+        if (
+            fx >= 1.0
+            and fy >= 1.0
+            and fz >= 1.0
+            and fx < shape[lev, 0] - 2.0
+            and fy < shape[lev, 1] - 2.0
+            and fz < shape[lev, 2] - 2.0
+        ):
+            return lev, fx, fy, fz, int(fx), int(fy), int(fz)
+    return -1, 0.0, 0.0, 0.0, 0, 0, 0
 
 
 @jit
@@ -56,40 +83,35 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
     values : (total nodes, 3) float64
         Perturbation velocity at the nodes (m/s), C order (i, j, k).
     flags : (total cells,) uint8
-        1 where the interpolation does not meet the tolerance (use the exact sum).
+        Nonzero where the interpolation does not meet the tolerance (use the exact sum).
 
     Returns
     -------
     (found, u, v, w) : (bool, float, float, float)
         ``found`` is False when no level holds P with a clean cell: evaluate exactly.
     """
-    for lev in range(origin.shape[0]):
-        hh = h[lev]
-        fx = (px - origin[lev, 0]) / hh
-        fy = (py - origin[lev, 1]) / hh
-        fz = (pz - origin[lev, 2]) / hh
-        nx = shape[lev, 0]
-        ny = shape[lev, 1]
-        nz = shape[lev, 2]
-        # the 4-node stencil needs i-1 .. i+2 inside the level
-        if not (
-            fx >= 1.0
-            and fy >= 1.0
-            and fz >= 1.0
-            and fx < nx - 2.0
-            and fy < ny - 2.0
-            and fz < nz - 2.0
-        ):
-            continue
-        i = int(fx)
-        j = int(fy)
-        k = int(fz)
-        cell = cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k
-        if flags[cell] != 0:
-            return False, 0.0, 0.0, 0.0
-        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
-        return True, u, v, w
-    return False, 0.0, 0.0, 0.0
+    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, origin, h, shape)
+    if lev < 0:
+        return False, 0.0, 0.0, 0.0
+    ny = shape[lev, 1]
+    nz = shape[lev, 2]
+    if flags[cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k] != 0:
+        return False, 0.0, 0.0, 0.0
+    u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
+    return True, u, v, w
+
+
+@jit
+def whole_body_cell(px, py, pz, field):
+    """The whole-body grid's cell holding P (field tuple 0-6): (flag, fx, fy, fz, i, j, k,
+    ny, nz, base), flag 1 where no level holds P (see :func:`fast_point_velocity`)."""
+    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, field[0], field[1], field[2])
+    if lev < 0:
+        return 1, fx, fy, fz, i, j, k, 0, 0, 0
+    ny = field[2][lev, 1]
+    nz = field[2][lev, 2]
+    flag = field[6][field[4][lev] + (i * (ny - 1) + j) * (nz - 1) + k]
+    return flag, fx, fy, fz, i, j, k, ny, nz, field[3][lev]
 
 
 @jit
@@ -126,20 +148,11 @@ def complement_set(px, py, pz, field):
     cset = field[51]
     if cset.shape[0] == 0:
         return -1, 0.0, 0.0, 0.0, 0, 0, 0
-    hh = field[8][0]
-    fx = (px - field[7][0, 0]) / hh
-    fy = (py - field[7][0, 1]) / hh
-    fz = (pz - field[7][0, 2]) / hh
-    nx = field[9][0, 0]
+    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, field[7][:1], field[8][:1], field[9][:1])
+    if lev < 0:
+        return -1, 0.0, 0.0, 0.0, 0, 0, 0
     ny = field[9][0, 1]
     nz = field[9][0, 2]
-    if not (
-        fx >= 1.0 and fy >= 1.0 and fz >= 1.0 and fx < nx - 2.0 and fy < ny - 2.0 and fz < nz - 2.0
-    ):
-        return -1, 0.0, 0.0, 0.0, 0, 0, 0
-    i = int(fx)
-    j = int(fy)
-    k = int(fz)
     return cset[(i * (ny - 1) + j) * (nz - 1) + k], fx, fy, fz, i, j, k
 
 
@@ -166,25 +179,11 @@ def group_exact(px, py, pz, field, scratch, c):
 
 
 @jit
-def body_velocity(px, py, pz, field, scratch):
-    """Perturbation velocity of the body panels at P from a fast-field tuple (m/s).
-
-    ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
-    whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
-    levels per cluster (14), the clusters' exact tables on shared vertices with their edge
-    and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
-    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), the tree of the
-    group ``field[39][0]`` (39-50, :func:`rest_velocity`) and the complement tables
-    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`).
-    The whole-body grid answers where it is clean; elsewhere, where the cell has a
-    complement set, its grid plus the exact sums of its flagged groups; else each panel
-    cluster answers from its own grid or, next to its own panels, with its exact sum.
-    """
-    found, u, v, w = grid_lookup(
-        px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6]
-    )
-    if found:
-        return u, v, w
+def near_velocity(px, py, pz, field, scratch):
+    """The body panels' perturbation velocity (m/s) at P where the whole-body grid does not
+    serve (:func:`fast_point_velocity`): where the cluster tier's cell has a complement
+    set, its grid plus the exact sums of its flagged groups; else each panel cluster from
+    its own grid or, next to its own panels, by its exact sum."""
     # one complement grid and the flagged groups' own sums, where the cell has a set
     sid, fx, fy, fz, i, j, k = complement_set(px, py, pz, field)
     if sid >= 0:
@@ -271,9 +270,37 @@ def rest_velocity(px, py, pz, field, scratch):
 
 @jit
 def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
-    """Total velocity at P (m/s): free stream + body part (:func:`body_velocity`) + the
-    exact Kutta-wake sum.  ``body_scratch`` (Vb, 5), ``wake_scratch`` (Vw, 5)."""
-    u, v, w = body_velocity(px, py, pz, field, body_scratch)
+    """Total velocity at P (m/s) from a fast-field tuple; ``body_scratch`` (Vb, 5),
+    ``wake_scratch`` (Vw, 5).
+
+    ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
+    whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
+    levels per cluster (14), the clusters' exact tables on shared vertices with their edge
+    and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
+    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), the tree of the
+    group ``field[39][0]`` (39-50, :func:`rest_velocity`), the complement tables
+    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`) and the
+    wake's own values on the whole-body grid's nodes (55).
+
+    The whole-body grid tabulates the body's and the wake's parts together.  A cell
+    flagged 0 answers alone; one flagged :data:`WAKE_EXACT` (clean for the body, not for
+    the wake next to its trailing lines) swaps the wake's table for its exact sum; a cell
+    flagged 1, or a point off the grid, takes the body from :func:`near_velocity` and the
+    wake's exact sum.
+    """
+    q = field[36]
+    flag, fx, fy, fz, i, j, k, ny, nz, base = whole_body_cell(px, py, pz, field)
+    if flag == 0:
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
+        return q[0] + u, q[1] + v, q[2] + w
+    if flag == WAKE_EXACT:
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
+        ut, vt, wt = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[55])
+        u -= ut
+        v -= vt
+        w -= wt
+    else:
+        u, v, w = near_velocity(px, py, pz, field, body_scratch)
     uw, vw, ww = edge_point_velocity(
         px,
         py,
@@ -290,7 +317,6 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
         field[35],
         wake_scratch,
     )
-    q = field[36]
     return q[0] + u + uw, q[1] + v + vw, q[2] + w + ww
 
 
@@ -600,21 +626,21 @@ def _group_edges(px, py, pz, field, c):
 
 @jit(parallel=True)
 def fast_field_tiers(points, field):
-    """Which tier of :func:`body_velocity` serves each point (M, 3): (M, 2) int64 rows
-    (tier, exact edges), tier 0 the whole-body grid, 1 the cluster tier's grids alone, 2
-    at least one cluster's exact sum; the edges are those the exact sums visit (their
-    cost, with the vertex offsets they need; for the tree-summed group, those of its
-    clusters within the acceptance radius)."""
+    """How :func:`fast_point_velocity` serves each point (M, 3): (M, 3) int64 rows
+    (tier, exact edges, wake exact).  Tier 0 is the whole-body grid, 1 the cluster tier's
+    grids alone, 2 at least one cluster's exact sum; the edges are those the exact sums
+    visit (their cost, with the vertex offsets they need; for the tree-summed group,
+    those of its clusters within the acceptance radius); the last column is 1 where the
+    wake is summed exactly, not read from the grid."""
     m = points.shape[0]
-    out = np.zeros((m, 2), dtype=np.int64)
+    out = np.zeros((m, 3), dtype=np.int64)
     clevels = field[14][0]
     e_off = field[24]
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        found, _, _, _ = grid_lookup(
-            px, py, pz, field[0], field[1], field[2], field[3], field[4], field[5], field[6]
-        )
-        if found:
+        flag = whole_body_cell(px, py, pz, field)[0]
+        out[i, 2] = flag != 0
+        if flag != 1:
             continue
         out[i, 0] = 1
         sid = complement_set(px, py, pz, field)[0]

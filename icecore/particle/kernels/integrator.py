@@ -4,8 +4,8 @@ State, parameter and table layouts are those of :mod:`icecore.particle.kernels.a
 events a step is checked for (plane crossing, strike) are located by
 :mod:`icecore.particle.kernels.events`.
 
-Field ``field`` : ``FastField.flat_args()``, one flat tuple of 55 arrays (a parallel loop
-cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.body_velocity`
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of 56 arrays (a parallel loop
+cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.fast_point_velocity`
 says: grids (none for the exact velocity model), the body's and the wake's edge tables
 (empty for a uniform free stream with no body) and the free stream; ``scratch``
 (Vb + Vw, 5) float64 is the field kernel's work array, one per piece.
