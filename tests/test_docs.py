@@ -6,8 +6,7 @@ The build takes a few minutes (it runs the notebooks), so it runs under CI=true 
 ``ICECORE_TEST_DOCS=1``) and is skipped otherwise.  In a session that has run
 tests/examples first (the whole suite), every notebook has just been executed there at the
 build's sizes and renderer, and the build renders those (``ICECORE_DOCS_EXECUTED``, see
-docs/conf.py) instead of executing them a second time.  Under pytest-xdist both modules
-are one group (``xdist_group("notebooks")``), so they share a process and that order.
+docs/conf.py) instead of executing them a second time.
 """
 
 from __future__ import annotations
@@ -25,10 +24,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CI = os.environ.get("CI", "").lower() in {"1", "true", "yes"}
 WANTED = CI or os.environ.get("ICECORE_TEST_DOCS") == "1"
-pytestmark = [
-    pytest.mark.skipif(not WANTED, reason="set CI=true or ICECORE_TEST_DOCS=1"),
-    pytest.mark.xdist_group("notebooks"),
-]
+pytestmark = pytest.mark.skipif(not WANTED, reason="set CI=true or ICECORE_TEST_DOCS=1")
 
 NEEDED = ["sphinx", "pydata_sphinx_theme", "numpydoc", "myst_nb", "sphinxarg"]
 

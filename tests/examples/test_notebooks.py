@@ -29,9 +29,6 @@ CI_ENV = {
     "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",
 }
 PLOTLY = "application/vnd.plotly.v1+json"
-#: under pytest-xdist (the README's ``-n 2 --dist loadgroup``) the notebooks and the docs
-#: build run in one process, in this order, so the build finds what these executed
-pytestmark = pytest.mark.xdist_group("notebooks")
 
 
 def executed_notebooks(tmp_path_factory) -> Path:
