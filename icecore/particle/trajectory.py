@@ -306,12 +306,13 @@ VELOCITY_MODELS = ("fast", "exact")
 
 
 def _empty_field(flow: FlowSpec) -> tuple:
-    """Field of a free stream with no body: ``FastField.flat_args()``'s layout with no
-    grids, no panels and no wake."""
-    from icecore.flow.fastfield import Complements, Grids, tree_args
+    """Field of a free stream with no body: a :class:`~icecore.flow.fastfield.FastField`
+    with no grids, no panels and no wake, as the kernels' tuple."""
+    from icecore.flow.fastfield import FastField, Grids
+    from icecore.flow.field import FieldTables
 
     f = np.zeros
-    tables = (
+    none = FieldTables(
         f((0, 3)),
         f(0),
         f((0, 2), dtype=np.int64),
@@ -321,22 +322,13 @@ def _empty_field(flow: FlowSpec) -> tuple:
         f((0, 3)),
         f((0, 4), dtype=np.int64),
         f((0, 3)),
-    )
-    offsets = (np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64))
-    return (
-        *Grids.empty().args(),
-        *Grids.empty().args(),
-        np.zeros(1, dtype=np.int64),
-        *tables,
-        *offsets,
-        *tables,
         f(3),
-        np.asarray(flow.freestream, dtype=np.float64),
-        np.zeros(0, dtype=np.int64),
-        np.zeros(1, dtype=np.int64),
-        *tree_args(None),
-        *Complements.empty().args(),
     )
+    offsets = np.zeros(1, dtype=np.int64)
+    qinf = np.asarray(flow.freestream, dtype=np.float64)
+    return FastField(
+        Grids.empty(), Grids.empty(), 0, none, offsets, offsets, none, qinf, 0.0
+    ).flat_args()
 
 
 def _pack_flow(
