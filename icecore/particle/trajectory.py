@@ -44,7 +44,7 @@ import numba
 import numpy as np
 
 from icecore.particle.kernels.aero import N_STATE
-from icecore.particle.kernels.events import triangle_distance2
+from icecore.particle.kernels.events import nearest_panel
 from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import cn_table_arrays, plate_params
 from icecore.specs import FlowSpec, PlateSpec
@@ -483,30 +483,13 @@ def _run(
 # --------------------------------------------------------------------------- impacts
 def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
     """The panel of ``body`` (Nb, 4, 3) m nearest each point (n, 3) m, by the strike test's
-    own distance (each quad as its triangles (c0, c1, c2), (c0, c2, c3),
-    :func:`~icecore.particle.kernels.events.triangle_distance2`); ``bsph`` (Nb, 4) m: the panels'
-    bounding spheres, which prune the candidates to those that may be nearest.  Ties go
-    to the lower index.  Returns (n,) int64 (-1 for no panels)."""
+    own distance (:func:`~icecore.particle.kernels.events.nearest_panel`; ties go to the
+    lower index); ``bsph`` (Nb, 4) m: the panels' bounding spheres.  Returns (n,) int64
+    (-1 for no panels)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    out = np.full(len(pts), -1, dtype=np.int64)
-    if body.shape[0] == 0:
-        return out
-    centre, radius = bsph[:, :3], bsph[:, 3]
-    for i, p in enumerate(pts):
-        dc = np.linalg.norm(centre - p, axis=1)
-        # no panel can be nearer than its sphere's near side, and the nearest is no
-        # farther than the smallest far side: only those spheres are candidates
-        cand = np.flatnonzero(dc - radius <= (dc + radius).min())
-        best = np.inf
-        for j in cand:
-            c = body[j]
-            d = min(
-                triangle_distance2(*p, *c[0], *c[1], *c[2]),
-                triangle_distance2(*p, *c[0], *c[2], *c[3]),
-            )
-            if d < best:
-                best, out[i] = d, j
-    return out
+    body = np.ascontiguousarray(body, dtype=np.float64)
+    bsph = np.ascontiguousarray(bsph, dtype=np.float64)
+    return np.array([nearest_panel(p[0], p[1], p[2], body, bsph)[1] for p in pts], dtype=np.int64)
 
 
 def intake_panels(mesh) -> np.ndarray:

@@ -160,12 +160,14 @@ def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @jit
-def surface_distance(px, py, pz, body, bsph):
-    """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m, each quad split into
-    the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits it; inf for
-    no panels.  ``bsph`` (Nb, 4) m: each panel's bounding sphere, which lets panels that
-    cannot be nearer than the best so far be skipped."""
+def nearest_panel(px, py, pz, body, bsph):
+    """The panel of ``body`` (Nb, 4, 3) m nearest P: (squared distance m², index), each
+    quad split into the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits
+    it; ties go to the lower index; (inf, -1) for no panels.  ``bsph`` (Nb, 4) m: each
+    panel's bounding sphere, which lets panels that cannot be nearer than the best so far
+    be skipped."""
     best = np.inf
+    nearest = -1
     for j in range(body.shape[0]):
         dx = px - bsph[j, 0]
         dy = py - bsph[j, 1]
@@ -190,6 +192,7 @@ def surface_distance(px, py, pz, body, bsph):
         )
         if d < best:
             best = d
+            nearest = j
         d = triangle_distance2(
             px,
             py,
@@ -206,7 +209,15 @@ def surface_distance(px, py, pz, body, bsph):
         )
         if d < best:
             best = d
-    return math.sqrt(best)
+            nearest = j
+    return best, nearest
+
+
+@jit
+def surface_distance(px, py, pz, body, bsph):
+    """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m (inf for no panels);
+    see :func:`nearest_panel`."""
+    return math.sqrt(nearest_panel(px, py, pz, body, bsph)[0])
 
 
 @jit
