@@ -160,54 +160,76 @@ def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @jit
+def _quad_distance2(px, py, pz, c):
+    """Squared distance (m²) from P to the quad ``c`` (4, 3) m as its triangles (c0, c1, c2),
+    (c0, c2, c3)."""
+    d1 = triangle_distance2(
+        px,
+        py,
+        pz,
+        c[0, 0],
+        c[0, 1],
+        c[0, 2],
+        c[1, 0],
+        c[1, 1],
+        c[1, 2],
+        c[2, 0],
+        c[2, 1],
+        c[2, 2],
+    )
+    d2 = triangle_distance2(
+        px,
+        py,
+        pz,
+        c[0, 0],
+        c[0, 1],
+        c[0, 2],
+        c[2, 0],
+        c[2, 1],
+        c[2, 2],
+        c[3, 0],
+        c[3, 1],
+        c[3, 2],
+    )
+    return min(d1, d2)
+
+
+@jit
 def nearest_panel(px, py, pz, body, bsph):
     """The panel of ``body`` (Nb, 4, 3) m nearest P: (squared distance m², index), each
     quad split into the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits
     it; ties go to the lower index; (inf, -1) for no panels.  ``bsph`` (Nb, 4) m: each
     panel's bounding sphere, which lets panels that cannot be nearer than the best so far
-    be skipped."""
-    best = np.inf
-    nearest = -1
-    for j in range(body.shape[0]):
+    be skipped.  The scan starts from the panel whose sphere centre is nearest P, so that
+    nearly all the others are skipped: from the first panel on, the default wing's long
+    spanwise panels left most of them to the triangle test (35 us a call next to it)."""
+    n = body.shape[0]
+    if n == 0:
+        return np.inf, -1
+    first = 0
+    near2 = np.inf
+    for j in range(n):
+        dx = px - bsph[j, 0]
+        dy = py - bsph[j, 1]
+        dz = pz - bsph[j, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        if r2 < near2:
+            near2 = r2
+            first = j
+    best = _quad_distance2(px, py, pz, body[first])
+    nearest = first
+    for j in range(n):
+        if j == first:
+            continue
         dx = px - bsph[j, 0]
         dy = py - bsph[j, 1]
         dz = pz - bsph[j, 2]
         lower = math.sqrt(dx * dx + dy * dy + dz * dz) - bsph[j, 3]
-        if lower > 0.0 and lower * lower >= best:
+        # strictly beyond: a panel that may tie is tested, for the lower index
+        if lower > 0.0 and lower * lower > best:
             continue
-        c = body[j]
-        d = triangle_distance2(
-            px,
-            py,
-            pz,
-            c[0, 0],
-            c[0, 1],
-            c[0, 2],
-            c[1, 0],
-            c[1, 1],
-            c[1, 2],
-            c[2, 0],
-            c[2, 1],
-            c[2, 2],
-        )
-        if d < best:
-            best = d
-            nearest = j
-        d = triangle_distance2(
-            px,
-            py,
-            pz,
-            c[0, 0],
-            c[0, 1],
-            c[0, 2],
-            c[2, 0],
-            c[2, 1],
-            c[2, 2],
-            c[3, 0],
-            c[3, 1],
-            c[3, 2],
-        )
-        if d < best:
+        d = _quad_distance2(px, py, pz, body[j])
+        if d < best or (d == best and j < nearest):
             best = d
             nearest = j
     return best, nearest
