@@ -40,6 +40,7 @@ import icecore as ic
 from icecore.montecarlo.runner import flow_for
 from icecore.montecarlo.sampling import field_region
 from icecore.particle.kernels.events import surface_distance
+from icecore.particle.trajectory import panel_boxes
 
 #: Tolerance of the strike-distance check, m.  A strike is flagged when the piece's
 #: centroid comes within ``contact_distance`` of the surface (or enters it); the point
@@ -56,12 +57,6 @@ def default_study(n: int, seed: int = 1) -> ic.StudySpec:
     return ic.StudySpec(aircraft=ac, plane_x=plane_x, n_trajectories=n, seed=seed)
 
 
-def _bsph(body: np.ndarray) -> np.ndarray:
-    centre = body.mean(axis=1)
-    radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
-    return np.ascontiguousarray(np.column_stack([centre, radius * (1.0 + 1e-12)]))
-
-
 def check_done_when(res) -> bool:
     """Print and return whether every strike is next to the component it names and every
     energy is 1/2 m v^2."""
@@ -71,7 +66,7 @@ def check_done_when(res) -> bool:
     per = {}
     for k, name in enumerate(names):
         b = np.ascontiguousarray(corners[mesh.component == k])
-        per[name] = (b, _bsph(b))
+        per[name] = (b, panel_boxes(b))
     f = res.footprints
     hits = f[f["outcome"].isin(["struck", "ingested"])]
     contact = res.spec.contact_distance

@@ -262,16 +262,14 @@ def check_release(spec: StudySpec, flow: FlowSolution) -> None:
         return
     from icecore.montecarlo.sampling import release_points, release_stations
     from icecore.particle.kernels.events import inside_body
-    from icecore.particle.trajectory import nearest_panels
+    from icecore.particle.trajectory import nearest_panels, panel_boxes
 
     mesh = flow.mesh
     body = np.ascontiguousarray(mesh.corners, dtype=np.float64)
     stations = release_stations(spec)
     for k, p in enumerate(release_points(spec)):
         if inside_body(p[0], p[1], p[2], body):
-            centre = body.mean(axis=1)
-            radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
-            j = nearest_panels(p[None, :], body, np.column_stack([centre, radius * (1 + 1e-12)]))
+            j = nearest_panels(p[None, :], body, panel_boxes(body))
             name = mesh.component_names[mesh.component[j[0]]]
             if stations.size:
                 where = f"on {spec.shed_surface_name!r} at span station {stations[k]:.4g} m"

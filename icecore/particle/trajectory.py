@@ -44,7 +44,7 @@ import numba
 import numpy as np
 
 from icecore.particle.kernels.aero import N_STATE
-from icecore.particle.kernels.events import nearest_panel
+from icecore.particle.kernels.events import PANEL_GROUP, nearest_panel
 from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import cn_table_arrays, plate_params
 from icecore.specs import FlowSpec, PlateSpec
@@ -59,6 +59,7 @@ __all__ = [
     "simulate_trajectory",
     "simulate_batch",
     "nearest_panels",
+    "panel_boxes",
     "intake_panels",
     "euler_to_quaternion",
     "quaternion_to_euler",
@@ -297,7 +298,7 @@ class _Flow:
     spec: FlowSpec
     field: tuple  # the field kernel's arguments (FastField.flat_args())
     body: np.ndarray  # (Nb, 4, 3) strike surface, m
-    bsph: np.ndarray  # (Nb, 4) bounding sphere of each of its panels, m
+    pbox: np.ndarray  # (Nb + G, 6) bounding boxes of its panels and groups, m (panel_boxes)
     lo: np.ndarray  # (3,) its bounding box, m
     hi: np.ndarray
 
@@ -353,11 +354,8 @@ def _pack_flow(
         else flow.exact_field()
     ).flat_args()
     body = np.ascontiguousarray(flow.mesh.corners, dtype=np.float64)
-    centre = body.mean(axis=1)
-    radius = np.linalg.norm(body - centre[:, None, :], axis=2).max(axis=1)
-    bsph = np.ascontiguousarray(np.concatenate([centre, radius[:, None] * (1.0 + 1e-12)], axis=1))
     pts = body.reshape(-1, 3)
-    return _Flow(flow.flow, field, body, bsph, pts.min(axis=0), pts.max(axis=0))
+    return _Flow(flow.flow, field, body, panel_boxes(body), pts.min(axis=0), pts.max(axis=0))
 
 
 def _as_rows(name: str, value, n: int | None, width: int) -> np.ndarray:
@@ -466,7 +464,7 @@ def _run(
             float(fl.spec.density),
             g,
             fl.body,
-            fl.bsph,
+            fl.pbox,
             box,
             float(dt),
             n_steps,
@@ -481,15 +479,35 @@ def _run(
 
 
 # --------------------------------------------------------------------------- impacts
-def nearest_panels(points, body: np.ndarray, bsph: np.ndarray) -> np.ndarray:
+def panel_boxes(body: np.ndarray) -> np.ndarray:
+    """(Nb + G, 6) float64: each panel's axis-aligned bounding box ``(xmin, ymin, zmin,
+    xmax, ymax, zmax)`` m of ``body`` (Nb, 4, 3) m, then the box of each group of
+    :data:`~icecore.particle.kernels.events.PANEL_GROUP` consecutive panels, all grown by
+    a rounding margin (1e-9 of the body's size), so that a triangle distance computed in
+    floating point is never below its box's
+    (:func:`~icecore.particle.kernels.events.nearest_panel` skips by them)."""
+    body = np.asarray(body, dtype=np.float64)
+    if body.shape[0] == 0:
+        return np.zeros((0, 6))
+    pad = 1e-9 * max(float(np.ptp(body.reshape(-1, 3), axis=0).max()), 1.0)
+    lo, hi = body.min(axis=1) - pad, body.max(axis=1) + pad
+    starts = np.arange(0, len(body), PANEL_GROUP)
+    groups = np.concatenate(
+        [np.minimum.reduceat(lo, starts, axis=0), np.maximum.reduceat(hi, starts, axis=0)], axis=1
+    )
+    return np.ascontiguousarray(np.vstack([np.concatenate([lo, hi], axis=1), groups]))
+
+
+def nearest_panels(points, body: np.ndarray, pbox: np.ndarray) -> np.ndarray:
     """The panel of ``body`` (Nb, 4, 3) m nearest each point (n, 3) m, by the strike test's
     own distance (:func:`~icecore.particle.kernels.events.nearest_panel`; ties go to the
-    lower index); ``bsph`` (Nb, 4) m: the panels' bounding spheres.  Returns (n,) int64
-    (-1 for no panels)."""
+    lower index); ``pbox`` (Nb + G, 6) m: the panels' and their groups' bounding boxes
+    (:func:`panel_boxes`).
+    Returns (n,) int64 (-1 for no panels)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     body = np.ascontiguousarray(body, dtype=np.float64)
-    bsph = np.ascontiguousarray(bsph, dtype=np.float64)
-    return np.array([nearest_panel(p[0], p[1], p[2], body, bsph)[1] for p in pts], dtype=np.int64)
+    pbox = np.ascontiguousarray(pbox, dtype=np.float64)
+    return np.array([nearest_panel(p[0], p[1], p[2], body, pbox)[1] for p in pts], dtype=np.int64)
 
 
 def intake_panels(mesh) -> np.ndarray:
@@ -536,7 +554,7 @@ def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
     panel = np.full(outcome.shape[0], -1, dtype=np.int64)
     hit = np.flatnonzero(outcome == OUTCOME_CODES["struck"])
     if hit.size:
-        panel[hit] = nearest_panels(events[hit, 1:4], fl.body, fl.bsph)
+        panel[hit] = nearest_panels(events[hit, 1:4], fl.body, fl.pbox)
         info = flow.mesh.info
         if info.get("face") is not None or info.get("vn_per_speed") is not None:
             inlet = intake_panels(flow.mesh)[panel[hit]]

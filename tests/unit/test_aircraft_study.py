@@ -29,7 +29,7 @@ from icecore.montecarlo.runner import (
 )
 from icecore.montecarlo.sampling import InitialConditions, sample, shed_point
 from icecore.particle.kernels.events import surface_distance
-from icecore.particle.trajectory import intake_panels, simulate_batch
+from icecore.particle.trajectory import intake_panels, panel_boxes, simulate_batch
 from icecore.specs import (
     AircraftSpec,
     FuselageSpec,
@@ -165,11 +165,8 @@ def test_every_piece_has_one_outcome_and_its_component(res, sol):
         assert r.component == mesh.component_names[mesh.component[r.panel]]
         # the strike point is within the contact shell of the component it names
         own = mesh.panels_of(r.component)
-        body = mesh.corners[own]
-        centre = body.mean(axis=1)
-        rad = np.linalg.norm(body - centre[:, None], axis=2).max(axis=1)
-        bsph = np.concatenate([centre, rad[:, None] * (1 + 1e-12)], axis=1)
-        d = surface_distance(r.x, r.y, r.z, body, bsph)
+        body = np.ascontiguousarray(mesh.corners[own])
+        d = surface_distance(r.x, r.y, r.z, body, panel_boxes(body))
         assert d <= res.spec.contact_distance * (1 + 1e-6)
         speed = math.sqrt(r.u**2 + r.v**2 + r.w**2)
         assert r.impact_speed == pytest.approx(speed, rel=1e-12)
@@ -436,14 +433,12 @@ def test_shed_from_the_fuselage_nose():
     fus = AC.components[1]
     mesh = fuselage_mesh(fus)
     body = np.ascontiguousarray(mesh.corners)
-    centre = body.mean(axis=1)
-    rad = np.linalg.norm(body - centre[:, None], axis=2).max(axis=1)
-    bsph = np.concatenate([centre, rad[:, None] * (1 + 1e-12)], axis=1)
+    pbox = panel_boxes(body)
     for angle in (0.0, 90.0, 180.0, -90.0):
         p, n = fuselage_surface_point(fus, 1.0, angle)
         assert np.linalg.norm(n) == pytest.approx(1.0)
         # on the smooth shape, so within the faceting of the 12-sided mesh of it
-        assert surface_distance(*p, body, bsph) < 0.02
+        assert surface_distance(*p, body, pbox) < 0.02
         s = study(shed=ic.ShedSpec(surface="fuselage", station_x=1.0, angle_deg=angle, offset=0.05))
         np.testing.assert_allclose(shed_point(s), p + 0.05 * n)
     top, n = fuselage_surface_point(fus, 1.0, 0.0)

@@ -11,7 +11,7 @@ from icecore.particle.kernels.aero import P_IX, P_IY, P_IZ
 from icecore.particle.kernels.events import OUTCOME_TIMEOUT, surface_distance, triangle_distance2
 from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import plate_params
-from icecore.particle.trajectory import _empty_field
+from icecore.particle.trajectory import _empty_field, panel_boxes
 from icecore.specs import FlowSpec, PlateSpec
 
 
@@ -73,7 +73,7 @@ def test_tumbling_brick_matches_the_analytic_torque_free_solution():
         0.0,
         0.0,
         empty,
-        np.zeros((0, 4)),
+        panel_boxes(empty),
         box,
         dt,
         n_steps,
@@ -171,9 +171,7 @@ def test_piece_fired_at_the_wing_is_struck_at_the_surface(table32_flow, dt):
     for i in range(2):
         p = res.final_position[i]
         travel = np.linalg.norm(res.final_velocity[i]) * dt
-        d_kernel = surface_distance(
-            *p, corners, np.column_stack([corners.mean(1), np.full(len(corners), 10.0)])
-        )
+        d_kernel = surface_distance(*p, corners, panel_boxes(corners))
         assert d_kernel <= contact * (1 + 1e-6) + 1e-12
         assert d_kernel >= 0.5 * contact  # at the shell, not inside it
         assert (

@@ -5,7 +5,9 @@ from the states and derivatives at both ends of the step).  The outcome codes of
 finished piece are here too.  State layout: :mod:`icecore.particle.kernels.aero`.
 
 Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
-``bsph`` (Nb, 4) m : each panel's bounding sphere (centre x, y, z, radius), and
+``pbox`` (Nb + G, 6) m : each panel's bounding box ``(xmin, ymin, zmin, xmax, ymax,
+zmax)``, then each group of :data:`PANEL_GROUP` consecutive panels', grown by a rounding
+margin (``trajectory.panel_boxes``), and
 ``box`` (6,) m : its axis-aligned bounding box ``(xmin, ymin, zmin, xmax, ymax, zmax)``
 already grown by the contact distance (an empty box, min > max, disables strikes).
 """
@@ -195,51 +197,69 @@ def _quad_distance2(px, py, pz, c):
 
 
 @jit
-def nearest_panel(px, py, pz, body, bsph):
+def _box_distance2(px, py, pz, pbox, j):
+    """Squared distance (m²) from P to panel j's bounding box: no point of the panel is
+    nearer."""
+    dx = max(pbox[j, 0] - px, 0.0, px - pbox[j, 3])
+    dy = max(pbox[j, 1] - py, 0.0, py - pbox[j, 4])
+    dz = max(pbox[j, 2] - pz, 0.0, pz - pbox[j, 5])
+    return dx * dx + dy * dy + dz * dz
+
+
+#: panels per group box in ``pbox`` (consecutive indices, neighbours on a structured mesh)
+PANEL_GROUP = 16
+
+
+@jit
+def nearest_panel(px, py, pz, body, pbox):
     """The panel of ``body`` (Nb, 4, 3) m nearest P: (squared distance m², index), each
     quad split into the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits
-    it; ties go to the lower index; (inf, -1) for no panels.  ``bsph`` (Nb, 4) m: each
-    panel's bounding sphere, which lets panels that cannot be nearer than the best so far
-    be skipped.  The scan starts from the panel whose sphere centre is nearest P, so that
-    nearly all the others are skipped: from the first panel on, the default wing's long
-    spanwise panels left most of them to the triangle test (35 us a call next to it)."""
+    it; ties go to the lower index; (inf, -1) for no panels.
+
+    ``pbox`` (Nb + G, 6) m: the panels' bounding boxes, then those of each group of
+    :data:`PANEL_GROUP` consecutive panels (``trajectory.panel_boxes``).  A group or a
+    panel whose box is farther than the best so far is skipped, and the scan starts from
+    the nearest box of the nearest group, so that about two panels a call take the
+    triangle test.  (Spheres scanned in index order left most of the default wing's long
+    spanwise panels to it: 35 us a call next to the wing.)"""
     n = body.shape[0]
     if n == 0:
         return np.inf, -1
-    first = 0
     near2 = np.inf
-    for j in range(n):
-        dx = px - bsph[j, 0]
-        dy = py - bsph[j, 1]
-        dz = pz - bsph[j, 2]
-        r2 = dx * dx + dy * dy + dz * dz
-        if r2 < near2:
-            near2 = r2
+    g0 = 0
+    for g in range(pbox.shape[0] - n):
+        b2 = _box_distance2(px, py, pz, pbox, n + g)
+        if b2 < near2:
+            near2 = b2
+            g0 = g
+    near2 = np.inf
+    first = g0 * PANEL_GROUP
+    for j in range(g0 * PANEL_GROUP, min(n, (g0 + 1) * PANEL_GROUP)):
+        b2 = _box_distance2(px, py, pz, pbox, j)
+        if b2 < near2:
+            near2 = b2
             first = j
     best = _quad_distance2(px, py, pz, body[first])
     nearest = first
-    for j in range(n):
-        if j == first:
-            continue
-        dx = px - bsph[j, 0]
-        dy = py - bsph[j, 1]
-        dz = pz - bsph[j, 2]
-        lower = math.sqrt(dx * dx + dy * dy + dz * dz) - bsph[j, 3]
+    for g in range(pbox.shape[0] - n):
         # strictly beyond: a panel that may tie is tested, for the lower index
-        if lower > 0.0 and lower * lower > best:
+        if _box_distance2(px, py, pz, pbox, n + g) > best:
             continue
-        d = _quad_distance2(px, py, pz, body[j])
-        if d < best or (d == best and j < nearest):
-            best = d
-            nearest = j
+        for j in range(g * PANEL_GROUP, min(n, (g + 1) * PANEL_GROUP)):
+            if j == first or _box_distance2(px, py, pz, pbox, j) > best:
+                continue
+            d = _quad_distance2(px, py, pz, body[j])
+            if d < best or (d == best and j < nearest):
+                best = d
+                nearest = j
     return best, nearest
 
 
 @jit
-def surface_distance(px, py, pz, body, bsph):
+def surface_distance(px, py, pz, body, pbox):
     """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m (inf for no panels);
     see :func:`nearest_panel`."""
-    return math.sqrt(nearest_panel(px, py, pz, body, bsph)[0])
+    return math.sqrt(nearest_panel(px, py, pz, body, pbox)[0])
 
 
 @jit
@@ -258,11 +278,11 @@ def _in_box(px, py, pz, box):
 
 
 @jit
-def _hit(px, py, pz, body, bsph, contact, depth_limit):
+def _hit(px, py, pz, body, pbox, contact, depth_limit):
     """Within ``contact`` of the surface, or inside it.  The (costlier) inside test is run
     only where the point is within ``depth_limit`` of the surface: a point reached from
     outside in one step cannot be deeper than that step's travel."""
-    d = surface_distance(px, py, pz, body, bsph)
+    d = surface_distance(px, py, pz, body, pbox)
     if d <= contact:
         return True
     if d <= depth_limit:
@@ -271,7 +291,7 @@ def _hit(px, py, pz, body, bsph, contact, depth_limit):
 
 
 @jit
-def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
+def strike_fraction(y0, f0, y1, f1, dt, body, pbox, contact, path_speed, tmp):
     """First fraction s in [0, 1] of the step at which the Hermite path comes within
     ``contact`` (m) of ``body`` or enters it; -1 if it stays clear.
 
@@ -283,7 +303,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
     just within the shell (outside the body unless ``contact`` is 0).
     ``y0, f0, y1, f1`` (13,): the step's ends and their derivatives; ``tmp`` (>= 13,) scratch.
     """
-    d = surface_distance(y0[0], y0[1], y0[2], body, bsph)
+    d = surface_distance(y0[0], y0[1], y0[2], body, pbox)
     if d <= contact:
         return 0.0
     if not path_speed > 0.0:
@@ -301,7 +321,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
         else:
             s = s_lo + ds
         hermite_state(y0, f0, y1, f1, s, dt, tmp)
-        d = surface_distance(tmp[0], tmp[1], tmp[2], body, bsph)
+        d = surface_distance(tmp[0], tmp[1], tmp[2], body, pbox)
         hit = d <= contact
         if not hit and not guaranteed and d <= (s - s_lo) * path_speed + contact:
             # a floored advance may have jumped through the shell: check for inside
@@ -316,7 +336,7 @@ def strike_fraction(y0, f0, y1, f1, dt, body, bsph, contact, path_speed, tmp):
                     tmp[1],
                     tmp[2],
                     body,
-                    bsph,
+                    pbox,
                     contact,
                     (s_hi - s_lo) * path_speed + contact,
                 ):

@@ -11,7 +11,7 @@ says: grids (none for the exact velocity model), the body's and the wake's edge 
 (Vb + Vw, 5) float64 is the field kernel's work array, one per piece.
 :func:`field_velocity_at` is the one place that calls the field kernel.
 
-Body ``body``, ``bsph``, ``box``: as :mod:`icecore.particle.kernels.events` says.
+Body ``body``, ``pbox``, ``box``: as :mod:`icecore.particle.kernels.events` says.
 
 Event record ``ev`` (N_EVENT,) : ``t`` (s) then the 13-number state at the event.
 Path rows (N_PATH,) : ``t``, the 13-number state, then alpha and beta (rad).
@@ -189,7 +189,7 @@ def integrate_piece(
     rho,
     g,
     body,
-    bsph,
+    pbox,
     box,
     dt,
     n_steps,
@@ -211,8 +211,8 @@ def integrate_piece(
         As for :func:`plate_rhs`.
     body : (Nb, 4, 3) float64
         Closed wing surface for the strike test, m.
-    bsph : (Nb, 4) float64
-        Its panels' bounding spheres, m.
+    pbox : (Nb + G, 6) float64
+        Its panels' and their groups' bounding boxes, m (:func:`icecore.particle.trajectory.panel_boxes`).
     box : (6,) float64
         Its bounding box grown by ``contact``, m.
     dt : float
@@ -257,7 +257,7 @@ def integrate_piece(
     if not _finite_state(y):
         _write_event(ev, 0.0, y)
         return OUTCOME_DIVERGED, 0, n_path
-    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, bsph, contact, np.inf):
+    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, pbox, contact, np.inf):
         _write_event(ev, 0.0, y)
         if record:
             _write_path(path, 0, 0.0, y, alpha, beta)
@@ -312,7 +312,7 @@ def integrate_piece(
             and min(y[2], yn[2]) - bow <= box[5]
             and max(y[2], yn[2]) + bow >= box[2]
         ):
-            s_strike = strike_fraction(y, k1, yn, kn, dt, body, bsph, contact, ell + 4.0 * bow, tmp)
+            s_strike = strike_fraction(y, k1, yn, kn, dt, body, pbox, contact, ell + 4.0 * bow, tmp)
         if s_strike >= 0.0 and (s_cross < 0.0 or s_strike <= s_cross):
             s_event = s_strike
             outcome = OUTCOME_STRUCK
@@ -353,7 +353,7 @@ def integrate_batch(
     rho,
     g,
     body,
-    bsph,
+    pbox,
     box,
     dt,
     n_steps,
@@ -371,7 +371,7 @@ def integrate_batch(
         Initial states.
     params : (n, N_PARAMS) float64
         Per-piece plate parameters.
-    ta, tb, tcn, field, rho, g, body, bsph, box, dt, n_steps, plane_x, contact :
+    ta, tb, tcn, field, rho, g, body, pbox, box, dt, n_steps, plane_x, contact :
         As for :func:`integrate_piece` (shared by all pieces).
     vmax : (n,) float64
         Divergence speed per piece, m/s.
@@ -408,7 +408,7 @@ def integrate_batch(
             rho,
             g,
             body,
-            bsph,
+            pbox,
             box,
             dt,
             n_steps,
