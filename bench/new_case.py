@@ -10,6 +10,7 @@ Prints, in one process with the kernels warm:
 * N pieces on a new wing, end to end (solve, tables, flight);
 * N pieces at a new angle of attack on a known wing (no solve, no tabulation: the tables
   are combined from the basis's);
+* the tables for another release station on the known wing (0.25 m further out);
 * 500 pieces on a cached flow, and the trajectories per second at dt = 2e-4, 2 threads;
 * the Sweep page's case, 5 new angles of attack x 500 pieces on the known wing, and with
   ``--morris-r r`` a Morris screening of the default factors (500 pieces a study);
@@ -78,6 +79,18 @@ def main():
     spec3 = spec2.replace(flow=spec2.flow.replace(aoa_deg=9.0))
     res3, t_aoa = _timed(lambda: run_study(spec3, progress=False))
     print(f"N = {args.n}, new AOA (9 deg) on a known wing: {t_aoa:.2f} s")
+
+    # another release station on the known wing: only the lattice points the first
+    # station's tables lack are evaluated (issue 19 item 3)
+    spec6 = spec2.replace(shed=spec2.shed.replace(span_y=spec2.shed.span_y + 0.25))
+    sol6 = flow_for(spec6)
+    store = sol6.__dict__["_basis"]().__dict__["_nodes"]
+    n0 = store.evaluated
+    ff6, t_station = _timed(lambda: sol6.fast_field(spec6.plane_x, **field_region(spec6)))
+    print(
+        f"another release station (+0.25 m) on the known wing: tables {t_station:.2f} s "
+        f"({store.evaluated - n0} points evaluated; a new geometry's: {ff.info['evaluated']})"
+    )
 
     # 500 pieces, everything cached
     spec4 = spec2.replace(n_trajectories=500, seed=7)

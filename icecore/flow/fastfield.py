@@ -33,6 +33,10 @@ How it is met:
   quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer; measured
   error 6e-5 U, an eighth of the cell budget.  With ``y_range`` the grids next to the wing
   cover only the release stations (the exact sum serves the rest).
+* Every level's nodes lie on a lattice anchored at the body's bounding-box corner, and the
+  values are kept per lattice point (:class:`_NodeStore`, on the flow basis): tables for
+  another release station evaluate only the points the earlier ones lack, and equal a
+  fresh build's to the last bit.
 
 Built once per flow solution and plane position and cached on the solution
 (:meth:`FlowSolution.fast_field`), so it is invalidated with it.
@@ -388,13 +392,19 @@ def multipole_coefficients(
     return np.array([q, *d, T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]])
 
 
-def cluster_tree(sols, labels: np.ndarray, theta: float = 6.0) -> ClusterTree:
+def cluster_tree(
+    sols, labels: np.ndarray, theta: float = 6.0, structural: bool | None = None
+) -> ClusterTree:
     """The body panels of a solution (or of several on one mesh, ``sols`` a list: their
     sums are evaluated together) grouped by ``labels`` (N_body,) for tree sums; a
-    cluster acts by its expansion beyond ``theta`` × its radius."""
-    many = isinstance(sols, (list, tuple)) and len(sols) > 1
+    cluster acts by its expansion beyond ``theta`` × its radius.  ``structural`` (default:
+    for several solutions) keeps every edge whatever its strength
+    (:meth:`~icecore.flow.field.FieldTopology.tables`): each solution's sum is then the
+    same to the last bit whichever others are evaluated with it."""
     sols = list(sols) if isinstance(sols, (list, tuple)) else [sols]
-    per = [_cluster_tables(s, labels, structural=many) for s in sols]
+    if structural is None:
+        structural = len(sols) > 1
+    per = [_cluster_tables(s, labels, structural=structural) for s in sols]
     tables, e_off, s_off = per[0]
     sol = sols[0]
     nb = sol.mesh.n_panels
@@ -454,11 +464,74 @@ def exact_field(sol) -> FastField:
     )
 
 
-def _level(lo: np.ndarray, hi: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Origin and node counts of a grid of spacing h covering [lo, hi] with one spare node
-    on each side (the tricubic stencil)."""
-    n = np.ceil((hi - lo) / h).astype(np.int64) + 3
-    return lo - h, n
+def _lattice(lo: np.ndarray, hi: np.ndarray, h: float, anchor: np.ndarray) -> tuple:
+    """The level of spacing h covering [lo, hi] with one spare node on each side (the
+    tricubic stencil), its nodes on the lattice ``anchor + h (i, j, k)``: (origin, node
+    counts, index of its first node).  Two plans' levels of one spacing share their nodes
+    wherever they overlap (:class:`_NodeStore`)."""
+    i0 = np.floor((lo - anchor) / h).astype(np.int64) - 1
+    i1 = np.ceil((hi - anchor) / h).astype(np.int64) + 1
+    return anchor + h * i0, i1 - i0 + 1, i0
+
+
+def _index_box(i0: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """(prod n, 3) int64 lattice indices of the box of n nodes from i0, C order (i, j, k)."""
+    axes = [i0[d] + np.arange(n[d], dtype=np.int64) for d in range(3)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+@dataclass(eq=False)
+class _NodeStore:
+    """Tabulated values at lattice points, evaluated on demand and kept, so that plans whose
+    levels overlap (another span station, other release points) evaluate only the points
+    the earlier ones did not: a study's release stations need no tables of their own.
+
+    Point (i, j, k) of spacing h lies at ``anchor + h (i, j, k)`` (a node) or at
+    ``anchor + h (i + 1/2, j + 1/2, k + 1/2)`` (a cell centre), whatever box a plan cuts,
+    and its value does not depend on which points were evaluated with it, so a table
+    assembled from the store equals one tabulated afresh, bitwise.  ``evaluated`` counts
+    the points evaluated so far."""
+
+    anchor: np.ndarray
+    data: dict = field(default_factory=dict)
+    evaluated: int = 0
+
+    def values(self, tags: list, h: float, centre: bool, idx: np.ndarray, evaluate) -> list:
+        """Per tag of ``tags``, the (M, 3) values at the lattice points ``idx`` (M, 3);
+        ``evaluate(points (m, 3)) -> (m, len(tags), 3)`` fills what is missing, for every
+        tag at once."""
+        keys = (
+            (idx[:, 0] + (1 << 20)) << 42 | (idx[:, 1] + (1 << 20)) << 21 | (idx[:, 2] + (1 << 20))
+        )
+        slots = [(t, float(h), centre) for t in tags]
+        pos = [self._find(s, keys) for s in slots]
+        miss = np.zeros(len(keys), dtype=bool)
+        for p in pos:
+            miss |= p < 0
+        if miss.any():
+            pts = self.anchor + h * (idx[miss] + (0.5 if centre else 0.0))
+            got = evaluate(pts)
+            self.evaluated += len(pts)
+            for f, s in enumerate(slots):
+                new = pos[f][miss] < 0
+                self._insert(s, keys[miss][new], got[new, f])
+            pos = [self._find(s, keys) for s in slots]
+        return [self.data[s][1][p] for s, p in zip(slots, pos)]
+
+    def _find(self, slot, keys: np.ndarray) -> np.ndarray:
+        """Positions of ``keys`` in the slot's sorted keys, -1 where absent."""
+        entry = self.data.get(slot)
+        if entry is None:
+            return np.full(len(keys), -1, dtype=np.int64)
+        known = entry[0]
+        p = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
+        return np.where(known[p] == keys, p, -1)
+
+    def _insert(self, slot, keys: np.ndarray, values: np.ndarray) -> None:
+        old_k, old_v = self.data.get(slot, (np.zeros(0, dtype=np.int64), np.zeros((0, 3))))
+        k = np.concatenate([old_k, keys])
+        order = np.argsort(k, kind="stable")
+        self.data[slot] = (k[order], np.concatenate([old_v, values])[order])
 
 
 def _needs_check(origin, h, shape, lev) -> np.ndarray:
@@ -478,49 +551,42 @@ def _needs_check(origin, h, shape, lev) -> np.ndarray:
     return np.ascontiguousarray((~covered).ravel().astype(np.uint8))
 
 
-def _cell_centres(origin, h, shape, lev) -> np.ndarray:
-    n = shape[lev] - 1
-    axes = [origin[lev, d] + h[lev] * (np.arange(n[d]) + 0.5) for d in range(3)]
-    X, Y, Z = np.meshgrid(*axes, indexing="ij")
-    return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
-
-
-def _tabulate(levels, hs, evaluate) -> list[tuple[Grids, np.ndarray]]:
-    """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of K fields) on the
-    levels: per field, the grids (flags unset) and, per cell, the interpolation's error at
-    its centre ((cells, 3), m/s, signed: linear in the strengths like the values; 0 where
-    a cell is not checked)."""
+def _tabulate(
+    levels, hs, evaluate, store: _NodeStore, tags: list
+) -> list[tuple[Grids, np.ndarray]]:
+    """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of the K fields named
+    by ``tags``) on the levels (:func:`_lattice`), through ``store``: per field, the grids
+    (flags unset) and, per cell, the interpolation's error at its centre ((cells, 3), m/s,
+    signed: linear in the strengths like the values; 0 where a cell is not checked)."""
     values, node_off, cell_off = [], [], []
     n_nodes = n_cells = 0
-    for (origin, n), h in zip(levels, hs):
-        axes = [origin[d] + h * np.arange(n[d]) for d in range(3)]
-        X, Y, Z = np.meshgrid(*axes, indexing="ij")
-        pts = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
-        values.append(evaluate(pts))
+    for (_, n, i0), h in zip(levels, hs):
+        values.append(store.values(tags, h, False, _index_box(i0, n), evaluate))
         node_off.append(n_nodes)
         cell_off.append(n_cells)
-        n_nodes += pts.shape[0]
+        n_nodes += int(np.prod(n))
         n_cells += int(np.prod(n - 1))
     origin = np.array([lv[0] for lv in levels])
     shape = np.array([lv[1] for lv in levels], dtype=np.int64)
     h = np.asarray(hs, dtype=np.float64)
-    values = np.concatenate(values)
     node_off = np.array(node_off, dtype=np.int64)
     cell_off = np.array(cell_off, dtype=np.int64)
-    fields = [np.ascontiguousarray(values[:, k]) for k in range(values.shape[1])]
+    fields = [
+        np.ascontiguousarray(np.concatenate([v[k] for v in values])) for k in range(len(tags))
+    ]
     errs = [[] for _ in fields]
-    for lev in range(len(levels)):
-        ncell = int(np.prod(shape[lev] - 1))
+    for lev, (_, n, i0) in enumerate(levels):
+        ncell = int(np.prod(n - 1))
         todo_lev = _needs_check(origin, h, shape, lev)
         interps = [
             grid_cell_values(origin, h, shape, node_off, v, lev, ncell, todo_lev) for v in fields
         ]
         # cells without a full stencil, or served by a finer level, are not checked (inf)
         todo = np.isfinite(interps[0][:, 0])
-        exact = evaluate(_cell_centres(origin, h, shape, lev)[todo])
+        exact = store.values(tags, h[lev], True, _index_box(i0, n - 1)[todo], evaluate)
         for k, interp in enumerate(interps):
             err = np.zeros((ncell, 3))
-            err[todo] = interp[todo] - exact[:, k]
+            err[todo] = interp[todo] - exact[k]
             errs[k].append(err)
     return [
         (
@@ -545,14 +611,49 @@ def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate(flags))
 
 
-def _whole_body_flags(grids: Grids, err: np.ndarray, wake_err: np.ndarray, limit: float):
+def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarray:
+    """(cells,) bool: the cells whose centre lies within ``reach`` of their level's spacing
+    of a wake edge that carries circulation.  A trailing vortex line through a cell bends
+    the field between the nodes more than the centre check sees (measured on the small
+    aircraft: 2.5e-3 U one centimetre from the wing root's trailing line, in a 0.2 m cell
+    whose centre and neighbours passed)."""
+    live = np.flatnonzero(wake.gamma != 0.0)
+    a_all = wake.verts[wake.edges[live, 0]]
+    b_all = wake.verts[wake.edges[live, 1]]
+    out = []
+    for lev in range(len(grids.h)):
+        h = float(grids.h[lev])
+        n = grids.shape[lev] - 1
+        o = grids.origin[lev] + 0.5 * h
+        near = np.zeros(tuple(n), dtype=bool)
+        r = reach * h
+        for a, b in zip(a_all, b_all):
+            i0 = np.maximum(np.floor((np.minimum(a, b) - r - o) / h).astype(np.int64), 0)
+            i1 = np.minimum(np.ceil((np.maximum(a, b) + r - o) / h).astype(np.int64) + 1, n)
+            if np.any(i1 <= i0):
+                continue
+            axes = [o[d] + h * np.arange(i0[d], i1[d]) for d in range(3)]
+            c = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+            ab = b - a
+            t = np.clip(((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+            d2 = np.sum((c - a - t[..., None] * ab) ** 2, axis=-1)
+            near[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] |= d2 <= r * r
+        out.append(near.ravel())
+    return np.concatenate(out) if out else np.zeros(0, dtype=bool)
+
+
+def _whole_body_flags(
+    grids: Grids, err: np.ndarray, wake_err: np.ndarray, limit: float, near_wake: np.ndarray
+):
     """(cells,) uint8 flags of the whole-body grid, which holds the body's and the wake's
-    parts: 0 where their sum's centre error ``err`` passes (:func:`_flags`),
-    :data:`~icecore.flow.kernels.tables.WAKE_EXACT` where it fails but the body's alone,
-    ``err - wake_err``, passes (the wake is then summed exactly), 1 where both fail."""
+    parts: 0 where their sum's centre error ``err`` passes (:func:`_flags`) away from the
+    wake's lines (``near_wake``, :func:`_near_lines`),
+    :data:`~icecore.flow.kernels.tables.WAKE_EXACT` where it does not but the body's
+    alone, ``err - wake_err``, passes (the wake is then summed exactly), 1 where both
+    fail."""
     total = _flags(grids, err, limit)
     body = _flags(grids, err - wake_err, limit)
-    flags = np.where(total == 0, 0, np.where(body == 0, WAKE_EXACT, 1))
+    flags = np.where((total == 0) & ~near_wake, 0, np.where(body == 0, WAKE_EXACT, 1))
     return np.ascontiguousarray(flags.astype(np.uint8))
 
 
@@ -813,18 +914,24 @@ def build_fast_field(
         body_h,
     )
     basis = _basis_of(sol)
+    owner = sol if basis is None else basis
+    evaluated0 = _evaluated(owner)
     if basis is not None:
         coef = {k: c for k, c in basis.coefficients(sol.flow).items() if c != 0.0}
-        parts = _basis_parts(basis, key, coef, lambda u: _raw(u, plan, theta))
+        parts = _basis_parts(basis, key, coef, lambda ks: _raw(ks, basis, plan, theta))
     else:
         coef = None
-        parts = [(1.0, _raw([sol], plan, theta)[0])]
+        with sol.__dict__.setdefault("_raw_lock", threading.Lock()):
+            parts = [(1.0, _raw(["own"], sol, plan, theta)[0])]
     grid, err = _combine([(c, r.grid, r.err) for c, r in parts])
     wake_grid, wake_err = _combine([(c, r.wake, r.wake_err) for c, r in parts])
-    grid = dataclasses.replace(grid, flags=_whole_body_flags(grid, err, wake_err, limit))
+    flags = _whole_body_flags(grid, err, wake_err, limit, _near_lines(grid, wake))
+    grid = dataclasses.replace(grid, flags=flags)
     t_grid = time.perf_counter() - t0
     info = {
         "grid_s": t_grid,
+        # the lattice points this build evaluated (not those earlier plans left in the store)
+        "evaluated": _evaluated(owner) - evaluated0,
         "nodes": int(grid.values.shape[0]),
         "flagged_fraction": [
             float(np.mean(f == 1)) for f in np.split(grid.flags, grid.cell_off[1:])
@@ -986,6 +1093,11 @@ def _basis_of(sol):
     return basis
 
 
+def _evaluated(owner) -> int:
+    store = owner.__dict__.get("_nodes")
+    return 0 if store is None else store.evaluated
+
+
 def _group_ranges(plan: _Plan) -> list[tuple[int, int]]:
     """The cluster tier's groups as ranges of tree clusters."""
     n = int(plan.labels.max()) + 1
@@ -1010,7 +1122,7 @@ class _Raw:
 
 def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
     """[(c_k, raw_k)] whose combination is the grids of a flow of weights ``coef`` on
-    ``basis``; ``raw_of(solutions)`` tabulates unit solutions (the ones a flow needs the
+    ``basis``; ``raw_of(keys)`` tabulates unit solutions (the ones a flow needs the
     first time, together), kept on the basis under ``key``.  Every flow's grids are the same sum in the
     same order whatever was tabulated before, so a footprint does not depend on which
     flows a process met first (bitwise, on any worker)."""
@@ -1020,34 +1132,61 @@ def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
         # the missing ones together, with the geometry of each exact sum shared
         missing = [k for k in basis.keys if k in coef and k not in store]
         if missing:
-            for k, raw in zip(missing, raw_of([basis.unit_solutions[k] for k in missing])):
+            for k, raw in zip(missing, raw_of(missing)):
                 store[k] = raw
         return [(c, store[k]) for k, c in coef.items()]
 
 
-def _raw(sols, plan: _Plan, theta: float) -> list[_Raw]:
-    """Tabulate each solution of ``sols`` (on one mesh) on the plan's grids, together:
-    each exact near sum's geometry is evaluated once for all of them.  The whole-body
+def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
+    """Tabulate solutions on the plan's grids, together: each exact near sum's geometry is
+    evaluated once for all of them.  ``owner`` is a :class:`~icecore.flow.basis.FlowBasis`
+    (``names`` its unit solutions' keys) or a solution (``names`` = ["own"]); the values
+    are kept in its :class:`_NodeStore`, and what an earlier plan on the same lattice
+    evaluated is not evaluated again (the caller holds the owner's lock).  The whole-body
     levels hold the body's and the wake's parts together, and the wake's alone (for the
     cells where only the wake's fails, :func:`_whole_body_flags`); the cluster tier the
     body's groups."""
-    tree = cluster_tree(list(sols), plan.labels, theta)
+    units = getattr(owner, "unit_solutions", None)
+    sols = [owner] if units is None else [units[k] for k in names]
+    mesh = sols[0].mesh
+    store = owner.__dict__.setdefault("_nodes", _NodeStore(mesh.vertices.min(axis=0)))
+    tree = None
+
+    def tree_of():
+        # structural tables: a field's sum does not depend on the others evaluated with it
+        nonlocal tree
+        if tree is None:
+            tree = cluster_tree(list(sols), plan.labels, theta, structural=True)
+        return tree
+
     wakes = [_tables(s, np.arange(s.panels.n) >= s.mesh.n_panels) for s in sols]
 
     def body_and_wake(p):
         w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
-        return np.concatenate([tree.velocity(p) + w, w], axis=1)
+        return np.concatenate([tree_of().velocity(p) + w, w], axis=1)
 
+    # the tree's clusters and its acceptance decide every value
+    base = (plan.labels.tobytes(), float(theta))
+    tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
+    anchor = store.anchor
     tabulated = _tabulate(
-        [_level(a, b, hh) for (a, b), hh in zip(plan.boxes, plan.spacings)],
+        [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
         body_and_wake,
+        store,
+        tags,
     )
     grids, wake_grids = tabulated[: len(sols)], tabulated[len(sols) :]
-    fine = _level(*plan.tier_box, plan.tier_h)
+    fine = _lattice(*plan.tier_box, plan.tier_h, anchor)
     # per group, per solution: (grids, err)
     groups = [
-        _tabulate([fine], [plan.tier_h], lambda p, a=a, b=b: tree.velocity(p, a, b))
+        _tabulate(
+            [fine],
+            [plan.tier_h],
+            lambda p, a=a, b=b: tree_of().velocity(p, a, b),
+            store,
+            [(base, s, ("group", a, b)) for s in names],
+        )
         for a, b in _group_ranges(plan)
     ]
     out = []
