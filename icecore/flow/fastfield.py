@@ -664,7 +664,10 @@ class _Plan:
     ``boxes``/``spacings``: the whole-body levels, finest first.  ``labels`` (N_body,):
     the tree's panel clusters, ordered so that each of the first ``own`` clusters is its
     own cluster-tier group and the rest form one more group (none when ``own`` equals the
-    cluster count).  ``tier_box``/``tier_h``: the cluster tier's grid."""
+    cluster count).  ``tier_box``/``tier_h``: the cluster tier's grid.  ``tree_labels``:
+    the same clusters in an order that does not depend on where the pieces start, for the
+    whole-body levels' tree sums (their values are then shared by every plan on the
+    geometry, :class:`_NodeStore`; default ``labels``)."""
 
     boxes: list
     spacings: list
@@ -673,6 +676,7 @@ class _Plan:
     tier_box: tuple
     tier_h: float
     info: dict
+    tree_labels: np.ndarray | None = None
 
 
 def _kmeans(points: np.ndarray, k: int) -> np.ndarray:
@@ -812,14 +816,15 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
     order = np.concatenate([np.flatnonzero(own_mask), np.flatnonzero(~own_mask)])
     rank = np.empty(nxt, dtype=np.int64)
     rank[order] = np.arange(nxt)
-    labels = rank[labels]
+    canonical, labels = labels, rank[labels]
     info = {
         "plane_x": plane_x,
         "release": rel.tolist(),
         "shed_component": mesh.component_names[s],
         "scales": {mesh.component_names[k]: float(scale[k]) for k in range(n_comp)},
     }
-    return _Plan(boxes, spacings, labels, int(own_mask.sum()), tier_box, 0.05 * chord, info)
+    own = int(own_mask.sum())
+    return _Plan(boxes, spacings, labels, own, tier_box, 0.05 * chord, info, canonical)
 
 
 def build_fast_field(
@@ -1150,23 +1155,24 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     sols = [owner] if units is None else [units[k] for k in names]
     mesh = sols[0].mesh
     store = owner.__dict__.setdefault("_nodes", _NodeStore(mesh.vertices.min(axis=0)))
-    tree = None
+    trees = {}
 
-    def tree_of():
+    def tree_of(labels):
         # structural tables: a field's sum does not depend on the others evaluated with it
-        nonlocal tree
-        if tree is None:
-            tree = cluster_tree(list(sols), plan.labels, theta, structural=True)
-        return tree
+        key = labels.tobytes()
+        if key not in trees:
+            trees[key] = cluster_tree(list(sols), labels, theta, structural=True)
+        return trees[key]
 
     wakes = [_tables(s, np.arange(s.panels.n) >= s.mesh.n_panels) for s in sols]
+    whole = plan.labels if plan.tree_labels is None else plan.tree_labels
 
     def body_and_wake(p):
         w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
-        return np.concatenate([tree_of().velocity(p) + w, w], axis=1)
+        return np.concatenate([tree_of(whole).velocity(p) + w, w], axis=1)
 
-    # the tree's clusters and its acceptance decide every value
-    base = (plan.labels.tobytes(), float(theta))
+    # the tree's clusters (in their order) and its acceptance decide every value
+    base = (whole.tobytes(), float(theta))
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
     anchor = store.anchor
     tabulated = _tabulate(
@@ -1183,9 +1189,9 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
         _tabulate(
             [fine],
             [plan.tier_h],
-            lambda p, a=a, b=b: tree_of().velocity(p, a, b),
+            lambda p, a=a, b=b: tree_of(plan.labels).velocity(p, a, b),
             store,
-            [(base, s, ("group", a, b)) for s in names],
+            [((plan.labels.tobytes(), float(theta)), s, ("group", a, b)) for s in names],
         )
         for a, b in _group_ranges(plan)
     ]

@@ -11,7 +11,9 @@ import pytest
 from panel_points import near_wake_points, off_panel_points
 
 import icecore as ic
-from icecore.montecarlo.runner import flow_for, fly_pieces
+from icecore.flow.basis import clear_basis_cache
+from icecore.flow.solver import solve_flow
+from icecore.montecarlo.runner import fly_pieces
 from icecore.montecarlo.sampling import field_region
 
 TOL = 1e-3
@@ -26,7 +28,9 @@ SPEC = ic.StudySpec(aircraft=small_aircraft(), n_trajectories=24)
 
 @pytest.fixture(scope="module")
 def sol():
-    return flow_for(SPEC)
+    # a basis of its own, so the first tables' count of evaluated points is a fresh build's
+    clear_basis_cache()
+    return solve_flow(SPEC.aircraft, SPEC.flow)
 
 
 @pytest.fixture(scope="module")
@@ -68,3 +72,23 @@ def test_fast_and_exact_fly_the_same_pieces(sol):
     assert len(np.unique(exact.outcome)) >= 2
     d = np.linalg.norm(fast.final_position - exact.final_position, axis=1)
     assert np.median(d) < 1e-3, f"median end-point difference {np.median(d) * 1e3:.2f} mm"
+
+
+def test_another_release_point_reuses_the_whole_body_tables(sol, fast):
+    """Issue 19 items 3 and 6 on several bodies: release 0.15 m further out along the
+    wing and the whole-body levels share their lattice points with the first plan's (the
+    corridor moves with the release; the rectangular wing's spacing does not), so the new
+    tables evaluate a small part of what a fresh build does, and still meet the contract
+    next to the new release point."""
+    spec = SPEC.replace(shed=SPEC.shed.replace(span_y=SPEC.shed.span_y + 0.15))
+    other = sol.fast_field(spec.plane_x, **field_region(spec))
+    assert other is not fast
+    # the shed wing's near levels and the cluster tier span 0.8 chord about the release:
+    # a 0.15 chord step renews about a fifth of them, the corridor a few per cent
+    assert 0 < other.info["evaluated"] < 0.3 * fast.info["evaluated"]
+    rng = np.random.default_rng(11)
+    mesh = sol.mesh
+    pts = off_panel_points(mesh, rng, 1500, h_max=0.1, sel=mesh.component == 0)
+    pts = pts[~sol.inside(pts)]
+    err = np.abs(other.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
+    assert err.max() <= TOL
