@@ -20,6 +20,7 @@ from icecore.flow.kernels.influence import FOUR_PI
 from icecore.flow.kernels.velocity import (
     edge_point_velocity,
     edge_sum,
+    edge_terms,
     offset_solid_angle,
     source_sum,
     vertex_offset,
@@ -388,45 +389,16 @@ def cluster_multipole_velocity(px, py, pz, centre, coef):
 @jit
 def _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, e0, e1, acc):
     """:func:`icecore.flow.kernels.velocity.edge_sum` for K strength sets at once: the
-    geometry of each edge once, its strengths ``gamma`` (E, K), ``esrc`` (E, K, 3) per set,
-    added into ``acc`` (K, 3) (times 4 pi, m/s; the same operations in the same order as
-    the one-set sum)."""
-    nk = gamma.shape[1]
+    geometry of each edge once (:func:`~icecore.flow.kernels.velocity.edge_terms`), its
+    strengths ``gamma`` (E, K), ``esrc`` (E, K, 3) per set, added into ``acc`` (K, 3)
+    (times 4 pi, m/s; the same operations in the same order as the one-set sum)."""
     for e in range(e0, e1):
-        ia = edges[e, 0]
-        ib = edges[e, 1]
-        d = elen[e]
-        ax = scratch[ia, 0]
-        ay = scratch[ia, 1]
-        az = scratch[ia, 2]
-        bx = scratch[ib, 0]
-        by = scratch[ib, 1]
-        bz = scratch[ib, 2]
-        ra = scratch[ia, 4]
-        rb = scratch[ib, 4]
-        den = ra + rb - d
-        if den > 1e-14 * d:
-            lg = math.log((ra + rb + d) / den)
-            for k in range(nk):
-                acc[k, 0] += lg * esrc[e, k, 0]
-                acc[k, 1] += lg * esrc[e, k, 1]
-                acc[k, 2] += lg * esrc[e, k, 2]
-        cx = ay * bz - az * by
-        cy = az * bx - ax * bz
-        cz = ax * by - ay * bx
-        c2 = cx * cx + cy * cy + cz * cz + ecore2[e]
-        if c2 > (1e-12 * d) ** 2 and ra > 0.0 and rb > 0.0:
-            ex = ax - bx
-            ey = ay - by
-            ez = az - bz
-            s = ex * (ax / ra - bx / rb) + ey * (ay / ra - by / rb) + ez * (az / ra - bz / rb)
-            for k in range(nk):
-                g = gamma[e, k]
-                if g != 0.0:
-                    f = g * s / c2
-                    acc[k, 0] += f * cx
-                    acc[k, 1] += f * cy
-                    acc[k, 2] += f * cz
+        lg, f, cx, cy, cz = edge_terms(scratch, edges, elen, ecore2, e)
+        for k in range(gamma.shape[1]):
+            g = gamma[e, k] * f
+            acc[k, 0] += lg * esrc[e, k, 0] + g * cx
+            acc[k, 1] += lg * esrc[e, k, 1] + g * cy
+            acc[k, 2] += lg * esrc[e, k, 2] + g * cz
 
 
 @jit

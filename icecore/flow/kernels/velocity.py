@@ -140,6 +140,39 @@ def vertex_offsets(px, py, pz, verts, vcore2, scratch):
 
 
 @jit
+def edge_terms(scratch, edges, elen, ecore2, e):
+    """The geometry of edge e seen from P, per unit strength: its source log term ``lg``
+    (0 where P is on the edge's line) and its vortex segment ``f`` (cx, cy, cz) per unit
+    circulation (0 inside the cut-off), from the vertex offsets in ``scratch``
+    (:func:`vertex_offsets`).  The one- and the many-strength-set sums share it."""
+    ia = edges[e, 0]
+    ib = edges[e, 1]
+    d = elen[e]
+    ax = scratch[ia, 0]
+    ay = scratch[ia, 1]
+    az = scratch[ia, 2]
+    bx = scratch[ib, 0]
+    by = scratch[ib, 1]
+    bz = scratch[ib, 2]
+    ra = scratch[ia, 4]
+    rb = scratch[ib, 4]
+    den = ra + rb - d
+    lg = math.log((ra + rb + d) / den) if den > 1e-14 * d else 0.0
+    cx = ay * bz - az * by
+    cy = az * bx - ax * bz
+    cz = ax * by - ay * bx
+    c2 = cx * cx + cy * cy + cz * cz + ecore2[e]
+    f = 0.0
+    if c2 > (1e-12 * d) ** 2 and ra > 0.0 and rb > 0.0:
+        # r0 = b_vertex - a_vertex = (P - a) - (P - b)
+        ex = ax - bx
+        ey = ay - by
+        ez = az - bz
+        f = (ex * (ax / ra - bx / rb) + ey * (ay / ra - by / rb) + ez * (az / ra - bz / rb)) / c2
+    return lg, f, cx, cy, cz
+
+
+@jit
 def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
     """Sum over edges e0 .. e1-1 of the source log terms and vortex segments, times 4 pi
     (m/s); ``scratch`` holds the vertex offsets of :func:`vertex_offsets`."""
@@ -147,46 +180,11 @@ def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
     v = 0.0
     w = 0.0
     for e in range(e0, e1):
-        ia = edges[e, 0]
-        ib = edges[e, 1]
-        d = elen[e]
-        ax = scratch[ia, 0]
-        ay = scratch[ia, 1]
-        az = scratch[ia, 2]
-        bx = scratch[ib, 0]
-        by = scratch[ib, 1]
-        bz = scratch[ib, 2]
-        ra = scratch[ia, 4]
-        rb = scratch[ib, 4]
-        den = ra + rb - d
-        if den > 1e-14 * d:
-            lg = math.log((ra + rb + d) / den)
-            u += lg * esrc[e, 0]
-            v += lg * esrc[e, 1]
-            w += lg * esrc[e, 2]
-        g = gamma[e]
-        if g != 0.0:
-            cx = ay * bz - az * by
-            cy = az * bx - ax * bz
-            cz = ax * by - ay * bx
-            c2 = cx * cx + cy * cy + cz * cz + ecore2[e]
-            if c2 > (1e-12 * d) ** 2 and ra > 0.0 and rb > 0.0:
-                # r0 = b_vertex - a_vertex = (P - a) - (P - b)
-                ex = ax - bx
-                ey = ay - by
-                ez = az - bz
-                f = (
-                    g
-                    * (
-                        ex * (ax / ra - bx / rb)
-                        + ey * (ay / ra - by / rb)
-                        + ez * (az / ra - bz / rb)
-                    )
-                    / c2
-                )
-                u += f * cx
-                v += f * cy
-                w += f * cz
+        lg, f, cx, cy, cz = edge_terms(scratch, edges, elen, ecore2, e)
+        g = gamma[e] * f
+        u += lg * esrc[e, 0] + g * cx
+        v += lg * esrc[e, 1] + g * cy
+        w += lg * esrc[e, 2] + g * cz
     return u, v, w
 
 
