@@ -30,10 +30,9 @@ How it is met:
   cells and points outside the grids fall through to the next tier, and finally to the
   exact sum.
 * The grid values are tree sums: a cluster acts by its multipole expansion (to
-  quadrupole order) beyond ``theta`` = 5 of its radii, by its exact sum nearer; measured
-  error at most 9e-6 U on the default wing's tabulated nodes, 4.5e-5 U with eight large
-  clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``), under a tenth of the
-  cell budget (4 radii: 1.4e-4 U there).  With ``y_range`` the grids next to the wing
+  quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer; measured
+  error at most 3.8e-6 U on the default wing's tabulated nodes, 1.7e-5 U with eight large
+  clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the grids next to the wing
   cover only the release stations (the exact sum serves the rest).
 * Every level's nodes lie on a lattice anchored at the body's bounding-box corner, and the
   values are kept per lattice point (:class:`_NodeStore`, on the flow basis): tables for
@@ -132,7 +131,7 @@ class FastField:
     rest : ClusterTree, optional
         On several bodies, the tree of the cluster tier's last group (the body beyond the
         shed surface's own clusters): where its grid does not serve, that group is a tree
-        sum (multipole beyond ``theta`` radii, 1e-5 U), not an exact sum of the whole
+        sum (multipole beyond ``theta`` radii, 4e-6 U), not an exact sum of the whole
         aircraft.  Its tables are ``clusters``; ``rest_group`` is (group, c0, c1), its
         tree clusters c0 .. c1-1 (-1, 0, 0 without one).
     qinf : (3,) float64
@@ -395,7 +394,7 @@ def multipole_coefficients(
 
 
 def cluster_tree(
-    sols, labels: np.ndarray, theta: float = 5.0, structural: bool | None = None
+    sols, labels: np.ndarray, theta: float = 6.0, structural: bool | None = None
 ) -> ClusterTree:
     """The body panels of a solution (or of several on one mesh, ``sols`` a list: their
     sums are evaluated together) grouped by ``labels`` (N_body,) for tree sums; a
@@ -839,7 +838,7 @@ def build_fast_field(
     panels_per_cluster: int = 48,
     near_level: bool = True,
     y_range: tuple[float, float] | None = None,
-    theta: float = 5.0,
+    theta: float = 6.0,
     release=None,
     body_h: float = 0.1,
 ) -> FastField:
@@ -870,9 +869,11 @@ def build_fast_field(
         Tree acceptance: a cluster acts by its multipole expansion at points beyond
         ``theta`` × its radius from its centre (its exact sum nearer).  The error falls
         as about theta^-5: on eight large clusters of a 48 x 6 wing 1.7e-5, 4.5e-5 and
-        1.4e-4 U at 6, 5 and 4 radii (a tenth of the 1e-3 U contract is the limit).  On
-        the default wing's tabulated nodes 5 radii tabulate 1.17x faster than 6, 4 radii
-        1.46x.
+        1.4e-4 U at 6, 5 and 4 radii.  5 radii tabulate the default wing 1.17x faster,
+        but the tree's error is smooth and one-signed along a path, where the
+        interpolation's oscillates, so it adds up: at 9 degrees the fast-vs-exact
+        crossing difference of 200 default pieces went from median 0.055 to 0.117 mm
+        (max 0.28 to 4.7 mm).  Hence 6.
     y_range : (float, float), optional
         Span stations (m) the pieces are released from, for a wing.  The grids next to the
         wing then cover only these stations plus a quarter chord (a piece drifts

@@ -66,7 +66,7 @@ def test_tree_sum_of_a_wing_is_within_a_tenth_of_the_fast_field_budget():
     )
     pts = pts[~sol.inside(pts)]
     exact = body.velocity(pts)
-    tree = cluster_tree(sol, labels)  # the default acceptance, 5 radii
+    tree = cluster_tree(sol, labels)  # the default acceptance, 6 radii
     err = np.abs(tree.velocity(pts)[:, 0] - exact).max(axis=1) / sol.flow.speed
     assert err.max() < 1e-4  # the cells are flagged at 5e-4 U
     # with every cluster near, the tree is the exact sum itself
