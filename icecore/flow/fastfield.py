@@ -65,6 +65,10 @@ from icecore.geometry.mesh import panel_geometry
 
 __all__ = ["FastField", "build_fast_field", "exact_field"]
 
+# guards the node stores of solutions tabulated on their own (a lock kept on the solution
+# would not pickle when it is sent to a Dask worker; a basis keeps its own)
+_OWN_LOCK = threading.Lock()
+
 
 @dataclass(frozen=True, eq=False)
 class Grids:
@@ -933,7 +937,7 @@ def build_fast_field(
         parts = _basis_parts(basis, key, coef, lambda ks: _raw(ks, basis, plan, theta))
     else:
         coef = None
-        with sol.__dict__.setdefault("_raw_lock", threading.Lock()):
+        with _OWN_LOCK:
             parts = [(1.0, _raw(["own"], sol, plan, theta)[0])]
     grid, err = _combine([(c, r.grid, r.err) for c, r in parts])
     wake_grid, wake_err = _combine([(c, r.wake, r.wake_err) for c, r in parts])

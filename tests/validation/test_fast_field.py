@@ -74,6 +74,22 @@ def test_cached_and_invalidated_with_the_solution():
     )  # set-up time is reported (benchmarked in bench/)
 
 
+def test_a_solution_tabulated_on_its_own_pickles_with_its_tables():
+    """A flow without a basis (the free-stream wake) keeps its tables' lattice values on
+    itself; it must still pickle, as a Dask scatter sends it, and the copy serves the same
+    table and the same values for another release station without evaluating them again."""
+    import pickle
+
+    wing = WingSpec(n_chord=10, n_span=3, chord_spacing="cosine")
+    sol = solve_flow(wing, FlowSpec(wake_direction="freestream"))
+    first = sol.fast_field(6.5, y_range=(2.5, 2.5))
+    assert first.info["basis"] is None and first.info["evaluated"] > 0
+    copy = pickle.loads(pickle.dumps(sol))
+    assert np.array_equal(copy.fast_field(6.5, y_range=(2.5, 2.5)).grid.values, first.grid.values)
+    again = copy.fast_field(6.5, y_range=(2.55, 2.55))
+    assert 0 < again.info["evaluated"] < 0.5 * first.info["evaluated"]
+
+
 def test_a_study_flies_the_table_it_was_given():
     """The table a study builds first is the one its chunks fly (one table per flow, not
     one per chunk): a wing's tables do not depend on the release points the trajectory
