@@ -142,7 +142,9 @@ class FastField:
     tol : float
         The contract, in units of the free-stream speed (0 for the exact field).
     info : dict
-        Set-up time, grid sizes, flagged fractions.
+        Set-up time, grid sizes, flagged fractions, and ``evaluated``: the lattice points
+        this build evaluated (those an earlier plan on the geometry left in the store are
+        not evaluated again, :class:`_NodeStore`).
     grid_wake : (nodes, 3) float64, optional
         The wake's part alone at the whole-body grid's nodes (``grid.values`` holds the
         body's and the wake's together): a cell flagged
