@@ -621,9 +621,12 @@ def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
 def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarray:
     """(cells,) bool: the cells whose centre lies within ``reach`` of their level's spacing
     of a wake edge that carries circulation.  A trailing vortex line through a cell bends
-    the field between the nodes more than the centre check sees (measured on the small
-    aircraft: 2.5e-3 U one centimetre from the wing root's trailing line, in a 0.2 m cell
-    whose centre and neighbours passed)."""
+    the field between the nodes more than the centre check sees; where the line runs
+    through the cell centres themselves the check sees only its regularised core (measured
+    on the small aircraft: 2.5e-3 U one centimetre from a trailing line in 0.2 m cells
+    whose centres it crosses, every centre passing).  The error next to the wake is the
+    same for reaches of 1 to 2.5 spacings (3.65e-4 U at the test's points); 1.5 leaves a
+    margin for 0.6 % more cells summing the wake."""
     live = np.flatnonzero(wake.gamma != 0.0)
     a_all = wake.verts[wake.edges[live, 0]]
     b_all = wake.verts[wake.edges[live, 1]]
