@@ -32,8 +32,8 @@ How it is met:
 * The grid values are tree sums: a cluster acts by its multipole expansion (to
   quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer; measured
   error at most 3.8e-6 U on the default wing's tabulated nodes, 1.7e-5 U with eight large
-  clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the grids next to the wing
-  cover only the release stations (the exact sum serves the rest).
+  clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the
+  grids next to the wing cover only the release stations (the exact sum serves the rest).
 * Every level's nodes lie on a lattice anchored at the body's bounding-box corner, and the
   values are kept per lattice point (:class:`_NodeStore`, on the flow basis): tables for
   another release station evaluate only the points the earlier ones lack, and equal a
