@@ -84,12 +84,10 @@ def main():
     # station's tables lack are evaluated (issue 19 item 3)
     spec6 = spec2.replace(shed=spec2.shed.replace(span_y=spec2.shed.span_y + 0.25))
     sol6 = flow_for(spec6)
-    store = sol6.__dict__["_basis"]().__dict__["_nodes"]
-    n0 = store.evaluated
     ff6, t_station = _timed(lambda: sol6.fast_field(spec6.plane_x, **field_region(spec6)))
     print(
         f"another release station (+0.25 m) on the known wing: tables {t_station:.2f} s "
-        f"({store.evaluated - n0} points evaluated; a new geometry's: {ff.info['evaluated']})"
+        f"({ff6.info['evaluated']} points evaluated; a new geometry's: {ff.info['evaluated']})"
     )
 
     # 500 pieces, everything cached
