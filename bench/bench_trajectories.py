@@ -283,7 +283,7 @@ def main() -> None:
             y[i], kk, p[i], ta, tb, tcn, kfield, scratch, flow.density, flow.gravity
         )
         out = np.zeros(16)
-        w = np.zeros((4, 16))
+        w = np.zeros((5, 16))
         integrator.rk4_step(
             y[i],
             kk,
@@ -293,6 +293,7 @@ def main() -> None:
             w[1],
             w[2],
             w[3],
+            w[4],
             p[i],
             ta,
             tb,

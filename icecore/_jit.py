@@ -41,6 +41,8 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     os.environ["NUMBA_CACHE_DIR"] = str(_cache_root / _kernel_hash())
 
 import numba  # noqa: E402
+import numba.core.cgutils  # noqa: E402
+import numba.extending  # noqa: E402
 
 # numba may have been imported (and read its config) before us
 numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
@@ -66,3 +68,45 @@ def set_threads(n: int | None) -> int:
     if n is not None:
         numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
     return numba.get_num_threads()
+
+
+def _detach(context, builder, ty, value):
+    if isinstance(ty, numba.types.Array):
+        ary = context.make_array(ty)(context, builder, value=value)
+        ary.meminfo = numba.core.cgutils.get_null_value(ary.meminfo.type)
+        ary.parent = numba.core.cgutils.get_null_value(ary.parent.type)
+        return ary._getvalue()
+    out = value
+    for i, t in enumerate(ty):
+        out = builder.insert_value(
+            out, _detach(context, builder, t, builder.extract_value(value, i)), i
+        )
+    return out
+
+
+def _arrays(ty) -> bool:
+    if isinstance(ty, numba.types.Array):
+        return True
+    return isinstance(ty, numba.types.BaseTuple) and all(_arrays(t) for t in ty)
+
+
+@numba.extending.intrinsic
+def borrowed(typingctx, arrays):
+    """An array, or a (nested) tuple of arrays, viewed without its reference count: the
+    same data, shape and strides, no owner.
+
+    Numba increments and decrements the count of every array argument on entering and
+    leaving each function that is not inlined.  The field tuple holds 62 arrays and a
+    flight's field evaluation passes it down three functions deep, so every evaluation
+    paid some 380 atomic updates, on counts that the threads flying other pieces update
+    too (the cache lines bounce between cores): measured, 2 us of a 2.3 us grid lookup.
+    A borrowed view's count is null and those updates are skipped.  It is only valid
+    while the arrays it came from are alive, so borrow inside the kernel that holds them
+    and never return or keep the view."""
+    if not _arrays(arrays):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return _detach(context, builder, arrays, args[0])
+
+    return arrays(arrays), codegen

@@ -46,6 +46,7 @@ Built once per flow solution and plane position and cached on the solution
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -149,6 +150,10 @@ class FastField:
         The wake's part alone at the whole-body grid's nodes (``grid.values`` holds the
         body's and the wake's together): a cell flagged
         :data:`~icecore.flow.kernels.tables.WAKE_EXACT` subtracts it and sums the wake.
+    release : Grids, optional
+        The release grids next to the leading edge the pieces leave, the body's and the
+        wake's parts together, in their lattices' index coordinates; ``frames`` (L, 4, 3)
+        maps a point there (:func:`~icecore.flow.kernels.tables.frame_lookup`).
     """
 
     grid: Grids
@@ -165,6 +170,8 @@ class FastField:
     rest_group: tuple[int, int, int] = (-1, 0, 0)
     comp: Complements | None = None
     grid_wake: np.ndarray | None = None
+    release: Grids | None = None
+    frames: np.ndarray | None = None
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
 
@@ -174,7 +181,7 @@ class FastField:
         object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (56 arrays; the layout is in
+        """The kernels' field tuple (62 arrays; the layout is in
         :func:`icecore.flow.kernels.tables.fast_point_velocity`)."""
         c = self.clusters
         return (
@@ -199,6 +206,8 @@ class FastField:
             *tree_args(self.rest, self.rest_group),
             *(self.comp or Complements.empty()).args(),
             np.zeros((0, 3)) if self.grid_wake is None else self.grid_wake,
+            np.zeros((0, 4, 3)) if self.frames is None else self.frames,
+            *(self.release or Grids.empty()).args()[2:],
         )
 
     def velocity(self, points) -> np.ndarray:
@@ -216,6 +225,7 @@ class FastField:
         t = fast_field_tiers(pts, self.flat_args())
         n = max(len(pts), 1)
         return {
+            "release": float(np.sum(t[:, 0] == 3) / n),
             "grid": float(np.sum(t[:, 0] == 0) / n),
             "cluster_grids": float(np.sum(t[:, 0] == 1) / n),
             "exact": float(np.sum(t[:, 0] == 2) / n),
@@ -230,6 +240,7 @@ class FastField:
             + self.cluster_grids.nbytes
             + (self.comp.nbytes if self.comp else 0)
             + (self.grid_wake.nbytes if self.grid_wake is not None else 0)
+            + (self.release.nbytes if self.release is not None else 0)
         )
 
 
@@ -541,6 +552,89 @@ class _NodeStore:
         self.data[slot] = (k[order], np.concatenate([old_v, values])[order])
 
 
+@dataclass(frozen=True)
+class ReleaseLine:
+    """Where the pieces leave a lifting surface's leading edge: the release points (m),
+    the edge's direction there and the local chord (m), as tuples of floats (hashable by
+    value: a flow caches its fast field under it).  Build with :meth:`of`."""
+
+    points: tuple
+    axis: tuple
+    chord: float
+
+    @classmethod
+    def of(cls, points, axis, chord: float) -> ReleaseLine:
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        return cls(
+            tuple(tuple(float(v) for v in p) for p in pts),
+            tuple(float(v) for v in np.asarray(axis, dtype=np.float64).reshape(3)),
+            float(chord),
+        )
+
+
+#: The release grids (:func:`release_levels`), finest first: the spacing along the stream,
+#: along the edge and across it, and how far the box reaches beyond the release points
+#: along the same three axes (lower, upper), all in chords.  Measured on the Table 3.2
+#: wing (NACA 0012, 1 cm ahead of the leading edge), with the exact sum at the stencils:
+#: a spacing of 0.002 chord passes the check at 88 % of the points the exact sum served in
+#: the first 20 steps, 0.003 at 27 % and 0.0015 at 86 %; along the edge the error is the
+#: same for 0.002 and 0.1 chord.  The boxes hold the first 20 steps of 200 pieces at -5,
+#: 0, 5 and 13 degrees.
+RELEASE_LEVELS = (
+    ((0.002, 0.1, 0.002), (-0.03, -0.15, -0.06), (0.05, 0.15, 0.06)),
+    ((0.006, 0.15, 0.006), (-0.06, -0.3, -0.14), (0.25, 0.3, 0.14)),
+)
+
+
+def release_levels(line: ReleaseLine | None, levels=RELEASE_LEVELS) -> list:
+    """The release grids' levels about ``line``: [(o (3,), b (3, 3), n (3,))], node
+    (i, j, k) at ``o + b @ (i, j, k)``.  The lattice's axes are the stream (x), the edge
+    and their normal, so the coarse spacing along the edge follows a swept one; none for
+    an edge within 25 degrees of the stream (no leading edge to follow)."""
+    if line is None:
+        return []
+    a = np.asarray(line.axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    x = np.array([1.0, 0.0, 0.0])
+    if abs(a[0]) > math.cos(math.radians(25.0)):
+        return []
+    n3 = np.cross(x, a)
+    axes = np.column_stack([x, a, n3 / np.linalg.norm(n3)])
+    pts = np.asarray(line.points, dtype=np.float64).reshape(-1, 3)
+    p0 = pts[0]
+    c = np.linalg.solve(axes, (pts - p0).T).T
+    out = []
+    for h, lo, hi in levels:
+        h = np.asarray(h, dtype=np.float64) * line.chord
+        i0 = np.floor((c.min(axis=0) + np.asarray(lo) * line.chord) / h).astype(np.int64) - 1
+        i1 = np.ceil((c.max(axis=0) + np.asarray(hi) * line.chord) / h).astype(np.int64) + 1
+        b = axes * h
+        out.append((p0 + b @ i0, b, i1 - i0 + 1))
+    return out
+
+
+def _frame_near_lines(frames: list, wake: FieldTables, reach: float = 1.5) -> np.ndarray:
+    """(cells,) bool: the release grids' cells whose centre lies within ``reach`` of their
+    level's largest step of a wake edge that carries circulation (see
+    :func:`_near_lines`)."""
+    live = np.flatnonzero(wake.gamma != 0.0)
+    a_all = wake.verts[wake.edges[live, 0]]
+    ab_all = wake.verts[wake.edges[live, 1]] - a_all
+    out = []
+    for o, b, n in frames:
+        c = o + (_index_box(np.zeros(3, np.int64), n - 1) + 0.5) @ b.T
+        r = reach * float(np.linalg.norm(b, axis=0).max())
+        near = np.zeros(len(c), dtype=bool)
+        lo, hi = c.min(axis=0) - r, c.max(axis=0) + r
+        for a, ab in zip(a_all, ab_all):
+            if np.any(np.minimum(a, a + ab) > hi) or np.any(np.maximum(a, a + ab) < lo):
+                continue
+            t = np.clip(((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+            near |= np.sum((c - a - t[:, None] * ab) ** 2, axis=1) <= r * r
+        out.append(near)
+    return np.concatenate(out) if out else np.zeros(0, dtype=bool)
+
+
 def _needs_check(origin, h, shape, lev) -> np.ndarray:
     """(cells,) uint8: 1 for the cells of level ``lev`` that some point reads, those not
     wholly inside a finer level's served region.  (A cell only partly inside one serves
@@ -559,42 +653,38 @@ def _needs_check(origin, h, shape, lev) -> np.ndarray:
 
 
 def _tabulate(
-    levels, hs, evaluate, store: _NodeStore, tags: list
+    origin, h, shape, values_at, k: int, nested: bool = True
 ) -> list[tuple[Grids, np.ndarray]]:
-    """Tabulate ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of the K fields named
-    by ``tags``) on the levels (:func:`_lattice`), through ``store``: per field, the grids
-    (flags unset) and, per cell, the interpolation's error at its centre ((cells, 3), m/s,
-    signed: linear in the strengths like the values; 0 where a cell is not checked)."""
-    values, node_off, cell_off = [], [], []
-    n_nodes = n_cells = 0
-    for (_, n, i0), h in zip(levels, hs):
-        values.append(store.values(tags, h, False, _index_box(i0, n), evaluate))
-        node_off.append(n_nodes)
-        cell_off.append(n_cells)
-        n_nodes += int(np.prod(n))
-        n_cells += int(np.prod(n - 1))
-    origin = np.array([lv[0] for lv in levels])
-    shape = np.array([lv[1] for lv in levels], dtype=np.int64)
-    h = np.asarray(hs, dtype=np.float64)
-    node_off = np.array(node_off, dtype=np.int64)
-    cell_off = np.array(cell_off, dtype=np.int64)
-    fields = [
-        np.ascontiguousarray(np.concatenate([v[k] for v in values])) for k in range(len(tags))
+    """Tabulate k fields on the levels of ``origin`` (L, 3), ``h`` (L,), ``shape`` (L, 3)
+    (node (i, j, k) of level l at ``origin[l] + h[l] (i, j, k)``), through ``values_at(l,
+    centre, idx)``: the k fields' (M, 3) values at level l's nodes ``idx`` (M, 3), or at
+    the centres of the cells they start (``centre``).  Per field, the grids (flags unset)
+    and, per cell, the interpolation's error at its centre ((cells, 3), m/s, signed:
+    linear in the strengths like the values; 0 where a cell is not checked).  ``nested``:
+    a cell wholly inside a finer level's served region is not checked (it is never read);
+    levels that fall through to the next one where flagged check every cell."""
+    shape = np.asarray(shape, dtype=np.int64)
+    values = [
+        values_at(lev, False, _index_box(np.zeros(3, np.int64), n)) for lev, n in enumerate(shape)
     ]
+    node_off = np.cumsum([0] + [int(np.prod(n)) for n in shape[:-1]]).astype(np.int64)
+    cell_off = np.cumsum([0] + [int(np.prod(n - 1)) for n in shape[:-1]]).astype(np.int64)
+    n_cells = int(sum(np.prod(n - 1) for n in shape))
+    fields = [np.ascontiguousarray(np.concatenate([v[f] for v in values])) for f in range(k)]
     errs = [[] for _ in fields]
-    for lev, (_, n, i0) in enumerate(levels):
+    for lev, n in enumerate(shape):
         ncell = int(np.prod(n - 1))
-        todo_lev = _needs_check(origin, h, shape, lev)
+        todo_lev = _needs_check(origin, h, shape, lev) if nested else np.ones(ncell, dtype=np.uint8)
         interps = [
             grid_cell_values(origin, h, shape, node_off, v, lev, ncell, todo_lev) for v in fields
         ]
         # cells without a full stencil, or served by a finer level, are not checked (inf)
         todo = np.isfinite(interps[0][:, 0])
-        exact = store.values(tags, h[lev], True, _index_box(i0, n - 1)[todo], evaluate)
-        for k, interp in enumerate(interps):
+        exact = values_at(lev, True, _index_box(np.zeros(3, np.int64), n - 1)[todo])
+        for f, interp in enumerate(interps):
             err = np.zeros((ncell, 3))
-            err[todo] = interp[todo] - exact[k]
-            errs[k].append(err)
+            err[todo] = interp[todo] - exact[f]
+            errs[f].append(err)
     return [
         (
             Grids(origin, h, shape, node_off, cell_off, v, np.zeros(n_cells, dtype=np.uint8)),
@@ -602,6 +692,37 @@ def _tabulate(
         )
         for v, e in zip(fields, errs)
     ]
+
+
+def _tabulate_lattice(levels, hs, evaluate, store: _NodeStore, tags: list):
+    """:func:`_tabulate` on lattice levels (:func:`_lattice`), through ``store``:
+    ``evaluate`` (points (M, 3) -> velocities (M, K, 3) of the K fields named by ``tags``)
+    runs only where the store lacks a value."""
+    origin = np.array([lv[0] for lv in levels])
+    shape = np.array([lv[1] for lv in levels], dtype=np.int64)
+    h = np.asarray(hs, dtype=np.float64)
+
+    def values_at(lev, centre, idx):
+        return store.values(tags, hs[lev], centre, levels[lev][2] + idx, evaluate)
+
+    return _tabulate(origin, h, shape, values_at, len(tags))
+
+
+def _tabulate_frames(frames: list, evaluate, k: int):
+    """:func:`_tabulate` on sheared lattices (:func:`release_levels`): the grids in index
+    coordinates (origin 0, spacing 1), where the interpolation is the same, and the
+    frames (L, 4, 3) that map a point to them (:func:`~icecore.flow.kernels.tables.frame_lookup`)."""
+    shape = np.array([n for _, _, n in frames], dtype=np.int64)
+
+    def values_at(lev, centre, idx):
+        o, b, _ = frames[lev]
+        got = evaluate(np.ascontiguousarray(o + (idx + (0.5 if centre else 0.0)) @ b.T))
+        return [got[:, f] for f in range(k)]
+
+    zeros = np.zeros((len(frames), 3))
+    tabulated = _tabulate(zeros, np.ones(len(frames)), shape, values_at, k, nested=False)
+    mats = np.array([np.vstack([o, np.linalg.inv(b)]) for o, b, _ in frames]).reshape(-1, 4, 3)
+    return tabulated, np.ascontiguousarray(mats)
 
 
 def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:
@@ -677,7 +798,8 @@ class _Plan:
     cluster count).  ``tier_box``/``tier_h``: the cluster tier's grid.  ``tree_labels``:
     the same clusters in an order that does not depend on where the pieces start, for the
     whole-body levels' tree sums (their values are then shared by every plan on the
-    geometry, :class:`_NodeStore`; default ``labels``)."""
+    geometry, :class:`_NodeStore`; default ``labels``).  ``release``: the release grids'
+    levels (:func:`release_levels`), none without a release line."""
 
     boxes: list
     spacings: list
@@ -687,6 +809,7 @@ class _Plan:
     tier_h: float
     info: dict
     tree_labels: np.ndarray | None = None
+    release: list = dataclasses.field(default_factory=list)
 
 
 def _kmeans(points: np.ndarray, k: int) -> np.ndarray:
@@ -850,6 +973,8 @@ def build_fast_field(
     theta: float = 6.0,
     release=None,
     body_h: float = 0.1,
+    release_line: ReleaseLine | None = None,
+    release_grids=RELEASE_LEVELS,
 ) -> FastField:
     """Tabulate the body's perturbation velocity of a solved flow.
 
@@ -900,6 +1025,10 @@ def build_fast_field(
         ``thesis_wing_body``: 0.1 against 0.05 halves the nodes (442,000 to 210,000) and
         the set-up CPU time (145 to 89 s on a loaded machine) for the same outcomes; the
         pieces that pass close to a body take more exact sums there.
+    release_line : ReleaseLine, optional
+        The leading edge the pieces leave.  Release grids, on lattices that follow it
+        (:func:`release_levels`, levels ``release_grids``), then serve the points next to
+        it, where no other grid passes the check.
     """
     t0 = time.perf_counter()
     mesh = sol.mesh
@@ -916,6 +1045,7 @@ def build_fast_field(
         plan = _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h)
     else:
         plan = _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range)
+    plan = dataclasses.replace(plan, release=release_levels(release_line, release_grids))
     limit = safety * tol * sol.flow.speed
     n = sol.panels.n
     nb = mesh.n_panels
@@ -933,6 +1063,8 @@ def build_fast_field(
         near_level,
         theta,
         body_h,
+        release_line,
+        release_grids,
     )
     basis = _basis_of(sol)
     owner = sol if basis is None else basis
@@ -948,6 +1080,12 @@ def build_fast_field(
     wake_grid, wake_err = _combine([(c, r.wake, r.wake_err) for c, r in parts])
     flags = _whole_body_flags(grid, err, wake_err, limit, _near_lines(grid, wake))
     grid = dataclasses.replace(grid, flags=flags)
+    release, frames = Grids.empty(), np.zeros((0, 4, 3))
+    if plan.release:
+        release, rerr = _combine([(c, r.release, r.release_err) for c, r in parts])
+        rflags = _flags(release, rerr, limit) | _frame_near_lines(plan.release, wake)
+        release = dataclasses.replace(release, flags=np.ascontiguousarray(rflags.astype(np.uint8)))
+        frames = parts[0][1].frames
     t_grid = time.perf_counter() - t0
     info = {
         "grid_s": t_grid,
@@ -961,6 +1099,12 @@ def build_fast_field(
             float(np.mean(f == WAKE_EXACT)) for f in np.split(grid.flags, grid.cell_off[1:])
         ],
         "h": plan.spacings,
+        "release_nodes": int(release.values.shape[0]),
+        "release_flagged_fraction": [
+            float(np.mean(f != 0)) for f in np.split(release.flags, release.cell_off[1:])
+        ]
+        if plan.release
+        else [],
         "basis": coef,
         **plan.info,
     }
@@ -979,6 +1123,8 @@ def build_fast_field(
             tol,
             info,
             grid_wake=wake_grid.values,
+            release=release,
+            frames=frames,
         )
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
     # one (if any) the rest of the body; each group's share of the budget is equal, since
@@ -1023,6 +1169,8 @@ def build_fast_field(
         rest_group,
         comp,
         wake_grid.values,
+        release,
+        frames,
     )
 
 
@@ -1139,6 +1287,9 @@ class _Raw:
     wake_err: np.ndarray
     cluster_grids: Grids
     cluster_err: np.ndarray
+    release: Grids
+    release_err: np.ndarray
+    frames: np.ndarray
 
 
 def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
@@ -1191,7 +1342,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     base = (whole.tobytes(), float(theta))
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
     anchor = store.anchor
-    tabulated = _tabulate(
+    tabulated = _tabulate_lattice(
         [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
         body_and_wake,
@@ -1202,7 +1353,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     fine = _lattice(*plan.tier_box, plan.tier_h, anchor)
     # per group, per solution: (grids, err)
     groups = [
-        _tabulate(
+        _tabulate_lattice(
             [fine],
             [plan.tier_h],
             lambda p, a=a, b=b: tree_of(plan.labels).velocity(p, a, b),
@@ -1211,6 +1362,13 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
         )
         for a, b in _group_ranges(plan)
     ]
+    release, frames = [None] * len(sols), np.zeros((0, 4, 3))
+    if plan.release:
+        # next to the leading edge the tree visits nearly every panel exactly; these points
+        # are few and their own (off every lattice), so they are not kept in the store
+        release, frames = _tabulate_frames(
+            plan.release, lambda p: body_and_wake(p)[:, : len(sols)], len(sols)
+        )
     out = []
     for k, (grid, err) in enumerate(grids):
         cgrids = [g[k] for g in groups]
@@ -1242,6 +1400,8 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
                 wake_err,
                 cluster_grids,
                 np.concatenate([e for _, e in cgrids]),
+                *(release[k] or (Grids.empty(), np.zeros((0, 3)))),
+                frames,
             )
         )
     return out

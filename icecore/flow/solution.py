@@ -152,15 +152,18 @@ class FlowSolution:
         tol: float = 1e-3,
         y_range: tuple[float, float] | None = None,
         release=None,
+        release_line=None,
     ):
         """The tabulated fast field (:mod:`icecore.flow.fastfield`), built once per
-        (plane_x, tol, y_range, release) and cached on this solution; ``y_range`` (m) is
-        the span stations a wing's pieces are released from (None: the whole span),
-        ``release`` (k, 3) m an aircraft's release points (None: everywhere)."""
+        (plane_x, tol, y_range, release, release_line) and cached on this solution;
+        ``y_range`` (m) is the span stations a wing's pieces are released from (None: the
+        whole span), ``release`` (k, 3) m an aircraft's release points (None: everywhere),
+        ``release_line`` the leading edge they leave
+        (:class:`~icecore.flow.fastfield.ReleaseLine`; None: no release grids)."""
         from icecore.flow.fastfield import build_fast_field
 
         cache = self.__dict__.setdefault("_fast", {})
-        key = self.fast_field_key(plane_x, tol, y_range, release)
+        key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
         if key not in cache:
             cache[key] = build_fast_field(
                 self,
@@ -168,10 +171,13 @@ class FlowSolution:
                 tol=tol,
                 y_range=key[2],
                 release=None if key[3] is None else np.array(key[3]),
+                release_line=release_line,
             )
         return cache[key]
 
-    def fast_field_key(self, plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> tuple:
+    def fast_field_key(
+        self, plane_x=None, tol: float = 1e-3, y_range=None, release=None, release_line=None
+    ) -> tuple:
         """The key :meth:`fast_field` caches a table under (hashable, by value).  A single
         body's tables do not depend on ``release`` (only an aircraft's are planned around
         it), so it is left out of the key there: every caller finds the same table."""
@@ -183,11 +189,13 @@ class FlowSolution:
             if release is None
             else tuple(map(tuple, np.asarray(release, dtype=np.float64).reshape(-1, 3).tolist()))
         )
-        return (None if plane_x is None else float(plane_x), float(tol), yr, rel)
+        return (None if plane_x is None else float(plane_x), float(tol), yr, rel, release_line)
 
-    def has_fast_field(self, plane_x=None, tol: float = 1e-3, y_range=None, release=None) -> bool:
+    def has_fast_field(
+        self, plane_x=None, tol: float = 1e-3, y_range=None, release=None, release_line=None
+    ) -> bool:
         """Whether :meth:`fast_field` with these arguments is already built."""
-        key = self.fast_field_key(plane_x, tol, y_range, release)
+        key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
         return key in self.__dict__.get("_fast", {})
 
     def exact_field(self):

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from icecore.flow.fastfield import ReleaseLine
 from icecore.geometry.components import fuselage_surface_point, surface_leading_edge
 from icecore.geometry.wing import leading_edge, section_airfoil
 from icecore.specs import FuselageSpec, ShedLineSpec, StudySpec
@@ -182,14 +183,33 @@ def release_points(spec: StudySpec) -> np.ndarray:
     return np.array([_station_point(spec, float(y), foil) for y in ys])
 
 
+def release_line(spec: StudySpec) -> ReleaseLine | None:
+    """The leading edge the study's pieces leave, for the fast field's release grids: the
+    release points, the edge's direction at the shed station and the chord there; None
+    when they leave a fuselage or a given point."""
+    if spec.aircraft is not None and (spec.shed.point is not None or _on_fuselage(spec)):
+        return None
+    wing = spec.wing if spec.aircraft is None else spec.shed_surface[0].wing
+    y = spec.shed.line.peak if spec.shed.line is not None else spec.shed.span_y
+    foil = _shed_foil(spec)
+    lo, hi = (-wing.span if wing.mirror else 0.0), wing.span
+    d = 1e-4 * wing.span
+    y0, y1 = max(y - d, lo), min(y + d, hi)
+    axis = _station_point(spec, y1, foil) - _station_point(spec, y0, foil)
+    chord = wing.root_chord * (1.0 - (1.0 - wing.taper) * min(abs(y) / wing.span, 1.0))
+    return ReleaseLine.of(release_points(spec), axis, chord)
+
+
 def field_region(spec: StudySpec) -> dict:
     """Where the study's pieces start, as :meth:`FlowSolution.fast_field` plans its grids
     around it: the release span stations of a wing (``y_range``), the release points on an
-    aircraft (``release``).  A function of the spec alone, so every chunk, worker and
+    aircraft (``release``), and the leading edge they leave (``release_line``,
+    :func:`release_line`).  A function of the spec alone, so every chunk, worker and
     resumed run builds the same field."""
+    line = {"release_line": release_line(spec)}
     if spec.aircraft is None:
-        return {"y_range": spec.release_y_range}
-    return {"release": release_points(spec)}
+        return {"y_range": spec.release_y_range, **line}
+    return {"release": release_points(spec), **line}
 
 
 def _draws(seed: int, pieces: np.ndarray) -> np.ndarray:

@@ -333,7 +333,12 @@ def _empty_field(flow: FlowSpec) -> tuple:
 
 
 def _pack_flow(
-    flow, velocity_model: str = "fast", plane_x: float | None = None, y_range=None, release=None
+    flow,
+    velocity_model: str = "fast",
+    plane_x: float | None = None,
+    y_range=None,
+    release=None,
+    release_line=None,
 ) -> _Flow:
     if velocity_model not in VELOCITY_MODELS:
         raise ValueError(f"velocity_model = {velocity_model!r}: must be one of {VELOCITY_MODELS}")
@@ -349,7 +354,7 @@ def _pack_flow(
     if not (hasattr(flow, "fast_field") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
         raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
     field = (
-        flow.fast_field(plane_x, y_range=y_range, release=release)
+        flow.fast_field(plane_x, y_range=y_range, release=release, release_line=release_line)
         if velocity_model == "fast"
         else flow.exact_field()
     ).flat_args()
@@ -424,11 +429,12 @@ def _run(
     velocity_model="fast",
     y_range=None,
     release=None,
+    release_line=None,
 ):
     if not isinstance(plate, PlateSpec):
         raise TypeError(f"plate must be a PlateSpec, not {type(plate).__name__}")
     n_steps = _check_settings(dt, t_end, plane_x, contact_distance, record_every)
-    fl = _pack_flow(flow, velocity_model, float(plane_x), y_range, release)
+    fl = _pack_flow(flow, velocity_model, float(plane_x), y_range, release, release_line)
     pos = _as_rows("positions", positions, None, 3)
     n = pos.shape[0]
     vel = _as_rows("velocities", velocities, n, 3)
@@ -689,6 +695,7 @@ def simulate_batch(
     velocity_model: str = "fast",
     y_range: tuple[float, float] | None = None,
     release=None,
+    release_line=None,
 ) -> BatchResult:
     """Fly many ice pieces in parallel; one event record per piece.
 
@@ -721,6 +728,9 @@ def simulate_batch(
         On an aircraft, the release points (m) the fast field's grids are planned around
         (:func:`icecore.montecarlo.sampling.field_region`); default: the pieces'
         positions.  Only speed depends on it.
+    release_line : ReleaseLine, optional
+        The leading edge the pieces leave (:class:`icecore.flow.fastfield.ReleaseLine`):
+        the fast field adds release grids next to it.  Only speed depends on it.
 
     Returns
     -------
@@ -746,6 +756,7 @@ def simulate_batch(
         velocity_model,
         y_range,
         positions if release is None else release,
+        release_line,
     )
     crossed = outcome == OUTCOME_CODES["crossed"]
     cross = np.where(crossed[:, None], events, np.nan)

@@ -1,12 +1,16 @@
 """The fast field's error contract: |V_fast - V_exact| <= tol U outside the contact margin."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from panel_points import near_wake_points, off_panel_points
 
+from icecore.flow.fastfield import release_levels
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for, fly_pieces
-from icecore.specs import FlowSpec, StudySpec, WingSpec
+from icecore.montecarlo.sampling import field_region
+from icecore.specs import FlowSpec, ShedSpec, StudySpec, WingSpec
 
 TOL = 1e-3
 CASES = [
@@ -96,17 +100,50 @@ def test_a_study_flies_the_table_it_was_given():
     call passes along, so they share one cache key."""
     spec = StudySpec(wing=WingSpec(n_chord=10, n_span=3, chord_spacing="cosine"), n_trajectories=8)
     sol = flow_for(spec)
-    table = sol.fast_field(spec.plane_x, y_range=spec.release_y_range)
+    table = sol.fast_field(spec.plane_x, **field_region(spec))
     fly_pieces(spec, 0, 4, flow=sol)
     fly_pieces(spec, 4, 8, flow=sol)
     assert list(sol.__dict__["_fast"].values()) == [table]
+    # and it has release grids along the leading edge the pieces leave
+    assert table.info["release_nodes"] > 0
+
+
+@pytest.mark.parametrize(
+    "wing, shed",
+    [
+        (WingSpec(n_chord=40, n_span=4), ShedSpec()),
+        # a swept, tapered wing: the lattice follows the swept edge
+        (WingSpec(n_chord=40, n_span=4, sweep_deg=30.0, taper=0.6), ShedSpec(span_y=2.0)),
+    ],
+    ids=["straight", "swept tapered"],
+)
+def test_release_grids_meet_the_contract_next_to_the_leading_edge(wing, shed):
+    """Next to the leading edge the pieces leave, no lattice grid passes its check (their
+    stencils reach into the wing); the release grids, fine across the edge and coarse
+    along it, do.  At random points of their boxes outside the wing the contract holds,
+    and they serve most points of the finest box, where the exact sum served all."""
+    spec = StudySpec(wing=wing, shed=shed)
+    sol = flow_for(spec)
+    region = field_region(spec)
+    fast = sol.fast_field(spec.plane_x, TOL, **region)
+    plain = dataclasses.replace(fast, release=None, frames=None)
+    rng = np.random.default_rng(7)
+    levels = release_levels(region["release_line"])
+    assert len(levels) == 2
+    for lev, (o, b, n) in enumerate(levels):
+        pts = o + (1.0 + rng.random((3000, 3)) * (n - 3)) @ b.T
+        pts = pts[~sol.inside(pts)]
+        err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / spec.flow.speed
+        assert err.max() <= TOL, f"level {lev}: max error {err.max():.2e} U"
+        if lev == 0:
+            assert fast.tiers(pts)["release"] > 0.5
+            assert plain.tiers(pts)["exact"] > 0.5
 
 
 def test_complement_tables_are_the_other_groups_sum():
     """Next to the wing a point reads one complement grid (the sum of the cluster groups
     that are clean in its cell) and sums the flagged groups exactly; reading every group's
     grid instead gives the same velocity, to round-off, and both meet the contract."""
-    import dataclasses
 
     spec = StudySpec(wing=WingSpec(n_chord=16, n_span=4, chord_spacing="cosine"))
     sol = flow_for(spec)

@@ -142,6 +142,41 @@ def interpolate(fx, fy, fz, i, j, k, ny, nz, base, values):
 
 
 @jit
+def frame_lookup(px, py, pz, frames, shape, node_off, cell_off, values, flags):
+    """Interpolated perturbation velocity at P from grid levels on sheared lattices (the
+    release grids next to a leading edge, :func:`icecore.flow.fastfield.release_levels`):
+    level l's node (i, j, k) sits where ``frames[l, 1:] @ (P - frames[l, 0]) = (i, j, k)``.
+    The first level whose clean cell holds P with its whole stencil answers:
+    (found, u, v, w), found False where none does."""
+    for lev in range(frames.shape[0]):
+        dx = px - frames[lev, 0, 0]
+        dy = py - frames[lev, 0, 1]
+        dz = pz - frames[lev, 0, 2]
+        fx = frames[lev, 1, 0] * dx + frames[lev, 1, 1] * dy + frames[lev, 1, 2] * dz
+        fy = frames[lev, 2, 0] * dx + frames[lev, 2, 1] * dy + frames[lev, 2, 2] * dz
+        fz = frames[lev, 3, 0] * dx + frames[lev, 3, 1] * dy + frames[lev, 3, 2] * dz
+        ny = shape[lev, 1]
+        nz = shape[lev, 2]
+        if not (
+            fx >= 1.0
+            and fy >= 1.0
+            and fz >= 1.0
+            and fx < shape[lev, 0] - 2.0
+            and fy < ny - 2.0
+            and fz < nz - 2.0
+        ):
+            continue
+        i = int(fx)
+        j = int(fy)
+        k = int(fz)
+        if flags[cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k] != 0:
+            continue
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
+        return True, u, v, w
+    return False, 0.0, 0.0, 0.0
+
+
+@jit
 def complement_set(px, py, pz, field):
     """The complement set (see :class:`icecore.flow.fastfield.Complements`) of the cluster
     tier's cell holding P, with its grid coordinates: (set, fx, fy, fz, i, j, k); set -1
@@ -269,7 +304,7 @@ def rest_velocity(px, py, pz, field, scratch):
     return out[0, 0], out[0, 1], out[0, 2]
 
 
-@jit
+@jit(inline="always")
 def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     """Total velocity at P (m/s) from a fast-field tuple; ``body_scratch`` (Vb, 5),
     ``wake_scratch`` (Vw, 5).
@@ -280,8 +315,14 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
     each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), the tree of the
     group ``field[39][0]`` (39-50, :func:`rest_velocity`), the complement tables
-    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`) and the
-    wake's own values on the whole-body grid's nodes (55).
+    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`), the
+    wake's own values on the whole-body grid's nodes (55), and the release grids next to
+    the leading edge the pieces leave (56-61: frames, shapes, node and cell offsets,
+    values, flags; :func:`frame_lookup`).
+
+    A point a release grid holds in a clean cell takes its value, the body's and the
+    wake's parts together (next to the leading edge no other grid serves, and the exact
+    sum costs some 40 times more).
 
     The whole-body grid tabulates the body's and the wake's parts together.  A cell
     flagged 0 answers alone; one flagged :data:`WAKE_EXACT` (clean for the body, not for
@@ -290,6 +331,12 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     wake's exact sum.
     """
     q = field[36]
+    if field[56].shape[0] > 0:
+        ok, u, v, w = frame_lookup(
+            px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+        )
+        if ok:
+            return q[0] + u, q[1] + v, q[2] + w
     flag, fx, fy, fz, i, j, k, ny, nz, base = whole_body_cell(px, py, pz, field)
     if flag == 0:
         u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
@@ -600,7 +647,7 @@ def _group_edges(px, py, pz, field, c):
 def fast_field_tiers(points, field):
     """How :func:`fast_point_velocity` serves each point (M, 3): (M, 3) int64 rows
     (tier, exact edges, wake exact).  Tier 0 is the whole-body grid, 1 the cluster tier's
-    grids alone, 2 at least one cluster's exact sum; the edges are those the exact sums
+    grids alone, 2 at least one cluster's exact sum, 3 a release grid; the edges are those the exact sums
     visit (their cost, with the vertex offsets they need; for the tree-summed group,
     those of its clusters within the acceptance radius); the last column is 1 where the
     wake is summed exactly, not read from the grid."""
@@ -610,6 +657,14 @@ def fast_field_tiers(points, field):
     e_off = field[24]
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        if (
+            field[56].shape[0] > 0
+            and frame_lookup(
+                px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+            )[0]
+        ):
+            out[i, 0] = 3
+            continue
         flag = whole_body_cell(px, py, pz, field)[0]
         out[i, 2] = flag != 0
         if flag != 1:

@@ -4,7 +4,7 @@ State, parameter and table layouts are those of :mod:`icecore.particle.kernels.a
 events a step is checked for (plane crossing, strike) are located by
 :mod:`icecore.particle.kernels.events`.
 
-Field ``field`` : ``FastField.flat_args()``, one flat tuple of 56 arrays (a parallel loop
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of 62 arrays (a parallel loop
 cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.fast_point_velocity`
 says: grids (none for the exact velocity model), the body's and the wake's edge tables
 (empty for a uniform free stream with no body) and the free stream; ``scratch``
@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from icecore._jit import jit, prange
+from icecore._jit import borrowed, jit, prange
 from icecore.flow.kernels.tables import fast_point_velocity
 from icecore.particle.kernels.aero import (
     N_STATE,
@@ -54,7 +54,7 @@ N_WORK = 8  # rows of the per-piece scratch array (state, derivatives, stages)
 
 
 # --------------------------------------------------------------------------- dynamics
-@jit
+@jit(inline="always")
 def field_velocity_at(px, py, pz, field, scratch):
     """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
     layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
@@ -90,6 +90,13 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     alpha, beta : float
         Local angles of the relative wind, rad.
     """
+    ua, va, wa = field_velocity_at(y[0], y[1], y[2], field, scratch)
+    return plate_dynamics(y, dy, ua, va, wa, p, ta, tb, tcn, rho, g)
+
+
+@jit
+def plate_dynamics(y, dy, ua, va, wa, p, ta, tb, tcn, rho, g):
+    """:func:`plate_rhs` in the air velocity (ua, va, wa) m/s at the piece's centroid."""
     qw = y[6]
     qx = y[7]
     qy = y[8]
@@ -97,7 +104,6 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     P = y[10]
     Q = y[11]
     R = y[12]
-    ua, va, wa = field_velocity_at(y[0], y[1], y[2], field, scratch)
     rx = ua - y[3]
     ry = va - y[4]
     rz = wa - y[5]
@@ -127,29 +133,39 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     return alpha, beta
 
 
-@jit
-def rk4_step(y, k1, dt, out, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g):
-    """One classical RK4 step of :func:`plate_rhs` from ``y`` with ``k1 = f(y)`` given
-    (the caller reuses the end-of-step derivative as the next step's k1), the quaternion
-    renormalised afterwards.
+@jit(inline="always")
+def rk4_step(y, k1, dt, out, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g):
+    """One classical RK4 step of :func:`plate_rhs` from ``y`` with ``k1 = f(y)`` given,
+    the quaternion renormalised afterwards, and the derivative at the new state (the
+    caller reuses it as the next step's k1).
 
-    ``y, k1`` (13,) in; ``out`` (13,) the new state; ``k2, k3, k4, tmp`` (>= 13,) scratch;
-    ``dt`` s; the remaining arguments as for :func:`plate_rhs`.
+    ``y, k1`` (13,) in; ``out`` (13,) the new state and ``kn`` (>= 13,) f(out);
+    ``k2, k3, k4, tmp`` (>= 13,) scratch; ``dt`` s; the remaining arguments as for
+    :func:`plate_rhs`.  Returns the local angles (rad) at the new state.
+
+    The four evaluations share one call site, so the field kernel is inlined once, and
+    the step is inlined into :func:`integrate_piece`: the field's 62 arrays cross no
+    function boundary per evaluation (each crossing cost more than a grid lookup).
     """
-    h = 0.5 * dt
-    for j in range(N_STATE):
-        tmp[j] = y[j] + h * k1[j]
-    plate_rhs(tmp, k2, p, ta, tb, tcn, field, scratch, rho, g)
-    for j in range(N_STATE):
-        tmp[j] = y[j] + h * k2[j]
-    plate_rhs(tmp, k3, p, ta, tb, tcn, field, scratch, rho, g)
-    for j in range(N_STATE):
-        tmp[j] = y[j] + dt * k3[j]
-    plate_rhs(tmp, k4, p, ta, tb, tcn, field, scratch, rho, g)
-    c = dt / 6.0
-    for j in range(N_STATE):
-        out[j] = y[j] + c * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-    _normalise_quaternion(out)
+    alpha = 0.0
+    beta = 0.0
+    for s in range(4):
+        pt = tmp
+        if s < 3:
+            h = dt if s == 2 else 0.5 * dt
+            k_in = k1 if s == 0 else (k2 if s == 1 else k3)
+            for j in range(N_STATE):
+                tmp[j] = y[j] + h * k_in[j]
+        else:
+            c = dt / 6.0
+            for j in range(N_STATE):
+                out[j] = y[j] + c * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+            _normalise_quaternion(out)
+            pt = out
+        k_out = k2 if s == 0 else (k3 if s == 1 else (k4 if s == 2 else kn))
+        ua, va, wa = field_velocity_at(pt[0], pt[1], pt[2], field, scratch)
+        alpha, beta = plate_dynamics(pt, k_out, ua, va, wa, p, ta, tb, tcn, rho, g)
+    return alpha, beta
 
 
 # --------------------------------------------------------------------------- integrator
@@ -272,7 +288,9 @@ def integrate_piece(
         if record and i % record_every == 0:
             _write_path(path, n_path, t0, y, alpha, beta)
             n_path += 1
-        rk4_step(y, k1, dt, yn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g)
+        a_n, b_n = rk4_step(
+            y, k1, dt, yn, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g
+        )
         wn = math.sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12])
         sp = math.sqrt(yn[3] * yn[3] + yn[4] * yn[4] + yn[5] * yn[5])
         if not _finite_state(yn) or wn * dt > math.pi or sp > vmax:
@@ -280,7 +298,7 @@ def integrate_piece(
             outcome = OUTCOME_DIVERGED
             steps = i
             break
-        alpha, beta = plate_rhs(yn, kn, p, ta, tb, tcn, field, scratch, rho, g)
+        alpha, beta = a_n, b_n
         # ---- crossing of the collection plane, located on the Hermite path
         s_cross = -1.0
         if y[0] < plane_x and yn[0] >= plane_x:
@@ -397,28 +415,22 @@ def integrate_batch(
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
         scratch = np.empty((field[15].shape[0] + field[26].shape[0], 5))
+        # every array below is passed down to each field evaluation: borrowed, so that the
+        # threads do not fight over their reference counts (see icecore._jit.borrowed)
         o, st, npth = integrate_piece(
-            states[i],
-            params[i],
-            ta,
-            tb,
-            tcn,
-            field,
-            scratch,
+            *borrowed((states[i], params[i], ta, tb, tcn)),
+            borrowed(field),
+            borrowed(scratch),
             rho,
             g,
-            body,
-            pbox,
-            box,
+            *borrowed((body, pbox, box)),
             dt,
             n_steps,
             plane_x,
             contact,
             vmax[i],
             record_every,
-            paths[i],
-            events[i],
-            work,
+            *borrowed((paths[i], events[i], work)),
         )
         outcome[i] = o
         steps[i] = st
