@@ -575,14 +575,17 @@ class ReleaseLine:
 #: The release grids (:func:`release_levels`), finest first: the spacing along the stream,
 #: along the edge and across it, and how far the box reaches beyond the release points
 #: along the same three axes (lower, upper), all in chords.  Measured on the Table 3.2
-#: wing (NACA 0012, 1 cm ahead of the leading edge), with the exact sum at the stencils:
-#: a spacing of 0.002 chord passes the check at 88 % of the points the exact sum served in
-#: the first 20 steps, 0.003 at 27 % and 0.0015 at 86 %; along the edge the error is the
-#: same for 0.002 and 0.1 chord.  The boxes hold the first 20 steps of 200 pieces at -5,
-#: 0, 5 and 13 degrees.
+#: wing (NACA 0012, 1 cm ahead of the leading edge), the exact sum at the stencils: a
+#: spacing of 0.002 chord passes the check at 88 % of the points the exact sum served in
+#: the first 20 steps, 0.003 at 27 %, 0.0015 at 86 %; along the edge the error is the same
+#: for 0.002 and 0.1 chord.  The boxes hold the first 20 steps of 200 pieces at -5, 0, 5
+#: and 13 degrees.  Set-up and 500 pieces' flight (probe 0.26-0.28, same run): no release
+#: grids 1.8-2.2 s a flight; fine box 0.08 x 0.12 chord at 0.1 along the edge with a
+#: coarse level of 0.006 chord, 9.7 s set-up, 1.03-1.20 s; coarse level 0.015, 6.2 s,
+#: 1.06-1.18 s; the fine box 0.05 x 0.08 (these), 3.7 s, 1.17-1.28 s.
 RELEASE_LEVELS = (
-    ((0.002, 0.1, 0.002), (-0.03, -0.15, -0.06), (0.05, 0.15, 0.06)),
-    ((0.006, 0.15, 0.006), (-0.06, -0.3, -0.14), (0.25, 0.3, 0.14)),
+    ((0.002, 0.15, 0.002), (-0.02, -0.15, -0.04), (0.03, 0.15, 0.04)),
+    ((0.015, 0.15, 0.015), (-0.06, -0.3, -0.14), (0.25, 0.3, 0.14)),
 )
 
 
