@@ -22,6 +22,7 @@ Geometry conventions (README "Method"; each is tested in ``tests/unit/test_wing.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -42,7 +43,15 @@ def section_airfoil(spec: WingSpec) -> af.Airfoil:
         return af.resample(base, n_half, spec.chord_spacing)
     if spec.airfoil.lower().endswith(".dat"):
         return af.resample(af.read_dat(spec.airfoil), n_half, spec.chord_spacing)
-    return af.from_name(spec.airfoil, n_half, spec.chord_spacing)
+    return _named_airfoil(spec.airfoil, n_half, spec.chord_spacing)
+
+
+@functools.lru_cache(maxsize=64)
+def _named_airfoil(name: str, n_half: int, spacing: str) -> af.Airfoil:
+    # a NACA section is a pure function of its name and panelling, and an Airfoil is
+    # immutable: every chunk of a study asks for its release points' section again, and
+    # building it took a fifth of a 500-piece study
+    return af.from_name(name, n_half, spacing)
 
 
 def span_stations(spec: WingSpec) -> np.ndarray:
