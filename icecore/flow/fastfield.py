@@ -24,6 +24,10 @@ How it is met:
   summed exactly.  On several bodies the group holding the rest of the aircraft is, off
   its grid, a tree sum (multipole beyond ``theta`` radii, as the tabulation), not the
   exact sum of every far component.
+* Release grids, next to the leading edge the pieces leave (:func:`release_levels`): two
+  levels on lattices along the edge, fine across it and coarse along it, holding the body's
+  and the wake's parts together.  A point they hold in a clean cell takes their value
+  before any other tier; there every other grid's stencil reaches into the wing.
 * Every cell of every grid is checked once at its centre against the sum of what it
   tabulates; a cell whose error exceeds ``safety * tol * U`` is flagged, and so are its
   neighbours (the largest errors of a clean cell sit next to a flagged one).  Flagged

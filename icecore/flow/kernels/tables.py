@@ -3,7 +3,8 @@
 Catmull-Rom tricubic interpolation on nested uniform grids (:func:`grid_lookup`), the
 total velocity from the whole-body grid, which holds the body's and the wake's parts
 together (:func:`fast_point_velocity`, :func:`fast_field_velocity`), the body's part next
-to it from the cluster tier and exact edge sums (:func:`near_velocity`), the cluster-tree
+to it from the cluster tier and exact edge sums (:func:`near_velocity`), the release grids on
+sheared lattices along the leading edge (:func:`frame_lookup`), the cluster-tree
 multipole sum used to tabulate it (:func:`tree_point_velocity`,
 :func:`tree_field_velocity`), and the grid values themselves (:func:`grid_cell_values`).  The Python side is
 :mod:`icecore.flow.fastfield`; the exact sums are in :mod:`icecore.flow.kernels.velocity`.
