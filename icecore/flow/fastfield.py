@@ -588,7 +588,7 @@ class ReleaseLine:
 #: edge with a coarse level of 0.006 chord, 9.7 s set-up and 1.03-1.20 s; the coarse level
 #: at 0.015, 6.2 s and 1.06-1.18 s, and with 0.15 along the fine box's edge, 4.6 s and
 #: 1.15-1.18 s; the fine box cut to 0.05 x 0.08 chord, 3.7 s and 1.17-1.28 s.  These are
-#: the last two together.
+#: the last two together: 2.9 s and 1.04-1.24 s (none: 1.59-1.96 s, the same run).
 RELEASE_LEVELS = (
     ((0.002, 0.15, 0.002), (-0.02, -0.15, -0.04), (0.03, 0.15, 0.04)),
     ((0.015, 0.15, 0.015), (-0.06, -0.3, -0.14), (0.25, 0.3, 0.14)),
