@@ -622,13 +622,24 @@ def release_levels(line: ReleaseLine | None, levels=RELEASE_LEVELS) -> list:
     return out
 
 
+def _live_lines(wake: FieldTables) -> tuple[np.ndarray, np.ndarray]:
+    """The wake edges that carry circulation: their start and end points (m)."""
+    live = np.flatnonzero(wake.gamma != 0.0)
+    return wake.verts[wake.edges[live, 0]], wake.verts[wake.edges[live, 1]]
+
+
+def _within(c: np.ndarray, a: np.ndarray, ab: np.ndarray, r: float) -> np.ndarray:
+    """Whether the points ``c`` (..., 3) lie within ``r`` of the segment a -> a + ab."""
+    t = np.clip(((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    return np.sum((c - a - t[..., None] * ab) ** 2, axis=-1) <= r * r
+
+
 def _frame_near_lines(frames: list, wake: FieldTables, reach: float = 1.5) -> np.ndarray:
     """(cells,) bool: the release grids' cells whose centre lies within ``reach`` of their
     level's largest step of a wake edge that carries circulation (see
     :func:`_near_lines`)."""
-    live = np.flatnonzero(wake.gamma != 0.0)
-    a_all = wake.verts[wake.edges[live, 0]]
-    ab_all = wake.verts[wake.edges[live, 1]] - a_all
+    a_all, b_all = _live_lines(wake)
+    ab_all = b_all - a_all
     out = []
     for o, b, n in frames:
         c = o + (_index_box(np.zeros(3, np.int64), n - 1) + 0.5) @ b.T
@@ -638,8 +649,7 @@ def _frame_near_lines(frames: list, wake: FieldTables, reach: float = 1.5) -> np
         for a, ab in zip(a_all, ab_all):
             if np.any(np.minimum(a, a + ab) > hi) or np.any(np.maximum(a, a + ab) < lo):
                 continue
-            t = np.clip(((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-            near |= np.sum((c - a - t[:, None] * ab) ** 2, axis=1) <= r * r
+            near |= _within(c, a, ab, r)
         out.append(near)
     return np.concatenate(out) if out else np.zeros(0, dtype=bool)
 
@@ -757,9 +767,6 @@ def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarr
     whose centres it crosses, every centre passing).  The error next to the wake is the
     same for reaches of 1 to 2.5 spacings (3.65e-4 U at the test's points); 1.5 leaves a
     margin for 0.6 % more cells summing the wake."""
-    live = np.flatnonzero(wake.gamma != 0.0)
-    a_all = wake.verts[wake.edges[live, 0]]
-    b_all = wake.verts[wake.edges[live, 1]]
     out = []
     for lev in range(len(grids.h)):
         h = float(grids.h[lev])
@@ -767,17 +774,14 @@ def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarr
         o = grids.origin[lev] + 0.5 * h
         near = np.zeros(tuple(n), dtype=bool)
         r = reach * h
-        for a, b in zip(a_all, b_all):
+        for a, b in zip(*_live_lines(wake)):
             i0 = np.maximum(np.floor((np.minimum(a, b) - r - o) / h).astype(np.int64), 0)
             i1 = np.minimum(np.ceil((np.maximum(a, b) + r - o) / h).astype(np.int64) + 1, n)
             if np.any(i1 <= i0):
                 continue
             axes = [o[d] + h * np.arange(i0[d], i1[d]) for d in range(3)]
             c = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-            ab = b - a
-            t = np.clip(((c - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-            d2 = np.sum((c - a - t[..., None] * ab) ** 2, axis=-1)
-            near[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] |= d2 <= r * r
+            near[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] |= _within(c, a, b - a, r)
         out.append(near.ravel())
     return np.concatenate(out) if out else np.zeros(0, dtype=bool)
 
