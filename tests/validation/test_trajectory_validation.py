@@ -6,13 +6,21 @@ import numpy as np
 import pytest
 from scipy.special import ellipj, ellipkinc
 
+from icecore.flow.solver import solve_flow
 from icecore.particle import simulate_batch, simulate_trajectory
 from icecore.particle.kernels.aero import P_IX, P_IY, P_IZ
-from icecore.particle.kernels.events import OUTCOME_TIMEOUT, surface_distance, triangle_distance2
+from icecore.particle.kernels.events import (
+    OUTCOME_TIMEOUT,
+    _triangle_side,
+    inside_body,
+    nearest_panel,
+    surface_distance,
+    triangle_distance2,
+)
 from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import plate_params
 from icecore.particle.trajectory import _empty_field, panel_boxes
-from icecore.specs import FlowSpec, PlateSpec
+from icecore.specs import FlowSpec, PlateSpec, WingSpec
 
 
 @pytest.fixture(scope="session")
@@ -141,6 +149,32 @@ def test_triangle_distance_kernel_matches_brute_force():
     # degenerate (repeated corner) triangle: distance to its segment
     d = np.sqrt(triangle_distance2(0.0, 1.0, 0.0, 0, 0, 0, 1, 0, 0, 1, 0, 0))
     assert d == pytest.approx(1.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("sweep, taper", [(0.0, 1.0), (30.0, 0.5)])
+def test_strike_inside_test_agrees_with_the_solid_angle_sum(sweep, taper):
+    """The strike test decides inside or outside by the nearest face where the nearest
+    surface point lies inside one; Gauss's solid-angle sum over the closed surface is the
+    reference, at points within 5 cm of the surface and all over its bounding box."""
+    wing = WingSpec(n_chord=24, n_span=4, sweep_deg=sweep, taper=taper)
+    sol = solve_flow(wing, FlowSpec())
+    body = np.ascontiguousarray(sol.mesh.corners)
+    pbox = panel_boxes(body)
+    rng = np.random.default_rng(4)
+    k = rng.integers(0, sol.mesh.n_panels, 1500)
+    near = sol.mesh.centroids[k] + sol.mesh.normals[k] * rng.uniform(-0.05, 0.05, (1500, 1))
+    lo = body.reshape(-1, 3).min(axis=0) - 0.1
+    hi = body.reshape(-1, 3).max(axis=0) + 0.1
+    pts = np.concatenate([near, rng.uniform(lo, hi, (1500, 3))])
+    decided = 0
+    for p in pts:
+        d2, j = nearest_panel(*p, body, pbox)
+        side = _triangle_side(*p, body[j], 0, 1, 2, d2) or _triangle_side(*p, body[j], 0, 2, 3, d2)
+        if side != 0:
+            decided += 1
+            assert (side < 0) == inside_body(*p, body)
+    # the face decides nearly everywhere next to the surface (the sum is the rare fallback)
+    assert decided > 0.5 * len(pts)
 
 
 @pytest.mark.parametrize("dt", [1e-3, 1e-4])

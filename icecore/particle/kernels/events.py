@@ -278,14 +278,72 @@ def _in_box(px, py, pz, box):
 
 
 @jit
+def _triangle_side(px, py, pz, c, i0, i1, i2, d2):
+    """-1 (inside) or +1 (outside) when the point of the triangle (c[i0], c[i1], c[i2]) of
+    the quad ``c`` (4, 3) nearest P lies inside the triangle, at squared distance ``d2``
+    (the surface's nearest distance), and P is off its plane; 0 otherwise.
+
+    The nearest surface point then lies inside this face, the segment from it to P meets
+    no other part of the surface (that part would be nearer), and the side of the face's
+    plane is the side of the closed surface (outward normal: corners counter-clockwise)."""
+    ax = c[i0, 0]
+    ay = c[i0, 1]
+    az = c[i0, 2]
+    e1x = c[i1, 0] - ax
+    e1y = c[i1, 1] - ay
+    e1z = c[i1, 2] - az
+    e2x = c[i2, 0] - ax
+    e2y = c[i2, 1] - ay
+    e2z = c[i2, 2] - az
+    nx = e1y * e2z - e1z * e2y
+    ny = e1z * e2x - e1x * e2z
+    nz = e1x * e2y - e1y * e2x
+    nn = nx * nx + ny * ny + nz * nz
+    if not nn > 0.0:
+        return 0
+    wx = px - ax
+    wy = py - ay
+    wz = pz - az
+    h = wx * nx + wy * ny + wz * nz
+    if h == 0.0 or h * h / nn != d2:
+        return 0
+    # strictly inside the three edges, by a margin far above round-off
+    margin = 1e-9 * nn
+    s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
+    fx = c[i2, 0] - c[i1, 0]
+    fy = c[i2, 1] - c[i1, 1]
+    fz = c[i2, 2] - c[i1, 2]
+    vx = px - c[i1, 0]
+    vy = py - c[i1, 1]
+    vz = pz - c[i1, 2]
+    s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
+    ux = px - c[i2, 0]
+    uy = py - c[i2, 1]
+    uz = pz - c[i2, 2]
+    s3 = (-e2y * uz + e2z * uy) * nx + (-e2z * ux + e2x * uz) * ny + (-e2x * uy + e2y * ux) * nz
+    if s1 > margin and s2 > margin and s3 > margin:
+        return -1 if h < 0.0 else 1
+    return 0
+
+
+@jit
 def _hit(px, py, pz, body, pbox, contact, depth_limit):
-    """Within ``contact`` of the surface, or inside it.  The (costlier) inside test is run
-    only where the point is within ``depth_limit`` of the surface: a point reached from
-    outside in one step cannot be deeper than that step's travel."""
-    d = surface_distance(px, py, pz, body, pbox)
+    """Within ``contact`` of the surface, or inside it.  The inside test is run only where
+    the point is within ``depth_limit`` of the surface: a point reached from outside in one
+    step cannot be deeper than that step's travel.  It is the side of the nearest face
+    where the nearest surface point lies inside one (:func:`_triangle_side`), and the
+    solid-angle sum over every panel (:func:`inside_body`, 896 on the default wing) only
+    where it lies on an edge or a corner: the same answer, for a fraction of the cost."""
+    d2, j = nearest_panel(px, py, pz, body, pbox)
+    d = math.sqrt(d2)
     if d <= contact:
         return True
     if d <= depth_limit:
+        side = _triangle_side(px, py, pz, body[j], 0, 1, 2, d2)
+        if side == 0:
+            side = _triangle_side(px, py, pz, body[j], 0, 2, 3, d2)
+        if side != 0:
+            return side < 0
         return inside_body(px, py, pz, body)
     return False
 
