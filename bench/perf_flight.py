@@ -12,10 +12,9 @@ alone, one thread, with ``perf record -p``.  A function's size in the map is the
 to the next one, so a few per cent of samples can land on the wrong neighbour.  The map
 stays in ``/tmp`` for ``perf report``.
 
-Measured on the default 200 pieces (December 2026; the note of issue 19): the refcount
-calls ``NRT_incref`` and ``NRT_decref`` took 11-13 % of a flight even on borrowed arrays,
-libm's ``atan2`` 13 % (the source panels' solid angles and the strike test's inside test),
-``log`` 6 %.
+Measured on the default 200 pieces (December 2026; the note of issue 19): the strike
+test's inside test took some 14 % of a flight (since made cheap); the refcount calls
+``NRT_incref`` and ``NRT_decref`` take 13 % even on borrowed arrays.
 """
 
 from __future__ import annotations
