@@ -119,9 +119,10 @@ def _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz):
 
 
 @jit
-def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
-    """Squared distance (m²) from P to the triangle (a, b, c); a degenerate triangle (a
-    repeated corner of a quad) is treated as its edges."""
+def _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """P against the triangle (a, b, c): (nn, h, s1, s2, s3, scale) with n = (b - a) x (c - a),
+    nn = |n|², h = (P - a)·n, s1..s3 = n·(edge x (P - edge start)) for the edges a->b, b->c,
+    c->a (all >= 0 where P projects into the triangle), scale = |b - a|² + |c - a|²."""
     e1x = bx - ax
     e1y = by - ay
     e1z = bz - az
@@ -133,29 +134,36 @@ def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     nz = e1x * e2y - e1y * e2x
     nn = nx * nx + ny * ny + nz * nz
     scale = e1x * e1x + e1y * e1y + e1z * e1z + e2x * e2x + e2y * e2y + e2z * e2z
-    if nn > 1e-24 * scale * scale:
-        wx = px - ax
-        wy = py - ay
-        wz = pz - az
-        # P projects inside when it lies on the inner side of all three edges.
-        s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
-        fx = cx - bx
-        fy = cy - by
-        fz = cz - bz
-        vx = px - bx
-        vy = py - by
-        vz = pz - bz
-        s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
-        gx = ax - cx
-        gy = ay - cy
-        gz = az - cz
-        ux = px - cx
-        uy = py - cy
-        uz = pz - cz
-        s3 = (gy * uz - gz * uy) * nx + (gz * ux - gx * uz) * ny + (gx * uy - gy * ux) * nz
-        if s1 >= 0.0 and s2 >= 0.0 and s3 >= 0.0:
-            h = wx * nx + wy * ny + wz * nz
-            return h * h / nn
+    wx = px - ax
+    wy = py - ay
+    wz = pz - az
+    s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
+    fx = cx - bx
+    fy = cy - by
+    fz = cz - bz
+    vx = px - bx
+    vy = py - by
+    vz = pz - bz
+    s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
+    gx = ax - cx
+    gy = ay - cy
+    gz = az - cz
+    ux = px - cx
+    uy = py - cy
+    uz = pz - cz
+    s3 = (gy * uz - gz * uy) * nx + (gz * ux - gx * uz) * ny + (gx * uy - gy * ux) * nz
+    return nn, wx * nx + wy * ny + wz * nz, s1, s2, s3, scale
+
+
+@jit
+def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Squared distance (m²) from P to the triangle (a, b, c); a degenerate triangle (a
+    repeated corner of a quad) is treated as its edges."""
+    nn, h, s1, s2, s3, scale = _triangle_projection(
+        px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz
+    )
+    if nn > 1e-24 * scale * scale and s1 >= 0.0 and s2 >= 0.0 and s3 >= 0.0:
+        return h * h / nn
     d = _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz)
     d = min(d, _segment_distance2(px, py, pz, bx, by, bz, cx, cy, cz))
     return min(d, _segment_distance2(px, py, pz, cx, cy, cz, ax, ay, az))
@@ -286,44 +294,42 @@ def _triangle_side(px, py, pz, c, i0, i1, i2, d2):
     The nearest surface point then lies inside this face, the segment from it to P meets
     no other part of the surface (that part would be nearer), and the side of the face's
     plane is the side of the closed surface (outward normal: corners counter-clockwise)."""
-    ax = c[i0, 0]
-    ay = c[i0, 1]
-    az = c[i0, 2]
-    e1x = c[i1, 0] - ax
-    e1y = c[i1, 1] - ay
-    e1z = c[i1, 2] - az
-    e2x = c[i2, 0] - ax
-    e2y = c[i2, 1] - ay
-    e2z = c[i2, 2] - az
-    nx = e1y * e2z - e1z * e2y
-    ny = e1z * e2x - e1x * e2z
-    nz = e1x * e2y - e1y * e2x
-    nn = nx * nx + ny * ny + nz * nz
-    if not nn > 0.0:
+    nn, h, s1, s2, s3, _ = _triangle_projection(
+        px,
+        py,
+        pz,
+        c[i0, 0],
+        c[i0, 1],
+        c[i0, 2],
+        c[i1, 0],
+        c[i1, 1],
+        c[i1, 2],
+        c[i2, 0],
+        c[i2, 1],
+        c[i2, 2],
+    )
+    # the same arithmetic as triangle_distance2, so h² / nn is d2 to the bit when this
+    # face holds the nearest point; strictly inside its edges by a margin far above round-off
+    if not nn > 0.0 or h == 0.0 or h * h / nn != d2:
         return 0
-    wx = px - ax
-    wy = py - ay
-    wz = pz - az
-    h = wx * nx + wy * ny + wz * nz
-    if h == 0.0 or h * h / nn != d2:
-        return 0
-    # strictly inside the three edges, by a margin far above round-off
     margin = 1e-9 * nn
-    s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
-    fx = c[i2, 0] - c[i1, 0]
-    fy = c[i2, 1] - c[i1, 1]
-    fz = c[i2, 2] - c[i1, 2]
-    vx = px - c[i1, 0]
-    vy = py - c[i1, 1]
-    vz = pz - c[i1, 2]
-    s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
-    ux = px - c[i2, 0]
-    uy = py - c[i2, 1]
-    uz = pz - c[i2, 2]
-    s3 = (-e2y * uz + e2z * uy) * nx + (-e2z * ux + e2x * uz) * ny + (-e2x * uy + e2y * ux) * nz
     if s1 > margin and s2 > margin and s3 > margin:
         return -1 if h < 0.0 else 1
     return 0
+
+
+@jit
+def _inside_near(px, py, pz, body, j, d2):
+    """Whether P lies inside the closed surface ``body``, given its nearest panel j at
+    squared distance d2 (:func:`nearest_panel`): the side of that face where the nearest
+    point lies inside one of its triangles (:func:`_triangle_side`), the solid-angle sum
+    over every panel (:func:`inside_body`) only where it lies on an edge or a corner."""
+    side = _triangle_side(px, py, pz, body[j], 0, 1, 2, d2)
+    if side == 0:
+        side = _triangle_side(px, py, pz, body[j], 0, 2, 3, d2)
+    if side != 0:
+        return side < 0
+    return inside_body(px, py, pz, body)
 
 
 @jit
@@ -339,12 +345,7 @@ def _hit(px, py, pz, body, pbox, contact, depth_limit):
     if d <= contact:
         return True
     if d <= depth_limit:
-        side = _triangle_side(px, py, pz, body[j], 0, 1, 2, d2)
-        if side == 0:
-            side = _triangle_side(px, py, pz, body[j], 0, 2, 3, d2)
-        if side != 0:
-            return side < 0
-        return inside_body(px, py, pz, body)
+        return _inside_near(px, py, pz, body, j, d2)
     return False
 
 
@@ -379,11 +380,12 @@ def strike_fraction(y0, f0, y1, f1, dt, body, pbox, contact, path_speed, tmp):
         else:
             s = s_lo + ds
         hermite_state(y0, f0, y1, f1, s, dt, tmp)
-        d = surface_distance(tmp[0], tmp[1], tmp[2], body, pbox)
+        d2, j = nearest_panel(tmp[0], tmp[1], tmp[2], body, pbox)
+        d = math.sqrt(d2)
         hit = d <= contact
         if not hit and not guaranteed and d <= (s - s_lo) * path_speed + contact:
             # a floored advance may have jumped through the shell: check for inside
-            hit = inside_body(tmp[0], tmp[1], tmp[2], body)
+            hit = _inside_near(tmp[0], tmp[1], tmp[2], body, j, d2)
         if hit:
             s_hi = s
             for _ in range(_STRIKE_BISECT):
