@@ -37,7 +37,10 @@ How it is met:
   quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer; measured
   error at most 3.8e-6 U on the default wing's tabulated nodes, 1.7e-5 U with eight large
   clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the
-  grids next to the wing cover only the release stations (the exact sum serves the rest).
+  grids next to the wing cover only the release stations and the part of the wing there
+  (a swept wing's other stations lie up- or downstream), with ``release_line`` no level
+  reaches far upstream of the release points; points outside take a coarser level, another
+  tier or the exact sum.
 * Every level's nodes lie on a lattice anchored at the body's bounding-box corner, and the
   values are kept per lattice point (:class:`_NodeStore`, on the flow basis): tables for
   another release station evaluate only the points the earlier ones lack, and equal a
@@ -833,8 +836,31 @@ def _kmeans(points: np.ndarray, k: int) -> np.ndarray:
     return np.unique(labels, return_inverse=True)[1].reshape(-1).astype(np.int64)
 
 
-def _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range):
-    """The one-wing plan: nested boxes about the whole wing, every cluster its own group."""
+#: How far upstream of its release points (in local chords) a piece is tabulated for:
+#: released just ahead of a leading edge, the pieces move downstream.  Measured, 1,000
+#: pieces each on the Table 3.2 wing at -5, 0, 5 and 13 degrees, with the fastest and
+#: widest initial motions of the sensitivity ranges, the release 3 cm ahead, the lightest
+#: and smallest plates, and on a 30 degree swept wing: none came more than 0.09 chord
+#: upstream of its release point (at 13 degrees).
+UPSTREAM_REACH = 0.25
+
+
+def _span_slab(corners: np.ndarray, y0: float, y1: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) (3,) m of the panels ``corners`` (N, 4, 3) that reach into the span stations
+    [y0, y1]: a bound on the part of the surface there (the whole surface where none do)."""
+    y = corners[..., 1]
+    sel = (y.max(axis=1) >= y0) & (y.min(axis=1) <= y1)
+    pts = corners[sel if sel.any() else slice(None)].reshape(-1, 3)
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def _plan_wing(
+    sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range, release_line=None
+):
+    """The one-wing plan: nested boxes about the whole wing, every cluster its own group.
+    With ``y_range``, the levels next to the wing cover only the part of it near the release
+    stations; with ``release_line``, no level reaches further upstream of the release
+    points than :data:`UPSTREAM_REACH` chords."""
     mesh = sol.mesh
     chord = float(mesh.info.get("mean_chord", np.ptp(mesh.vertices[:, 0]) or 1.0))
     h1 = float(h_fine or 0.05 * chord)
@@ -860,16 +886,25 @@ def _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y
     if y_range is not None:
         # next to the wing a piece is milliseconds from its release and close to its
         # release station: each near level reaches its own margin plus a quarter chord
-        # either side of the stations (measured: the pieces over the wing stay within it);
-        # further out the coarse level covers the spread of the footprint
+        # either side of the stations (measured: the pieces over the wing stay within it),
+        # and along the stream and across the wing its own margin about the part of the
+        # wing there (a swept or tapered wing's other stations lie elsewhere); further out
+        # the coarse level covers the spread of the footprint
         y0, y1 = sorted(float(v) for v in y_range)
         for (box_lo, box_hi), m in zip(boxes, margins):
             box_lo[1] = max(box_lo[1], y0 - m - 0.25 * chord)
             box_hi[1] = min(box_hi[1], y1 + m + 0.25 * chord)
+            s_lo, s_hi = _span_slab(mesh.corners, box_lo[1], box_hi[1])
+            box_lo[[0, 2]] = np.maximum(box_lo[[0, 2]], s_lo[[0, 2]] - m)
+            box_hi[[0, 2]] = np.minimum(box_hi[[0, 2]], s_hi[[0, 2]] + m)
         lo2[1] = max(lo2[1], y0 - 0.4 * span - chord)
         hi2[1] = min(hi2[1], y1 + 0.4 * span + chord)
-    spacings = ([0.5 * h1] if near_level else []) + [h1, 2.0 * h1, h0]
     boxes.append((lo2, hi2))
+    if release_line is not None:
+        x0 = min(p[0] for p in release_line.points) - UPSTREAM_REACH * release_line.chord
+        for box_lo, _ in boxes:
+            box_lo[0] = max(box_lo[0], x0)
+    spacings = ([0.5 * h1] if near_level else []) + [h1, 2.0 * h1, h0]
     own = int(labels.max()) + 1
     info = {"plane_x": plane_x, "y_range": y_range}
     return _Plan(boxes, spacings, labels, own, boxes[0], h1, info)
@@ -1057,7 +1092,9 @@ def build_fast_field(
             release = np.array(lo_c)
         plan = _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h)
     else:
-        plan = _plan_wing(sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range)
+        plan = _plan_wing(
+            sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range, release_line
+        )
     plan = dataclasses.replace(plan, release=release_levels(release_line, release_grids))
     limit = safety * tol * sol.flow.speed
     n = sol.panels.n

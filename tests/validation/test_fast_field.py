@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from panel_points import near_wake_points, off_panel_points
 
-from icecore.flow.fastfield import release_levels
+from icecore.flow.fastfield import UPSTREAM_REACH, release_levels
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for, fly_pieces
 from icecore.montecarlo.sampling import field_region
@@ -138,6 +138,45 @@ def test_release_grids_meet_the_contract_next_to_the_leading_edge(wing, shed):
         if lev == 0:
             assert fast.tiers(pts)["release"] > 0.5
             assert plain.tiers(pts)["exact"] > 0.5
+
+
+def test_a_swept_wings_near_levels_cover_its_release_station():
+    """Tabulated for a study, a swept wing's levels next to it cover the part of the wing at
+    the release station, not the whole wing's streamwise extent, and no level starts
+    further upstream of the release than UPSTREAM_REACH chords.  The contract holds all
+    the same in the whole box of the untrimmed plan, upstream of the cut too: points outside
+    a trimmed level take a coarser one, another tier or the exact sum."""
+    wing = WingSpec(sweep_deg=30.0, taper=0.6, n_chord=16, n_span=6, chord_spacing="cosine")
+    spec = StudySpec(wing=wing, shed=ShedSpec(span_y=3.0))
+    sol = flow_for(spec)
+    region = field_region(spec)
+    fast = sol.fast_field(spec.plane_x, TOL, **region)
+    g = fast.grid
+    line = region["release_line"]
+    x_rel = min(p[0] for p in line.points)
+    # the lattice snaps a box's corner down by up to two spacings
+    assert np.all(g.origin[:, 0] >= x_rel - UPSTREAM_REACH * line.chord - 2.0 * g.h)
+    near = sol.mesh.corners[..., 1].max(axis=1) >= 3.0
+    near &= sol.mesh.corners[..., 1].min(axis=1) <= 3.0
+    te = sol.mesh.corners[near][..., 0].max()
+    top = g.origin[0] + g.h[0] * (g.shape[0] - 3)  # the finest level's last served point
+    assert g.origin[0, 0] + g.h[0] < x_rel and top[0] > te  # the station's chord is in it
+    # against the untrimmed levels: the whole wing and each level's margin either side
+    chord = sol.mesh.info["mean_chord"]
+    untrimmed = np.ptp(sol.mesh.vertices[:, 0]) + 2.0 * chord * np.array([0.15, 0.3, 1.2])
+    assert np.all((g.shape[:-1, 0] - 1) * g.h[:-1] < 0.6 * untrimmed)
+    rng = np.random.default_rng(11)
+    # the untrimmed plan's coarse box: 1.5 chords ahead of the root
+    lo = g.origin[-1].copy()
+    lo[0] = sol.mesh.vertices[:, 0].min() - 1.5 * line.chord
+    hi = g.origin[-1] + g.h[-1] * (g.shape[-1] - 1)
+    band = (sol.mesh.centroids[:, 1] > 2.4) & (sol.mesh.centroids[:, 1] < 3.6)
+    pts = np.vstack(
+        [lo + (hi - lo) * rng.random((20000, 3)), off_panel_points(sol.mesh, rng, 4000, sel=band)]
+    )
+    pts = pts[~sol.inside(pts)]
+    err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / spec.flow.speed
+    assert err.max() <= TOL, f"max error {err.max():.2e} U"
 
 
 def test_complement_tables_are_the_other_groups_sum():
