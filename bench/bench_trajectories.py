@@ -38,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _probe import probed  # noqa: E402
 from dt_study import initial_conditions  # noqa: E402
 
+from icecore.flow.kernels.tables import TREE_ROWS  # noqa: E402
 from icecore.flow.solver import solve_flow  # noqa: E402
 from icecore.particle import DEFAULT_DT, euler_to_quaternion, simulate_batch  # noqa: E402
 from icecore.particle.kernels import aero, integrator  # noqa: E402
@@ -274,7 +275,7 @@ def main() -> None:
     # check: the NumPy step equals the kernel's step
     ta, tb, tcn = np.zeros(1), np.zeros(1), np.zeros((1, 1))
     kfield = sol.exact_field().flat_args()  # the same exact sum, in the kernels' layout
-    scratch = np.empty((kfield[15].shape[0] + kfield[26].shape[0], 5))
+    scratch = np.empty((kfield[15].shape[0] + TREE_ROWS + kfield[26].shape[0], 5))
     worst = 0.0
     y1, _ = numpy_rk4_step(y, k1, 1e-3, p, field, flow.density, flow.gravity)
     for i in range(min(args.n, 50)):

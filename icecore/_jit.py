@@ -51,9 +51,20 @@ CACHE = os.environ.get("ICECORE_JIT_CACHE", "1") != "0"
 FASTMATH = os.environ.get("ICECORE_FASTMATH", "0") == "1"
 
 
-def jit(*args, parallel: bool = False, **kwargs):
-    """``numba.njit`` with the house settings (``cache``, ``error_model="numpy"``)."""
+def jit(*args, parallel: bool = False, refcount: bool = True, **kwargs):
+    """``numba.njit`` with the house settings (``cache``, ``error_model="numpy"``).
+
+    ``refcount=False`` compiles without numba's reference counting (``_nrt=False``): for the
+    kernels a flight runs at every step (the integrator, the plate's loads, the field
+    evaluation, the event tests), which take arrays but neither allocate nor keep one, and
+    whose callees are compiled the same way.  Numba otherwise calls ``NRT_incref`` and
+    ``NRT_decref`` for every array it passes or views and cannot prove short-lived, even on
+    borrowed arrays (:func:`borrowed`, a null count): 14 % of a flight's samples in
+    ``perf`` (``bench/perf_flight.py``), and the loads of the field tuple's 62 counts
+    around them; without them the default 500 pieces fly 22-24 % faster."""
     options = dict(cache=CACHE, error_model="numpy", fastmath=FASTMATH, parallel=parallel)
+    if not refcount:
+        options["_nrt"] = False
     options.update(kwargs)
     if args and callable(args[0]):
         return numba.njit(**options)(args[0])

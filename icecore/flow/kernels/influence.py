@@ -67,7 +67,7 @@ def _tri_solid_angle(ax, ay, az, ra, bx, by, bz, rb, cx, cy, cz, rc):
     return -2.0 * math.atan2(num, den)
 
 
-@jit
+@jit(refcount=False)
 def quad_solid_angle(px, py, pz, corners):
     """Solid angle (sr) that the quad ``corners`` (4, 3) subtends at P, positive on the normal side."""
     ax = corners[0, 0] - px

@@ -36,8 +36,13 @@ from icecore.flow.kernels.velocity import (
 # this one: the body's part is clean but the wake's, next to a trailing line, is not
 WAKE_EXACT = 2
 
+#: Rows of a field evaluation's body work array beyond one per body vertex: the one-set
+#: tree sum's accumulators (:func:`rest_velocity`), so that an evaluation allocates
+#: nothing and the flight's kernels compile without reference counts.
+TREE_ROWS = 3
 
-@jit
+
+@jit(refcount=False)
 def _cr_weights(t):
     t2 = t * t
     t3 = t2 * t
@@ -49,7 +54,7 @@ def _cr_weights(t):
     )
 
 
-@jit
+@jit(refcount=False)
 def grid_locate(px, py, pz, origin, h, shape):
     """The finest level holding P with its whole 4-node stencil, and P's grid coordinates
     there: (level, fx, fy, fz, i, j, k), level -1 where none does (see
@@ -72,7 +77,7 @@ def grid_locate(px, py, pz, origin, h, shape):
     return -1, 0.0, 0.0, 0.0, 0, 0, 0
 
 
-@jit
+@jit(refcount=False)
 def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags):
     """Interpolated perturbation velocity at P from the finest grid level that holds it.
 
@@ -103,7 +108,7 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
     return True, u, v, w
 
 
-@jit
+@jit(refcount=False)
 def whole_body_cell(px, py, pz, field):
     """The whole-body grid's cell holding P (field tuple 0-6): (flag, fx, fy, fz, i, j, k,
     ny, nz, base), flag 1 where no level holds P (see :func:`fast_point_velocity`)."""
@@ -116,7 +121,7 @@ def whole_body_cell(px, py, pz, field):
     return flag, fx, fy, fz, i, j, k, ny, nz, field[3][lev]
 
 
-@jit
+@jit(refcount=False)
 def interpolate(fx, fy, fz, i, j, k, ny, nz, base, values):
     """Catmull-Rom tricubic interpolation at grid coordinates (fx, fy, fz) in cell
     (i, j, k) of a level of ``ny`` x ``nz`` columns whose nodes start at row ``base`` of
@@ -142,7 +147,7 @@ def interpolate(fx, fy, fz, i, j, k, ny, nz, base, values):
     return u, v, w
 
 
-@jit
+@jit(refcount=False)
 def frame_lookup(px, py, pz, frames, shape, node_off, cell_off, values, flags):
     """Interpolated perturbation velocity at P from grid levels on sheared lattices (the
     release grids next to a leading edge, :func:`icecore.flow.fastfield.release_levels`):
@@ -177,7 +182,7 @@ def frame_lookup(px, py, pz, frames, shape, node_off, cell_off, values, flags):
     return False, 0.0, 0.0, 0.0
 
 
-@jit
+@jit(refcount=False)
 def complement_set(px, py, pz, field):
     """The complement set (see :class:`icecore.flow.fastfield.Complements`) of the cluster
     tier's cell holding P, with its grid coordinates: (set, fx, fy, fz, i, j, k); set -1
@@ -193,7 +198,7 @@ def complement_set(px, py, pz, field):
     return cset[(i * (ny - 1) + j) * (nz - 1) + k], fx, fy, fz, i, j, k
 
 
-@jit
+@jit(refcount=False)
 def group_exact(px, py, pz, field, scratch, c):
     """The part (m/s) at P of cluster-tier group c, summed without its grid: the tree sum
     for the rest-of-the-body group ``field[39][0]``, else its exact edge and source sums
@@ -215,7 +220,7 @@ def group_exact(px, py, pz, field, scratch, c):
     return (ue + us) / FOUR_PI, (ve + vs) / FOUR_PI, (we + ws) / FOUR_PI
 
 
-@jit
+@jit(refcount=False)
 def near_velocity(px, py, pz, field, scratch):
     """The body panels' perturbation velocity (m/s) at P where the whole-body grid does not
     serve (:func:`fast_point_velocity`): where the cluster tier's cell has a complement
@@ -264,16 +269,18 @@ def near_velocity(px, py, pz, field, scratch):
     return u, v, w
 
 
-@jit
+@jit(refcount=False)
 def rest_velocity(px, py, pz, field, scratch):
     """The tree sum (:func:`tree_point_velocities`, one strength set) at P of the group
     ``field[39] = (group, c0, c1)``: its tree clusters c0 .. c1-1 on the clusters' tables
     (15-23), with the tree's offsets, vertices, centres, radii, expansions, acceptance,
-    and one-set strengths (40-50)."""
+    and one-set strengths (40-50).  ``scratch`` (Vb + TREE_ROWS, 5): the vertices' rows,
+    then the sum's accumulators."""
     rest = field[39]
-    out = np.empty((1, 3))
-    acc_e = np.empty((1, 3))
-    acc_s = np.empty((1, 3))
+    nv = field[15].shape[0]
+    out = scratch[nv : nv + 1, :3]
+    acc_e = scratch[nv + 1 : nv + 2, :3]
+    acc_s = scratch[nv + 2 : nv + 3, :3]
     tree_point_velocities(
         px,
         py,
@@ -307,8 +314,8 @@ def rest_velocity(px, py, pz, field, scratch):
 
 @jit(inline="always")
 def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
-    """Total velocity at P (m/s) from a fast-field tuple; ``body_scratch`` (Vb, 5),
-    ``wake_scratch`` (Vw, 5).
+    """Total velocity at P (m/s) from a fast-field tuple; ``body_scratch`` (Vb +
+    :data:`TREE_ROWS`, 5), ``wake_scratch`` (Vw, 5).
 
     ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
     whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
@@ -378,7 +385,7 @@ def fast_field_velocity(points, field):
     nw = field[26].shape[0]
     chunk = 64
     for c in prange((m + chunk - 1) // chunk):
-        bs = np.empty((nb, 5))
+        bs = np.empty((nb + TREE_ROWS, 5))
         ws = np.empty((nw, 5))
         for i in range(c * chunk, min(m, (c + 1) * chunk)):
             u, v, w = fast_point_velocity(points[i, 0], points[i, 1], points[i, 2], field, bs, ws)
@@ -395,7 +402,7 @@ def fast_field_velocity(points, field):
 # --------------------------------------------------------------------------------------
 
 
-@jit
+@jit(refcount=False)
 def cluster_multipole_velocity(px, py, pz, centre, coef):
     """Velocity (m/s) at P of one cluster's expansion about ``centre`` (3,) m.
 
@@ -434,7 +441,7 @@ def cluster_multipole_velocity(px, py, pz, centre, coef):
     return u / FOUR_PI, v / FOUR_PI, w / FOUR_PI
 
 
-@jit
+@jit(refcount=False)
 def _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, e0, e1, acc):
     """:func:`icecore.flow.kernels.velocity.edge_sum` for K strength sets at once: the
     geometry of each edge once (:func:`~icecore.flow.kernels.velocity.edge_terms`), its
@@ -449,7 +456,7 @@ def _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, e0, e1, acc):
             acc[k, 2] += lg * esrc[e, k, 2] + g * cz
 
 
-@jit
+@jit(refcount=False)
 def _source_sums(scratch, squads, ssrc, s0, s1, acc):
     """:func:`icecore.flow.kernels.velocity.source_sum` for K strength sets ``ssrc``
     (S, K, 3), added into ``acc`` (K, 3) (times 4 pi, m/s)."""
@@ -462,7 +469,7 @@ def _source_sums(scratch, squads, ssrc, s0, s1, acc):
             acc[k, 2] += omega * ssrc[s, k, 2]
 
 
-@jit
+@jit(refcount=False)
 def tree_point_velocities(
     px,
     py,
@@ -628,7 +635,7 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
     return out
 
 
-@jit
+@jit(refcount=False)
 def _group_edges(px, py, pz, field, c):
     """The panel edges :func:`group_exact` visits for group c at P."""
     rest = field[39]

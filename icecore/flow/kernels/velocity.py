@@ -118,7 +118,7 @@ def solid_angle_sum(points, corners):
 # --------------------------------------------------------------------------------------
 
 
-@jit
+@jit(refcount=False)
 def vertex_offset(px, py, pz, verts, vcore2, scratch, v):
     """Fill row ``v`` of ``scratch`` with P - v (3), |P - v| and sqrt(|P - v|² + core²)."""
     ax = px - verts[v, 0]
@@ -132,14 +132,14 @@ def vertex_offset(px, py, pz, verts, vcore2, scratch, v):
     scratch[v, 4] = math.sqrt(r2 + vcore2[v])
 
 
-@jit
+@jit(refcount=False)
 def vertex_offsets(px, py, pz, verts, vcore2, scratch):
     """:func:`vertex_offset` for every vertex: ``scratch`` (V, 5)."""
     for v in range(verts.shape[0]):
         vertex_offset(px, py, pz, verts, vcore2, scratch, v)
 
 
-@jit
+@jit(refcount=False)
 def edge_terms(scratch, edges, elen, ecore2, e):
     """The geometry of edge e seen from P, per unit strength: its source log term ``lg``
     (0 where P is on the edge's line) and its vortex segment ``f`` (cx, cy, cz) per unit
@@ -172,7 +172,7 @@ def edge_terms(scratch, edges, elen, ecore2, e):
     return lg, f, cx, cy, cz
 
 
-@jit
+@jit(refcount=False)
 def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
     """Sum over edges e0 .. e1-1 of the source log terms and vortex segments, times 4 pi
     (m/s); ``scratch`` holds the vertex offsets of :func:`vertex_offsets`."""
@@ -188,7 +188,7 @@ def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
     return u, v, w
 
 
-@jit
+@jit(refcount=False)
 def offset_solid_angle(scratch, i0, i1, i2, i3):
     """Solid angle (sr, signed) of the quad with vertices i0 .. i3 seen from P, from the
     vertex offsets in ``scratch`` (:func:`vertex_offsets`)."""
@@ -228,7 +228,7 @@ def offset_solid_angle(scratch, i0, i1, i2, i3):
     return -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
 
 
-@jit
+@jit(refcount=False)
 def source_sum(scratch, squads, ssrc, s0, s1):
     """Sum over source panels s0 .. s1-1 of solid angle x sigma n, times 4 pi (m/s)."""
     u = 0.0
@@ -242,7 +242,7 @@ def source_sum(scratch, squads, ssrc, s0, s1):
     return u, v, w
 
 
-@jit
+@jit(refcount=False)
 def edge_point_velocity(
     px, py, pz, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf, scratch
 ):

@@ -88,7 +88,7 @@ def quat_from_euler(roll, pitch, yaw):
     )
 
 
-@jit
+@jit(refcount=False)
 def rotation_matrix(qw, qx, qy, qz):
     """Body -> inertial rotation matrix entries (r00, r01, ..., r22) of the quaternion,
     divided by |q|² so that the RK4 stages, whose q is not exactly unit, still rotate."""
@@ -106,7 +106,7 @@ def rotation_matrix(qw, qx, qy, qz):
     )
 
 
-@jit
+@jit(refcount=False)
 def _normalise_quaternion(y):
     n = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
     if n > 0.0:
@@ -117,7 +117,7 @@ def _normalise_quaternion(y):
 
 
 # --------------------------------------------------------------------------- aerodynamics
-@jit
+@jit(refcount=False)
 def relative_angles(ub, vb, wb):
     """Local angles (eq. 2.40) of the relative wind (ub, vb, wb) m/s in body axes.
 
@@ -139,7 +139,7 @@ def relative_angles(ub, vb, wb):
     return math.asin(sa), beta
 
 
-@jit
+@jit(refcount=False)
 def wind_chord(ub, vb, length, width):
     """Mean extent c (m) of the plate along the in-plane wind (ub, vb), eq. 2.45 corrected.
 
@@ -157,7 +157,7 @@ def wind_chord(ub, vb, length, width):
     return length
 
 
-@jit
+@jit(refcount=False)
 def _locate(x, grid):
     """Index i and weight w with ``x ~ (1-w) grid[i] + w grid[i+1]``, clamped to the ends."""
     n = grid.shape[0]
@@ -176,7 +176,7 @@ def _locate(x, grid):
     return lo, (x - grid[lo]) / (grid[lo + 1] - grid[lo])
 
 
-@jit
+@jit(refcount=False)
 def table_cn(abs_alpha, beta, ta, tb, tcn):
     """Bilinear C_N from the table ``tcn`` (na, nb) over |alpha| ``ta`` (na,) rad and beta
     ``tb`` (nb,) rad, clamped at the table's edges.  A table whose beta column starts at or
@@ -197,7 +197,7 @@ def table_cn(abs_alpha, beta, ta, tb, tcn):
     )
 
 
-@jit
+@jit(refcount=False)
 def lindenburg_cn(sin_alpha, aspect_ratio):
     """Lindenburg (ECN-RX--01-004, 2001) large-angle flat-plate normal-force coefficient.
 
@@ -211,7 +211,7 @@ def lindenburg_cn(sin_alpha, aspect_ratio):
     )
 
 
-@jit
+@jit(refcount=False)
 def normal_force_coefficient(ub, vb, wb, p, ta, tb, tcn):
     """C_N (>= 0 for the built-in laws) of the plate ``p`` in the relative wind
     (ub, vb, wb) m/s, body axes; 0 when |V_r| -> 0.
@@ -234,7 +234,7 @@ def normal_force_coefficient(ub, vb, wb, p, ta, tb, tcn):
     return p[P_CN_SCALE] * lindenburg_cn(sa, p[P_LENGTH] * p[P_WIDTH] / (c * c))
 
 
-@jit
+@jit(refcount=False)
 def centre_of_pressure(ub, vb, wb, length, width):
     """Centre-of-pressure offset (x_cp, y_cp) m from the centroid in the plate plane
     (eq. 2.44-2.45, the ``linear`` law).
@@ -256,7 +256,7 @@ def centre_of_pressure(ub, vb, wb, length, width):
     return -d * ex / en, -d * ey / en
 
 
-@jit
+@jit(refcount=False)
 def _sign(x):
     if x > 0.0:
         return 1.0
@@ -265,7 +265,7 @@ def _sign(x):
     return 0.0
 
 
-@jit
+@jit(refcount=False)
 def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
     """Aerodynamic force and moment on the plate, body axes.
 

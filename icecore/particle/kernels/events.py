@@ -38,14 +38,14 @@ _STRIKE_MAX_SAMPLES = 400
 
 
 # --------------------------------------------------------------------------- interpolation
-@jit
+@jit(refcount=False)
 def _hermite_basis(s):
     s2 = s * s
     s3 = s2 * s
     return 2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2
 
 
-@jit
+@jit(refcount=False)
 def hermite_state(y0, f0, y1, f1, s, dt, out):
     """Cubic Hermite interpolation of the state inside a step at fraction ``s`` in [0, 1].
 
@@ -60,13 +60,13 @@ def hermite_state(y0, f0, y1, f1, s, dt, out):
     _normalise_quaternion(out)
 
 
-@jit
+@jit(refcount=False)
 def _hermite_component(y0, f0, y1, f1, s, dt, j):
     h00, h10, h01, h11 = _hermite_basis(s)
     return h00 * y0[j] + h10 * dt * f0[j] + h01 * y1[j] + h11 * dt * f1[j]
 
 
-@jit
+@jit(refcount=False)
 def plane_crossing_fraction(y0, f0, y1, f1, dt, plane_x):
     """Fraction s in [0, 1] of the step at which the Hermite path crosses x = plane_x,
     given ``y0[0] < plane_x <= y1[0]`` (safeguarded Newton on the bracketing cubic)."""
@@ -100,7 +100,7 @@ def plane_crossing_fraction(y0, f0, y1, f1, dt, plane_x):
 
 
 # --------------------------------------------------------------------------- strike test
-@jit
+@jit(refcount=False)
 def _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz):
     ex = bx - ax
     ey = by - ay
@@ -118,7 +118,7 @@ def _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz):
     return dx * dx + dy * dy + dz * dz
 
 
-@jit
+@jit(refcount=False)
 def _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     """P against the triangle (a, b, c): (nn, h, s1, s2, s3, scale) with n = (b - a) x (c - a),
     nn = |n|², h = (P - a)·n, s1..s3 = n·(edge x (P - edge start)) for the edges a->b, b->c,
@@ -155,7 +155,7 @@ def _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     return nn, wx * nx + wy * ny + wz * nz, s1, s2, s3, scale
 
 
-@jit
+@jit(refcount=False)
 def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     """Squared distance (m²) from P to the triangle (a, b, c); a degenerate triangle (a
     repeated corner of a quad) is treated as its edges."""
@@ -169,7 +169,7 @@ def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     return min(d, _segment_distance2(px, py, pz, cx, cy, cz, ax, ay, az))
 
 
-@jit
+@jit(refcount=False)
 def _quad_distance2(px, py, pz, c):
     """Squared distance (m²) from P to the quad ``c`` (4, 3) m as its triangles (c0, c1, c2),
     (c0, c2, c3)."""
@@ -204,7 +204,7 @@ def _quad_distance2(px, py, pz, c):
     return min(d1, d2)
 
 
-@jit
+@jit(refcount=False)
 def _box_distance2(px, py, pz, pbox, j):
     """Squared distance (m²) from P to panel j's bounding box: no point of the panel is
     nearer."""
@@ -218,7 +218,7 @@ def _box_distance2(px, py, pz, pbox, j):
 PANEL_GROUP = 16
 
 
-@jit
+@jit(refcount=False)
 def nearest_panel(px, py, pz, body, pbox):
     """The panel of ``body`` (Nb, 4, 3) m nearest P: (squared distance m², index), each
     quad split into the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits
@@ -263,14 +263,14 @@ def nearest_panel(px, py, pz, body, pbox):
     return best, nearest
 
 
-@jit
+@jit(refcount=False)
 def surface_distance(px, py, pz, body, pbox):
     """Distance (m) from P to the panel surface ``body`` (Nb, 4, 3) m (inf for no panels);
     see :func:`nearest_panel`."""
     return math.sqrt(nearest_panel(px, py, pz, body, pbox)[0])
 
 
-@jit
+@jit(refcount=False)
 def inside_body(px, py, pz, body):
     """True when P lies inside the closed outward surface ``body`` (Nb, 4, 3) m: the sum of
     unit doublet potentials, -sum(Omega) / 4 pi, is +1 inside and 0 outside."""
@@ -280,12 +280,12 @@ def inside_body(px, py, pz, body):
     return -acc / FOUR_PI > 0.5
 
 
-@jit
+@jit(refcount=False)
 def _in_box(px, py, pz, box):
     return box[0] <= px <= box[3] and box[1] <= py <= box[4] and box[2] <= pz <= box[5]
 
 
-@jit
+@jit(refcount=False)
 def _triangle_side(px, py, pz, c, i0, i1, i2, d2):
     """-1 (inside) or +1 (outside) when the point of the triangle (c[i0], c[i1], c[i2]) of
     the quad ``c`` (4, 3) nearest P lies inside the triangle, at squared distance ``d2``
@@ -318,7 +318,7 @@ def _triangle_side(px, py, pz, c, i0, i1, i2, d2):
     return 0
 
 
-@jit
+@jit(refcount=False)
 def _inside_near(px, py, pz, body, j, d2):
     """Whether P lies inside the closed surface ``body``, given its nearest panel j at
     squared distance d2 (:func:`nearest_panel`): the side of that face where the nearest
@@ -332,7 +332,7 @@ def _inside_near(px, py, pz, body, j, d2):
     return inside_body(px, py, pz, body)
 
 
-@jit
+@jit(refcount=False)
 def _hit(px, py, pz, body, pbox, contact, depth_limit):
     """Within ``contact`` of the surface, or inside it.  The inside test is run only where
     the point is within ``depth_limit`` of the surface: a point reached from outside in one
@@ -349,7 +349,7 @@ def _hit(px, py, pz, body, pbox, contact, depth_limit):
     return False
 
 
-@jit
+@jit(refcount=False)
 def strike_fraction(y0, f0, y1, f1, dt, body, pbox, contact, path_speed, tmp):
     """First fraction s in [0, 1] of the step at which the Hermite path comes within
     ``contact`` (m) of ``body`` or enters it; -1 if it stays clear.

@@ -8,7 +8,7 @@ Field ``field`` : ``FastField.flat_args()``, one flat tuple of 62 arrays (a para
 cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.fast_point_velocity`
 says: grids (none for the exact velocity model), the body's and the wake's edge tables
 (empty for a uniform free stream with no body) and the free stream; ``scratch``
-(Vb + Vw, 5) float64 is the field kernel's work array, one per piece.
+(Vb + TREE_ROWS + Vw, 5) float64 is the field kernel's work array, one per piece.
 :func:`field_velocity_at` is the one place that calls the field kernel.
 
 Body ``body``, ``pbox``, ``box``: as :mod:`icecore.particle.kernels.events` says.
@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from icecore._jit import borrowed, jit, prange
-from icecore.flow.kernels.tables import fast_point_velocity
+from icecore.flow.kernels.tables import TREE_ROWS, fast_point_velocity
 from icecore.particle.kernels.aero import (
     N_STATE,
     P_IX,
@@ -58,11 +58,11 @@ N_WORK = 8  # rows of the per-piece scratch array (state, derivatives, stages)
 def field_velocity_at(px, py, pz, field, scratch):
     """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
     layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
-    nb = field[15].shape[0]
+    nb = field[15].shape[0] + TREE_ROWS
     return fast_point_velocity(px, py, pz, field, scratch[:nb], scratch[nb:])
 
 
-@jit
+@jit(refcount=False)
 def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     """Time derivative of the 13-number state, written into ``dy``.
 
@@ -78,7 +78,7 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
         C_N table.
     field : tuple
         Field-velocity arrays (``FastField.flat_args()``, see the module docstring).
-    scratch : (V, 5) float64
+    scratch : (Vb + TREE_ROWS + Vw, 5) float64
         Work array of the field kernel.
     rho : float
         Air density, kg/m³.
@@ -94,7 +94,7 @@ def plate_rhs(y, dy, p, ta, tb, tcn, field, scratch, rho, g):
     return plate_dynamics(y, dy, ua, va, wa, p, ta, tb, tcn, rho, g)
 
 
-@jit
+@jit(refcount=False)
 def plate_dynamics(y, dy, ua, va, wa, p, ta, tb, tcn, rho, g):
     """:func:`plate_rhs` in the air velocity (ua, va, wa) m/s at the piece's centroid."""
     qw = y[6]
@@ -169,14 +169,14 @@ def rk4_step(y, k1, dt, out, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch
 
 
 # --------------------------------------------------------------------------- integrator
-@jit
+@jit(refcount=False)
 def _write_event(ev, t, y):
     ev[0] = t
     for j in range(N_STATE):
         ev[j + 1] = y[j]
 
 
-@jit
+@jit(refcount=False)
 def _write_path(path, k, t, y, alpha, beta):
     path[k, 0] = t
     for j in range(N_STATE):
@@ -185,7 +185,7 @@ def _write_path(path, k, t, y, alpha, beta):
     path[k, 15] = beta
 
 
-@jit
+@jit(refcount=False)
 def _finite_state(y):
     for j in range(N_STATE):
         if not math.isfinite(y[j]):
@@ -193,7 +193,7 @@ def _finite_state(y):
     return True
 
 
-@jit
+@jit(refcount=False)
 def integrate_piece(
     y_init,
     p,
@@ -414,7 +414,7 @@ def integrate_batch(
     n_path = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
-        scratch = np.empty((field[15].shape[0] + field[26].shape[0], 5))
+        scratch = np.empty((field[15].shape[0] + TREE_ROWS + field[26].shape[0], 5))
         # every array below is passed down to each field evaluation: borrowed, so that the
         # threads do not fight over their reference counts (see icecore._jit.borrowed)
         o, st, npth = integrate_piece(
