@@ -13,8 +13,9 @@ to the next one, so a few per cent of samples can land on the wrong neighbour.  
 stays in ``/tmp`` for ``perf report``.
 
 Measured on the default 200 pieces (December 2026; the note of issue 19): the strike
-test's inside test took some 14 % of a flight (since made cheap); the refcount calls
-``NRT_incref`` and ``NRT_decref`` take 13 % even on borrowed arrays.
+test's inside test took some 14 % of a flight, and the refcount calls ``NRT_incref`` and
+``NRT_decref`` 14 % even on borrowed arrays (both since removed: the nearest face first,
+and the step's kernels compiled without reference counts).
 """
 
 from __future__ import annotations

@@ -119,10 +119,23 @@ def _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz):
 
 
 @jit(refcount=False)
+def _edge_side(px, py, pz, ax, ay, az, bx, by, bz, nx, ny, nz):
+    """n·((b - a) x (P - a)): >= 0 where P projects on the inner side of the edge a -> b of
+    a counter-clockwise face of normal n."""
+    ex = bx - ax
+    ey = by - ay
+    ez = bz - az
+    wx = px - ax
+    wy = py - ay
+    wz = pz - az
+    return (ey * wz - ez * wy) * nx + (ez * wx - ex * wz) * ny + (ex * wy - ey * wx) * nz
+
+
+@jit(refcount=False)
 def _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     """P against the triangle (a, b, c): (nn, h, s1, s2, s3, scale) with n = (b - a) x (c - a),
-    nn = |n|², h = (P - a)·n, s1..s3 = n·(edge x (P - edge start)) for the edges a->b, b->c,
-    c->a (all >= 0 where P projects into the triangle), scale = |b - a|² + |c - a|²."""
+    nn = |n|², h = (P - a)·n, s1..s3 the edge tests (:func:`_edge_side`) of the edges a->b,
+    b->c, c->a (all >= 0 where P projects into the triangle), scale = |b - a|² + |c - a|²."""
     e1x = bx - ax
     e1y = by - ay
     e1z = bz - az
@@ -134,34 +147,18 @@ def _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     nz = e1x * e2y - e1y * e2x
     nn = nx * nx + ny * ny + nz * nz
     scale = e1x * e1x + e1y * e1y + e1z * e1z + e2x * e2x + e2y * e2y + e2z * e2z
-    wx = px - ax
-    wy = py - ay
-    wz = pz - az
-    s1 = (e1y * wz - e1z * wy) * nx + (e1z * wx - e1x * wz) * ny + (e1x * wy - e1y * wx) * nz
-    fx = cx - bx
-    fy = cy - by
-    fz = cz - bz
-    vx = px - bx
-    vy = py - by
-    vz = pz - bz
-    s2 = (fy * vz - fz * vy) * nx + (fz * vx - fx * vz) * ny + (fx * vy - fy * vx) * nz
-    gx = ax - cx
-    gy = ay - cy
-    gz = az - cz
-    ux = px - cx
-    uy = py - cy
-    uz = pz - cz
-    s3 = (gy * uz - gz * uy) * nx + (gz * ux - gx * uz) * ny + (gx * uy - gy * ux) * nz
-    return nn, wx * nx + wy * ny + wz * nz, s1, s2, s3, scale
+    h = (px - ax) * nx + (py - ay) * ny + (pz - az) * nz
+    s1 = _edge_side(px, py, pz, ax, ay, az, bx, by, bz, nx, ny, nz)
+    s2 = _edge_side(px, py, pz, bx, by, bz, cx, cy, cz, nx, ny, nz)
+    s3 = _edge_side(px, py, pz, cx, cy, cz, ax, ay, az, nx, ny, nz)
+    return nn, h, s1, s2, s3, scale
 
 
 @jit(refcount=False)
 def triangle_distance2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
     """Squared distance (m²) from P to the triangle (a, b, c); a degenerate triangle (a
     repeated corner of a quad) is treated as its edges."""
-    nn, h, s1, s2, s3, scale = _triangle_projection(
-        px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz
-    )
+    nn, h, s1, s2, s3, scale = _triangle_projection(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz)
     if nn > 1e-24 * scale * scale and s1 >= 0.0 and s2 >= 0.0 and s3 >= 0.0:
         return h * h / nn
     d = _segment_distance2(px, py, pz, ax, ay, az, bx, by, bz)
