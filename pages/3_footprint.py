@@ -145,4 +145,4 @@ d[2].download_button(
     icon=":material/description:",
 )
 with st.expander("Footprint table (one row per piece)"):
-    st.dataframe(res.footprints, hide_index=True, height=300)
+    st.dataframe(cache.table_of(res), hide_index=True, height=300)

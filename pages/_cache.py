@@ -33,10 +33,13 @@ from __future__ import annotations
 import os
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
+import plotly.graph_objects as go
+import pyarrow as pa
 import streamlit as st
 
 import icecore as ic
@@ -117,10 +120,14 @@ BASES = ByteLRU("flow bases", _mb("ICECORE_BASIS_CACHE_MB", "basis_cache_mb", 25
 
 
 def _result_nbytes(value) -> int:
-    """Bytes of a statistics dict, a trajectory sample or a Plotly figure (its JSON)."""
-    to_json = getattr(value, "to_json", None)
-    if to_json is not None and type(value).__module__.startswith("plotly"):
-        return len(to_json())
+    """Bytes of a statistics dict, a trajectory sample, an Arrow table or a Plotly figure
+    (its JSON; twice that for a :class:`SharedFigure`, whose shared ``to_dict`` holds
+    about as much again)."""
+    if isinstance(value, go.Figure):
+        n = len(value.to_json())
+        return 2 * n if isinstance(value, SharedFigure) else n
+    if isinstance(value, pa.Table):
+        return int(value.nbytes)
     return deep_nbytes(value)
 
 
@@ -262,9 +269,20 @@ def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = Non
 
 
 # --------------------------------------------------------------------------- studies
+#: id(spec) -> (weak reference to it, its study key): a page asks for the key of the same
+#: spec a dozen times a run (0.2 ms of TOML each), and specs are immutable.
+_KEYS: dict[int, tuple[weakref.ref, str]] = {}
+
+
 def study_key(spec: StudySpec) -> str:
     """Cache key of a study: its spec's TOML without the inlet (post-processing only)."""
-    return dumps_toml(spec.replace(inlet=None) if spec.inlet is not None else spec)
+    hit = _KEYS.get(id(spec))
+    if hit is not None and hit[0]() is spec:
+        return hit[1]
+    key = dumps_toml(spec.replace(inlet=None) if spec.inlet is not None else spec)
+    ident = id(spec)
+    _KEYS[ident] = (weakref.ref(spec, lambda _ref: _KEYS.pop(ident, None)), key)
+    return key
 
 
 def cached_study(spec: StudySpec):
@@ -412,6 +430,18 @@ def stats_of(res, ns: tuple[int, ...]) -> dict:
         return RESULTS.get_or_compute(skey, lambda: res.stats(ns=ns))
 
 
+class SharedFigure(go.Figure):
+    """A figure shown to many sessions, never changed once built: its ``to_dict`` (which
+    ``st.plotly_chart`` calls for every session that draws it: a deep copy and a base64
+    pass over every array, ~2 ms a figure) is computed once and shared, read-only."""
+
+    def to_dict(self) -> dict:
+        shared = self.__dict__.get("_shared_dict")
+        if shared is None:
+            shared = self._shared_dict = super().to_dict()
+        return shared
+
+
 def figure_of(res, name: str, build: Callable[[], object]):
     """A figure of a study, built once and shared by every session showing that study
     (kept in :data:`RESULTS` while the study is cached; ``name`` says which figure and of
@@ -419,7 +449,26 @@ def figure_of(res, name: str, build: Callable[[], object]):
     key = study_key(res.spec)
     if key not in STUDIES:
         return build()
-    return RESULTS.get_or_compute(("figure", key, name), build)
+    return RESULTS.get_or_compute(("figure", key, name), lambda: _shared(build()))
+
+
+def _shared(fig: go.Figure) -> SharedFigure:
+    # the new figure becomes a SharedFigure in place: a copy would validate every trace
+    # again (~13 ms a figure)
+    fig.__class__ = SharedFigure
+    return fig
+
+
+def table_of(res):
+    """A study's footprint table as an Arrow table for ``st.dataframe``, converted once
+    and shared by every session showing it (the pandas-to-Arrow conversion is ~3 ms a
+    session for 500 pieces)."""
+    key = study_key(res.spec)
+    if key not in STUDIES:
+        return res.footprints
+    return RESULTS.get_or_compute(
+        ("table", key), lambda: pa.Table.from_pandas(res.footprints, preserve_index=False)
+    )
 
 
 def study_stats(key: str, ns: tuple[int, ...]) -> dict:

@@ -209,6 +209,51 @@ def test_cancel_stops_a_study_between_chunks_and_caches_nothing(kernels):
     print(f"stopped {stopped_s:.2f} s after Cancel, at {flight.progress[0]} pieces")
 
 
+def test_what_every_session_draws_of_a_study_is_converted_once(kernels):
+    """A cached study's figures and footprint table are converted once for all sessions:
+    a figure's ``to_dict`` (what ``st.plotly_chart`` sends) is shared and equals a fresh
+    figure's, the Arrow table holds the footprints exactly, both are counted in bytes, and
+    a spec's study key is its TOML, computed once per spec object."""
+    import gc
+
+    import pyarrow as pa
+
+    from icecore import plots
+    from icecore.specs import dumps_toml
+    from pages import _cache as cache
+
+    spec = ic.StudySpec.model_validate(
+        {"wing": {"n_chord": 18, "n_span": 5}, "n_trajectories": 12, "dt": 1e-3, "seed": 41}
+    )
+    res = ic.run_study(spec, progress=False)
+    key = cache.study_key(spec)
+    assert key == dumps_toml(spec) and cache.study_key(spec) is key  # memo, same text
+    with_inlet = spec.replace(inlet={"y": 1.0, "z": 0.0, "radius": 0.3})
+    assert cache.study_key(with_inlet) == key  # the inlet is post-processing only
+    assert cache.study_key(spec.replace(seed=42)) != key
+    cache.STUDIES.put(key, res)
+    try:
+        fig = cache.figure_of(res, "test-footprint", lambda: plots.footprint_figure(res))
+        assert isinstance(fig, cache.SharedFigure)
+        assert cache.figure_of(res, "test-footprint", lambda: None) is fig
+        assert fig.to_dict() is fig.to_dict()  # one conversion, shared
+        assert fig.to_dict() == plots.footprint_figure(res).to_dict()
+        assert cache._result_nbytes(fig) == 2 * len(fig.to_json())
+
+        table = cache.table_of(res)
+        assert isinstance(table, pa.Table) and cache.table_of(res) is table
+        pd.testing.assert_frame_equal(table.to_pandas(), res.footprints, check_exact=True)
+        assert cache._result_nbytes(table) == table.nbytes > 0
+    finally:
+        cache.STUDIES.pop(key)
+    # not cached: built afresh, nothing kept
+    assert cache.table_of(res) is res.footprints
+    n = len(cache._KEYS)
+    cache.study_key(spec.replace(seed=43))  # its spec is gone at once: so is its entry
+    gc.collect()
+    assert len(cache._KEYS) <= n
+
+
 # ----------------------------------------------------------------------------- pages
 def _footprint(app):
     at = app()
@@ -280,7 +325,10 @@ def test_a_study_too_large_for_the_cache_is_shown_and_offered_not_cached(app, mo
 
 def test_sweep_and_sensitivity_pages_use_the_projected_time(app, monkeypatch):
     monkeypatch.delenv("ICECORE_SINGLE_USER", raising=False)
-    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "120")
+    # a cap both runs exceed at any pace this server may have learned from the tests
+    # before (800,000 and 150,000 pieces): at 120 s the screening's 150,000 pieces came in
+    # under the cap once the flight ran ~2,000 pieces a second
+    monkeypatch.setenv("ICECORE_RUN_BUDGET_S", "20")
     at = app()
     at.switch_page("pages/5_sweep.py").run()
     at.number_input(key="sweep_n").set_value(200_000).run()
