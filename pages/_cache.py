@@ -446,10 +446,7 @@ def figure_of(res, name: str, build: Callable[[], object]):
     """A figure of a study, built once and shared by every session showing that study
     (kept in :data:`RESULTS` while the study is cached; ``name`` says which figure and of
     what, e.g. the inlet drawn on it)."""
-    key = study_key(res.spec)
-    if key not in STUDIES:
-        return build()
-    return RESULTS.get_or_compute(("figure", key, name), lambda: _shared(build()))
+    return _of_study(res, ("figure", name), lambda: _shared(build()), build)
 
 
 def _shared(fig: go.Figure) -> SharedFigure:
@@ -463,12 +460,21 @@ def table_of(res):
     """A study's footprint table as an Arrow table for ``st.dataframe``, converted once
     and shared by every session showing it (the pandas-to-Arrow conversion is ~3 ms a
     session for 500 pieces)."""
+    return _of_study(
+        res,
+        ("table",),
+        lambda: pa.Table.from_pandas(res.footprints, preserve_index=False),
+        lambda: res.footprints,
+    )
+
+
+def _of_study(res, what: tuple, shared: Callable[[], object], alone: Callable[[], object]):
+    """``shared()`` kept in :data:`RESULTS` under ``what`` while the study is cached (every
+    session showing it gets the one object); ``alone()`` for a study not in the cache."""
     key = study_key(res.spec)
     if key not in STUDIES:
-        return res.footprints
-    return RESULTS.get_or_compute(
-        ("table", key), lambda: pa.Table.from_pandas(res.footprints, preserve_index=False)
-    )
+        return alone()
+    return RESULTS.get_or_compute((what[0], key, *what[1:]), shared)
 
 
 def study_stats(key: str, ns: tuple[int, ...]) -> dict:
