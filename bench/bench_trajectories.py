@@ -3,7 +3,13 @@
 Reports
 -------
 * trajectories per second (each flown to its event: plane x = 6.5 m, strike or t_end) at
-  dt = 1e-3 s (the thesis's setting) and at the default dt, on 1 and 2 threads;
+  dt = 1e-3 s (the thesis's setting) and at the default dt, on 1 and 2 threads; the fast
+  field is planned as a study plans it (``field_region`` of the default study, whose
+  release point these pieces share: grids next to the wing at the release station, and
+  the release grids along the leading edge).  Planned for the whole span without release
+  grids, as a bare ``simulate_batch`` call does, the same flights ran at about half the
+  rate (1,184-1,590 against 2,584-2,861 trajectories/s, dt 2e-4 s, 2 threads, probe
+  0.59-0.92, December 2026);
 * the per piece-step cost against a plain NumPy implementation of the same RK4 step,
   vectorised over the pieces (field velocity vectorised over the edge/vertex tables of
   the panel solution, i.e. the same sum the jitted field kernel does), run in this
@@ -40,10 +46,11 @@ from dt_study import initial_conditions  # noqa: E402
 
 from icecore.flow.kernels.tables import TREE_ROWS  # noqa: E402
 from icecore.flow.solver import solve_flow  # noqa: E402
+from icecore.montecarlo.sampling import field_region  # noqa: E402
 from icecore.particle import DEFAULT_DT, euler_to_quaternion, simulate_batch  # noqa: E402
 from icecore.particle.kernels import aero, integrator  # noqa: E402
 from icecore.particle.plate import plate_params  # noqa: E402
-from icecore.specs import FlowSpec, PlateSpec, WingSpec  # noqa: E402
+from icecore.specs import FlowSpec, PlateSpec, StudySpec, WingSpec  # noqa: E402
 
 FOUR_PI = 4.0 * math.pi
 
@@ -225,7 +232,11 @@ def main() -> None:
     sol = solve_flow(WingSpec(), flow)
     plate = PlateSpec()
     pos, vel, euler = initial_conditions(args.n, args.seed)
-    simulate_batch(sol, plate, pos[:4], vel[:4], euler[:4], dt=1e-3, t_end=0.01)  # load kernels
+    # the default study's field plan: its release point is these pieces' (-0.01, 3, 0) m
+    region = field_region(StudySpec())
+    assert np.allclose(region["release_line"].points, pos[:1])
+    # load the kernels and build the fast field outside the timings
+    simulate_batch(sol, plate, pos[:4], vel[:4], euler[:4], dt=1e-3, t_end=0.01, **region)
 
     print(
         f"Table 3.2 case: {sol.mesh.n_panels} body + {sol.wake.n} wake panels, "
@@ -254,6 +265,7 @@ def main() -> None:
                         plane_x=6.5,
                         threads=threads,
                         velocity_model=model,
+                        **(region if model == "fast" else {}),
                     )
                     best = min(best, time.perf_counter() - t0)
                 steps = int(r.steps.sum())
