@@ -43,7 +43,7 @@ def main():
     sol.__dict__.setdefault("_fast", {})[sol.fast_field_key(spec.plane_x, 1e-3, yr)] = fast
     print(
         f"fast field: set-up {setup:.2f} s, {fast.nbytes / 1e6:.1f} MB, {fast.info['nodes']} + {fast.info.get('cluster_nodes', 0)} nodes, "
-        f"{fast.info['clusters']} clusters, flagged cells per level {[round(f, 3) for f in fast.info['flagged_fraction']]}"
+        f"{fast.info['clusters']} clusters (the whole-body levels fill as the pieces read them)"
     )
     run_study(spec.replace(n_trajectories=8))
     run_study(spec.replace(n_trajectories=8, velocity_model="exact"))
@@ -76,6 +76,11 @@ def main():
     pts = np.vstack([b.path(i)[:, 1:4] for i in range(b.n)])
     pts = pts[~sol.inside(pts)]
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
+    for c in fast.coverage():
+        print(
+            f"whole-body level h = {c['h']:g} m: {c['filled']:.1%} of its cells tabulated, "
+            f"{c['flagged']:.1%} of those flagged, {c['wake_exact']:.1%} summing the wake"
+        )
     print(
         f"\nerror on {len(pts)} trajectory points: max {err.max():.2e} U, median {np.median(err):.1e} U (contract {fast.tol:g} U)"
     )

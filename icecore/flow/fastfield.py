@@ -63,10 +63,12 @@ import scipy.cluster.vq
 
 from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tables import (
+    PENDING,
     WAKE_EXACT,
     fast_field_tiers,
     fast_field_velocity,
     grid_cell_values,
+    pending_cells,
     tree_field_velocity,
 )
 from icecore.geometry.mesh import panel_geometry
@@ -179,6 +181,7 @@ class FastField:
     grid_wake: np.ndarray | None = None
     release: Grids | None = None
     frames: np.ndarray | None = None
+    lazy: _LazyField | None = field(default=None, repr=False)
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
 
@@ -217,10 +220,61 @@ class FastField:
             *(self.release or Grids.empty()).args()[2:],
         )
 
+    def coverage(self) -> list[dict]:
+        """Per whole-body level: the fraction of its readable cells (those with a whole
+        stencil) tabulated so far, and of those the fractions flagged 1 (the near tiers)
+        and :data:`~icecore.flow.kernels.tables.WAKE_EXACT`."""
+        g = self.grid
+        out = []
+        for lev in range(len(g.h)):
+            n = g.shape[lev] - 1
+            start = g.cell_off[lev]
+            f = g.flags[start : start + int(np.prod(n))].reshape(tuple(n))[1:-1, 1:-1, 1:-1]
+            filled = f[f != PENDING]
+            m = max(filled.size, 1)
+            out.append(
+                {
+                    "h": float(g.h[lev]),
+                    "filled": float(filled.size / max(f.size, 1)),
+                    "flagged": float(np.sum(filled == 1) / m),
+                    "wake_exact": float(np.sum(filled == WAKE_EXACT) / m),
+                }
+            )
+        return out
+
+    @property
+    def evaluated(self) -> int:
+        """The lattice points this field's build and its fills so far evaluated (those an
+        earlier plan on the geometry left in the store are not evaluated again)."""
+        return int(self.info.get("evaluated", 0)) + (self.lazy.evaluated if self.lazy else 0)
+
+    def fill(self, cells) -> None:
+        """Tabulate the whole-body cells ``cells`` (global indices, the ones a flight's
+        pieces asked for) and the blocks around them; a no-op for tables without
+        pending cells."""
+        if self.lazy is not None:
+            self.lazy.fill(np.asarray(cells, dtype=np.int64))
+
+    def complete(self) -> FastField:
+        """Tabulate every whole-body cell (the whole table, as a dense build would);
+        returns self."""
+        if self.lazy is not None:
+            self.lazy.complete()
+        return self
+
+    def _filled_for(self, pts: np.ndarray) -> tuple:
+        args = self.flat_args()
+        if self.lazy is not None:
+            asked = pending_cells(pts, args)
+            if np.any(asked >= 0):
+                self.lazy.fill(asked[asked >= 0])
+        return args
+
     def velocity(self, points) -> np.ndarray:
-        """Total velocity (m/s) at ``points`` (n, 3) m."""
+        """Total velocity (m/s) at ``points`` (n, 3) m (the cells they read are
+        tabulated first)."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        return fast_field_velocity(pts, self.flat_args())
+        return fast_field_velocity(pts, self._filled_for(pts))
 
     def tiers(self, points) -> dict:
         """How the velocity at ``points`` (n, 3) m is served: the fractions whose body part
@@ -229,7 +283,7 @@ class FastField:
         point (the cost of the exact sums; a grid lookup reads 64 nodes), and the
         fraction whose wake is summed exactly."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
-        t = fast_field_tiers(pts, self.flat_args())
+        t = fast_field_tiers(pts, self._filled_for(pts))
         n = max(len(pts), 1)
         return {
             "release": float(np.sum(t[:, 0] == 3) / n),
@@ -248,6 +302,7 @@ class FastField:
             + (self.comp.nbytes if self.comp else 0)
             + (self.grid_wake.nbytes if self.grid_wake is not None else 0)
             + (self.release.nbytes if self.release is not None else 0)
+            + (self.lazy.nbytes if self.lazy is not None else 0)
         )
 
 
@@ -505,7 +560,6 @@ def _index_box(i0: np.ndarray, n: np.ndarray) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
-@dataclass(eq=False)
 class _NodeStore:
     """Tabulated values at lattice points, evaluated on demand and kept, so that plans whose
     levels overlap (another span station, other release points) evaluate only the points
@@ -514,49 +568,86 @@ class _NodeStore:
     Point (i, j, k) of spacing h lies at ``anchor + h (i, j, k)`` (a node) or at
     ``anchor + h (i + 1/2, j + 1/2, k + 1/2)`` (a cell centre), whatever box a plan cuts,
     and its value does not depend on which points were evaluated with it, so a table
-    assembled from the store equals one tabulated afresh, bitwise.  ``evaluated`` counts
-    the points evaluated so far."""
+    assembled from the store equals one tabulated afresh, bitwise.  The values are kept
+    per field and box of a plan's level (:meth:`box`); a box takes what the field's other
+    boxes of the same lattice already hold before anything is evaluated.  ``evaluated``
+    counts the points evaluated so far."""
 
-    anchor: np.ndarray
-    data: dict = field(default_factory=dict)
-    evaluated: int = 0
+    def __init__(self, anchor: np.ndarray):
+        self.anchor = anchor
+        self.families: dict = {}
+        self.evaluated = 0
 
-    def values(self, tags: list, h: float, centre: bool, idx: np.ndarray, evaluate) -> list:
-        """Per tag of ``tags``, the (M, 3) values at the lattice points ``idx`` (M, 3);
-        ``evaluate(points (m, 3)) -> (m, len(tags), 3)`` fills what is missing, for every
-        tag at once."""
-        keys = (
-            (idx[:, 0] + (1 << 20)) << 42 | (idx[:, 1] + (1 << 20)) << 21 | (idx[:, 2] + (1 << 20))
-        )
-        slots = [(t, float(h), centre) for t in tags]
-        pos = [self._find(s, keys) for s in slots]
-        miss = np.zeros(len(keys), dtype=bool)
-        for p in pos:
-            miss |= p < 0
-        if miss.any():
-            pts = self.anchor + h * (idx[miss] + (0.5 if centre else 0.0))
-            got = evaluate(pts)
-            self.evaluated += len(pts)
-            for f, s in enumerate(slots):
-                new = pos[f][miss] < 0
-                self._insert(s, keys[miss][new], got[new, f])
-            pos = [self._find(s, keys) for s in slots]
-        return [self.data[s][1][p] for s, p in zip(slots, pos)]
+    def box(self, tags: list, h: float, centre: bool, i0: np.ndarray, n: np.ndarray) -> _Boxes:
+        """The boxes of ``n`` (3,) lattice points from index ``i0`` (3,) of the fields
+        ``tags`` at spacing ``h`` (nodes, or cell centres with ``centre``), filled
+        together."""
+        i0, n = np.asarray(i0, np.int64), np.asarray(n, np.int64)
+        boxes = []
+        for tag in tags:
+            family = self.families.setdefault((tag, float(h), bool(centre)), [])
+            found = [b for b in family if np.array_equal(b.i0, i0) and np.array_equal(b.n, n)]
+            if not found:
+                found = [_Box(family, i0, n)]
+                family.append(found[0])
+            boxes.append(found[0])
+        return _Boxes(self, boxes, float(h), bool(centre))
 
-    def _find(self, slot, keys: np.ndarray) -> np.ndarray:
-        """Positions of ``keys`` in the slot's sorted keys, -1 where absent."""
-        entry = self.data.get(slot)
-        if entry is None:
-            return np.full(len(keys), -1, dtype=np.int64)
-        known = entry[0]
-        p = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
-        return np.where(known[p] == keys, p, -1)
 
-    def _insert(self, slot, keys: np.ndarray, values: np.ndarray) -> None:
-        old_k, old_v = self.data.get(slot, (np.zeros(0, dtype=np.int64), np.zeros((0, 3))))
-        k = np.concatenate([old_k, keys])
-        order = np.argsort(k, kind="stable")
-        self.data[slot] = (k[order], np.concatenate([old_v, values])[order])
+class _Box:
+    """One field's values at the points of one box of a :class:`_NodeStore` (C order),
+    ``done`` where they are known."""
+
+    def __init__(self, family: list, i0: np.ndarray, n: np.ndarray):
+        self.family, self.i0, self.n = family, i0, n
+        self.values = np.zeros((int(np.prod(n)), 3))
+        self.done = np.zeros(int(np.prod(n)), dtype=bool)
+
+    def take(self, flat: np.ndarray) -> None:
+        """Copy what the field's other boxes hold of the points ``flat``."""
+        need = np.unique(flat[~self.done[flat]])
+        if not len(need):
+            return
+        idx = self.i0 + np.stack(np.unravel_index(need, tuple(self.n)), axis=1)
+        for other in self.family:
+            if other is self:
+                continue
+            loc = idx - other.i0
+            pos = np.flatnonzero(~self.done[need] & np.all((loc >= 0) & (loc < other.n), axis=1))
+            if not len(pos):
+                continue
+            of = np.ravel_multi_index(loc[pos].T, tuple(other.n))
+            ok = other.done[of]
+            self.values[need[pos[ok]]] = other.values[of[ok]]
+            self.done[need[pos[ok]]] = True
+
+
+class _Boxes:
+    """The boxes of the K fields one evaluation fills together (:meth:`_NodeStore.box`)."""
+
+    def __init__(self, store: _NodeStore, boxes: list, h: float, centre: bool):
+        self.store, self.boxes, self.h, self.centre = store, boxes, h, centre
+        self.values = [b.values for b in boxes]
+
+    def fill(self, flat: np.ndarray, evaluate) -> None:
+        """Make the points ``flat`` (indices into the boxes) known: from each field's other
+        boxes where they hold them, else through ``evaluate(points (m, 3)) -> (m, K, 3)``,
+        every field at once."""
+        miss = np.zeros(len(flat), dtype=bool)
+        for b in self.boxes:
+            b.take(flat)
+            miss |= ~b.done[flat]
+        need = np.unique(flat[miss])
+        if not len(need):
+            return
+        b0 = self.boxes[0]
+        idx = b0.i0 + np.stack(np.unravel_index(need, tuple(b0.n)), axis=1)
+        v = evaluate(self.store.anchor + self.h * (idx + (0.5 if self.centre else 0.0)))
+        self.store.evaluated += len(need)
+        for f, b in enumerate(self.boxes):
+            new = ~b.done[need]
+            b.values[need[new]] = v[new, f]
+            b.done[need[new]] = True
 
 
 @dataclass(frozen=True)
@@ -725,7 +816,11 @@ def _tabulate_lattice(levels, hs, evaluate, store: _NodeStore, tags: list):
     h = np.asarray(hs, dtype=np.float64)
 
     def values_at(lev, centre, idx):
-        return store.values(tags, hs[lev], centre, levels[lev][2] + idx, evaluate)
+        n = shape[lev] - (1 if centre else 0)
+        box = store.box(tags, hs[lev], centre, levels[lev][2], n)
+        flat = np.ravel_multi_index(idx.T, tuple(n))
+        box.fill(flat, evaluate)
+        return [v[flat] for v in box.values]
 
     return _tabulate(origin, h, shape, values_at, len(tags))
 
@@ -789,19 +884,216 @@ def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarr
     return np.concatenate(out) if out else np.zeros(0, dtype=bool)
 
 
-def _whole_body_flags(
-    grids: Grids, err: np.ndarray, wake_err: np.ndarray, limit: float, near_wake: np.ndarray
-):
-    """(cells,) uint8 flags of the whole-body grid, which holds the body's and the wake's
-    parts: 0 where their sum's centre error ``err`` passes (:func:`_flags`) away from the
-    wake's lines (``near_wake``, :func:`_near_lines`),
+#: The 64 nodes of a cell's tricubic stencil, as offsets from its first node.
+_STENCIL = np.stack(np.meshgrid(*[np.arange(-1, 3)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+
+#: Cells filled together along each axis when a point asks for one (a block of BLOCK^3):
+#: a piece reads its neighbours next, and one pass over many cells costs less than many
+#: over few.
+BLOCK = 4
+_BLOCK_CELLS = np.stack(np.meshgrid(*[np.arange(BLOCK)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def _cells_of(shape: np.ndarray, cell_off: np.ndarray, cells: np.ndarray):
+    """Per level l holding some of ``cells`` (global cell indices, unique): (l, their
+    positions in ``cells``, their (m, 3) cell indices)."""
+    lev = np.searchsorted(cell_off, cells, side="right") - 1
+    for lv in np.unique(lev):
+        pos = np.flatnonzero(lev == lv)
+        nc = tuple(shape[lv] - 1)
+        yield int(lv), pos, np.stack(np.unravel_index(cells[pos] - cell_off[lv], nc), axis=1)
+
+
+def _neighbours(shape, cell_off, lv: int, ijk: np.ndarray) -> list[np.ndarray]:
+    """The global indices of the six face neighbours of level ``lv``'s cells ``ijk`` (m,
+    3), which have all six (a full stencil), one array per direction."""
+    nc = tuple(shape[lv] - 1)
+    out = []
+    for axis in range(3):
+        for step in (-1, 1):
+            nb = ijk.copy()
+            nb[:, axis] += step
+            out.append(np.ravel_multi_index(nb.T, nc) + cell_off[lv])
+    return out
+
+
+def _stencil_nodes(shape, node_off, lv: int, ijk: np.ndarray) -> np.ndarray:
+    """The global indices of the stencil nodes of level ``lv``'s cells ``ijk`` (m, 3)."""
+    st = (ijk[:, None, :] + _STENCIL[None]).reshape(-1, 3)
+    return np.unique(np.ravel_multi_index(st.T, tuple(shape[lv]))) + node_off[lv]
+
+
+class _LazyLevels:
+    """The whole-body levels of one tabulation (:func:`_raw`), filled where they are read.
+
+    K fields (``tags``: the unit solutions' body-and-wake and wake parts) on the lattice
+    levels ``levels``; :meth:`ensure` gives cells their centre errors (the interpolation's
+    against the tree sum, as :func:`_tabulate` computes them: 0 for a cell it does not
+    check) and their stencils' node values, all through the store, so every number is the
+    one a table tabulated whole holds."""
+
+    def __init__(self, levels, hs, evaluate, store: _NodeStore, tags: list):
+        self.origin = np.array([lv[0] for lv in levels])
+        self.shape = np.array([lv[1] for lv in levels], dtype=np.int64)
+        self.h = np.asarray(hs, dtype=np.float64)
+        self.i0 = [lv[2] for lv in levels]
+        self.node_off = np.cumsum([0] + [int(np.prod(n)) for n in self.shape[:-1]]).astype(np.int64)
+        self.cell_off = np.cumsum([0] + [int(np.prod(n - 1)) for n in self.shape[:-1]]).astype(
+            np.int64
+        )
+        n_nodes = int(sum(np.prod(n) for n in self.shape))
+        n_cells = int(sum(np.prod(n - 1) for n in self.shape))
+        self.evaluate, self.store, self.tags = evaluate, store, tags
+        self.values = [np.zeros((n_nodes, 3)) for _ in tags]
+        self.err = [np.zeros((n_cells, 3)) for _ in tags]
+        self.node_done = np.zeros(n_nodes, dtype=bool)
+        full = []
+        for n in self.shape:
+            f = np.zeros(tuple(n - 1), dtype=bool)
+            f[1:-1, 1:-1, 1:-1] = True
+            full.append(f.ravel())
+        #: the cells with a whole stencil inside their level (the only ones read)
+        self.full = np.concatenate(full)
+        todo = [_needs_check(self.origin, self.h, self.shape, lv) for lv in range(len(self.h))]
+        #: the cells :func:`_tabulate` checks (the others' error is 0)
+        self.checked = self.full & np.concatenate(todo).astype(bool)
+        self.check_done = ~self.checked
+        #: the cells some flow's pieces have asked for (with their blocks): a new flow on
+        #: these levels fills them at once, where the pieces of the last one went
+        self.asked = np.zeros(n_cells, dtype=bool)
+        self.lock = threading.Lock()
+
+    def ensure(self, cells: np.ndarray) -> None:
+        """Centre errors of ``cells`` (global indices) and their stencils' node values."""
+        with self.lock:
+            cells = np.unique(cells[~self.check_done[cells]])
+            for lv, pos, ijk in _cells_of(self.shape, self.cell_off, cells):
+                nodes = _stencil_nodes(self.shape, self.node_off, lv, ijk)
+                new = nodes[~self.node_done[nodes]]
+                if len(new):
+                    box = self.store.box(self.tags, self.h[lv], False, self.i0[lv], self.shape[lv])
+                    local = new - self.node_off[lv]
+                    box.fill(local, self.evaluate)
+                    for mine, theirs in zip(self.values, box.values):
+                        mine[new] = theirs[local]
+                    self.node_done[new] = True
+                loc = cells[pos] - self.cell_off[lv]
+                nc = self.shape[lv] - 1
+                todo = np.zeros(int(np.prod(nc)), dtype=np.uint8)
+                todo[loc] = 1
+                cbox = self.store.box(self.tags, self.h[lv], True, self.i0[lv], nc)
+                cbox.fill(loc, self.evaluate)
+                for f, v in enumerate(self.values):
+                    interp = grid_cell_values(
+                        self.origin, self.h, self.shape, self.node_off, v, lv, len(todo), todo
+                    )
+                    self.err[f][cells[pos]] = interp[loc] - cbox.values[f][loc]
+            self.check_done[cells] = True
+
+
+class _LazyField:
+    """One flow's whole-body grid (``grid``, with the wake's part alone at its nodes,
+    ``wake``), filled where points read it from the lazy levels of its parts ``[(c,
+    levels, f, f_wake)]``: the flow is sum_k c_k (field f of levels_k), as
+    :func:`_combine` sums whole tables.  A filled cell's flag is 0 where the sum's centre
+    error passes (:func:`_flags`: the cell's and its six neighbours' errors within
+    ``limit`` m/s) away from the wake's lines (``near_wake``, :func:`_near_lines`),
     :data:`~icecore.flow.kernels.tables.WAKE_EXACT` where it does not but the body's
-    alone, ``err - wake_err``, passes (the wake is then summed exactly), 1 where both
-    fail."""
-    total = _flags(grids, err, limit)
-    body = _flags(grids, err - wake_err, limit)
-    flags = np.where((total == 0) & ~near_wake, 0, np.where(body == 0, WAKE_EXACT, 1))
-    return np.ascontiguousarray(flags.astype(np.uint8))
+    alone does (the wake is then summed exactly), 1 where both fail; one not filled yet
+    is :data:`~icecore.flow.kernels.tables.PENDING`."""
+
+    def __init__(self, grid: Grids, wake: np.ndarray, parts: list, limit: float, near_wake):
+        self.grid, self.wake, self.parts = grid, wake, parts
+        self.limit, self.near_wake = float(limit), near_wake
+        lazy = parts[0][1]
+        self.checked = lazy.checked
+        n_cells = len(grid.flags)
+        self.err = np.zeros((n_cells, 3))
+        self.wake_err = np.zeros((n_cells, 3))
+        self.check_done = ~self.checked
+        self.node_done = np.zeros(len(grid.values), dtype=bool)
+        #: the lattice points this flow's fills evaluated (not those other flows had)
+        self.evaluated = 0
+        self.lock = threading.Lock()
+        # what earlier flows on the same levels asked for costs this one a combination
+        known = np.zeros(n_cells, dtype=bool)
+        for _, lv, _, _ in parts:
+            known |= lv.asked
+        if known.any():
+            self.fill(np.flatnonzero(known))
+
+    def _combined(self, which: str, idx: np.ndarray, wake: bool) -> np.ndarray:
+        out = None
+        for c, lazy, f, fw in self.parts:
+            part = c * getattr(lazy, which)[fw if wake else f][idx]
+            out = part if out is None else out + part
+        return out
+
+    def fill(self, cells: np.ndarray) -> None:
+        """Tabulate the blocks of the cells ``cells`` (global indices) asks for."""
+        g = self.grid
+        flags = g.flags
+        with self.lock:
+            cells = np.unique(np.asarray(cells, dtype=np.int64))
+            cells = cells[flags[cells] == PENDING]
+            if not len(cells):
+                return
+            # the blocks, their full-stencil cells still pending
+            blocks = []
+            for lv, _, ijk in _cells_of(g.shape, g.cell_off, cells):
+                nc = g.shape[lv] - 1
+                b0 = np.unique(ijk // BLOCK, axis=0) * BLOCK
+                c = (b0[:, None, :] + _BLOCK_CELLS[None]).reshape(-1, 3)
+                c = c[np.all((c >= 1) & (c <= nc - 2), axis=1)]
+                blocks.append(np.ravel_multi_index(c.T, tuple(nc)) + g.cell_off[lv])
+            block = np.unique(np.concatenate(blocks))
+            block = block[flags[block] == PENDING]
+            # the cells whose errors their flags grow from: themselves and six neighbours
+            near = [block]
+            for lv, _, ijk in _cells_of(g.shape, g.cell_off, block):
+                near += _neighbours(g.shape, g.cell_off, lv, ijk)
+            near = np.unique(np.concatenate(near))
+            checks = near[self.checked[near]]
+            seen = set()
+            for _, lazy, _, _ in self.parts:
+                if id(lazy) not in seen:
+                    seen.add(id(lazy))
+                    n0 = lazy.store.evaluated
+                    lazy.ensure(checks)
+                    self.evaluated += lazy.store.evaluated - n0
+                    lazy.asked[block] = True
+            new = checks[~self.check_done[checks]]
+            self.err[new] = self._combined("err", new, False)
+            self.wake_err[new] = self._combined("err", new, True)
+            self.check_done[new] = True
+            # the nodes the block's read cells interpolate from
+            read = block[self.checked[block]]
+            for lv, _, ijk in _cells_of(g.shape, g.cell_off, read):
+                nodes = _stencil_nodes(g.shape, g.node_off, lv, ijk)
+                nodes = nodes[~self.node_done[nodes]]
+                g.values[nodes] = self._combined("values", nodes, False)
+                self.wake[nodes] = self._combined("values", nodes, True)
+                self.node_done[nodes] = True
+            # flags as in a whole table: bad in the cell or a neighbour, by the sum's
+            # error, or by the body's alone (the wake then summed exactly)
+            total = np.zeros(len(block), dtype=bool)
+            body = np.zeros(len(block), dtype=bool)
+            for lv, pos, ijk in _cells_of(g.shape, g.cell_off, block):
+                for idx in [block[pos]] + _neighbours(g.shape, g.cell_off, lv, ijk):
+                    total[pos] |= np.abs(self.err[idx]).max(axis=1) > self.limit
+                    body[pos] |= np.abs(self.err[idx] - self.wake_err[idx]).max(axis=1) > self.limit
+            out = np.where(~total & ~self.near_wake[block], 0, np.where(~body, WAKE_EXACT, 1))
+            flags[block] = out.astype(np.uint8)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of this flow's own arrays (its errors and masks; the grid is counted
+        with the field, the levels with the flow basis's store)."""
+        return int(self.err.nbytes + self.wake_err.nbytes + self.node_done.nbytes)
+
+    def complete(self) -> None:
+        """Fill every cell (the whole table, as it was built before tables were lazy)."""
+        self.fill(np.flatnonzero(self.grid.flags == PENDING))
 
 
 @dataclass(frozen=True, eq=False)
@@ -1126,10 +1418,26 @@ def build_fast_field(
         coef = None
         with _OWN_LOCK:
             parts = [(1.0, _raw(["own"], sol, plan, theta)[0])]
-    grid, err = _combine([(c, r.grid, r.err) for c, r in parts])
-    wake_grid, wake_err = _combine([(c, r.wake, r.wake_err) for c, r in parts])
-    flags = _whole_body_flags(grid, err, wake_err, limit, _near_lines(grid, wake))
-    grid = dataclasses.replace(grid, flags=flags)
+    # the whole-body grid, filled where points read it (:class:`_LazyField`)
+    lv = parts[0][1].levels
+    grid = Grids(
+        lv.origin,
+        lv.h,
+        lv.shape,
+        lv.node_off,
+        lv.cell_off,
+        np.zeros((len(lv.node_done), 3)),
+        # a cell without a whole stencil is never read (1); the others wait to be read
+        np.where(lv.full, PENDING, 1).astype(np.uint8),
+    )
+    wake_values = np.zeros_like(grid.values)
+    lazy = _LazyField(
+        grid,
+        wake_values,
+        [(c, r.levels, r.f, r.f_wake) for c, r in parts],
+        limit,
+        _near_lines(grid, wake),
+    )
     release, frames = Grids.empty(), np.zeros((0, 4, 3))
     if plan.release:
         release, rerr = _combine([(c, r.release, r.release_err) for c, r in parts])
@@ -1142,12 +1450,6 @@ def build_fast_field(
         # the lattice points this build evaluated (not those earlier plans left in the store)
         "evaluated": _evaluated(owner) - evaluated0,
         "nodes": int(grid.values.shape[0]),
-        "flagged_fraction": [
-            float(np.mean(f == 1)) for f in np.split(grid.flags, grid.cell_off[1:])
-        ],
-        "wake_flagged_fraction": [
-            float(np.mean(f == WAKE_EXACT)) for f in np.split(grid.flags, grid.cell_off[1:])
-        ],
         "h": plan.spacings,
         "release_nodes": int(release.values.shape[0]),
         "release_flagged_fraction": [
@@ -1172,9 +1474,10 @@ def build_fast_field(
             np.ascontiguousarray(sol.qinf),
             tol,
             info,
-            grid_wake=wake_grid.values,
+            grid_wake=wake_values,
             release=release,
             frames=frames,
+            lazy=lazy,
         )
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
     # one (if any) the rest of the body; each group's share of the budget is equal, since
@@ -1218,9 +1521,10 @@ def build_fast_field(
         rest,
         rest_group,
         comp,
-        wake_grid.values,
+        wake_values,
         release,
         frames,
+        lazy,
     )
 
 
@@ -1329,12 +1633,12 @@ def _group_ranges(plan: _Plan) -> list[tuple[int, int]]:
 @dataclass(frozen=True, eq=False)
 class _Raw:
     """One solution's grids with their centre errors, before flagging (per unit free
-    stream of a basis, combined by :func:`_combine`)."""
+    stream of a basis, combined by :func:`_combine`); its whole-body levels are fields
+    ``f`` (body and wake) and ``f_wake`` (wake alone) of ``levels``, filled where read."""
 
-    grid: Grids
-    err: np.ndarray
-    wake: Grids
-    wake_err: np.ndarray
+    levels: _LazyLevels
+    f: int
+    f_wake: int
     cluster_grids: Grids
     cluster_err: np.ndarray
     release: Grids
@@ -1366,8 +1670,8 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     are kept in its :class:`_NodeStore`, and what an earlier plan on the same lattice
     evaluated is not evaluated again (the caller holds the owner's lock).  The whole-body
     levels hold the body's and the wake's parts together, and the wake's alone (for the
-    cells where only the wake's fails, :func:`_whole_body_flags`); the cluster tier the
-    body's groups."""
+    cells where only the wake's fails, :class:`_LazyField`), filled where points read
+    them (:class:`_LazyLevels`); the cluster tier the body's groups, tabulated here."""
     units = getattr(owner, "unit_solutions", None)
     sols = [owner] if units is None else [units[k] for k in names]
     mesh = sols[0].mesh
@@ -1392,14 +1696,13 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     base = (whole.tobytes(), float(theta))
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
     anchor = store.anchor
-    tabulated = _tabulate_lattice(
+    levels = _LazyLevels(
         [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
         body_and_wake,
         store,
         tags,
     )
-    grids, wake_grids = tabulated[: len(sols)], tabulated[len(sols) :]
     fine = _lattice(*plan.tier_box, plan.tier_h, anchor)
     # per group, per solution: (grids, err)
     groups = [
@@ -1420,7 +1723,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
             plan.release, lambda p: body_and_wake(p)[:, : len(sols)], len(sols)
         )
     out = []
-    for k, (grid, err) in enumerate(grids):
+    for k in range(len(sols)):
         cgrids = [g[k] for g in groups]
         node_base = np.cumsum([0] + [g.values.shape[0] for g, _ in cgrids[:-1]])
         cell_base = np.cumsum([0] + [g.flags.shape[0] for g, _ in cgrids[:-1]])
@@ -1441,13 +1744,11 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
             cat("values"),
             cat("flags"),
         )
-        wake, wake_err = wake_grids[k]
         out.append(
             _Raw(
-                grid,
-                err,
-                wake,
-                wake_err,
+                levels,
+                k,
+                len(sols) + k,
                 cluster_grids,
                 np.concatenate([e for _, e in cgrids]),
                 *(release[k] or (Grids.empty(), np.zeros((0, 3)))),

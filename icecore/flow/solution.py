@@ -97,9 +97,10 @@ class FlowSolution:
     face_speed: float | None = None
 
     def __getstate__(self):
-        # the weak reference to the basis a solution was combined from does not pickle
-        # (a solution sent to a Dask worker tabulates its own fast field there)
-        return {k: v for k, v in self.__dict__.items() if k != "_basis"}
+        # the weak reference to the basis a solution was combined from does not pickle,
+        # nor do its fast fields (their tables fill as pieces read them, under a lock):
+        # a solution sent to a Dask worker tabulates its own fast field there
+        return {k: v for k, v in self.__dict__.items() if k not in ("_basis", "_fast")}
 
     def __setstate__(self, state):
         self.__dict__.update(state)

@@ -45,7 +45,12 @@ import numpy as np
 
 from icecore.particle.kernels.aero import N_STATE
 from icecore.particle.kernels.events import PANEL_GROUP, nearest_panel
-from icecore.particle.kernels.integrator import N_PATH, integrate_batch
+from icecore.particle.kernels.integrator import (
+    N_EVENT,
+    N_PATH,
+    OUTCOME_PENDING,
+    integrate_batch,
+)
 from icecore.particle.plate import cn_table_arrays, plate_params
 from icecore.specs import FlowSpec, PlateSpec
 
@@ -301,6 +306,7 @@ class _Flow:
     pbox: np.ndarray  # (Nb + G, 6) bounding boxes of its panels and groups, m (panel_boxes)
     lo: np.ndarray  # (3,) its bounding box, m
     hi: np.ndarray
+    fast: object = None  # the FastField behind ``field``, which fills the cells pieces ask for
 
 
 VELOCITY_MODELS = ("fast", "exact")
@@ -353,14 +359,22 @@ def _pack_flow(
         )
     if not (hasattr(flow, "fast_field") and hasattr(flow, "mesh") and hasattr(flow, "flow")):
         raise TypeError(f"flow must be a FlowSolution or a FlowSpec, not {type(flow).__name__}")
-    field = (
+    fast = (
         flow.fast_field(plane_x, y_range=y_range, release=release, release_line=release_line)
         if velocity_model == "fast"
         else flow.exact_field()
-    ).flat_args()
+    )
     body = np.ascontiguousarray(flow.mesh.corners, dtype=np.float64)
     pts = body.reshape(-1, 3)
-    return _Flow(flow.flow, field, body, panel_boxes(body), pts.min(axis=0), pts.max(axis=0))
+    return _Flow(
+        flow.flow,
+        fast.flat_args(),
+        body,
+        panel_boxes(body),
+        pts.min(axis=0),
+        pts.max(axis=0),
+        fast,
+    )
 
 
 def _as_rows(name: str, value, n: int | None, width: int) -> np.ndarray:
@@ -459,27 +473,58 @@ def _run(
             f"paths for {n} pieces x {m} rows exceed {MAX_PATH_ROWS} rows: raise record_every"
         )
     path_buf = np.zeros((n, m, N_PATH))
+    events = np.empty((n, N_EVENT))
+    outcome = np.zeros(n, dtype=np.int8)
+    steps = np.zeros(n, dtype=np.int64)
+    n_path = np.zeros(n, dtype=np.int64)
+    start = np.zeros(n, dtype=np.int64)
+    start_path = np.zeros(n, dtype=np.int64)
+    todo = np.arange(n)
+    states = np.ascontiguousarray(states)
+    # the fast field's whole-body tables are filled where the pieces read them: a piece
+    # that reads a cell not filled yet stops there, the cells every stopped piece asked
+    # for are filled together, and those pieces fly on from the step they stopped at (a
+    # cell's values do not depend on when it was filled: the same bits as dense tables)
     with _threads(threads):
-        events, outcome, steps, n_path = integrate_batch(
-            np.ascontiguousarray(states),
-            params,
-            ta,
-            tb,
-            tcn,
-            fl.field,
-            float(fl.spec.density),
-            g,
-            fl.body,
-            fl.pbox,
-            box,
-            float(dt),
-            n_steps,
-            float(plane_x),
-            c,
-            vmax,
-            int(record_every),
-            path_buf,
-        )
+        while len(todo):
+            whole = len(todo) == n
+            paths_now = path_buf if whole else np.ascontiguousarray(path_buf[todo])
+            ev, oc, st, npth, asked = integrate_batch(
+                states if whole else np.ascontiguousarray(states[todo]),
+                params if whole else np.ascontiguousarray(params[todo]),
+                ta,
+                tb,
+                tcn,
+                fl.field,
+                float(fl.spec.density),
+                g,
+                fl.body,
+                fl.pbox,
+                box,
+                float(dt),
+                n_steps,
+                float(plane_x),
+                c,
+                vmax if whole else np.ascontiguousarray(vmax[todo]),
+                int(record_every),
+                paths_now,
+                start[todo],
+                start_path[todo],
+            )
+            if not whole and m:
+                path_buf[todo] = paths_now
+            stopped = oc == OUTCOME_PENDING
+            done = todo[~stopped]
+            events[done] = ev[~stopped]
+            outcome[done] = oc[~stopped]
+            steps[done] = st[~stopped]
+            n_path[done] = npth[~stopped]
+            todo = todo[stopped]
+            if len(todo):
+                fl.fast.fill(asked[stopped])
+                states[todo] = ev[stopped, 1:]
+                start[todo] = st[stopped]
+                start_path[todo] = npth[stopped]
     outcome, panel = _impacts(flow, fl, events, outcome)
     return events, outcome, steps, (path_buf, n_path) if paths else None, panel
 

@@ -34,3 +34,12 @@ def near_wake_points(wake, rng, n, r_min=2e-3, r_max=1e-1):
     d /= np.linalg.norm(d, axis=1)[:, None]
     r = np.exp(rng.uniform(np.log(r_min), np.log(r_max), n))
     return base + r[:, None] * d
+
+
+def served_flags(grid, lev: int) -> np.ndarray:
+    """The flags of level ``lev``'s cells that have their whole stencil in the level (the
+    cells a point can read; the others are flagged 1, never tabulated)."""
+    n = grid.shape[lev] - 1
+    start = grid.cell_off[lev]
+    f = grid.flags[start : start + int(np.prod(n))].reshape(tuple(n))
+    return f[1:-1, 1:-1, 1:-1]

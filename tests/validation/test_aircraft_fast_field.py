@@ -8,7 +8,7 @@ the set-up to seconds; the reference is the exact panel sum (:meth:`FlowSolution
 
 import numpy as np
 import pytest
-from panel_points import near_wake_points, off_panel_points
+from panel_points import near_wake_points, off_panel_points, served_flags
 
 import icecore as ic
 from icecore.flow.basis import clear_basis_cache
@@ -61,7 +61,8 @@ def test_contract_next_to_every_component(sol, fast):
         err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
         assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U at {len(pts)} points"
     # and the grids serve most of the corridor (else the field would not be fast)
-    assert np.mean(g.flags[g.cell_off[-1] :] == 1) < 0.1
+    fast.complete()
+    assert np.mean(served_flags(g, len(g.h) - 1) == 1) < 0.1
 
 
 def test_fast_and_exact_fly_the_same_pieces(sol):
@@ -81,11 +82,12 @@ def test_another_release_point_reuses_the_whole_body_tables(sol, fast):
     tables evaluate a small part of what a fresh build does, and still meet the contract
     next to the new release point."""
     spec = SPEC.replace(shed=SPEC.shed.replace(span_y=SPEC.shed.span_y + 0.15))
-    other = sol.fast_field(spec.plane_x, **field_region(spec))
+    fast.complete()  # the first plan's whole tables
+    other = sol.fast_field(spec.plane_x, **field_region(spec)).complete()
     assert other is not fast
     # the shed wing's near levels and the cluster tier span 0.8 chord about the release:
     # a 0.15 chord step renews about a fifth of them, the corridor a few per cent
-    assert 0 < other.info["evaluated"] < 0.3 * fast.info["evaluated"]
+    assert 0 < other.evaluated < 0.3 * fast.evaluated
     rng = np.random.default_rng(11)
     mesh = sol.mesh
     pts = off_panel_points(mesh, rng, 1500, h_max=0.1, sel=mesh.component == 0)

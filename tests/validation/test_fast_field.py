@@ -4,9 +4,10 @@ import dataclasses
 
 import numpy as np
 import pytest
-from panel_points import near_wake_points, off_panel_points
+from panel_points import near_wake_points, off_panel_points, served_flags
 
 from icecore.flow.fastfield import UPSTREAM_REACH, release_levels
+from icecore.flow.kernels.tables import PENDING
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for, fly_pieces
 from icecore.montecarlo.sampling import field_region
@@ -56,8 +57,9 @@ def test_error_contract(name, wing, flow):
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / flow.speed
     assert err.max() <= TOL, f"{name}: max error {err.max():.2e} U"
     # and the grid really serves most of the flight domain (else it would not be fast),
-    # the wake's table too (a cell flagged 2 sums only the wake exactly)
-    coarse = g.flags[g.cell_off[-1] :]
+    # the wake's table too (a cell flagged 2 sums only the wake exactly): the whole table
+    fast.complete()
+    coarse = served_flags(g, len(g.h) - 1)
     assert np.mean(coarse == 1) < 0.1 and np.mean(coarse != 0) < 0.2
 
 
@@ -86,12 +88,13 @@ def test_a_solution_tabulated_on_its_own_pickles_with_its_tables():
 
     wing = WingSpec(n_chord=10, n_span=3, chord_spacing="cosine")
     sol = solve_flow(wing, FlowSpec(wake_direction="freestream"))
-    first = sol.fast_field(6.5, y_range=(2.5, 2.5))
-    assert first.info["basis"] is None and first.info["evaluated"] > 0
+    first = sol.fast_field(6.5, y_range=(2.5, 2.5)).complete()
+    assert first.info["basis"] is None and first.evaluated > 0
     copy = pickle.loads(pickle.dumps(sol))
-    assert np.array_equal(copy.fast_field(6.5, y_range=(2.5, 2.5)).grid.values, first.grid.values)
-    again = copy.fast_field(6.5, y_range=(2.55, 2.55))
-    assert 0 < again.info["evaluated"] < 0.5 * first.info["evaluated"]
+    same = copy.fast_field(6.5, y_range=(2.5, 2.5)).complete()
+    assert np.array_equal(same.grid.values, first.grid.values) and same.evaluated == 0
+    again = copy.fast_field(6.5, y_range=(2.55, 2.55)).complete()
+    assert 0 < again.evaluated < 0.5 * first.evaluated
 
 
 def test_a_study_flies_the_table_it_was_given():
@@ -199,3 +202,28 @@ def test_complement_tables_are_the_other_groups_sum():
     assert np.abs(a - b).max() <= 1e-12 * spec.flow.speed
     err = np.abs(a - sol.velocity(pts)).max(axis=1) / spec.flow.speed
     assert err.max() <= TOL
+
+
+def test_tables_filled_where_the_pieces_read_them_fly_as_the_whole_tables():
+    """Issue 19 item 3: the whole-body levels are tabulated where the pieces read them.  A
+    piece that reads a cell not filled yet stops there, the cells the stopped pieces ask
+    for are filled, and they fly on from the step they stopped at.  Flown so on fresh
+    tables, a study equals the same study on the whole tables bit for bit, paths
+    included, on one thread and on two; and it fills only part of the tables."""
+    spec = StudySpec(wing=WingSpec(n_chord=16, n_span=4, chord_spacing="cosine"), n_trajectories=40)
+    region = field_region(spec)
+    runs = []
+    for threads, whole in ((1, False), (2, False), (2, True)):
+        sol = solve_flow(spec.wing, spec.flow, basis=False)  # a store of its own each
+        table = sol.fast_field(spec.plane_x, **region)
+        if whole:
+            table.complete()
+        _, batch = fly_pieces(spec, 0, 40, flow=sol, threads=threads, paths=True, record_every=1)
+        runs.append((batch, table))
+    (a, lazy), (b, _), (c, whole) = runs
+    assert len(np.unique(c.outcome)) >= 2  # some strike, some cross
+    for x in (a, b):
+        for name in ("outcome", "steps", "final_state", "path_length", "paths"):
+            assert np.array_equal(getattr(x, name), getattr(c, name), equal_nan=True), name
+    filled = np.mean(lazy.grid.flags != PENDING)
+    assert 0.0 < filled < 0.5 and np.all(whole.grid.flags != PENDING)

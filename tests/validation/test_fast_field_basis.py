@@ -51,7 +51,9 @@ def tabulations():
 
 
 def test_a_new_angle_tabulates_nothing(tabulations):
-    per_build = 1 + tabulations[0.0][1].info["clusters"]  # whole-body grid + each group's
+    # each group's grid (the whole-body levels are filled where points read them, once
+    # per geometry: no flow tabulates them again)
+    per_build = tabulations[0.0][1].info["clusters"]
     assert tabulations[0.0][2] == per_build  # alpha = 0: the x solution only
     assert tabulations[5.0][2] == per_build  # adds the z solution
     assert tabulations[13.0][2] == 0 and tabulations[-5.0][2] == 0
@@ -62,7 +64,8 @@ def test_a_new_angle_tabulates_nothing(tabulations):
 def test_combined_tables_are_the_flows_own_and_meet_the_contract(tabulations, aoa):
     sol, fast, _ = tabulations[aoa]
     own = solve_flow(WING, FlowSpec(aoa_deg=aoa), basis=False)
-    direct = fastfield.build_fast_field(own, PLANE, TOL, y_range=Y_RANGE)
+    direct = fastfield.build_fast_field(own, PLANE, TOL, y_range=Y_RANGE).complete()
+    fast.complete()
     assert direct.info["basis"] is None
     U = sol.flow.speed
     # the same grids and centre errors up to round-off, so the same flags but for cells
@@ -81,13 +84,14 @@ def test_another_release_station_reuses_the_tables_and_equals_a_fresh_build(tabu
     the lattice points the first station's tables do not hold, and its tables equal, to
     the last bit, those a process that never met the first station builds."""
     sol = tabulations[5.0][0]
+    sol.fast_field(PLANE, TOL, y_range=Y_RANGE).complete()  # the first station's whole tables
     store = fastfield._basis_of(sol).__dict__["_nodes"]
     n0 = store.evaluated
-    near = sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6))
+    near = sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6)).complete()
     added = store.evaluated - n0
     clear_basis_cache()
     fresh_sol = solve_flow(WING, FlowSpec(aoa_deg=5.0))
-    fresh = fresh_sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6))
+    fresh = fresh_sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6)).complete()
     first = fastfield._basis_of(fresh_sol).__dict__["_nodes"].evaluated
     # the stations' near levels are 0.8 chord wide along the span: a 0.1 chord step
     # leaves most of them shared (measured: 8 % of a fresh build's points)

@@ -71,7 +71,7 @@ def test_tumbling_brick_matches_the_analytic_torque_free_solution():
     paths = np.zeros((1, n_steps // 10 + 2, N_PATH))
     empty = np.zeros((0, 4, 3))
     box = np.array([np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf])
-    _, outcome, steps, n_path = integrate_batch(
+    _, outcome, steps, n_path, _ = integrate_batch(
         y0,
         p,
         np.zeros(1),
@@ -90,6 +90,8 @@ def test_tumbling_brick_matches_the_analytic_torque_free_solution():
         np.array([1e9]),
         10,
         paths,
+        np.zeros(1, dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
     )
     rows = paths[0, : n_path[0]]
     assert outcome[0] == OUTCOME_TIMEOUT and rows[-1, 0] == pytest.approx(60.0)

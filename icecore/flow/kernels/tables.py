@@ -35,11 +35,18 @@ from icecore.flow.kernels.velocity import (
 # a whole-body cell's flag: 0 clean, 1 the body's part fails there (the near tiers), and
 # this one: the body's part is clean but the wake's, next to a trailing line, is not
 WAKE_EXACT = 2
+#: A whole-body cell not tabulated yet (lazy tables, :class:`icecore.flow.fastfield.FastField`):
+#: a point there is served as if it were flagged, and the cell is asked for
+#: (:data:`PENDING_ROW`), so that its caller can fill it and evaluate again.
+PENDING = 255
 
 #: Rows of a field evaluation's body work array beyond one per body vertex: the one-set
-#: tree sum's accumulators (:func:`rest_velocity`), so that an evaluation allocates
-#: nothing and the flight's kernels compile without reference counts.
-TREE_ROWS = 3
+#: tree sum's accumulators (:func:`rest_velocity`) and the pending cell's row, so that an
+#: evaluation allocates nothing and the flight's kernels compile without reference counts.
+TREE_ROWS = 4
+#: The row (after the body's vertices) whose first entry an evaluation that read a
+#: :data:`PENDING` cell sets to that cell's index + 1 (0: none read).
+PENDING_ROW = 3
 
 
 @jit(refcount=False)
@@ -111,14 +118,15 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
 @jit(refcount=False)
 def whole_body_cell(px, py, pz, field):
     """The whole-body grid's cell holding P (field tuple 0-6): (flag, fx, fy, fz, i, j, k,
-    ny, nz, base), flag 1 where no level holds P (see :func:`fast_point_velocity`)."""
+    ny, nz, base, cell), flag 1 and cell -1 where no level holds P (see
+    :func:`fast_point_velocity`)."""
     lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, field[0], field[1], field[2])
     if lev < 0:
-        return 1, fx, fy, fz, i, j, k, 0, 0, 0
+        return 1, fx, fy, fz, i, j, k, 0, 0, 0, -1
     ny = field[2][lev, 1]
     nz = field[2][lev, 2]
-    flag = field[6][field[4][lev] + (i * (ny - 1) + j) * (nz - 1) + k]
-    return flag, fx, fy, fz, i, j, k, ny, nz, field[3][lev]
+    cell = field[4][lev] + (i * (ny - 1) + j) * (nz - 1) + k
+    return field[6][cell], fx, fy, fz, i, j, k, ny, nz, field[3][lev], cell
 
 
 @jit(refcount=False)
@@ -345,10 +353,14 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
         )
         if ok:
             return q[0] + u, q[1] + v, q[2] + w
-    flag, fx, fy, fz, i, j, k, ny, nz, base = whole_body_cell(px, py, pz, field)
+    flag, fx, fy, fz, i, j, k, ny, nz, base, cell = whole_body_cell(px, py, pz, field)
     if flag == 0:
         u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
         return q[0] + u, q[1] + v, q[2] + w
+    if flag == PENDING:
+        # served as a flagged cell (within the contract), and asked for
+        body_scratch[field[15].shape[0] + PENDING_ROW, 0] = cell + 1.0
+        flag = 1
     if flag == WAKE_EXACT:
         u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
         ut, vt, wt = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[55])
@@ -392,6 +404,27 @@ def fast_field_velocity(points, field):
             out[i, 0] = u
             out[i, 1] = v
             out[i, 2] = w
+    return out
+
+
+@jit(parallel=True)
+def pending_cells(points, field):
+    """The :data:`PENDING` whole-body cell each point (M, 3) would read in
+    :func:`fast_point_velocity`, (M,) int64, -1 where it reads none."""
+    m = points.shape[0]
+    out = np.full(m, -1, dtype=np.int64)
+    for i in prange(m):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        if (
+            field[56].shape[0] > 0
+            and frame_lookup(
+                px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+            )[0]
+        ):
+            continue
+        flag, _, _, _, _, _, _, _, _, _, cell = whole_body_cell(px, py, pz, field)
+        if flag == PENDING:
+            out[i] = cell
     return out
 
 

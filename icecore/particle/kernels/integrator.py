@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from icecore._jit import borrowed, jit, prange
-from icecore.flow.kernels.tables import TREE_ROWS, fast_point_velocity
+from icecore.flow.kernels.tables import PENDING_ROW, TREE_ROWS, fast_point_velocity
 from icecore.particle.kernels.aero import (
     N_STATE,
     P_IX,
@@ -51,6 +51,9 @@ from icecore.particle.kernels.events import (
 N_EVENT = 14
 N_PATH = 16
 N_WORK = 8  # rows of the per-piece scratch array (state, derivatives, stages)
+#: A piece stopped at a whole-body cell not tabulated yet (never an outcome of a flight:
+#: :func:`icecore.particle.trajectory._run` fills the cell and flies the piece on)
+OUTCOME_PENDING = -1
 
 
 # --------------------------------------------------------------------------- dynamics
@@ -216,8 +219,10 @@ def integrate_piece(
     path,
     ev,
     work,
+    s0,
+    n_path0,
 ):
-    """Fly one piece with fixed-step RK4 until an event.
+    """Fly one piece with fixed-step RK4 until an event, from step ``s0``.
 
     Parameters
     ----------
@@ -250,11 +255,18 @@ def integrate_piece(
         final state at timeout, the last finite state when diverged).
     work : (N_WORK, N_PATH) float64
         Scratch.
+    s0, n_path0 : int
+        The step to start from, with ``y_init`` the state then (0: the initial state, its
+        quaternion normalised here), and the path rows written before it.
 
     Returns
     -------
-    outcome, steps, n_path : int
-        Outcome code, steps taken, path rows written.
+    outcome, steps, n_path, cell : int
+        Outcome code, steps taken, path rows written, and -1; or, where a field
+        evaluation read a whole-body cell not tabulated yet, :data:`OUTCOME_PENDING`, the
+        step to start again from, the path rows written before it and that cell, with
+        the state to start from in ``ev[1:]``.  Started again from there once the cell
+        is filled, the piece flies exactly as if it had never stopped.
     """
     y = work[0]
     k1 = work[1]
@@ -264,33 +276,49 @@ def integrate_piece(
     k3 = work[5]
     k4 = work[6]
     tmp = work[7]
+    asked = field[15].shape[0] + PENDING_ROW
     for j in range(N_STATE):
         y[j] = y_init[j]
-    _normalise_quaternion(y)
+    if s0 == 0:
+        _normalise_quaternion(y)
     record = path.shape[0] > 0
-    n_path = 0
+    n_path = n_path0
+    scratch[asked, 0] = 0.0
     alpha, beta = plate_rhs(y, k1, p, ta, tb, tcn, field, scratch, rho, g)
-    if not _finite_state(y):
-        _write_event(ev, 0.0, y)
-        return OUTCOME_DIVERGED, 0, n_path
-    if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, pbox, contact, np.inf):
-        _write_event(ev, 0.0, y)
-        if record:
-            _write_path(path, 0, 0.0, y, alpha, beta)
-            n_path = 1
-        return OUTCOME_STRUCK, 0, n_path
+    if scratch[asked, 0] != 0.0:
+        _write_event(ev, s0 * dt, y_init)
+        return OUTCOME_PENDING, s0, n_path0, int(scratch[asked, 0]) - 1
+    if s0 == 0:
+        if not _finite_state(y):
+            _write_event(ev, 0.0, y)
+            return OUTCOME_DIVERGED, 0, n_path, -1
+        if _in_box(y[0], y[1], y[2], box) and _hit(y[0], y[1], y[2], body, pbox, contact, np.inf):
+            _write_event(ev, 0.0, y)
+            if record:
+                _write_path(path, 0, 0.0, y, alpha, beta)
+                n_path = 1
+            return OUTCOME_STRUCK, 0, n_path, -1
     outcome = OUTCOME_TIMEOUT
     steps = n_steps
     t_event = n_steps * dt
     s_event = -1.0
-    for i in range(n_steps):
+    # where the piece starts again if the event's last evaluation reads a pending cell:
+    # the event's step (its start state is kept), or the end for a timeout
+    last = n_steps
+    last_path = n_path
+    for i in range(s0, n_steps):
         t0 = i * dt
+        last = i
+        last_path = n_path
         if record and i % record_every == 0:
             _write_path(path, n_path, t0, y, alpha, beta)
             n_path += 1
         a_n, b_n = rk4_step(
             y, k1, dt, yn, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch, rho, g
         )
+        if scratch[asked, 0] != 0.0:
+            _write_event(ev, t0, y)
+            return OUTCOME_PENDING, i, last_path, int(scratch[asked, 0]) - 1
         wn = math.sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12])
         sp = math.sqrt(yn[3] * yn[3] + yn[4] * yn[4] + yn[5] * yn[5])
         if not _finite_state(yn) or wn * dt > math.pi or sp > vmax:
@@ -349,15 +377,21 @@ def integrate_piece(
             y[j] = yn[j]
             k1[j] = kn[j]
     if outcome == OUTCOME_TIMEOUT:
+        last = n_steps
+        last_path = n_path
         _write_event(ev, t_event, y)
     if record and n_path < path.shape[0]:
         for j in range(N_STATE):
             tmp[j] = ev[j + 1]
         a_ev, b_ev = plate_rhs(tmp, kn, p, ta, tb, tcn, field, scratch, rho, g)
+        if scratch[asked, 0] != 0.0:
+            # y is still the state the event's step started from (or the final state)
+            _write_event(ev, last * dt, y)
+            return OUTCOME_PENDING, last, last_path, int(scratch[asked, 0]) - 1
         if n_path == 0 or path[n_path - 1, 0] < ev[0]:
             _write_path(path, n_path, ev[0], tmp, a_ev, b_ev)
             n_path += 1
-    return outcome, steps, n_path
+    return outcome, steps, n_path, -1
 
 
 @jit(parallel=True)
@@ -380,6 +414,8 @@ def integrate_batch(
     vmax,
     record_every,
     paths,
+    start,
+    start_path,
 ):
     """Fly many pieces in parallel (one ``prange`` iteration per piece).
 
@@ -397,27 +433,33 @@ def integrate_batch(
         Path decimation.
     paths : (n, M, N_PATH) float64
         Output paths (M = 0: none recorded).
+    start, start_path : (n,) int64
+        The step each piece starts from (``states`` its state then) and the path rows it
+        wrote before (:func:`integrate_piece`; 0 for a new piece).
 
     Returns
     -------
     events : (n, N_EVENT) float64
         Time (s) and state at each piece's event.
     outcome : (n,) int8
-        Outcome codes.
+        Outcome codes (:data:`OUTCOME_PENDING`: stopped at a cell not tabulated yet).
     steps, n_path : (n,) int64
         Steps taken; path rows written.
+    cell : (n,) int64
+        The cell a stopped piece asked for (-1 for the others).
     """
     n = states.shape[0]
     events = np.empty((n, N_EVENT))
     outcome = np.zeros(n, dtype=np.int8)
     steps = np.zeros(n, dtype=np.int64)
     n_path = np.zeros(n, dtype=np.int64)
+    cell = np.full(n, -1, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
         scratch = np.empty((field[15].shape[0] + TREE_ROWS + field[26].shape[0], 5))
         # every array below is passed down to each field evaluation: borrowed, so that the
         # threads do not fight over their reference counts (see icecore._jit.borrowed)
-        o, st, npth = integrate_piece(
+        o, st, npth, c = integrate_piece(
             *borrowed((states[i], params[i], ta, tb, tcn)),
             borrowed(field),
             borrowed(scratch),
@@ -431,8 +473,11 @@ def integrate_batch(
             vmax[i],
             record_every,
             *borrowed((paths[i], events[i], work)),
+            start[i],
+            start_path[i],
         )
         outcome[i] = o
         steps[i] = st
         n_path[i] = npth
-    return events, outcome, steps, n_path
+        cell[i] = c
+    return events, outcome, steps, n_path, cell
