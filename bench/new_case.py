@@ -5,9 +5,10 @@ flow cost, Table 3.2 case, with the machine probe.
 
 Prints, in one process with the kernels warm:
 
-* the set-up of the fast field for a new geometry (the first flow of a wing: its basis
-  solve, then its tables, every unit solution it uses tabulated in one pass);
-* N pieces on a new wing, end to end (solve, tables, flight);
+* N pieces on a new wing, end to end (solve, tables, flight), and in it the set-up of the
+  fast field for a new geometry: its build (the cluster tier and the release grids) and
+  the whole-body levels' fills during the first flight (they are tabulated where the
+  pieces read them);
 * N pieces at a new angle of attack on a known wing (no solve, no tabulation: the tables
   are combined from the basis's);
 * the tables for another release station on the known wing (0.25 m further out);
@@ -63,17 +64,23 @@ def main():
     def wing(k):
         return base.wing.replace(span=base.wing.span + k * 1e-6)
 
-    # the fast field for a new geometry: basis solve + tables
-    spec = base.replace(wing=wing(1))
-    sol, t_solve = _timed(lambda: flow_for(spec))
-    ff, t_table = _timed(lambda: sol.fast_field(spec.plane_x, **field_region(spec)))
-    print(f"new geometry: flow (basis) {t_solve:.2f} s, fast-field tables {t_table:.2f} s")
-    print(f"  tabulated: {sorted(ff.info['basis'] or ['own'])}, {ff.info['nodes']} nodes")
-
-    # N pieces on a new wing, end to end
+    # N pieces on a new wing, end to end: the basis solve, the tables' build, then the
+    # flight, which fills the whole-body levels where the pieces read them; the set-up
+    # for a new geometry is the build and those fills
     spec2 = base.replace(wing=wing(2))
-    res, t_e2e = _timed(lambda: run_study(spec2, progress=False))
-    print(f"N = {args.n}, new wing, end to end: {t_e2e:.2f} s")
+    sol, t_solve = _timed(lambda: flow_for(spec2))
+    ff, t_build = _timed(lambda: sol.fast_field(spec2.plane_x, **field_region(spec2)))
+    res, t_fly = _timed(lambda: run_study(spec2, progress=False))
+    fs = ff.fill_stats
+    print(
+        f"new geometry: flow (basis) {t_solve:.2f} s, fast-field set-up {t_build + fs['fill_s']:.2f} s "
+        f"(build {t_build:.2f} s: cluster tier and release grids; the whole-body levels filled "
+        f"during the first flight in {fs['fill_s']:.2f} s, {fs['fills']} fills, "
+        f"{fs['evaluated']} points evaluated in all)"
+    )
+    cov = ", ".join(f"{c['h']:g} m {c['filled']:.0%}" for c in ff.coverage())
+    print(f"  tabulated: {sorted(ff.info['basis'] or ['own'])}; whole-body cells filled: {cov}")
+    print(f"N = {args.n}, new wing, end to end: {t_solve + t_build + t_fly:.2f} s")
 
     # N pieces at a new angle of attack on the known wing
     spec3 = spec2.replace(flow=spec2.flow.replace(aoa_deg=9.0))
@@ -85,9 +92,11 @@ def main():
     spec6 = spec2.replace(shed=spec2.shed.replace(span_y=spec2.shed.span_y + 0.25))
     sol6 = flow_for(spec6)
     ff6, t_station = _timed(lambda: sol6.fast_field(spec6.plane_x, **field_region(spec6)))
+    _, t_fly6 = _timed(lambda: run_study(spec6, progress=False))
     print(
-        f"another release station (+0.25 m) on the known wing: tables {t_station:.2f} s "
-        f"({ff6.info['evaluated']} points evaluated; a new geometry's: {ff.info['evaluated']})"
+        f"another release station (+0.25 m) on the known wing: tables {t_station:.2f} s, "
+        f"N = {args.n} there {t_fly6:.2f} s with fills {ff6.fill_stats['fill_s']:.2f} s "
+        f"({ff6.evaluated} points evaluated; the new geometry's: {ff.evaluated})"
     )
 
     # 500 pieces, everything cached

@@ -45,6 +45,19 @@ How it is met:
   values are kept per lattice point (:class:`_NodeStore`, on the flow basis): tables for
   another release station evaluate only the points the earlier ones lack, and equal a
   fresh build's to the last bit.
+* The whole-body levels are tabulated where points read them (:class:`_LazyLevels`,
+  :class:`_LazyField`): a cell starts
+  :data:`~icecore.flow.kernels.tables.PENDING`; a flight's piece that reads one stops
+  at the step it was in, the blocks of 4 x 4 x 4 cells the stopped pieces asked for are
+  filled together (their stencils' nodes, their own and their neighbours' centre checks,
+  then their flags), and the pieces fly on from that step
+  (:func:`icecore.particle.trajectory._run`); :meth:`FastField.velocity` fills the
+  cells its points read first.  A value does not depend on when or with which others it
+  was evaluated, so the tables read, and every footprint, equal those of the whole
+  tables to the last bit on any number of threads or workers
+  (:meth:`FastField.complete` fills them all).  The pieces of a default study read about
+  a fifth of the cells; a new flow on the same geometry starts with every cell an
+  earlier flow asked for.
 
 Built once per flow solution and plane position and cached on the solution
 (:meth:`FlowSolution.fast_field`), so it is invalidated with it.
@@ -65,6 +78,7 @@ from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tables import (
     PENDING,
     WAKE_EXACT,
+    cell_centre_values,
     fast_field_tiers,
     fast_field_velocity,
     grid_cell_values,
@@ -241,6 +255,18 @@ class FastField:
                 }
             )
         return out
+
+    @property
+    def fill_stats(self) -> dict:
+        """What filling the whole-body levels has cost so far: the fills (each the blocks
+        one round of stopped pieces asked for), their time (s) and the points evaluated
+        (this build's included)."""
+        lazy = self.lazy
+        return {
+            "fills": lazy.fills if lazy else 0,
+            "fill_s": lazy.fill_s if lazy else 0.0,
+            "evaluated": self.evaluated,
+        }
 
     @property
     def evaluated(self) -> int:
@@ -978,16 +1004,14 @@ class _LazyLevels:
                         mine[new] = theirs[local]
                     self.node_done[new] = True
                 loc = cells[pos] - self.cell_off[lv]
-                nc = self.shape[lv] - 1
-                todo = np.zeros(int(np.prod(nc)), dtype=np.uint8)
-                todo[loc] = 1
-                cbox = self.store.box(self.tags, self.h[lv], True, self.i0[lv], nc)
+                cbox = self.store.box(self.tags, self.h[lv], True, self.i0[lv], self.shape[lv] - 1)
                 cbox.fill(loc, self.evaluate)
+                ijk = np.ascontiguousarray(ijk)
                 for f, v in enumerate(self.values):
-                    interp = grid_cell_values(
-                        self.origin, self.h, self.shape, self.node_off, v, lv, len(todo), todo
+                    interp = cell_centre_values(
+                        self.origin, self.h, self.shape, self.node_off, v, lv, ijk
                     )
-                    self.err[f][cells[pos]] = interp[loc] - cbox.values[f][loc]
+                    self.err[f][cells[pos]] = interp - cbox.values[f][loc]
             self.check_done[cells] = True
 
 
@@ -1012,8 +1036,11 @@ class _LazyField:
         self.wake_err = np.zeros((n_cells, 3))
         self.check_done = ~self.checked
         self.node_done = np.zeros(len(grid.values), dtype=bool)
-        #: the lattice points this flow's fills evaluated (not those other flows had)
+        #: the lattice points this flow's fills evaluated (not those other flows had),
+        #: the fills and their time (s)
         self.evaluated = 0
+        self.fills = 0
+        self.fill_s = 0.0
         self.lock = threading.Lock()
         # what earlier flows on the same levels asked for costs this one a combination
         known = np.zeros(n_cells, dtype=bool)
@@ -1038,6 +1065,7 @@ class _LazyField:
             cells = cells[flags[cells] == PENDING]
             if not len(cells):
                 return
+            t0 = time.perf_counter()
             # the blocks, their full-stencil cells still pending
             blocks = []
             for lv, _, ijk in _cells_of(g.shape, g.cell_off, cells):
@@ -1084,6 +1112,8 @@ class _LazyField:
                     body[pos] |= np.abs(self.err[idx] - self.wake_err[idx]).max(axis=1) > self.limit
             out = np.where(~total & ~self.near_wake[block], 0, np.where(~body, WAKE_EXACT, 1))
             flags[block] = out.astype(np.uint8)
+            self.fills += 1
+            self.fill_s += time.perf_counter() - t0
 
     @property
     def nbytes(self) -> int:

@@ -668,6 +668,30 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
     return out
 
 
+@jit(parallel=True)
+def cell_centre_values(origin, h, shape, node_off, values, lev, ijk):
+    """Interpolated values (m, 3) m/s at the centres of level ``lev``'s cells ``ijk`` (m,
+    3), each with a full stencil: :func:`grid_cell_values` at those cells alone (the same
+    operations, so the same bits)."""
+    m = ijk.shape[0]
+    out = np.empty((m, 3))
+    ny = shape[lev, 1]
+    nz = shape[lev, 2]
+    for q in prange(m):
+        px = origin[lev, 0] + h[lev] * (ijk[q, 0] + 0.5)
+        py = origin[lev, 1] + h[lev] * (ijk[q, 1] + 0.5)
+        pz = origin[lev, 2] + h[lev] * (ijk[q, 2] + 0.5)
+        # grid_lookup's steps without its flag (the cell is checked, not yet flagged)
+        _, fx, fy, fz, i, j, k = grid_locate(
+            px, py, pz, origin[lev : lev + 1], h[lev : lev + 1], shape[lev : lev + 1]
+        )
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
+        out[q, 0] = u
+        out[q, 1] = v
+        out[q, 2] = w
+    return out
+
+
 @jit(refcount=False)
 def _group_edges(px, py, pz, field, c):
     """The panel edges :func:`group_exact` visits for group c at P."""
