@@ -407,6 +407,16 @@ def fast_field_velocity(points, field):
     return out
 
 
+@jit(refcount=False)
+def release_serves(px, py, pz, field):
+    """Whether a release grid holds P in a clean cell (:func:`frame_lookup`)."""
+    if field[56].shape[0] == 0:
+        return False
+    return frame_lookup(
+        px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+    )[0]
+
+
 @jit(parallel=True)
 def pending_cells(points, field):
     """The :data:`PENDING` whole-body cell each point (M, 3) would read in
@@ -415,12 +425,7 @@ def pending_cells(points, field):
     out = np.full(m, -1, dtype=np.int64)
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        if (
-            field[56].shape[0] > 0
-            and frame_lookup(
-                px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
-            )[0]
-        ):
+        if release_serves(px, py, pz, field):
             continue
         flag, _, _, _, _, _, _, _, _, _, cell = whole_body_cell(px, py, pz, field)
         if flag == PENDING:
@@ -722,12 +727,7 @@ def fast_field_tiers(points, field):
     e_off = field[24]
     for i in prange(m):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        if (
-            field[56].shape[0] > 0
-            and frame_lookup(
-                px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
-            )[0]
-        ):
+        if release_serves(px, py, pz, field):
             out[i, 0] = 3
             continue
         flag = whole_body_cell(px, py, pz, field)[0]
