@@ -7,7 +7,9 @@ the collection plane at the fan faces (x = 12.3 m, as the Aircraft page sets it)
 In this order it times
 
 1. the flow solve (``flow_for``, which also fills the process's flow cache);
-2. the fast-field set-up (``flow.fast_field`` on the study's plane and release points);
+2. the fast-field set-up (``flow.fast_field`` on the study's plane and release points;
+   its whole-body levels are filled during the first flights, where the pieces read
+   them, and that time is printed with step 3);
 3. N = 5,000 flights, the first after the set-up (flow and field already built, so
    this is also the cached N = 5,000 of the target <= 15 s); end to end, solve
    included: 1 + 2 + 3 (target <= 40 s);
@@ -132,8 +134,13 @@ def main() -> None:
     )
     flow = step("flow solve", lambda: flow_for(big))
     print(f"  {flow.mesh.n_panels} panels")
-    step("fast-field set-up", lambda: flow.fast_field(big.plane_x, **field_region(big)))
+    field = step("fast-field set-up", lambda: flow.fast_field(big.plane_x, **field_region(big)))
     first = step(f"N = {n_big}, first flights", lambda: ic.run_study(big, False, flow=flow))
+    fs = field.fill_stats
+    print(
+        f"  of which filling the whole-body levels where the pieces read them: "
+        f"{fs['fill_s']:.1f} s in {fs['fills']} fills"
+    )
     e2e = sum(r[1] for r in rows[:3])
     e2e_q = sum(r[1] * r[2] for r in rows[:3])
     print(f"end to end (solve + set-up + first N = {n_big}): {e2e:.1f} s, x scale {e2e_q:.1f} s")
