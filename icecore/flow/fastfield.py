@@ -82,6 +82,7 @@ from icecore.flow.kernels.tables import (
     fast_field_tiers,
     fast_field_velocity,
     grid_cell_values,
+    mark_stencils,
     pending_cells,
     tree_field_velocity,
 )
@@ -631,7 +632,7 @@ class _Box:
 
     def take(self, flat: np.ndarray) -> None:
         """Copy what the field's other boxes hold of the points ``flat``."""
-        need = np.unique(flat[~self.done[flat]])
+        need = _unique_in(flat[~self.done[flat]], len(self.done))
         if not len(need):
             return
         idx = self.i0 + np.stack(np.unravel_index(need, tuple(self.n)), axis=1)
@@ -663,7 +664,7 @@ class _Boxes:
         for b in self.boxes:
             b.take(flat)
             miss |= ~b.done[flat]
-        need = np.unique(flat[miss])
+        need = _unique_in(flat[miss], len(self.boxes[0].done))
         if not len(need):
             return
         b0 = self.boxes[0]
@@ -910,14 +911,19 @@ def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarr
     return np.concatenate(out) if out else np.zeros(0, dtype=bool)
 
 
-#: The 64 nodes of a cell's tricubic stencil, as offsets from its first node.
-_STENCIL = np.stack(np.meshgrid(*[np.arange(-1, 3)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
-
 #: Cells filled together along each axis when a point asks for one (a block of BLOCK^3):
 #: a piece reads its neighbours next, and one pass over many cells costs less than many
 #: over few.
 BLOCK = 4
 _BLOCK_CELLS = np.stack(np.meshgrid(*[np.arange(BLOCK)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def _unique_in(idx: np.ndarray, n: int) -> np.ndarray:
+    """``np.unique(idx)`` for indices in 0 .. n-1, by a mask: no sort of the many repeats
+    a set of stencils or blocks holds."""
+    mask = np.zeros(n, dtype=bool)
+    mask[idx] = True
+    return np.flatnonzero(mask)
 
 
 def _cells_of(shape: np.ndarray, cell_off: np.ndarray, cells: np.ndarray):
@@ -945,8 +951,9 @@ def _neighbours(shape, cell_off, lv: int, ijk: np.ndarray) -> list[np.ndarray]:
 
 def _stencil_nodes(shape, node_off, lv: int, ijk: np.ndarray) -> np.ndarray:
     """The global indices of the stencil nodes of level ``lv``'s cells ``ijk`` (m, 3)."""
-    st = (ijk[:, None, :] + _STENCIL[None]).reshape(-1, 3)
-    return np.unique(np.ravel_multi_index(st.T, tuple(shape[lv]))) + node_off[lv]
+    mask = np.zeros(int(np.prod(shape[lv])), dtype=bool)
+    mark_stencils(np.ascontiguousarray(shape[lv]), np.ascontiguousarray(ijk, dtype=np.int64), mask)
+    return np.flatnonzero(mask) + node_off[lv]
 
 
 class _LazyLevels:
@@ -992,7 +999,7 @@ class _LazyLevels:
     def ensure(self, cells: np.ndarray) -> None:
         """Centre errors of ``cells`` (global indices) and their stencils' node values."""
         with self.lock:
-            cells = np.unique(cells[~self.check_done[cells]])
+            cells = _unique_in(cells[~self.check_done[cells]], len(self.check_done))
             for lv, pos, ijk in _cells_of(self.shape, self.cell_off, cells):
                 nodes = _stencil_nodes(self.shape, self.node_off, lv, ijk)
                 new = nodes[~self.node_done[nodes]]
@@ -1074,13 +1081,13 @@ class _LazyField:
                 c = (b0[:, None, :] + _BLOCK_CELLS[None]).reshape(-1, 3)
                 c = c[np.all((c >= 1) & (c <= nc - 2), axis=1)]
                 blocks.append(np.ravel_multi_index(c.T, tuple(nc)) + g.cell_off[lv])
-            block = np.unique(np.concatenate(blocks))
+            block = _unique_in(np.concatenate(blocks), len(flags))
             block = block[flags[block] == PENDING]
             # the cells whose errors their flags grow from: themselves and six neighbours
             near = [block]
             for lv, _, ijk in _cells_of(g.shape, g.cell_off, block):
                 near += _neighbours(g.shape, g.cell_off, lv, ijk)
-            near = np.unique(np.concatenate(near))
+            near = _unique_in(np.concatenate(near), len(flags))
             checks = near[self.checked[near]]
             seen = set()
             for _, lazy, _, _ in self.parts:
@@ -1104,12 +1111,16 @@ class _LazyField:
                 self.node_done[nodes] = True
             # flags as in a whole table: bad in the cell or a neighbour, by the sum's
             # error, or by the body's alone (the wake then summed exactly)
+            bad_total = np.zeros(len(flags), dtype=bool)
+            bad_body = np.zeros(len(flags), dtype=bool)
+            bad_total[near] = np.abs(self.err[near]).max(axis=1) > self.limit
+            bad_body[near] = np.abs(self.err[near] - self.wake_err[near]).max(axis=1) > self.limit
             total = np.zeros(len(block), dtype=bool)
             body = np.zeros(len(block), dtype=bool)
             for lv, pos, ijk in _cells_of(g.shape, g.cell_off, block):
                 for idx in [block[pos]] + _neighbours(g.shape, g.cell_off, lv, ijk):
-                    total[pos] |= np.abs(self.err[idx]).max(axis=1) > self.limit
-                    body[pos] |= np.abs(self.err[idx] - self.wake_err[idx]).max(axis=1) > self.limit
+                    total[pos] |= bad_total[idx]
+                    body[pos] |= bad_body[idx]
             out = np.where(~total & ~self.near_wake[block], 0, np.where(~body, WAKE_EXACT, 1))
             flags[block] = out.astype(np.uint8)
             self.fills += 1

@@ -673,6 +673,21 @@ def grid_cell_values(origin, h, shape, node_off, values, lev, cell_count, todo):
     return out
 
 
+@jit
+def mark_stencils(shape, ijk, mask):
+    """Set ``mask`` (prod shape,) at the 64 tricubic stencil nodes of each cell ``ijk``
+    (m, 3) of a level of ``shape`` (3,) nodes: what the lazy tables' bookkeeping needs of
+    ``np.unique`` over every stencil, in one pass without the sort."""
+    ny = shape[1]
+    nz = shape[2]
+    for q in range(ijk.shape[0]):
+        for a in range(-1, 3):
+            for b in range(-1, 3):
+                row = ((ijk[q, 0] + a) * ny + ijk[q, 1] + b) * nz + ijk[q, 2]
+                for c in range(-1, 3):
+                    mask[row + c] = True
+
+
 @jit(parallel=True)
 def cell_centre_values(origin, h, shape, node_off, values, lev, ijk):
     """Interpolated values (m, 3) m/s at the centres of level ``lev``'s cells ``ijk`` (m,
