@@ -1704,6 +1704,61 @@ def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
         return [(c, store[k]) for k, c in coef.items()]
 
 
+class _TierSums:
+    """The whole-body tree sum at the cluster tier's own points, from its groups' values.
+
+    When every group is one cluster of the whole-body tree, the tree's sum at a point is
+    its clusters' parts added from zero in their order, and each group's value is its one
+    cluster's part: so at a tier node or checked centre the sum of the groups' values
+    (added in the same order) is the tree's sum to the bit.  The whole-body levels' points
+    on the tier's lattice (every 0.05 m node next to the wing, every 0.1 m node and centre,
+    a quarter of the 0.025 m points) are then not summed again.  A point is served only
+    where its coordinates equal the tier point's exactly and every group holds it."""
+
+    def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple):
+        _, n, self.i0 = lattice
+        self.anchor, self.h = store.anchor, float(h)
+        self.boxes = [
+            (centre, [store.box(tags, h, centre, self.i0, n - int(centre)) for tags in group_tags])
+            for centre in (False, True)
+        ]
+        #: the points served so (not summed)
+        self.served = 0
+
+    def velocity(self, p: np.ndarray, tree: ClusterTree) -> np.ndarray:
+        """(m, K, 3) m/s: the tree's sum at ``p`` (m, 3), from the tier where it holds it."""
+        k = len(self.boxes[0][1][0].boxes)
+        out = np.empty((len(p), k, 3))
+        hit = np.zeros(len(p), dtype=bool)
+        for centre, groups in self.boxes:
+            off = 0.5 if centre else 0.0
+            idx = np.rint((p - self.anchor) / self.h - off).astype(np.int64)
+            loc = idx - self.i0
+            n = groups[0].boxes[0].n
+            on = (
+                ~hit
+                & np.all(self.anchor + self.h * (idx + off) == p, axis=1)
+                & np.all((loc >= 0) & (loc < n), axis=1)
+            )
+            pos = np.flatnonzero(on)
+            if not len(pos):
+                continue
+            flat = np.ravel_multi_index(loc[pos].T, tuple(n))
+            known = np.all([b.done[flat] for g in groups for b in g.boxes], axis=0)
+            pos, flat = pos[known], flat[known]
+            total = np.zeros((len(pos), k, 3))
+            for g in groups:
+                for f, b in enumerate(g.boxes):
+                    total[:, f] = total[:, f] + b.values[flat]
+            out[pos] = total
+            hit[pos] = True
+        self.served += int(hit.sum())
+        rest = np.flatnonzero(~hit)
+        if len(rest):
+            out[rest] = tree.velocity(p[rest])
+        return out
+
+
 def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
     """Tabulate solutions on the plan's grids, together: each exact near sum's geometry is
     evaluated once for all of them.  ``owner`` is a :class:`~icecore.flow.basis.FlowBasis`
@@ -1728,23 +1783,13 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
 
     wakes = [_tables(s, np.arange(s.panels.n) >= s.mesh.n_panels) for s in sols]
     whole = plan.labels if plan.tree_labels is None else plan.tree_labels
-
-    def body_and_wake(p):
-        w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
-        return np.concatenate([tree_of(whole).velocity(p) + w, w], axis=1)
-
-    # the tree's clusters (in their order) and its acceptance decide every value
-    base = (whole.tobytes(), float(theta))
-    tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
     anchor = store.anchor
-    levels = _LazyLevels(
-        [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
-        plan.spacings,
-        body_and_wake,
-        store,
-        tags,
-    )
     fine = _lattice(*plan.tier_box, plan.tier_h, anchor)
+    ranges = _group_ranges(plan)
+    group_tags = [
+        [((plan.labels.tobytes(), float(theta)), s, ("group", a, b)) for s in names]
+        for a, b in ranges
+    ]
     # per group, per solution: (grids, err)
     groups = [
         _tabulate_lattice(
@@ -1752,10 +1797,30 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
             [plan.tier_h],
             lambda p, a=a, b=b: tree_of(plan.labels).velocity(p, a, b),
             store,
-            [((plan.labels.tobytes(), float(theta)), s, ("group", a, b)) for s in names],
+            tags,
         )
-        for a, b in _group_ranges(plan)
+        for (a, b), tags in zip(ranges, group_tags)
     ]
+    tier = None
+    if whole.tobytes() == plan.labels.tobytes() and all(b - a == 1 for a, b in ranges):
+        tier = _TierSums(store, group_tags, plan.tier_h, fine)
+
+    def body_and_wake(p):
+        w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
+        t = tree_of(whole)
+        body = t.velocity(p) if tier is None else tier.velocity(p, t)
+        return np.concatenate([body + w, w], axis=1)
+
+    # the tree's clusters (in their order) and its acceptance decide every value
+    base = (whole.tobytes(), float(theta))
+    tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
+    levels = _LazyLevels(
+        [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
+        plan.spacings,
+        body_and_wake,
+        store,
+        tags,
+    )
     release, frames = [None] * len(sols), np.zeros((0, 4, 3))
     if plan.release:
         # next to the leading edge the tree visits nearly every panel exactly; these points

@@ -99,3 +99,40 @@ def test_several_strength_sets_in_one_tree_sum_are_each_its_own():
     c = basis.coefficients(flow)
     own = cluster_tree(basis.solution(flow), labels, theta=6.0).velocity(pts)[:, 0]
     np.testing.assert_allclose(c["x"] * both[:, 0] + c["z"] * both[:, 1], own, atol=1e-11)
+
+
+def test_the_cluster_tiers_groups_add_up_to_the_tree_sum_to_the_bit():
+    """At the tier's nodes and centres, the whole-body tree sum is served as the sum of
+    its one-cluster groups (:class:`~icecore.flow.fastfield._TierSums`): it must be the
+    tree's own sum to the last bit, or a lazily filled table would depend on which
+    points were served so.  The points are a lattice of half the tier's spacing, as the
+    finest whole-body level is: a quarter of them are tier points (all even indices on
+    its nodes, all odd on its centres)."""
+    from icecore.flow.fastfield import _lattice, _NodeStore, _tabulate_lattice, _TierSums
+
+    sol = solve_flow(WingSpec(n_chord=16, n_span=4), FlowSpec(aoa_deg=7.0))
+    _, labels = scipy.cluster.vq.kmeans2(sol.mesh.centroids, 6, seed=0, minit="++")
+    labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
+    tree = cluster_tree([sol], labels, theta=6.0, structural=True)
+    store = _NodeStore(sol.mesh.vertices.min(axis=0))
+    h = 0.05
+    lo, hi = np.array([-0.1, 1.0, -0.1]), np.array([0.3, 1.2, 0.1])
+    lattice = _lattice(lo, hi, h, store.anchor)
+    tags = [[("tree", "own", ("group", c, c + 1))] for c in range(tree.n)]
+    for c, t in enumerate(tags):
+        _tabulate_lattice([lattice], [h], lambda p, c=c: tree.velocity(p, c, c + 1), store, t)
+    tier = _TierSums(store, tags, h, lattice)
+    fine = _lattice(lo, hi, 0.5 * h, store.anchor)
+    idx = fine[2] + np.stack(
+        np.meshgrid(*[np.arange(n) for n in fine[1]], indexing="ij"), axis=-1
+    ).reshape(-1, 3)
+    pts = store.anchor + 0.5 * h * (idx + 0.0)
+    served = tier.velocity(pts, tree)
+    # every even point on a tier node; an odd one where its tier cell was checked (those
+    # with a whole stencil: 1 .. n - 3 along each axis)
+    _, n, i0 = lattice
+    node = idx // 2 - i0
+    even = np.all(idx % 2 == 0, axis=1) & np.all((node >= 0) & (node < n), axis=1)
+    odd = np.all(idx % 2 == 1, axis=1) & np.all((node >= 1) & (node <= n - 3), axis=1)
+    assert tier.served == (even | odd).sum() > 0
+    np.testing.assert_array_equal(served, tree.velocity(pts))
