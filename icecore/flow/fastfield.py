@@ -598,7 +598,7 @@ class _NodeStore:
     assembled from the store equals one tabulated afresh, bitwise.  The values are kept
     per field and box of a plan's level (:meth:`box`); a box takes what the field's other
     boxes of the same lattice already hold before anything is evaluated.  ``evaluated``
-    counts the points evaluated so far."""
+    counts the points evaluated so far (tree sums: not those :class:`_TierSums` served)."""
 
     def __init__(self, anchor: np.ndarray):
         self.anchor = anchor
@@ -1717,7 +1717,7 @@ class _TierSums:
 
     def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple):
         _, n, self.i0 = lattice
-        self.anchor, self.h = store.anchor, float(h)
+        self.store, self.anchor, self.h = store, store.anchor, float(h)
         self.boxes = [
             (centre, [store.box(tags, h, centre, self.i0, n - int(centre)) for tags in group_tags])
             for centre in (False, True)
@@ -1753,6 +1753,8 @@ class _TierSums:
             out[pos] = total
             hit[pos] = True
         self.served += int(hit.sum())
+        # the store counts every point it is given (:meth:`_Boxes.put`); these were not summed
+        self.store.evaluated -= int(hit.sum())
         rest = np.flatnonzero(~hit)
         if len(rest):
             out[rest] = tree.velocity(p[rest])
