@@ -57,7 +57,10 @@ How it is met:
   tables to the last bit on any number of threads or workers
   (:meth:`FastField.complete` fills them all).  The pieces of a default study read about
   a fifth of the cells; a new flow on the same geometry starts with every cell an
-  earlier flow asked for.
+  earlier flow asked for.  Where a whole-body point lies on the cluster tier's lattice
+  and every group is one cluster (a wing), its value is the sum of the groups' values,
+  the tree's own sum to the bit (:class:`_TierSums`): a tenth of the first flight's
+  tree sums, all of them next to the wing.
 
 Built once per flow solution and plane position and cached on the solution
 (:meth:`FlowSolution.fast_field`), so it is invalidated with it.
