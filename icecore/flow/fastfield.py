@@ -584,6 +584,13 @@ def _lattice(lo: np.ndarray, hi: np.ndarray, h: float, anchor: np.ndarray) -> tu
     return anchor + h * i0, i1 - i0 + 1, i0
 
 
+def _lattice_points(anchor: np.ndarray, h: float, idx: np.ndarray, centre: bool) -> np.ndarray:
+    """(m, 3) m: the lattice points ``idx`` (m, 3) of spacing ``h``, nodes or cell centres.
+    Every point the store evaluates is computed here, so that a point reached through two
+    spacings (a 0.05 m node is also a 0.025 m one, :class:`_TierSums`) has the same bits."""
+    return anchor + h * (idx + (0.5 if centre else 0.0))
+
+
 def _index_box(i0: np.ndarray, n: np.ndarray) -> np.ndarray:
     """(prod n, 3) int64 lattice indices of the box of n nodes from i0, C order (i, j, k)."""
     axes = [i0[d] + np.arange(n[d], dtype=np.int64) for d in range(3)]
@@ -672,7 +679,7 @@ class _Boxes:
             return
         b0 = self.boxes[0]
         idx = b0.i0 + np.stack(np.unravel_index(need, tuple(b0.n)), axis=1)
-        v = evaluate(self.store.anchor + self.h * (idx + (0.5 if self.centre else 0.0)))
+        v = evaluate(_lattice_points(self.store.anchor, self.h, idx, self.centre))
         self.store.evaluated += len(need)
         for f, b in enumerate(self.boxes):
             new = ~b.done[need]
@@ -1740,7 +1747,7 @@ class _TierSums:
             n = groups[0].boxes[0].n
             on = (
                 ~hit
-                & np.all(self.anchor + self.h * (idx + off) == p, axis=1)
+                & np.all(_lattice_points(self.anchor, self.h, idx, centre) == p, axis=1)
                 & np.all((loc >= 0) & (loc < n), axis=1)
             )
             pos = np.flatnonzero(on)
