@@ -444,12 +444,10 @@ class ClusterTree:
     def n(self) -> int:
         return len(self.e_off) - 1
 
-    def velocity(self, points: np.ndarray, c0: int = 0, c1: int | None = None) -> np.ndarray:
-        """Perturbation velocity (M, K, 3) m/s of clusters c0 .. c1-1 at ``points`` (M, 3)
-        m, for each of the K strength sets."""
+    def args(self) -> tuple:
+        """The tables as :func:`~icecore.flow.kernels.tables.aided_point_velocities` takes them."""
         t = self.tables
-        return tree_field_velocity(
-            np.ascontiguousarray(points, dtype=np.float64),
+        return (
             t.verts,
             t.vcore2,
             t.edges,
@@ -466,10 +464,73 @@ class ClusterTree:
             self.centres,
             self.radius2,
             self.coef,
+        )
+
+    def velocity(
+        self,
+        points: np.ndarray,
+        c0: int = 0,
+        c1: int | None = None,
+        aid: TierAid | None = None,
+    ) -> np.ndarray:
+        """Perturbation velocity (M, K, 3) m/s of clusters c0 .. c1-1 at ``points`` (M, 3)
+        m, for each of the K strength sets; near clusters from the tier ``aid`` where it
+        is clean (default: none, every near cluster's exact sum)."""
+        aid = aid or TierAid.none(self.gamma.shape[1])
+        return tree_field_velocity(
+            np.ascontiguousarray(points, dtype=np.float64),
+            self.args(),
             self.theta**2,
             int(c0),
             int(self.n if c1 is None else c1),
+            *aid.args(),
         )
+
+
+@dataclass(frozen=True, eq=False)
+class TierAid:
+    """The cluster tier's grids of single tree clusters, where a tree sum takes a near
+    cluster's part from them (:func:`~icecore.flow.kernels.tables.aided_point_velocities`):
+    one lattice level (``origin`` (1, 3), ``h`` (1,), ``shape`` (1, 3)), strength set k of
+    cluster c at rows ``(c K + k) n`` of ``values`` (n nodes a grid), ``clean`` (C, K,
+    cells) where that grid passes its own check (:func:`tier_aid`)."""
+
+    origin: np.ndarray
+    h: np.ndarray
+    shape: np.ndarray
+    values: np.ndarray
+    clean: np.ndarray
+
+    @classmethod
+    def none(cls, k: int) -> TierAid:
+        """No tier: every near cluster takes its exact sum."""
+        return cls(
+            np.zeros((0, 3)),
+            np.zeros(0),
+            np.zeros((0, 3), dtype=np.int64),
+            np.zeros((0, 3)),
+            np.zeros((0, k, 0), dtype=np.uint8),
+        )
+
+    def args(self) -> tuple:
+        return (self.origin, self.h, self.shape, self.values, self.clean)
+
+
+def tier_aid(groups: list, limit: float) -> TierAid:
+    """The tier's grids ``groups`` (per cluster, per strength set: (grids, centre errors)
+    of one level, :func:`_tabulate_lattice`) as a :class:`TierAid`, clean where a set's
+    centre error is within ``limit`` (m/s) in the cell and its neighbours
+    (:func:`_flags`, each set on its own)."""
+    g0 = groups[0][0][0]
+    values = [g.values for per in groups for g, _ in per]
+    clean = [[1 - _flags(g, err, limit) for g, err in per] for per in groups]
+    return TierAid(
+        np.ascontiguousarray(g0.origin[:1]),
+        np.ascontiguousarray(g0.h[:1]),
+        np.ascontiguousarray(g0.shape[:1]),
+        np.ascontiguousarray(np.concatenate(values)),
+        np.ascontiguousarray(np.array(clean, dtype=np.uint8)),
+    )
 
 
 def multipole_coefficients(
@@ -1221,11 +1282,9 @@ def _plan_wing(
     hi2 = np.array(
         [max(hi[0], plane_x) + 0.5 * chord, hi[1] + 0.4 * span + chord, hi[2] + 3.5 * chord]
     )
-    margins = [0.3 * chord, 1.2 * chord]
+    # the box within 0.15 chord is the cluster tier's, and the near level's if it has one
+    margins = [0.15 * chord, 0.3 * chord, 1.2 * chord]
     boxes = [(lo - m, hi + m) for m in margins]
-    if near_level:
-        margins.insert(0, 0.15 * chord)
-        boxes.insert(0, (lo - margins[0], hi + margins[0]))
     if y_range is not None:
         # next to the wing a piece is milliseconds from its release and close to its
         # release station: each near level reaches its own margin plus a quarter chord
@@ -1247,10 +1306,13 @@ def _plan_wing(
         x0 = min(p[0] for p in release_line.points) - UPSTREAM_REACH * release_line.chord
         for box_lo, _ in boxes:
             box_lo[0] = max(box_lo[0], x0)
+    tier_box = boxes[0]
+    if not near_level:
+        boxes = boxes[1:]
     spacings = ([0.5 * h1] if near_level else []) + [h1, 2.0 * h1, h0]
     own = int(labels.max()) + 1
     info = {"plane_x": plane_x, "y_range": y_range}
-    return _Plan(boxes, spacings, labels, own, boxes[0], h1, info)
+    return _Plan(boxes, spacings, labels, own, tier_box, h1, info)
 
 
 def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
@@ -1458,17 +1520,20 @@ def build_fast_field(
         body_h,
         release_line,
         release_grids,
+        safety * tol,
     )
     basis = _basis_of(sol)
     owner = sol if basis is None else basis
     evaluated0 = _evaluated(owner)
     if basis is not None:
         coef = {k: c for k, c in basis.coefficients(sol.flow).items() if c != 0.0}
-        parts = _basis_parts(basis, key, coef, lambda ks: _raw(ks, basis, plan, theta))
+        parts = _basis_parts(
+            basis, key, coef, lambda ks: _raw(ks, basis, plan, theta, safety * tol)
+        )
     else:
         coef = None
         with _OWN_LOCK:
-            parts = [(1.0, _raw(["own"], sol, plan, theta)[0])]
+            parts = [(1.0, _raw(["own"], sol, plan, theta, safety * tol)[0])]
     # the whole-body grid, filled where points read it (:class:`_LazyField`)
     lv = parts[0][1].levels
     grid = Grids(
@@ -1723,9 +1788,12 @@ class _TierSums:
     (added in the same order) is the tree's sum to the bit.  The whole-body levels' points
     on the tier's lattice (every 0.05 m node next to the wing, every 0.1 m node and centre,
     a quarter of the 0.025 m points) are then not summed again.  A point is served only
-    where its coordinates equal the tier point's exactly and every group holds it."""
+    where its coordinates equal the tier point's exactly and every group holds it; any
+    other takes the tree sum, with the tier's clean grids in place of near clusters' exact
+    sums if ``aid`` (:class:`TierAid`) is given."""
 
-    def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple):
+    def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple, aid=None):
+        self.aid = aid
         _, n, self.i0 = lattice
         self.store, self.anchor, self.h = store, store.anchor, float(h)
         self.boxes = [
@@ -1767,11 +1835,11 @@ class _TierSums:
         self.store.evaluated -= int(hit.sum())
         rest = np.flatnonzero(~hit)
         if len(rest):
-            out[rest] = tree.velocity(p[rest])
+            out[rest] = tree.velocity(p[rest], aid=self.aid)
         return out
 
 
-def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
+def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_Raw]:
     """Tabulate solutions on the plan's grids, together: each exact near sum's geometry is
     evaluated once for all of them.  ``owner`` is a :class:`~icecore.flow.basis.FlowBasis`
     (``names`` its unit solutions' keys) or a solution (``names`` = ["own"]); the values
@@ -1813,9 +1881,15 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
         )
         for (a, b), tags in zip(ranges, group_tags)
     ]
-    tier = None
+    tier, aid_limit = None, None
     if whole.tobytes() == plan.labels.tobytes() and all(b - a == 1 for a, b in ranges):
-        tier = _TierSums(store, group_tags, plan.tier_h, fine)
+        # a near cluster's part from its tier grid where that grid passes the check a
+        # flight's point trusts it by: its share of ``budget`` (of a unit free stream for a
+        # basis: a flow's weights on its k unit streams add up to at most sqrt(k) U)
+        keys = getattr(owner, "keys", ("own",))
+        aid_limit = budget * sols[0].flow.speed / (len(ranges) * math.sqrt(len(keys)))
+        aid = tier_aid([[g[k] for k in range(len(sols))] for g in groups], aid_limit)
+        tier = _TierSums(store, group_tags, plan.tier_h, fine, aid)
 
     def body_and_wake(p):
         w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
@@ -1824,7 +1898,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float) -> list[_Raw]:
         return np.concatenate([body + w, w], axis=1)
 
     # the tree's clusters (in their order) and its acceptance decide every value
-    base = (whole.tobytes(), float(theta))
+    base = (whole.tobytes(), float(theta), aid_limit)
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
     levels = _LazyLevels(
         [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],

@@ -136,3 +136,64 @@ def test_the_cluster_tiers_groups_add_up_to_the_tree_sum_to_the_bit():
     odd = np.all(idx % 2 == 1, axis=1) & np.all((node >= 1) & (node <= n - 3), axis=1)
     assert tier.served == (even | odd).sum() > 0
     np.testing.assert_array_equal(served, tree.velocity(pts))
+
+
+def test_a_tree_sum_aided_by_the_tier_keeps_to_the_exact_sum_and_each_set_to_itself():
+    """Near clusters' parts from the cluster tier's grids (:class:`~icecore.flow.fastfield.
+    TierAid`), where a grid passes its check at its share of the budget: the sum keeps to
+    the exact panel sum within the tree's own error plus the shares the clean grids carry;
+    a tier with no clean cell gives the tree's sum to the bit; and a strength set's sum is
+    the same evaluated alone or with another (a basis tabulates its unit solutions in any
+    order)."""
+    from icecore.flow.basis import FlowBasis
+    from icecore.flow.fastfield import TierAid, _lattice, _NodeStore, _tabulate_lattice, tier_aid
+
+    basis = FlowBasis.build(WingSpec(n_chord=16, n_span=4), FlowSpec())
+    units = [basis.unit_solutions[k] for k in ("x", "z")]
+    mesh = units[0].mesh
+    _, labels = scipy.cluster.vq.kmeans2(mesh.centroids, 6, seed=0, minit="++")
+    labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
+    lo, hi = np.array([-0.2, 1.0, -0.2]), np.array([1.2, 2.0, 0.2])
+    h = 0.05
+    limit = 5e-4 / len(np.unique(labels))  # a unit stream's budget, shared by the clusters
+
+    def aided(sols):
+        tree = cluster_tree(sols, labels, theta=6.0, structural=True)
+        store = _NodeStore(mesh.vertices.min(axis=0))
+        lattice = _lattice(lo, hi, h, store.anchor)
+        groups = [
+            _tabulate_lattice(
+                [lattice],
+                [h],
+                lambda p, c=c: tree.velocity(p, c, c + 1),
+                store,
+                [(k, c) for k in range(len(sols))],
+            )
+            for c in range(tree.n)
+        ]
+        return tree, tier_aid(groups, limit)
+
+    tree, aid = aided(units)
+    rng = np.random.default_rng(5)
+    pts = lo + rng.random((3000, 3)) * (hi - lo)
+    pts = pts[~units[0].inside(pts)]
+    got = tree.velocity(pts, aid=aid)
+    plain = tree.velocity(pts)
+    # the tier served some near clusters, and it is not the tree's sum there
+    assert aid.clean.mean() > 0.3
+    assert np.abs(got - plain).max() > 1e-9
+    nb = mesh.n_panels
+    for k, unit in enumerate(units):
+        exact = _tables(unit, np.arange(unit.panels.n) < nb).velocity(pts)
+        tree_err = np.abs(plain[:, k] - exact).max(axis=1)
+        err = np.abs(got[:, k] - exact).max(axis=1)
+        # each clean grid's centre error is within ``limit``; with every cluster clean the
+        # shares add up to the unit budget
+        assert np.all(err <= tree_err + len(np.unique(labels)) * limit), err.max()
+    # no clean cell: the tree's own sum
+    shut = TierAid(aid.origin, aid.h, aid.shape, aid.values, np.zeros_like(aid.clean))
+    np.testing.assert_array_equal(tree.velocity(pts, aid=shut), plain)
+    # a set alone: the same bits
+    for k, unit in enumerate(units):
+        tree1, aid1 = aided([unit])
+        np.testing.assert_array_equal(tree1.velocity(pts, aid=aid1)[:, 0], got[:, k])

@@ -571,66 +571,125 @@ def tree_point_velocities(
             out[k, 2] += (acc_e[k, 2] + acc_s[k, 2]) / FOUR_PI
 
 
-@jit(parallel=True)
-def tree_field_velocity(
-    points,
-    verts,
-    vcore2,
-    edges,
-    elen,
-    ecore2,
-    gamma,
-    esrc,
-    squads,
-    ssrc,
-    e_off,
-    s_off,
-    v_list,
-    v_off,
-    centres,
-    radius2,
-    coef,
+@jit(refcount=False)
+def aided_point_velocities(
+    px,
+    py,
+    pz,
+    tree,
     theta2,
     c0,
     c1,
+    t_origin,
+    t_h,
+    t_shape,
+    t_values,
+    t_clean,
+    scratch,
+    acc_e,
+    acc_s,
+    part,
+    out,
 ):
-    """:func:`tree_point_velocities` at many points (M, 3) -> (M, K, 3) m/s."""
+    """:func:`tree_point_velocities` at P (the tree's tables ``tree``, as it takes them),
+    into ``out`` (K, 3), where a near cluster's part may come from the cluster tier
+    instead of its exact sum: its grid of that cluster alone, one level on one lattice
+    (``t_origin`` (1, 3), ``t_h`` (1,), ``t_shape`` (1, 3); set k of cluster c from row
+    ``(c K + k) n`` of ``t_values``, n nodes a grid), read where P's cell is clean for that
+    set (``t_clean[c, k, cell]``, a tier of no level: none).  A cluster beyond ``theta2``
+    takes its expansion and one without a clean cell its exact sum, as in the tree, added in
+    the tree's order: with no clean cell the sum is the tree's to the bit.  Each set's value
+    depends on its own strengths and cells alone.  ``part`` (K, 3) is work space."""
+    nk = out.shape[0]
+    out[:, :] = 0.0
+    centres = tree[13]
+    radius2 = tree[14]
+    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, t_origin, t_h, t_shape)
+    ny = t_shape[0, 1] if lev == 0 else 1
+    nz = t_shape[0, 2] if lev == 0 else 1
+    n = t_shape[0, 0] * ny * nz if lev == 0 else 0
+    cell = (i * (ny - 1) + j) * (nz - 1) + k
+    for c in range(c0, c1):
+        clean = 0
+        if lev == 0:
+            dx = px - centres[c, 0]
+            dy = py - centres[c, 1]
+            dz = pz - centres[c, 2]
+            if dx * dx + dy * dy + dz * dz <= theta2 * radius2[c]:
+                for s in range(nk):
+                    if t_clean[c, s, cell] != 0:
+                        clean += 1
+        if clean < nk:
+            tree_point_velocities(
+                px,
+                py,
+                pz,
+                tree[0],
+                tree[1],
+                tree[2],
+                tree[3],
+                tree[4],
+                tree[5],
+                tree[6],
+                tree[7],
+                tree[8],
+                tree[9],
+                tree[10],
+                tree[11],
+                tree[12],
+                centres,
+                radius2,
+                tree[15],
+                theta2,
+                c,
+                c + 1,
+                scratch,
+                acc_e,
+                acc_s,
+                part,
+            )
+        for s in range(nk):
+            if clean > 0 and t_clean[c, s, cell] != 0:
+                u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, (c * nk + s) * n, t_values)
+            else:
+                u, v, w = part[s, 0], part[s, 1], part[s, 2]
+            out[s, 0] += u
+            out[s, 1] += v
+            out[s, 2] += w
+
+
+@jit(parallel=True)
+def tree_field_velocity(points, tree, theta2, c0, c1, t_origin, t_h, t_shape, t_values, t_clean):
+    """:func:`aided_point_velocities` at many points (M, 3) -> (M, K, 3) m/s; ``tree`` is
+    :meth:`icecore.flow.fastfield.ClusterTree.args`."""
     m = points.shape[0]
-    nk = gamma.shape[1]
+    nk = tree[5].shape[1]
     out = np.empty((m, nk, 3))
-    nv = verts.shape[0]
+    nv = tree[0].shape[0]
     chunk = 64
     for b in prange((m + chunk - 1) // chunk):
         scratch = np.empty((nv, 5))
         acc_e = np.empty((nk, 3))
         acc_s = np.empty((nk, 3))
+        part = np.empty((nk, 3))
         for i in range(b * chunk, min(m, (b + 1) * chunk)):
-            tree_point_velocities(
+            aided_point_velocities(
                 points[i, 0],
                 points[i, 1],
                 points[i, 2],
-                verts,
-                vcore2,
-                edges,
-                elen,
-                ecore2,
-                gamma,
-                esrc,
-                squads,
-                ssrc,
-                e_off,
-                s_off,
-                v_list,
-                v_off,
-                centres,
-                radius2,
-                coef,
+                tree,
                 theta2,
                 c0,
                 c1,
+                t_origin,
+                t_h,
+                t_shape,
+                t_values,
+                t_clean,
                 scratch,
                 acc_e,
                 acc_s,
+                part,
                 out[i],
             )
     return out
