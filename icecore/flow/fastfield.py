@@ -1030,11 +1030,12 @@ def _stencil_nodes(shape, node_off, lv: int, ijk: np.ndarray) -> np.ndarray:
 class _LazyLevels:
     """The whole-body levels of one tabulation (:func:`_raw`), filled where they are read.
 
-    K fields (``tags``: the unit solutions' body-and-wake and wake parts) on the lattice
-    levels ``levels``; :meth:`ensure` gives cells their centre errors (the interpolation's
-    against the tree sum, as :func:`_tabulate` computes them: 0 for a cell it does not
-    check) and their stencils' node values, all through the store, so every number is the
-    one a table tabulated whole holds."""
+    K fields on the lattice levels ``levels``, level l's named ``tags[l]`` (the unit
+    solutions' body-and-wake and wake parts) and evaluated by ``evaluate[l]``;
+    :meth:`ensure` gives cells their centre errors (the interpolation's against the tree
+    sum, as :func:`_tabulate` computes them: 0 for a cell it does not check) and their
+    stencils' node values, all through the store, so every number is the one a table
+    tabulated whole holds."""
 
     def __init__(self, levels, hs, evaluate, store: _NodeStore, tags: list):
         self.origin = np.array([lv[0] for lv in levels])
@@ -1048,8 +1049,8 @@ class _LazyLevels:
         n_nodes = int(sum(np.prod(n) for n in self.shape))
         n_cells = int(sum(np.prod(n - 1) for n in self.shape))
         self.evaluate, self.store, self.tags = evaluate, store, tags
-        self.values = [np.zeros((n_nodes, 3)) for _ in tags]
-        self.err = [np.zeros((n_cells, 3)) for _ in tags]
+        self.values = [np.zeros((n_nodes, 3)) for _ in tags[0]]
+        self.err = [np.zeros((n_cells, 3)) for _ in tags[0]]
         self.node_done = np.zeros(n_nodes, dtype=bool)
         full = []
         for n in self.shape:
@@ -1075,15 +1076,19 @@ class _LazyLevels:
                 nodes = _stencil_nodes(self.shape, self.node_off, lv, ijk)
                 new = nodes[~self.node_done[nodes]]
                 if len(new):
-                    box = self.store.box(self.tags, self.h[lv], False, self.i0[lv], self.shape[lv])
+                    box = self.store.box(
+                        self.tags[lv], self.h[lv], False, self.i0[lv], self.shape[lv]
+                    )
                     local = new - self.node_off[lv]
-                    box.fill(local, self.evaluate)
+                    box.fill(local, self.evaluate[lv])
                     for mine, theirs in zip(self.values, box.values):
                         mine[new] = theirs[local]
                     self.node_done[new] = True
                 loc = cells[pos] - self.cell_off[lv]
-                cbox = self.store.box(self.tags, self.h[lv], True, self.i0[lv], self.shape[lv] - 1)
-                cbox.fill(loc, self.evaluate)
+                cbox = self.store.box(
+                    self.tags[lv], self.h[lv], True, self.i0[lv], self.shape[lv] - 1
+                )
+                cbox.fill(loc, self.evaluate[lv])
                 ijk = np.ascontiguousarray(ijk)
                 for f, v in enumerate(self.values):
                     interp = cell_centre_values(
@@ -1881,38 +1886,47 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         )
         for (a, b), tags in zip(ranges, group_tags)
     ]
-    tier, aid_limit = None, None
+    tier, aided, near_tag = None, None, None
     if whole.tobytes() == plan.labels.tobytes() and all(b - a == 1 for a, b in ranges):
-        # a near cluster's part from its tier grid where that grid passes the check a
-        # flight's point trusts it by: its share of ``budget`` (of a unit free stream for a
-        # basis: a flow's weights on its k unit streams add up to at most sqrt(k) U)
+        tier = _TierSums(store, group_tags, plan.tier_h, fine)
+        # next to the wing a near cluster's part comes from its tier grid where that grid
+        # passes the check a flight's point trusts it by: its share of ``budget`` (of a
+        # unit stream for a basis: a flow's weights on its k unit streams add up to at
+        # most sqrt(k) U)
         keys = getattr(owner, "keys", ("own",))
-        aid_limit = budget * sols[0].flow.speed / (len(ranges) * math.sqrt(len(keys)))
-        aid = tier_aid([[g[k] for k in range(len(sols))] for g in groups], aid_limit)
-        tier = _TierSums(store, group_tags, plan.tier_h, fine, aid)
+        limit = budget * sols[0].flow.speed / (len(ranges) * math.sqrt(len(keys)))
+        aid = tier_aid([[g[k] for k in range(len(sols))] for g in groups], limit)
+        aided = _TierSums(store, group_tags, plan.tier_h, fine, aid)
+        near_tag = ((whole.tobytes(), float(theta)), "tier", limit, *map(tuple, fine[1:]))
 
-    def body_and_wake(p):
+    def body_and_wake(p, tier=tier):
         w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
         t = tree_of(whole)
         body = t.velocity(p) if tier is None else tier.velocity(p, t)
         return np.concatenate([body + w, w], axis=1)
 
-    # the tree's clusters (in their order) and its acceptance decide every value
-    base = (whole.tobytes(), float(theta), aid_limit)
+    # the tree's clusters (in their order) and its acceptance decide every value; the
+    # near level's (in the tier's box) also the tier, whose box follows the release
+    # stations, so its values are this plan's own (another station's plan evaluates them
+    # again), while the other levels' are shared
+    base = (whole.tobytes(), float(theta))
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
+    near = [aided is not None and box is plan.tier_box for box in plan.boxes]
     levels = _LazyLevels(
         [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
-        body_and_wake,
+        [(lambda p: body_and_wake(p, aided)) if n else body_and_wake for n in near],
         store,
-        tags,
+        [[(near_tag, *t[1:]) for t in tags] if n else tags for n in near],
     )
     release, frames = [None] * len(sols), np.zeros((0, 4, 3))
     if plan.release:
         # next to the leading edge the tree visits nearly every panel exactly; these points
         # are few and their own (off every lattice), so they are not kept in the store
         release, frames = _tabulate_frames(
-            plan.release, lambda p: body_and_wake(p)[:, : len(sols)], len(sols)
+            plan.release,
+            lambda p: body_and_wake(p, aided or tier)[:, : len(sols)],
+            len(sols),
         )
     out = []
     for k in range(len(sols)):

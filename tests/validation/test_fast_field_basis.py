@@ -10,6 +10,7 @@ from panel_points import off_panel_points
 
 from icecore.flow import fastfield
 from icecore.flow.basis import clear_basis_cache
+from icecore.flow.fastfield import _index_box
 from icecore.flow.solver import solve_flow
 from icecore.specs import FlowSpec, WingSpec
 
@@ -69,8 +70,23 @@ def test_combined_tables_are_the_flows_own_and_meet_the_contract(tabulations, ao
     assert direct.info["basis"] is None
     U = sol.flow.speed
     # the same grids and centre errors up to round-off, so the same flags but for cells
-    # whose error sits at the threshold
-    assert np.abs(fast.grid.values - direct.grid.values).max() <= 1e-12 * U
+    # whose error sits at the threshold; except where a node's tree sum took a near
+    # cluster from the cluster tier (inside the tier's box, next to the wing): a grid is
+    # clean there by its own solution's check, the unit streams' or the flow's, so the two
+    # differ there by the tier's error, within its share of the budget
+    g = fast.grid
+    diff = np.abs(fast.grid.values - direct.grid.values).max(axis=1)
+    lo = fast.cluster_grids.origin[0]
+    hi = lo + fast.cluster_grids.h[0] * (fast.cluster_grids.shape[0] - 1)
+    nodes = np.concatenate(
+        [
+            g.origin[lv] + g.h[lv] * _index_box(np.zeros(3, np.int64), g.shape[lv])
+            for lv in range(len(g.h))
+        ]
+    )
+    in_tier = np.all((nodes >= lo) & (nodes <= hi), axis=1)
+    assert diff[~in_tier].max() <= 1e-12 * U
+    assert diff[in_tier].max() <= 0.5 * TOL * U
     assert np.abs(fast.grid_wake - direct.grid_wake).max() <= 1e-12 * U
     assert np.mean(fast.grid.flags != direct.grid.flags) <= 1e-3
     assert np.mean(fast.cluster_grids.flags != direct.cluster_grids.flags) <= 1e-3
@@ -93,9 +109,19 @@ def test_another_release_station_reuses_the_tables_and_equals_a_fresh_build(tabu
     fresh_sol = solve_flow(WING, FlowSpec(aoa_deg=5.0))
     fresh = fresh_sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6)).complete()
     first = fastfield._basis_of(fresh_sol).__dict__["_nodes"].evaluated
-    # the stations' near levels are 0.8 chord wide along the span: a 0.1 chord step
-    # leaves most of them shared (measured: 8 % of a fresh build's points)
-    assert 0 < added < 0.2 * first
+    # the stations' levels are 0.8 chord wide or more along the span: a 0.1 chord step
+    # leaves most of them shared (measured: 8 % of a fresh build's points), but for the
+    # finest, whose tree sums take near clusters from the cluster tier, whose box follows
+    # the stations: it is the new station's own
+    fresh_store = fastfield._basis_of(fresh_sol).__dict__["_nodes"]
+    own = sum(  # the points of one of its fields (they are evaluated together)
+        int(b.done.sum())
+        for (tag, _, _), family in fresh_store.families.items()
+        if tag[0][1:2] == ("tier",) and tag[1:] == ("x", "body+wake")
+        for b in family
+    )
+    assert 0 < own < 0.5 * first
+    assert 0 < added < 0.2 * first + own
     for a, b in [(near.grid, fresh.grid), (near.cluster_grids, fresh.cluster_grids)]:
         assert np.array_equal(a.origin, b.origin) and np.array_equal(a.shape, b.shape)
         assert np.array_equal(a.values, b.values) and np.array_equal(a.flags, b.flags)
