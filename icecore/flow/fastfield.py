@@ -60,7 +60,11 @@ How it is met:
   earlier flow asked for.  Where a whole-body point lies on the cluster tier's lattice
   and every group is one cluster (a wing), its value is the sum of the groups' values,
   the tree's own sum to the bit (:class:`_TierSums`): a tenth of the first flight's
-  tree sums, all of them next to the wing.
+  tree sums, all of them next to the wing.  The near level's other points and the
+  release grids' take a near cluster's part from the tier's grid of it where that grid
+  passes its check at its share of the budget (:class:`TierAid`), its exact sum
+  elsewhere: their tree sums cost a half to a third.  The tier's box follows the release
+  stations, so the near level's values are each plan's own; the other levels' are shared.
 
 Built once per flow solution and plane position and cached on the solution
 (:meth:`FlowSolution.fast_field`), so it is invalidated with it.
@@ -1456,7 +1460,11 @@ def build_fast_field(
         default mesh: 19 clusters of 48 fly 1.25x faster than 56 of 16).
     near_level : bool
         Add a level of half the fine spacing within 0.15 chord of the wing (where the
-        pieces start; ~20 % faster flights for ~15 % more set-up).
+        pieces start; the cluster tier's box either way).  Measured on the default study
+        (5,000 pieces, December 2026): without it a new geometry's set-up is 0.5-0.7 s
+        shorter (2.3-2.5 against 3.0 s), a new AOA's flight 8-22 % longer, and the
+        fast-vs-exact crossing difference at 9 degrees larger (median 0.065 against
+        0.056 mm, max 0.64 against 0.33 mm).
     theta : float
         Tree acceptance: a cluster acts by its multipole expansion at points beyond
         ``theta`` × its radius from its centre (its exact sum nearer).  The error falls
