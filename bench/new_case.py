@@ -131,6 +131,8 @@ def main():
 
     # fast against exact at the new angle, piece by piece
     n = args.n_check
+    if n < 1:
+        return
     fast = res3.footprints.iloc[:n]
     spec5 = spec3.replace(n_trajectories=n, velocity_model="exact")
     exact, t_exact = _timed(lambda: run_study(spec5, progress=False).footprints)

@@ -487,7 +487,7 @@ class ClusterTree:
             self.theta**2,
             int(c0),
             int(self.n if c1 is None else c1),
-            *aid.args(),
+            aid.args(),
         )
 
 

@@ -580,11 +580,7 @@ def aided_point_velocities(
     theta2,
     c0,
     c1,
-    t_origin,
-    t_h,
-    t_shape,
-    t_values,
-    t_clean,
+    tier,
     scratch,
     acc_e,
     acc_s,
@@ -596,14 +592,16 @@ def aided_point_velocities(
     instead of its exact sum: its grid of that cluster alone, one level on one lattice
     (``t_origin`` (1, 3), ``t_h`` (1,), ``t_shape`` (1, 3); set k of cluster c from row
     ``(c K + k) n`` of ``t_values``, n nodes a grid), read where P's cell is clean for that
-    set (``t_clean[c, k, cell]``, a tier of no level: none).  A cluster beyond ``theta2``
-    takes its expansion and one without a clean cell its exact sum, as in the tree, added in
-    the tree's order: with no clean cell the sum is the tree's to the bit.  Each set's value
+    set (``t_clean[c, k, cell]``): ``tier`` is :meth:`icecore.flow.fastfield.TierAid.args`,
+    none with no level.  A cluster beyond ``theta2`` takes its expansion and one without a
+    clean cell its exact sum, as in the tree, added in the tree's order: with no clean cell
+    the sum is the tree's to the bit.  Each set's value
     depends on its own strengths and cells alone.  ``part`` (K, 3) is work space."""
     nk = out.shape[0]
     out[:, :] = 0.0
     centres = tree[13]
     radius2 = tree[14]
+    t_origin, t_h, t_shape, t_values, t_clean = tier
     lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, t_origin, t_h, t_shape)
     ny = t_shape[0, 1] if lev == 0 else 1
     nz = t_shape[0, 2] if lev == 0 else 1
@@ -659,7 +657,7 @@ def aided_point_velocities(
 
 
 @jit(parallel=True)
-def tree_field_velocity(points, tree, theta2, c0, c1, t_origin, t_h, t_shape, t_values, t_clean):
+def tree_field_velocity(points, tree, theta2, c0, c1, tier):
     """:func:`aided_point_velocities` at many points (M, 3) -> (M, K, 3) m/s; ``tree`` is
     :meth:`icecore.flow.fastfield.ClusterTree.args`."""
     m = points.shape[0]
@@ -681,11 +679,7 @@ def tree_field_velocity(points, tree, theta2, c0, c1, t_origin, t_h, t_shape, t_
                 theta2,
                 c0,
                 c1,
-                t_origin,
-                t_h,
-                t_shape,
-                t_values,
-                t_clean,
+                tier,
                 scratch,
                 acc_e,
                 acc_s,
