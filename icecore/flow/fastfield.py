@@ -1802,11 +1802,9 @@ class _TierSums:
     on the tier's lattice (every 0.05 m node next to the wing, every 0.1 m node and centre,
     a quarter of the 0.025 m points) are then not summed again.  A point is served only
     where its coordinates equal the tier point's exactly and every group holds it; any
-    other takes the tree sum, with the tier's clean grids in place of near clusters' exact
-    sums if ``aid`` (:class:`TierAid`) is given."""
+    other takes the tree sum (:meth:`velocity`)."""
 
-    def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple, aid=None):
-        self.aid = aid
+    def __init__(self, store: _NodeStore, group_tags: list, h: float, lattice: tuple):
         _, n, self.i0 = lattice
         self.store, self.anchor, self.h = store, store.anchor, float(h)
         self.boxes = [
@@ -1816,8 +1814,9 @@ class _TierSums:
         #: the points served so (not summed)
         self.served = 0
 
-    def velocity(self, p: np.ndarray, tree: ClusterTree) -> np.ndarray:
-        """(m, K, 3) m/s: the tree's sum at ``p`` (m, 3), from the tier where it holds it."""
+    def velocity(self, p: np.ndarray, tree: ClusterTree, aid: TierAid | None = None) -> np.ndarray:
+        """(m, K, 3) m/s: the tree's sum at ``p`` (m, 3), from the tier where it holds it;
+        elsewhere with ``aid``'s clean grids in place of near clusters' exact sums."""
         k = len(self.boxes[0][1][0].boxes)
         out = np.empty((len(p), k, 3))
         hit = np.zeros(len(p), dtype=bool)
@@ -1848,7 +1847,7 @@ class _TierSums:
         self.store.evaluated -= int(hit.sum())
         rest = np.flatnonzero(~hit)
         if len(rest):
-            out[rest] = tree.velocity(p[rest], aid=self.aid)
+            out[rest] = tree.velocity(p[rest], aid=aid)
         return out
 
 
@@ -1894,7 +1893,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         )
         for (a, b), tags in zip(ranges, group_tags)
     ]
-    tier, aided, near_tag = None, None, None
+    tier, aid, near_tag = None, None, None
     if whole.tobytes() == plan.labels.tobytes() and all(b - a == 1 for a, b in ranges):
         tier = _TierSums(store, group_tags, plan.tier_h, fine)
         # next to the wing a near cluster's part comes from its tier grid where that grid
@@ -1904,13 +1903,12 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         keys = getattr(owner, "keys", ("own",))
         limit = budget * sols[0].flow.speed / (len(ranges) * math.sqrt(len(keys)))
         aid = tier_aid([[g[k] for k in range(len(sols))] for g in groups], limit)
-        aided = _TierSums(store, group_tags, plan.tier_h, fine, aid)
         near_tag = ((whole.tobytes(), float(theta)), "tier", limit, *map(tuple, fine[1:]))
 
-    def body_and_wake(p, tier=tier):
+    def body_and_wake(p, aid=None):
         w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
         t = tree_of(whole)
-        body = t.velocity(p) if tier is None else tier.velocity(p, t)
+        body = t.velocity(p) if tier is None else tier.velocity(p, t, aid)
         return np.concatenate([body + w, w], axis=1)
 
     # the tree's clusters (in their order) and its acceptance decide every value; the
@@ -1919,11 +1917,11 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
     # again), while the other levels' are shared
     base = (whole.tobytes(), float(theta))
     tags = [(base, s, "body+wake") for s in names] + [(base, s, "wake") for s in names]
-    near = [aided is not None and box is plan.tier_box for box in plan.boxes]
+    near = [aid is not None and box is plan.tier_box for box in plan.boxes]
     levels = _LazyLevels(
         [_lattice(a, b, hh, anchor) for (a, b), hh in zip(plan.boxes, plan.spacings)],
         plan.spacings,
-        [(lambda p: body_and_wake(p, aided)) if n else body_and_wake for n in near],
+        [(lambda p: body_and_wake(p, aid)) if n else body_and_wake for n in near],
         store,
         [[(near_tag, *t[1:]) for t in tags] if n else tags for n in near],
     )
@@ -1933,7 +1931,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         # are few and their own (off every lattice), so they are not kept in the store
         release, frames = _tabulate_frames(
             plan.release,
-            lambda p: body_and_wake(p, aided or tier)[:, : len(sols)],
+            lambda p: body_and_wake(p, aid)[:, : len(sols)],
             len(sols),
         )
     out = []
