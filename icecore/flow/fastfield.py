@@ -63,7 +63,7 @@ How it is met:
   tree sums, all of them next to the wing.  The near level's other points and the
   release grids' take a near cluster's part from the tier's grid of it where that grid
   passes its check at its share of the budget (:class:`TierAid`), its exact sum
-  elsewhere: their tree sums cost a half to a third.  The tier's box follows the release
+  elsewhere: their tree sums cost about half.  The tier's box follows the release
   stations, so the near level's values are each plan's own; the other levels' are shared.
 
 Built once per flow solution and plane position and cached on the solution
