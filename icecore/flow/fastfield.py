@@ -574,13 +574,23 @@ def cluster_tree(
     sums are evaluated together) grouped by ``labels`` (N_body,) for tree sums; a
     cluster acts by its expansion beyond ``theta`` × its radius.  ``structural`` (default:
     for several solutions) keeps every edge whatever its strength
-    (:meth:`~icecore.flow.field.FieldTopology.tables`): each solution's sum is then the
-    same to the last bit whichever others are evaluated with it."""
+    (:meth:`~icecore.flow.field.FieldTopology.tables`), and every source panel some
+    solution's strength reaches: each solution's sum is then the same to the last bit
+    whichever others are evaluated with it."""
     sols = list(sols) if isinstance(sols, (list, tuple)) else [sols]
     if structural is None:
         structural = len(sols) > 1
     per = [_cluster_tables(s, labels, structural=structural) for s in sols]
     tables, e_off, s_off = per[0]
+    ssrc = np.stack([t.ssrc for t, _, _ in per], axis=1)
+    # a source panel no set's strength reaches (the tip caps' of the x and z unit streams,
+    # a quarter of the default wing's) adds zeros: dropped, every set's sum keeps its bits
+    live = np.any(ssrc != 0.0, axis=(1, 2))
+    if not live.all():
+        tables = dataclasses.replace(tables, squads=tables.squads[live], ssrc=tables.ssrc[live])
+        ssrc = ssrc[live]
+        kept = [int(live[a:b].sum()) for a, b in zip(s_off[:-1], s_off[1:])]
+        s_off = np.cumsum([0] + kept).astype(np.int64)
     sol = sols[0]
     nb = sol.mesh.n_panels
     corners = sol.mesh.corners
@@ -615,7 +625,7 @@ def cluster_tree(
         float(theta),
         stack("gamma"),
         stack("esrc"),
-        stack("ssrc"),
+        np.ascontiguousarray(ssrc),
     )
 
 
@@ -707,6 +717,8 @@ class _Box:
 
     def take(self, flat: np.ndarray) -> None:
         """Copy what the field's other boxes hold of the points ``flat``."""
+        if len(self.family) == 1:
+            return
         need = _unique_in(flat[~self.done[flat]], len(self.done))
         if not len(need):
             return
@@ -1157,7 +1169,11 @@ class _LazyField:
             blocks = []
             for lv, _, ijk in _cells_of(g.shape, g.cell_off, cells):
                 nc = g.shape[lv] - 1
-                b0 = np.unique(ijk // BLOCK, axis=0) * BLOCK
+                nb = -(-nc // BLOCK)
+                occupied = _unique_in(
+                    np.ravel_multi_index((ijk // BLOCK).T, tuple(nb)), np.prod(nb)
+                )
+                b0 = np.stack(np.unravel_index(occupied, tuple(nb)), axis=1) * BLOCK
                 c = (b0[:, None, :] + _BLOCK_CELLS[None]).reshape(-1, 3)
                 c = c[np.all((c >= 1) & (c <= nc - 2), axis=1)]
                 blocks.append(np.ravel_multi_index(c.T, tuple(nc)) + g.cell_off[lv])

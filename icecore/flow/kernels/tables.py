@@ -25,6 +25,7 @@ from icecore.flow.kernels.velocity import (
     offset_solid_angle,
     source_sum,
     vertex_offset,
+    work_chunk,
 )
 
 # --------------------------------------------------------------------------------------
@@ -395,7 +396,7 @@ def fast_field_velocity(points, field):
     out = np.empty((m, 3))
     nb = field[15].shape[0]
     nw = field[26].shape[0]
-    chunk = 64
+    chunk = work_chunk(m)
     for c in prange((m + chunk - 1) // chunk):
         bs = np.empty((nb + TREE_ROWS, 5))
         ws = np.empty((nw, 5))
@@ -664,7 +665,7 @@ def tree_field_velocity(points, tree, theta2, c0, c1, tier):
     nk = tree[5].shape[1]
     out = np.empty((m, nk, 3))
     nv = tree[0].shape[0]
-    chunk = 64
+    chunk = work_chunk(m)
     for b in prange((m + chunk - 1) // chunk):
         scratch = np.empty((nv, 5))
         acc_e = np.empty((nk, 3))

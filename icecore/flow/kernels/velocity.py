@@ -276,6 +276,16 @@ def edge_point_velocity(
     return qinf[0] + (u + us) / FOUR_PI, qinf[1] + (v + vs) / FOUR_PI, qinf[2] + (w + ws) / FOUR_PI
 
 
+@jit(refcount=False)
+def work_chunk(m):
+    """Points a thread takes at a time out of ``m``: 64, or fewer so that a few dozen
+    points still make some 32 pieces of work (a fill's few dozen points, each a panel sum
+    of tens of microseconds, on one thread of two would cost twice their time; the thread
+    count is not read here, so the kernels stay cacheable).  A point's value does not
+    depend on it."""
+    return max(1, min(64, m // 32))
+
+
 @jit(parallel=True)
 def edge_field_velocity(
     points, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf
@@ -284,7 +294,7 @@ def edge_field_velocity(
     m = points.shape[0]
     out = np.empty((m, 3))
     nv = verts.shape[0]
-    chunk = 64
+    chunk = work_chunk(m)
     nchunks = (m + chunk - 1) // chunk
     for c in prange(nchunks):
         scratch = np.empty((nv, 5))
