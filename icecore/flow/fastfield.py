@@ -449,7 +449,7 @@ class ClusterTree:
         return len(self.e_off) - 1
 
     def args(self) -> tuple:
-        """The tables as :func:`~icecore.flow.kernels.tables.aided_point_velocities` takes them."""
+        """The tables as :func:`~icecore.flow.kernels.tables.tree_field_velocity` takes them."""
         t = self.tables
         return (
             t.verts,
@@ -494,7 +494,7 @@ class ClusterTree:
 @dataclass(frozen=True, eq=False)
 class TierAid:
     """The cluster tier's grids of single tree clusters, where a tree sum takes a near
-    cluster's part from them (:func:`~icecore.flow.kernels.tables.aided_point_velocities`):
+    cluster's part from them (:func:`~icecore.flow.kernels.tables._lane_sums`):
     one lattice level (``origin`` (1, 3), ``h`` (1,), ``shape`` (1, 3)), strength set k of
     cluster c at rows ``(c K + k) n`` of ``values`` (n nodes a grid), ``clean`` (C, K,
     cells) where that grid passes its own check (:func:`tier_aid`)."""

@@ -101,6 +101,49 @@ def test_several_strength_sets_in_one_tree_sum_are_each_its_own():
     np.testing.assert_allclose(c["x"] * both[:, 0] + c["z"] * both[:, 1], own, atol=1e-11)
 
 
+def test_the_lane_sum_is_the_point_by_point_tree_sum_to_the_bit():
+    """The tabulation's tree sum takes LANES points together (one loop over the points per
+    panel, vectorised); every point's value must be the point-by-point sum's to the last
+    bit, whatever the lanes it shares (partly filled blocks, points near and far from a
+    cluster in one block, one cluster or all), or tables would depend on how their points
+    were batched."""
+    import numba
+
+    from icecore.flow.basis import FlowBasis
+    from icecore.flow.kernels.tables import LANES, tree_point_velocities
+
+    @numba.njit
+    def point_by_point(points, t, theta2, c0, c1):
+        nk = t[5].shape[1]
+        out = np.empty((points.shape[0], nk, 3))
+        scratch = np.empty((t[0].shape[0], 5))
+        acc_e = np.empty((nk, 3))
+        acc_s = np.empty((nk, 3))
+        for i in range(points.shape[0]):
+            tree_point_velocities(
+                points[i, 0], points[i, 1], points[i, 2], t[0], t[1], t[2], t[3], t[4],
+                t[5], t[6], t[7], t[8], t[9], t[10], t[11], t[12], t[13], t[14], t[15],
+                theta2, c0, c1, scratch, acc_e, acc_s, out[i],
+            )  # fmt: skip
+        return out
+
+    basis = FlowBasis.build(WingSpec(n_chord=16, n_span=4), FlowSpec())
+    units = [basis.unit_solutions[k] for k in ("x", "z")]
+    _, labels = scipy.cluster.vq.kmeans2(units[0].mesh.centroids, 6, seed=0, minit="++")
+    labels = np.unique(labels, return_inverse=True)[1].reshape(-1)
+    tree = cluster_tree(units, labels, theta=3.0, structural=True)
+    rng = np.random.default_rng(5)
+    # next to the wing and out to 12 m: near and far clusters share blocks
+    r = np.exp(rng.uniform(np.log(0.02), np.log(12.0), 3 * LANES + 7))
+    d = rng.normal(size=(len(r), 3))
+    pts = np.array([0.3, 1.5, 0.0]) + r[:, None] * d / np.linalg.norm(d, axis=1)[:, None]
+    pts = np.ascontiguousarray(pts[~units[0].inside(pts)])
+    for m in (1, LANES - 1, LANES + 1, len(pts)):
+        for c0, c1 in ((0, tree.n), (2, 3)):
+            want = point_by_point(pts[:m], tree.args(), tree.theta**2, c0, c1)
+            np.testing.assert_array_equal(tree.velocity(pts[:m], c0, c1), want)
+
+
 def test_the_cluster_tiers_groups_add_up_to_the_tree_sum_to_the_bit():
     """At the tier's nodes and centres, the whole-body tree sum is served as the sum of
     its one-cluster groups (:class:`~icecore.flow.fastfield._TierSums`): it must be the

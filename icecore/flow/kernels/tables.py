@@ -5,8 +5,9 @@ total velocity from the whole-body grid, which holds the body's and the wake's p
 together (:func:`fast_point_velocity`, :func:`fast_field_velocity`), the body's part next
 to it from the cluster tier and exact edge sums (:func:`near_velocity`), the release grids on
 sheared lattices along the leading edge (:func:`frame_lookup`), the cluster-tree
-multipole sum used to tabulate it (:func:`tree_point_velocity`,
-:func:`tree_field_velocity`), and the grid values themselves (:func:`grid_cell_values`).  The Python side is
+multipole sum used to tabulate it (:func:`tree_field_velocity`, LANES points at a time,
+vectorised; :func:`tree_point_velocities` point by point, for the flight), and the grid
+values themselves (:func:`grid_cell_values`).  The Python side is
 :mod:`icecore.flow.fastfield`; the exact sums are in :mod:`icecore.flow.kernels.velocity`.
 """
 
@@ -572,120 +573,307 @@ def tree_point_velocities(
             out[k, 2] += (acc_e[k, 2] + acc_s[k, 2]) / FOUR_PI
 
 
+#: Points a tabulation's tree sum takes together (:func:`tree_field_velocity`): each
+#: panel's terms for 32 points in one loop over the points, which LLVM vectorises (fewer
+#: are unrolled and not; measured 2.2-2.6x the point-by-point edge sum, the same bits).
+LANES = 32
+
+
 @jit(refcount=False)
-def aided_point_velocities(
-    px,
-    py,
-    pz,
-    tree,
-    theta2,
-    c0,
-    c1,
-    tier,
-    scratch,
-    acc_e,
-    acc_s,
-    part,
-    out,
-):
-    """:func:`tree_point_velocities` at P (the tree's tables ``tree``, as it takes them),
-    into ``out`` (K, 3), where a near cluster's part may come from the cluster tier
-    instead of its exact sum: its grid of that cluster alone, one level on one lattice
-    (``t_origin`` (1, 3), ``t_h`` (1,), ``t_shape`` (1, 3); set k of cluster c from row
-    ``(c K + k) n`` of ``t_values``, n nodes a grid), read where P's cell is clean for that
-    set (``t_clean[c, k, cell]``): ``tier`` is :meth:`icecore.flow.fastfield.TierAid.args`,
-    none with no level.  A cluster beyond ``theta2`` takes its expansion and one without a
-    clean cell its exact sum, as in the tree, added in the tree's order: with no clean cell
-    the sum is the tree's to the bit.  Each set's value
-    depends on its own strengths and cells alone.  ``part`` (K, 3) is work space."""
-    nk = out.shape[0]
-    out[:, :] = 0.0
+def _lane_vertices(c, tree, px, py, pz, work):
+    """:func:`~icecore.flow.kernels.velocity.vertex_offset` of cluster c's vertices for
+    every lane: ``work[0:5]`` (5, V, LANES) holds P - v (3), |P - v| and
+    sqrt(|P - v|² + core²)."""
+    verts = tree[0]
+    vcore2 = tree[1]
+    v_list = tree[11]
+    v_off = tree[12]
+    for j in range(v_off[c], v_off[c + 1]):
+        v = v_list[j]
+        vx = verts[v, 0]
+        vy = verts[v, 1]
+        vz = verts[v, 2]
+        c2v = vcore2[v]
+        for b in range(LANES):
+            ax = px[b] - vx
+            ay = py[b] - vy
+            az = pz[b] - vz
+            r2 = ax * ax + ay * ay + az * az
+            work[0, v, b] = ax
+            work[1, v, b] = ay
+            work[2, v, b] = az
+            work[3, v, b] = math.sqrt(r2)
+            work[4, v, b] = math.sqrt(r2 + c2v)
+
+
+@jit
+def _lane_edges(c, tree, work, acc):
+    """Cluster c's edge sums (:func:`~icecore.flow.kernels.velocity.edge_terms`, the same
+    operations in the same order) for every lane and strength set into ``acc`` (K, 3,
+    LANES), times 4 pi.  Its temporaries are its own (LLVM vectorises loops over the
+    lanes only where it can tell what they write from what they read)."""
+    edges = tree[2]
+    elen = tree[3]
+    ecore2 = tree[4]
+    gamma = tree[5]
+    esrc = tree[6]
+    e_off = tree[9]
+    nk = gamma.shape[1]
+    lg = np.empty(LANES)
+    f = np.empty(LANES)
+    tx = np.empty(LANES)
+    ty = np.empty(LANES)
+    tz = np.empty(LANES)
+    acc[:, :, :] = 0.0
+    for e in range(e_off[c], e_off[c + 1]):
+        ia = edges[e, 0]
+        ib = edges[e, 1]
+        d = elen[e]
+        thr = 1e-14 * d
+        cut = (1e-12 * d) ** 2
+        ec2 = ecore2[e]
+        for b in range(LANES):
+            den = work[4, ia, b] + work[4, ib, b] - d
+            lg[b] = (work[4, ia, b] + work[4, ib, b] + d) / den if den > thr else 1.0
+        # libm's log, point by point (LLVM has no vector form of it here)
+        for b in range(LANES):
+            lg[b] = math.log(lg[b])
+        for b in range(LANES):
+            ax = work[0, ia, b]
+            ay = work[1, ia, b]
+            az = work[2, ia, b]
+            bx = work[0, ib, b]
+            by = work[1, ib, b]
+            bz = work[2, ib, b]
+            ra = work[4, ia, b]
+            rb = work[4, ib, b]
+            den = ra + rb - d
+            lg[b] = lg[b] if den > thr else 0.0
+            cx = ay * bz - az * by
+            cy = az * bx - ax * bz
+            cz = ax * by - ay * bx
+            c2 = cx * cx + cy * cy + cz * cz + ec2
+            ex = ax - bx
+            ey = ay - by
+            ez = az - bz
+            num = ex * (ax / ra - bx / rb) + ey * (ay / ra - by / rb) + ez * (az / ra - bz / rb)
+            f[b] = num / c2 if c2 > cut and ra > 0.0 and rb > 0.0 else 0.0
+            tx[b] = cx
+            ty[b] = cy
+            tz[b] = cz
+        for k in range(nk):
+            gk = gamma[e, k]
+            sx = esrc[e, k, 0]
+            sy = esrc[e, k, 1]
+            sz = esrc[e, k, 2]
+            for b in range(LANES):
+                g = gk * f[b]
+                acc[k, 0, b] += lg[b] * sx + g * tx[b]
+                acc[k, 1, b] += lg[b] * sy + g * ty[b]
+                acc[k, 2, b] += lg[b] * sz + g * tz[b]
+
+
+@jit
+def _lane_sources(c, tree, work, acc):
+    """Cluster c's source panels (:func:`~icecore.flow.kernels.velocity.offset_solid_angle`
+    times sigma n, the same operations in the same order) for every lane and strength set
+    into ``acc`` (K, 3, LANES), times 4 pi (its temporaries its own, as in
+    :func:`_lane_edges`)."""
+    squads = tree[7]
+    ssrc = tree[8]
+    s_off = tree[10]
+    nk = ssrc.shape[1]
+    num = np.empty(LANES)
+    den = np.empty(LANES)
+    omega = np.empty(LANES)
+    acc[:, :, :] = 0.0
+    for s in range(s_off[c], s_off[c + 1]):
+        i0 = squads[s, 0]
+        i1 = squads[s, 1]
+        i2 = squads[s, 2]
+        i3 = squads[s, 3]
+        for b in range(LANES):
+            ax = -work[0, i0, b]
+            ay = -work[1, i0, b]
+            az = -work[2, i0, b]
+            bx = -work[0, i1, b]
+            by = -work[1, i1, b]
+            bz = -work[2, i1, b]
+            cx = -work[0, i2, b]
+            cy = -work[1, i2, b]
+            cz = -work[2, i2, b]
+            dx = -work[0, i3, b]
+            dy = -work[1, i3, b]
+            dz = -work[2, i3, b]
+            ra = work[3, i0, b]
+            rb = work[3, i1, b]
+            rc = work[3, i2, b]
+            rd = work[3, i3, b]
+            ab = ax * bx + ay * by + az * bz
+            ac = ax * cx + ay * cy + az * cz
+            ad = ax * dx + ay * dy + az * dz
+            bc = bx * cx + by * cy + bz * cz
+            cd = cx * dx + cy * dy + cz * dz
+            n1 = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+            d1 = ra * rb * rc + ab * rc + ac * rb + bc * ra
+            n2 = ax * (cy * dz - cz * dy) + ay * (cz * dx - cx * dz) + az * (cx * dy - cy * dx)
+            d2 = ra * rc * rd + ac * rd + ad * rc + cd * ra
+            flat1 = n1 == 0.0 and d1 <= 0.0
+            flat2 = n2 == 0.0 and d2 <= 0.0
+            n1 = 0.0 if flat1 else n1
+            d1 = 1.0 if flat1 else d1
+            n2 = 0.0 if flat2 else n2
+            d2 = 1.0 if flat2 else d2
+            num[b] = n1 * d2 + n2 * d1
+            den[b] = d1 * d2 - n1 * n2
+        for b in range(LANES):
+            omega[b] = -2.0 * math.atan2(num[b], den[b])
+        for k in range(nk):
+            sx = ssrc[s, k, 0]
+            sy = ssrc[s, k, 1]
+            sz = ssrc[s, k, 2]
+            for b in range(LANES):
+                acc[k, 0, b] += omega[b] * sx
+                acc[k, 1, b] += omega[b] * sy
+                acc[k, 2, b] += omega[b] * sz
+
+
+@jit
+def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s, lanes, out):
+    """The tree sum (:func:`tree_point_velocities`) at points ``i0 .. i0+nb-1`` (nb <=
+    LANES) into ``out`` rows (M, K, 3), where a near cluster's part may come from the
+    cluster tier instead of its exact sum: its grid of that cluster alone, one level on
+    one lattice (``t_origin`` (1, 3), ``t_h`` (1,), ``t_shape`` (1, 3); set k of cluster
+    c from row ``(c K + k) n`` of ``t_values``, n nodes a grid), read where the point's
+    cell is clean for that set (``t_clean[c, k, cell]``): ``tier`` is
+    :meth:`icecore.flow.fastfield.TierAid.args`, none with no level.  A cluster beyond
+    ``theta2`` takes its expansion and one without a clean cell its exact sum, as in the
+    tree, added in the tree's order: with no clean cell the sum is the tree's to the bit.
+    Each set's value depends on its own strengths and cells alone.
+
+    A cluster's exact sum is evaluated for all the lanes at once where any of them needs
+    it (:func:`_lane_vertices`, :func:`_lane_edges`, :func:`_lane_sources`; lanes past
+    ``nb`` repeat the last point); each point's value is the one a point-by-point sum
+    gives, to the bit.  ``work`` (5, V, LANES), ``t`` (6, LANES), ``acc_e``, ``acc_s``
+    (K, 3, LANES), ``lanes`` (12, LANES) are work space."""
+    nk = out.shape[1]
     centres = tree[13]
     radius2 = tree[14]
+    coef = tree[15]
     t_origin, t_h, t_shape, t_values, t_clean = tier
-    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, t_origin, t_h, t_shape)
-    ny = t_shape[0, 1] if lev == 0 else 1
-    nz = t_shape[0, 2] if lev == 0 else 1
-    n = t_shape[0, 0] * ny * nz if lev == 0 else 0
-    cell = (i * (ny - 1) + j) * (nz - 1) + k
+    ny = t_shape[0, 1] if t_shape.shape[0] else 1
+    nz = t_shape[0, 2] if t_shape.shape[0] else 1
+    n = t_shape[0, 0] * ny * nz if t_shape.shape[0] else 0
+    for b in range(LANES):
+        q = i0 + min(b, nb - 1)
+        lanes[0, b] = points[q, 0]
+        lanes[1, b] = points[q, 1]
+        lanes[2, b] = points[q, 2]
+    for b in range(nb):
+        lev, fx, fy, fz, i, j, k = grid_locate(
+            lanes[0, b], lanes[1, b], lanes[2, b], t_origin, t_h, t_shape
+        )
+        lanes[3, b] = lev
+        lanes[4, b] = fx
+        lanes[5, b] = fy
+        lanes[6, b] = fz
+        lanes[7, b] = i
+        lanes[8, b] = j
+        lanes[9, b] = k
+        out[i0 + b, :, :] = 0.0
     for c in range(c0, c1):
-        clean = 0
-        if lev == 0:
-            dx = px - centres[c, 0]
-            dy = py - centres[c, 1]
-            dz = pz - centres[c, 2]
-            if dx * dx + dy * dy + dz * dz <= theta2 * radius2[c]:
+        need = False
+        for b in range(nb):
+            dx = lanes[0, b] - centres[c, 0]
+            dy = lanes[1, b] - centres[c, 1]
+            dz = lanes[2, b] - centres[c, 2]
+            near = dx * dx + dy * dy + dz * dz <= theta2 * radius2[c]
+            clean = 0
+            if lanes[3, b] == 0.0 and near:
+                cell = (int(lanes[7, b]) * (ny - 1) + int(lanes[8, b])) * (nz - 1) + int(
+                    lanes[9, b]
+                )
                 for s in range(nk):
                     if t_clean[c, s, cell] != 0:
                         clean += 1
-        if clean < nk:
-            tree_point_velocities(
-                px,
-                py,
-                pz,
-                tree[0],
-                tree[1],
-                tree[2],
-                tree[3],
-                tree[4],
-                tree[5],
-                tree[6],
-                tree[7],
-                tree[8],
-                tree[9],
-                tree[10],
-                tree[11],
-                tree[12],
-                centres,
-                radius2,
-                tree[15],
-                theta2,
-                c,
-                c + 1,
-                scratch,
-                acc_e,
-                acc_s,
-                part,
-            )
-        for s in range(nk):
-            if clean > 0 and t_clean[c, s, cell] != 0:
-                u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, (c * nk + s) * n, t_values)
-            else:
-                u, v, w = part[s, 0], part[s, 1], part[s, 2]
-            out[s, 0] += u
-            out[s, 1] += v
-            out[s, 2] += w
+            lanes[10, b] = clean
+            lanes[11, b] = 1.0 if near else 0.0
+            if near and clean < nk:
+                need = True
+        if need:
+            _lane_vertices(c, tree, lanes[0], lanes[1], lanes[2], work)
+            _lane_edges(c, tree, work, acc_e)
+            _lane_sources(c, tree, work, acc_s)
+        for b in range(nb):
+            clean = int(lanes[10, b])
+            i = int(lanes[7, b])
+            j = int(lanes[8, b])
+            k = int(lanes[9, b])
+            cell = (i * (ny - 1) + j) * (nz - 1) + k
+            for s in range(nk):
+                if clean > 0 and t_clean[c, s, cell] != 0:
+                    u, v, w = interpolate(
+                        lanes[4, b],
+                        lanes[5, b],
+                        lanes[6, b],
+                        i,
+                        j,
+                        k,
+                        ny,
+                        nz,
+                        (c * nk + s) * n,
+                        t_values,
+                    )
+                elif lanes[11, b] == 0.0:
+                    u, v, w = cluster_multipole_velocity(
+                        lanes[0, b], lanes[1, b], lanes[2, b], centres[c], coef[c, s]
+                    )
+                    u = 0.0 + u
+                    v = 0.0 + v
+                    w = 0.0 + w
+                else:
+                    u = 0.0 + (acc_e[s, 0, b] + acc_s[s, 0, b]) / FOUR_PI
+                    v = 0.0 + (acc_e[s, 1, b] + acc_s[s, 1, b]) / FOUR_PI
+                    w = 0.0 + (acc_e[s, 2, b] + acc_s[s, 2, b]) / FOUR_PI
+                out[i0 + b, s, 0] += u
+                out[i0 + b, s, 1] += v
+                out[i0 + b, s, 2] += w
 
 
 @jit(parallel=True)
 def tree_field_velocity(points, tree, theta2, c0, c1, tier):
-    """:func:`aided_point_velocities` at many points (M, 3) -> (M, K, 3) m/s; ``tree`` is
-    :meth:`icecore.flow.fastfield.ClusterTree.args`."""
+    """:func:`_lane_sums` at many points (M, 3) -> (M, K, 3) m/s, LANES points at a time;
+    ``tree`` is :meth:`icecore.flow.fastfield.ClusterTree.args`."""
     m = points.shape[0]
     nk = tree[5].shape[1]
     out = np.empty((m, nk, 3))
     nv = tree[0].shape[0]
-    chunk = work_chunk(m)
-    for b in prange((m + chunk - 1) // chunk):
-        scratch = np.empty((nv, 5))
-        acc_e = np.empty((nk, 3))
-        acc_s = np.empty((nk, 3))
-        part = np.empty((nk, 3))
-        for i in range(b * chunk, min(m, (b + 1) * chunk)):
-            aided_point_velocities(
-                points[i, 0],
-                points[i, 1],
-                points[i, 2],
+    blocks = (m + LANES - 1) // LANES
+    # blocks a thread takes at a time: its work arrays are allocated once for them
+    per = max(1, min(8, blocks // 8))
+    for g in prange((blocks + per - 1) // per):
+        work = np.empty((5, nv, LANES))
+        t = np.empty((6, LANES))
+        acc_e = np.empty((nk, 3, LANES))
+        acc_s = np.empty((nk, 3, LANES))
+        lanes = np.empty((12, LANES))
+        for q in range(g * per, min(blocks, (g + 1) * per)):
+            i0 = q * LANES
+            _lane_sums(
+                points,
+                i0,
+                min(LANES, m - i0),
                 tree,
                 theta2,
                 c0,
                 c1,
                 tier,
-                scratch,
+                work,
+                t,
                 acc_e,
                 acc_s,
-                part,
-                out[i],
+                lanes,
+                out,
             )
     return out
 
