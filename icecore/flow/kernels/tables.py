@@ -20,9 +20,12 @@ import numpy as np
 from icecore._jit import jit, prange
 from icecore.flow.kernels.influence import FOUR_PI
 from icecore.flow.kernels.velocity import (
+    SERIES_BELOW,
+    atan_series,
     edge_point_velocity,
     edge_sum,
     edge_terms,
+    log_ratio_series,
     offset_solid_angle,
     source_sum,
     vertex_offset,
@@ -620,6 +623,8 @@ def _lane_edges(c, tree, work, acc):
     e_off = tree[9]
     nk = gamma.shape[1]
     lg = np.empty(LANES)
+    xs = np.empty(LANES)
+    arg = np.empty(LANES)
     f = np.empty(LANES)
     tx = np.empty(LANES)
     ty = np.empty(LANES)
@@ -633,11 +638,16 @@ def _lane_edges(c, tree, work, acc):
         cut = (1e-12 * d) ** 2
         ec2 = ecore2[e]
         for b in range(LANES):
-            den = work[4, ia, b] + work[4, ib, b] - d
-            lg[b] = (work[4, ia, b] + work[4, ib, b] + d) / den if den > thr else 1.0
-        # libm's log, point by point (LLVM has no vector form of it here)
+            sb = work[4, ia, b] + work[4, ib, b]
+            den = sb - d
+            xs[b] = d / sb
+            lg[b] = log_ratio_series(xs[b])
+            arg[b] = (sb + d) / den if den > thr else 1.0
+        # libm's log where the series does not serve, point by point (LLVM has no vector
+        # form of it here); log(1) = 0 where the edge's line passes through the point
         for b in range(LANES):
-            lg[b] = math.log(lg[b])
+            if xs[b] > SERIES_BELOW:
+                lg[b] = math.log(arg[b])
         for b in range(LANES):
             ax = work[0, ia, b]
             ay = work[1, ia, b]
@@ -647,8 +657,6 @@ def _lane_edges(c, tree, work, acc):
             bz = work[2, ib, b]
             ra = work[4, ia, b]
             rb = work[4, ib, b]
-            den = ra + rb - d
-            lg[b] = lg[b] if den > thr else 0.0
             cx = ay * bz - az * by
             cy = az * bx - ax * bz
             cz = ax * by - ay * bx
@@ -686,6 +694,7 @@ def _lane_sources(c, tree, work, acc):
     num = np.empty(LANES)
     den = np.empty(LANES)
     omega = np.empty(LANES)
+    small = np.empty(LANES, dtype=np.bool_)
     acc[:, :, :] = 0.0
     for s in range(s_off[c], s_off[c + 1]):
         i0 = squads[s, 0]
@@ -724,10 +733,16 @@ def _lane_sources(c, tree, work, acc):
             d1 = 1.0 if flat1 else d1
             n2 = 0.0 if flat2 else n2
             d2 = 1.0 if flat2 else d2
-            num[b] = n1 * d2 + n2 * d1
-            den[b] = d1 * d2 - n1 * n2
+            y = n1 * d2 + n2 * d1
+            x = d1 * d2 - n1 * n2
+            num[b] = y
+            den[b] = x
+            small[b] = x > 0.0 and abs(y) <= SERIES_BELOW * x
+            omega[b] = -2.0 * atan_series(y / x)
+        # libm's atan2 where the series does not serve, point by point
         for b in range(LANES):
-            omega[b] = -2.0 * math.atan2(num[b], den[b])
+            if not small[b]:
+                omega[b] = -2.0 * math.atan2(num[b], den[b])
         for k in range(nk):
             sx = ssrc[s, k, 0]
             sy = ssrc[s, k, 1]
