@@ -102,3 +102,18 @@ def test_solid_angle_closed_surface():
     outside = solid_angle_sum(np.array([[3.0, 0.0, 0.0], [0.0, 1.5, 0.0]]), m.corners)
     np.testing.assert_allclose(inside, 1.0, atol=1e-12)  # exact for a watertight mesh
     np.testing.assert_allclose(outside, 0.0, atol=1e-12)
+
+
+def test_the_series_that_stand_in_for_log_and_atan2_are_exact_to_rounding():
+    """Where an edge's log term or a panel's half-angle is small the kernels sum its
+    series (:data:`~icecore.flow.kernels.velocity.SERIES_BELOW`); against numpy's arctanh
+    and arctan over the whole range they must be within two units in the last place (a
+    series one term short is off by 6.7e-16 at the end of the range)."""
+    from icecore.flow.kernels.velocity import SERIES_BELOW, atan_series, log_ratio_series
+
+    x = np.linspace(0.0, SERIES_BELOW, 20001)[1:]
+    got = np.array([log_ratio_series(v) for v in x])
+    np.testing.assert_allclose(got, 2.0 * np.arctanh(x), rtol=4.5e-16, atol=0)  # 3.6e-16
+    t = np.linspace(-SERIES_BELOW, SERIES_BELOW, 20000)
+    got = np.array([atan_series(v) for v in t])
+    np.testing.assert_allclose(got, np.arctan(t), rtol=4.5e-16, atol=0)  # 2.2e-16
