@@ -101,12 +101,12 @@ def test_several_strength_sets_in_one_tree_sum_are_each_its_own():
     np.testing.assert_allclose(c["x"] * both[:, 0] + c["z"] * both[:, 1], own, atol=1e-11)
 
 
-def test_the_lane_sum_is_the_point_by_point_tree_sum_to_the_bit():
+def test_the_lane_sum_keeps_each_points_bits_and_the_point_by_point_sum():
     """The tabulation's tree sum takes LANES points together (one loop over the points per
-    panel, vectorised); every point's value must be the point-by-point sum's to the last
-    bit, whatever the lanes it shares (partly filled blocks, points near and far from a
-    cluster in one block, one cluster or all), or tables would depend on how their points
-    were batched."""
+    panel, vectorised, with series for small log and atan2 terms).  A point's value must
+    not depend on the lanes it shares (partly filled blocks, near and far points in one
+    block, another order), or tables would depend on how their points were batched; and
+    it must be the point-by-point tree sum (libm's log and atan2) to rounding."""
     import numba
 
     from icecore.flow.basis import FlowBasis
@@ -138,10 +138,15 @@ def test_the_lane_sum_is_the_point_by_point_tree_sum_to_the_bit():
     d = rng.normal(size=(len(r), 3))
     pts = np.array([0.3, 1.5, 0.0]) + r[:, None] * d / np.linalg.norm(d, axis=1)[:, None]
     pts = np.ascontiguousarray(pts[~units[0].inside(pts)])
-    for m in (1, LANES - 1, LANES + 1, len(pts)):
-        for c0, c1 in ((0, tree.n), (2, 3)):
-            want = point_by_point(pts[:m], tree.args(), tree.theta**2, c0, c1)
-            np.testing.assert_array_equal(tree.velocity(pts[:m], c0, c1), want)
+    order = rng.permutation(len(pts))
+    for c0, c1 in ((0, tree.n), (2, 3)):
+        every = tree.velocity(pts, c0, c1)
+        for m in (1, LANES - 1, LANES + 1):
+            np.testing.assert_array_equal(tree.velocity(pts[:m], c0, c1), every[:m])
+        np.testing.assert_array_equal(tree.velocity(pts[order], c0, c1), every[order])
+        want = point_by_point(pts, tree.args(), tree.theta**2, c0, c1)
+        scale = np.abs(want).max(axis=(1, 2), keepdims=True)
+        assert np.all(np.abs(every - want) <= 1e-14 * scale), np.abs(every - want).max()
 
 
 def test_the_cluster_tiers_groups_add_up_to_the_tree_sum_to_the_bit():

@@ -105,10 +105,10 @@ def test_solid_angle_closed_surface():
 
 
 def test_the_series_that_stand_in_for_log_and_atan2_are_exact_to_rounding():
-    """Where an edge's log term or a panel's half-angle is small the kernels sum its
-    series (:data:`~icecore.flow.kernels.velocity.SERIES_BELOW`); against numpy's arctanh
-    and arctan over the whole range they must be within two units in the last place (a
-    series one term short is off by 6.7e-16 at the end of the range)."""
+    """Where an edge's log term or a panel's half-angle is small the tabulation's lane sums
+    take its series (:data:`~icecore.flow.kernels.velocity.SERIES_BELOW`); against
+    numpy's arctanh and arctan over the whole range they must be within two units in the
+    last place (a series one term short is off by 6.7e-16 at the end of the range)."""
     from icecore.flow.kernels.velocity import SERIES_BELOW, atan_series, log_ratio_series
 
     x = np.linspace(0.0, SERIES_BELOW, 20001)[1:]

@@ -139,11 +139,13 @@ def vertex_offsets(px, py, pz, verts, vcore2, scratch):
         vertex_offset(px, py, pz, verts, vcore2, scratch, v)
 
 
-#: Where an edge's log term and a source panel's solid angle are small their series are
-#: summed in place of libm's ``log`` and ``atan2``: below this ratio (an edge's length
-#: to its vertices' summed distances; a half-angle's tangent) eight terms leave out less
-#: than 1e-17 of the value, under its rounding, and a loop over many points that takes
-#: them vectorises (:mod:`icecore.flow.kernels.tables`).
+#: Where an edge's log term and a source panel's solid angle are small, the tabulation's
+#: sums over many points (:mod:`icecore.flow.kernels.tables`) take their series in place
+#: of libm's ``log`` and ``atan2``: below this ratio (an edge's length to its vertices'
+#: summed distances; a half-angle's tangent) eight terms leave out less than 1e-17 of the
+#: value, under its rounding, and the loops vectorise.  The point-by-point sums keep libm:
+#: there the branch between the two cost more than the series saved (the exact sum at
+#: half its speed).
 SERIES_BELOW = 0.1
 
 
@@ -193,13 +195,8 @@ def edge_terms(scratch, edges, elen, ecore2, e):
     bz = scratch[ib, 2]
     ra = scratch[ia, 4]
     rb = scratch[ib, 4]
-    s = ra + rb
-    den = s - d
-    x = d / s
-    if x <= SERIES_BELOW:
-        lg = log_ratio_series(x)
-    else:
-        lg = math.log((s + d) / den) if den > 1e-14 * d else 0.0
+    den = ra + rb - d
+    lg = math.log((ra + rb + d) / den) if den > 1e-14 * d else 0.0
     cx = ay * bz - az * by
     cy = az * bx - ax * bz
     cz = ax * by - ay * bx
@@ -267,11 +264,7 @@ def offset_solid_angle(scratch, i0, i1, i2, i3):
         n2 = 0.0
         d2 = 1.0
     # the two half-angles add as the arguments of (d1 + i n1)(d2 + i n2): one atan2
-    y = n1 * d2 + n2 * d1
-    x = d1 * d2 - n1 * n2
-    if x > 0.0 and abs(y) <= SERIES_BELOW * x:
-        return -2.0 * atan_series(y / x)
-    return -2.0 * math.atan2(y, x)
+    return -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
 
 
 @jit(refcount=False)
