@@ -27,6 +27,7 @@ from icecore.flow.kernels.velocity import (
     edge_terms,
     log_ratio_series,
     offset_solid_angle,
+    quad_half_angles,
     source_sum,
     vertex_offset,
     work_chunk,
@@ -702,39 +703,24 @@ def _lane_sources(c, tree, work, acc):
         i2 = squads[s, 2]
         i3 = squads[s, 3]
         for b in range(LANES):
-            ax = -work[0, i0, b]
-            ay = -work[1, i0, b]
-            az = -work[2, i0, b]
-            bx = -work[0, i1, b]
-            by = -work[1, i1, b]
-            bz = -work[2, i1, b]
-            cx = -work[0, i2, b]
-            cy = -work[1, i2, b]
-            cz = -work[2, i2, b]
-            dx = -work[0, i3, b]
-            dy = -work[1, i3, b]
-            dz = -work[2, i3, b]
-            ra = work[3, i0, b]
-            rb = work[3, i1, b]
-            rc = work[3, i2, b]
-            rd = work[3, i3, b]
-            ab = ax * bx + ay * by + az * bz
-            ac = ax * cx + ay * cy + az * cz
-            ad = ax * dx + ay * dy + az * dz
-            bc = bx * cx + by * cy + bz * cz
-            cd = cx * dx + cy * dy + cz * dz
-            n1 = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
-            d1 = ra * rb * rc + ab * rc + ac * rb + bc * ra
-            n2 = ax * (cy * dz - cz * dy) + ay * (cz * dx - cx * dz) + az * (cx * dy - cy * dx)
-            d2 = ra * rc * rd + ac * rd + ad * rc + cd * ra
-            flat1 = n1 == 0.0 and d1 <= 0.0
-            flat2 = n2 == 0.0 and d2 <= 0.0
-            n1 = 0.0 if flat1 else n1
-            d1 = 1.0 if flat1 else d1
-            n2 = 0.0 if flat2 else n2
-            d2 = 1.0 if flat2 else d2
-            y = n1 * d2 + n2 * d1
-            x = d1 * d2 - n1 * n2
+            y, x = quad_half_angles(
+                -work[0, i0, b],
+                -work[1, i0, b],
+                -work[2, i0, b],
+                -work[0, i1, b],
+                -work[1, i1, b],
+                -work[2, i1, b],
+                -work[0, i2, b],
+                -work[1, i2, b],
+                -work[2, i2, b],
+                -work[0, i3, b],
+                -work[1, i3, b],
+                -work[2, i3, b],
+                work[3, i0, b],
+                work[3, i1, b],
+                work[3, i2, b],
+                work[3, i3, b],
+            )
             num[b] = y
             den[b] = x
             small[b] = x > 0.0 and abs(y) <= SERIES_BELOW * x

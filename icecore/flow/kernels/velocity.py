@@ -227,27 +227,11 @@ def edge_sum(scratch, edges, elen, ecore2, gamma, esrc, e0, e1):
     return u, v, w
 
 
-@jit(refcount=False)
-def offset_solid_angle(scratch, i0, i1, i2, i3):
-    """Solid angle (sr, signed) of the quad with vertices i0 .. i3 seen from P, from the
-    vertex offsets in ``scratch`` (:func:`vertex_offsets`)."""
-    # vectors from P to the corners are -(P - c)
-    ax = -scratch[i0, 0]
-    ay = -scratch[i0, 1]
-    az = -scratch[i0, 2]
-    bx = -scratch[i1, 0]
-    by = -scratch[i1, 1]
-    bz = -scratch[i1, 2]
-    cx = -scratch[i2, 0]
-    cy = -scratch[i2, 1]
-    cz = -scratch[i2, 2]
-    dx = -scratch[i3, 0]
-    dy = -scratch[i3, 1]
-    dz = -scratch[i3, 2]
-    ra = scratch[i0, 3]
-    rb = scratch[i1, 3]
-    rc = scratch[i2, 3]
-    rd = scratch[i3, 3]
+@jit(inline="always")
+def quad_half_angles(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ra, rb, rc, rd):
+    """The solid angle of a quad seen from P as -2 atan2(y, x): (y, x), from the vectors
+    from P to its corners (a .. d) and their lengths (ra .. rd).  The quad's two triangles'
+    half-angles add as the arguments of (d1 + i n1)(d2 + i n2)."""
     ab = ax * bx + ay * by + az * bz
     ac = ax * cx + ay * cy + az * cz
     ad = ax * dx + ay * dy + az * dz
@@ -263,8 +247,33 @@ def offset_solid_angle(scratch, i0, i1, i2, i3):
     if n2 == 0.0 and d2 <= 0.0:
         n2 = 0.0
         d2 = 1.0
-    # the two half-angles add as the arguments of (d1 + i n1)(d2 + i n2): one atan2
-    return -2.0 * math.atan2(n1 * d2 + n2 * d1, d1 * d2 - n1 * n2)
+    return n1 * d2 + n2 * d1, d1 * d2 - n1 * n2
+
+
+@jit(refcount=False)
+def offset_solid_angle(scratch, i0, i1, i2, i3):
+    """Solid angle (sr, signed) of the quad with vertices i0 .. i3 seen from P, from the
+    vertex offsets in ``scratch`` (:func:`vertex_offsets`)."""
+    # vectors from P to the corners are -(P - c)
+    y, x = quad_half_angles(
+        -scratch[i0, 0],
+        -scratch[i0, 1],
+        -scratch[i0, 2],
+        -scratch[i1, 0],
+        -scratch[i1, 1],
+        -scratch[i1, 2],
+        -scratch[i2, 0],
+        -scratch[i2, 1],
+        -scratch[i2, 2],
+        -scratch[i3, 0],
+        -scratch[i3, 1],
+        -scratch[i3, 2],
+        scratch[i0, 3],
+        scratch[i1, 3],
+        scratch[i2, 3],
+        scratch[i3, 3],
+    )
+    return -2.0 * math.atan2(y, x)
 
 
 @jit(refcount=False)
