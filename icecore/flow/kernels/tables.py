@@ -584,9 +584,9 @@ LANES = 32
 
 
 @jit(refcount=False)
-def _lane_vertices(c, tree, px, py, pz, work):
+def _lane_vertices(c, tree, px, py, pz, nl, work):
     """:func:`~icecore.flow.kernels.velocity.vertex_offset` of cluster c's vertices for
-    every lane: ``work[0:5]`` (5, V, LANES) holds P - v (3), |P - v| and
+    the first ``nl`` lanes: ``work[0:5]`` (5, V, LANES) holds P - v (3), |P - v| and
     sqrt(|P - v|² + core²)."""
     verts = tree[0]
     vcore2 = tree[1]
@@ -598,7 +598,7 @@ def _lane_vertices(c, tree, px, py, pz, work):
         vy = verts[v, 1]
         vz = verts[v, 2]
         c2v = vcore2[v]
-        for b in range(LANES):
+        for b in range(nl):
             ax = px[b] - vx
             ay = py[b] - vy
             az = pz[b] - vz
@@ -611,10 +611,10 @@ def _lane_vertices(c, tree, px, py, pz, work):
 
 
 @jit
-def _lane_edges(c, tree, work, acc):
+def _lane_edges(c, tree, work, nl, acc):
     """Cluster c's edge sums (:func:`~icecore.flow.kernels.velocity.edge_terms`, the same
-    operations in the same order) for every lane and strength set into ``acc`` (K, 3,
-    LANES), times 4 pi.  Its temporaries are its own (LLVM vectorises loops over the
+    operations in the same order, with :func:`log_ratio_series` where it serves) for the
+    first ``nl`` lanes and every strength set into ``acc`` (K, 3, LANES), times 4 pi.  Its temporaries are its own (LLVM vectorises loops over the
     lanes only where it can tell what they write from what they read)."""
     edges = tree[2]
     elen = tree[3]
@@ -638,7 +638,7 @@ def _lane_edges(c, tree, work, acc):
         thr = 1e-14 * d
         cut = (1e-12 * d) ** 2
         ec2 = ecore2[e]
-        for b in range(LANES):
+        for b in range(nl):
             sb = work[4, ia, b] + work[4, ib, b]
             den = sb - d
             xs[b] = d / sb
@@ -646,10 +646,10 @@ def _lane_edges(c, tree, work, acc):
             arg[b] = (sb + d) / den if den > thr else 1.0
         # libm's log where the series does not serve, point by point (LLVM has no vector
         # form of it here); log(1) = 0 where the edge's line passes through the point
-        for b in range(LANES):
+        for b in range(nl):
             if xs[b] > SERIES_BELOW:
                 lg[b] = math.log(arg[b])
-        for b in range(LANES):
+        for b in range(nl):
             ax = work[0, ia, b]
             ay = work[1, ia, b]
             az = work[2, ia, b]
@@ -675,7 +675,7 @@ def _lane_edges(c, tree, work, acc):
             sx = esrc[e, k, 0]
             sy = esrc[e, k, 1]
             sz = esrc[e, k, 2]
-            for b in range(LANES):
+            for b in range(nl):
                 g = gk * f[b]
                 acc[k, 0, b] += lg[b] * sx + g * tx[b]
                 acc[k, 1, b] += lg[b] * sy + g * ty[b]
@@ -683,11 +683,11 @@ def _lane_edges(c, tree, work, acc):
 
 
 @jit
-def _lane_sources(c, tree, work, acc):
+def _lane_sources(c, tree, work, nl, acc):
     """Cluster c's source panels (:func:`~icecore.flow.kernels.velocity.offset_solid_angle`
-    times sigma n, the same operations in the same order) for every lane and strength set
-    into ``acc`` (K, 3, LANES), times 4 pi (its temporaries its own, as in
-    :func:`_lane_edges`)."""
+    times sigma n, the same operations in the same order, with :func:`atan_series` where it
+    serves) for the first ``nl`` lanes and every strength set into ``acc`` (K, 3, LANES),
+    times 4 pi (its temporaries its own, as in :func:`_lane_edges`)."""
     squads = tree[7]
     ssrc = tree[8]
     s_off = tree[10]
@@ -702,7 +702,7 @@ def _lane_sources(c, tree, work, acc):
         i1 = squads[s, 1]
         i2 = squads[s, 2]
         i3 = squads[s, 3]
-        for b in range(LANES):
+        for b in range(nl):
             y, x = quad_half_angles(
                 -work[0, i0, b],
                 -work[1, i0, b],
@@ -726,21 +726,21 @@ def _lane_sources(c, tree, work, acc):
             small[b] = x > 0.0 and abs(y) <= SERIES_BELOW * x
             omega[b] = -2.0 * atan_series(y / x)
         # libm's atan2 where the series does not serve, point by point
-        for b in range(LANES):
+        for b in range(nl):
             if not small[b]:
                 omega[b] = -2.0 * math.atan2(num[b], den[b])
         for k in range(nk):
             sx = ssrc[s, k, 0]
             sy = ssrc[s, k, 1]
             sz = ssrc[s, k, 2]
-            for b in range(LANES):
+            for b in range(nl):
                 acc[k, 0, b] += omega[b] * sx
                 acc[k, 1, b] += omega[b] * sy
                 acc[k, 2, b] += omega[b] * sz
 
 
 @jit
-def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s, lanes, out):
+def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, packed, acc_e, acc_s, lanes, out):
     """The tree sum (:func:`tree_point_velocities`) at points ``i0 .. i0+nb-1`` (nb <=
     LANES) into ``out`` rows (M, K, 3), where a near cluster's part may come from the
     cluster tier instead of its exact sum: its grid of that cluster alone, one level on
@@ -752,11 +752,11 @@ def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s
     tree, added in the tree's order: with no clean cell the sum is the tree's to the bit.
     Each set's value depends on its own strengths and cells alone.
 
-    A cluster's exact sum is evaluated for all the lanes at once where any of them needs
-    it (:func:`_lane_vertices`, :func:`_lane_edges`, :func:`_lane_sources`; lanes past
-    ``nb`` repeat the last point); each point's value is the one a point-by-point sum
-    gives, to the bit.  ``work`` (5, V, LANES), ``t`` (6, LANES), ``acc_e``, ``acc_s``
-    (K, 3, LANES), ``lanes`` (12, LANES) are work space."""
+    A cluster's exact sum is evaluated at once for the points that need it, packed into
+    the first lanes (:func:`_lane_vertices`, :func:`_lane_edges`, :func:`_lane_sources`):
+    a point's value does not depend on the others in its block.  ``work`` (5, V, LANES),
+    ``packed`` (4, LANES), ``acc_e``, ``acc_s`` (K, 3, LANES), ``lanes`` (13, LANES) are
+    work space."""
     nk = out.shape[1]
     centres = tree[13]
     radius2 = tree[14]
@@ -765,12 +765,10 @@ def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s
     ny = t_shape[0, 1] if t_shape.shape[0] else 1
     nz = t_shape[0, 2] if t_shape.shape[0] else 1
     n = t_shape[0, 0] * ny * nz if t_shape.shape[0] else 0
-    for b in range(LANES):
-        q = i0 + min(b, nb - 1)
-        lanes[0, b] = points[q, 0]
-        lanes[1, b] = points[q, 1]
-        lanes[2, b] = points[q, 2]
     for b in range(nb):
+        lanes[0, b] = points[i0 + b, 0]
+        lanes[1, b] = points[i0 + b, 1]
+        lanes[2, b] = points[i0 + b, 2]
         lev, fx, fy, fz, i, j, k = grid_locate(
             lanes[0, b], lanes[1, b], lanes[2, b], t_origin, t_h, t_shape
         )
@@ -802,9 +800,20 @@ def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s
             if near and clean < nk:
                 need = True
         if need:
-            _lane_vertices(c, tree, lanes[0], lanes[1], lanes[2], work)
-            _lane_edges(c, tree, work, acc_e)
-            _lane_sources(c, tree, work, acc_s)
+            # the points that sum this cluster exactly, packed into the first lanes
+            nl = 0
+            for b in range(nb):
+                if lanes[11, b] != 0.0 and lanes[10, b] < nk:
+                    packed[0, nl] = lanes[0, b]
+                    packed[1, nl] = lanes[1, b]
+                    packed[2, nl] = lanes[2, b]
+                    packed[3, nl] = b
+                    nl += 1
+            for q in range(nl):
+                lanes[12, int(packed[3, q])] = q
+            _lane_vertices(c, tree, packed[0], packed[1], packed[2], nl, work)
+            _lane_edges(c, tree, work, nl, acc_e)
+            _lane_sources(c, tree, work, nl, acc_s)
         for b in range(nb):
             clean = int(lanes[10, b])
             i = int(lanes[7, b])
@@ -833,9 +842,10 @@ def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, t, acc_e, acc_s
                     v = 0.0 + v
                     w = 0.0 + w
                 else:
-                    u = 0.0 + (acc_e[s, 0, b] + acc_s[s, 0, b]) / FOUR_PI
-                    v = 0.0 + (acc_e[s, 1, b] + acc_s[s, 1, b]) / FOUR_PI
-                    w = 0.0 + (acc_e[s, 2, b] + acc_s[s, 2, b]) / FOUR_PI
+                    q = int(lanes[12, b])
+                    u = 0.0 + (acc_e[s, 0, q] + acc_s[s, 0, q]) / FOUR_PI
+                    v = 0.0 + (acc_e[s, 1, q] + acc_s[s, 1, q]) / FOUR_PI
+                    w = 0.0 + (acc_e[s, 2, q] + acc_s[s, 2, q]) / FOUR_PI
                 out[i0 + b, s, 0] += u
                 out[i0 + b, s, 1] += v
                 out[i0 + b, s, 2] += w
@@ -854,10 +864,10 @@ def tree_field_velocity(points, tree, theta2, c0, c1, tier):
     per = max(1, min(8, blocks // 8))
     for g in prange((blocks + per - 1) // per):
         work = np.empty((5, nv, LANES))
-        t = np.empty((6, LANES))
+        packed = np.empty((4, LANES))
         acc_e = np.empty((nk, 3, LANES))
         acc_s = np.empty((nk, 3, LANES))
-        lanes = np.empty((12, LANES))
+        lanes = np.empty((13, LANES))
         for q in range(g * per, min(blocks, (g + 1) * per)):
             i0 = q * LANES
             _lane_sums(
@@ -870,7 +880,7 @@ def tree_field_velocity(points, tree, theta2, c0, c1, tier):
                 c1,
                 tier,
                 work,
-                t,
+                packed,
                 acc_e,
                 acc_s,
                 lanes,
