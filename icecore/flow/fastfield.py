@@ -34,7 +34,10 @@ How it is met:
   cells and points outside the grids fall through to the next tier, and finally to the
   exact sum.
 * The grid values are tree sums: a cluster acts by its multipole expansion (to
-  quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer; measured
+  quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer, evaluated
+  for 32 points at a time in vectorised loops
+  (:func:`~icecore.flow.kernels.tables.tree_field_velocity`: about 2.5x the
+  point-by-point sum next to the wing, equal to it to rounding); measured
   error at most 3.8e-6 U on the default wing's tabulated nodes, 1.7e-5 U with eight large
   clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the
   grids next to the wing cover only the release stations and the part of the wing there
