@@ -36,7 +36,7 @@ How it is met:
 * The grid values are tree sums: a cluster acts by its multipole expansion (to
   quadrupole order) beyond ``theta`` = 6 of its radii, by its exact sum nearer, evaluated
   for 32 points at a time in vectorised loops
-  (:func:`~icecore.flow.kernels.tables.tree_field_velocity`: about 2.5x the
+  (:func:`~icecore.flow.kernels.tabulate.tree_field_velocity`: about 2.5x the
   point-by-point sum next to the wing, equal to it to rounding); measured
   error at most 3.8e-6 U on the default wing's tabulated nodes, 1.7e-5 U with eight large
   clusters on a 48 x 6 wing (``tests/unit/test_cluster_tree.py``).  With ``y_range`` the
@@ -88,12 +88,14 @@ from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tables import (
     PENDING,
     WAKE_EXACT,
-    cell_centre_values,
     fast_field_tiers,
     fast_field_velocity,
+    pending_cells,
+)
+from icecore.flow.kernels.tabulate import (
+    cell_centre_values,
     grid_cell_values,
     mark_stencils,
-    pending_cells,
     tree_field_velocity,
 )
 from icecore.geometry.mesh import panel_geometry
@@ -430,7 +432,7 @@ def _cluster_tables(
 @dataclass(frozen=True, eq=False)
 class ClusterTree:
     """The clusters' exact tables plus, per cluster, its vertices, centre, radius and
-    multipole coefficients (:func:`icecore.flow.kernels.tables.tree_field_velocity`), for
+    multipole coefficients (:func:`icecore.flow.kernels.tabulate.tree_field_velocity`), for
     K strength sets on the same panels: ``gamma`` (E, K), ``esrc`` (E, K, 3), ``ssrc``
     (S, K, 3), ``coef`` (C, K, 10) (``tables`` holds the geometry)."""
 
@@ -452,7 +454,7 @@ class ClusterTree:
         return len(self.e_off) - 1
 
     def args(self) -> tuple:
-        """The tables as :func:`~icecore.flow.kernels.tables.tree_field_velocity` takes them."""
+        """The tables as :func:`~icecore.flow.kernels.tabulate.tree_field_velocity` takes them."""
         t = self.tables
         return (
             t.verts,
@@ -497,7 +499,7 @@ class ClusterTree:
 @dataclass(frozen=True, eq=False)
 class TierAid:
     """The cluster tier's grids of single tree clusters, where a tree sum takes a near
-    cluster's part from them (:func:`~icecore.flow.kernels.tables._lane_sums`):
+    cluster's part from them (:func:`~icecore.flow.kernels.tabulate._lane_sums`):
     one lattice level (``origin`` (1, 3), ``h`` (1,), ``shape`` (1, 3)), strength set k of
     cluster c at rows ``(c K + k) n`` of ``values`` (n nodes a grid), ``clean`` (C, K,
     cells) where that grid passes its own check (:func:`tier_aid`)."""
@@ -544,7 +546,7 @@ def multipole_coefficients(
     corners: np.ndarray, sigma: np.ndarray, mu: np.ndarray, centre: np.ndarray
 ) -> np.ndarray:
     """(10,) expansion of constant source (``sigma``) and doublet (``mu``) quads (N, 4, 3)
-    about ``centre``, as :func:`icecore.flow.kernels.tables.cluster_multipole_velocity` takes it.
+    about ``centre``, as :func:`icecore.flow.kernels.tree.cluster_multipole_velocity` takes it.
 
     Each quad is the two triangles (c0, c1, c2), (c0, c2, c3) the kernels use.  Sources give
     the monopole q = sum sigma A, the dipole sum sigma int s dS and the second moment

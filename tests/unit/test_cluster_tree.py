@@ -6,7 +6,7 @@ import scipy.cluster.vq
 
 from icecore.flow.fastfield import _tables, cluster_tree, multipole_coefficients
 from icecore.flow.field import FieldTopology
-from icecore.flow.kernels.tables import cluster_multipole_velocity
+from icecore.flow.kernels.tree import cluster_multipole_velocity
 from icecore.flow.solver import solve_flow
 from icecore.specs import FlowSpec, WingSpec
 
@@ -110,7 +110,8 @@ def test_the_lane_sum_keeps_each_points_bits_and_the_point_by_point_sum():
     import numba
 
     from icecore.flow.basis import FlowBasis
-    from icecore.flow.kernels.tables import LANES, tree_point_velocities
+    from icecore.flow.kernels.tabulate import LANES
+    from icecore.flow.kernels.tree import tree_point_velocities
 
     @numba.njit
     def point_by_point(points, t, theta2, c0, c1):

@@ -215,6 +215,8 @@ def test_the_kernel_scan_sees_every_kernel_module():
         "icecore.flow.kernels.influence",
         "icecore.flow.kernels.velocity",
         "icecore.flow.kernels.tables",
+        "icecore.flow.kernels.tabulate",
+        "icecore.flow.kernels.tree",
         "icecore.particle.kernels.aero",
         "icecore.particle.kernels.events",
         "icecore.particle.kernels.integrator",

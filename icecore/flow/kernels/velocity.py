@@ -140,7 +140,7 @@ def vertex_offsets(px, py, pz, verts, vcore2, scratch):
 
 
 #: Where an edge's log term and a source panel's solid angle are small, the tabulation's
-#: sums over many points (:mod:`icecore.flow.kernels.tables`) take their series in place
+#: sums over many points (:mod:`icecore.flow.kernels.tabulate`) take their series in place
 #: of libm's ``log`` and ``atan2``: below this ratio (an edge's length to its vertices'
 #: summed distances; a half-angle's tangent) eight terms leave out less than 1e-17 of the
 #: value, under its rounding, and the loops vectorise.  The point-by-point sums keep libm:
