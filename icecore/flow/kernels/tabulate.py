@@ -24,8 +24,9 @@ from icecore.flow.kernels.velocity import (
 )
 
 #: Points a tabulation's tree sum takes together (:func:`tree_field_velocity`): each
-#: panel's terms for 32 points in one loop over the points, which LLVM vectorises (fewer
-#: are unrolled and not; measured 2.2-2.6x the point-by-point edge sum, the same bits).
+#: panel's terms for up to 32 points in one loop over the points, which LLVM vectorises
+#: (a loop of 8 or 16 it unrolls instead; measured 2.4-2.6x the point-by-point tree sum
+#: next to the wing, equal to it to rounding).
 LANES = 32
 
 
@@ -60,8 +61,9 @@ def _lane_vertices(c, tree, px, py, pz, nl, work):
 def _lane_edges(c, tree, work, nl, acc):
     """Cluster c's edge sums (:func:`~icecore.flow.kernels.velocity.edge_terms`, the same
     operations in the same order, with :func:`log_ratio_series` where it serves) for the
-    first ``nl`` lanes and every strength set into ``acc`` (K, 3, LANES), times 4 pi.  Its temporaries are its own (LLVM vectorises loops over the
-    lanes only where it can tell what they write from what they read)."""
+    first ``nl`` lanes and every strength set into ``acc`` (K, 3, LANES), times 4 pi.  Its
+    temporaries are its own: LLVM vectorises a loop over the lanes only where it can tell
+    what the loop writes from what it reads."""
     edges = tree[2]
     elen = tree[3]
     ecore2 = tree[4]
@@ -201,8 +203,9 @@ def _lane_sums(points, i0, nb, tree, theta2, c0, c1, tier, work, packed, acc_e, 
     A cluster's exact sum is evaluated at once for the points that need it, packed into
     the first lanes (:func:`_lane_vertices`, :func:`_lane_edges`, :func:`_lane_sources`):
     a point's value does not depend on the others in its block.  ``work`` (5, V, LANES),
-    ``packed`` (4, LANES), ``acc_e``, ``acc_s`` (K, 3, LANES), ``lanes`` (13, LANES) are
-    work space."""
+    ``packed`` (4, LANES), ``acc_e``, ``acc_s`` (K, 3, LANES) and ``lanes`` (13, LANES: a
+    point's coordinates, its tier level, cell coordinates and cell, its clean sets, whether
+    the cluster is near, its packed lane) are work space."""
     nk = out.shape[1]
     centres = tree[13]
     radius2 = tree[14]
