@@ -100,7 +100,7 @@ def _mesh_digest(mesh: PanelMesh) -> str:
     _digest(h, tuple(mesh.component_names))
     te = mesh.trailing_edge
     if te is not None:
-        _digest(h, (te.upper, te.lower, te.start, te.end))
+        _digest(h, (te.upper, te.lower, te.start, te.end, *(b.points for b in te.body_lines)))
     _digest(h, mesh.info)
     return h.hexdigest()
 
@@ -215,8 +215,8 @@ class FlowBasis:
         mu, info = solve_doublets_many(
             mesh,
             wake,
-            te.upper if wake.n else no_te,
-            te.lower if wake.n else no_te,
+            te.wake_upper if wake.n else no_te,
+            te.wake_lower if wake.n else no_te,
             np.stack(list(sigmas.values()), axis=1),
             far_factor=flow.far_factor,
             method=method,
@@ -316,7 +316,7 @@ class FlowBasis:
             sigma += c * self.sigma[k]
             mu += c * self.mu[k]
         te = self.mesh.trailing_edge
-        mu_wake = mu[te.upper] - mu[te.lower] if self.wake.n else np.empty(0)
+        mu_wake = mu[te.wake_upper] - mu[te.wake_lower] if self.wake.n else np.empty(0)
         return sigma, mu, mu_wake
 
     def solution(self, flow: FlowSpec | None = None) -> FlowSolution:
@@ -374,7 +374,7 @@ class FlowBasis:
                 sigma=self.sigma[k],
                 mu=mu,
                 wake=self.wake,
-                mu_wake=mu[te.upper] - mu[te.lower] if self.wake.n else np.empty(0),
+                mu_wake=mu[te.wake_upper] - mu[te.wake_lower] if self.wake.n else np.empty(0),
                 timings={"mesh_s": 0.0, "assemble_s": 0.0, "solve_s": 0.0, "basis_s": 0.0},
                 solver_info={**self.solver_info, "from_basis": True},
                 freestream=q,

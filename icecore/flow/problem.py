@@ -42,7 +42,31 @@ def wake_panels(mesh: PanelMesh, flow: FlowSpec) -> np.ndarray:
     far_start = te.start + reach[:, None] * direction
     far_end = te.end + reach[:, None] * direction
     # start -> downstream -> across -> back: counter-clockwise seen from above
-    return np.ascontiguousarray(np.stack([te.start, far_start, far_end, te.end], axis=1))
+    panels = [np.stack([te.start, far_start, far_end, te.end], axis=1)]
+    for line in te.body_lines:
+        panels.append(_body_line_panels(line, te, reach[line.strip], direction))
+    return np.ascontiguousarray(np.concatenate(panels))
+
+
+def _body_line_panels(line, te, reach: float, direction: np.ndarray) -> np.ndarray:
+    """The wake between a strip's own wake and the body line its junction sheds along
+    (:mod:`icecore.geometry.bodywake`): (K, 4, 3), one panel between each pair of the
+    line's points, in the strip's wake plane, then one from the line's last point to the
+    end of the strip's wake.
+
+    Each panel spans from the line point to the strip's wake edge at the same x (the
+    line through the junction along +x), ordered as the strip's own panel so its normal
+    points the same way."""
+    p = line.points
+    junction = te.start[line.strip] if line.at_start else te.end[line.strip]
+    edge = junction[None, :] + np.outer(p[:, 0] - junction[0], (1.0, 0.0, 0.0))
+    far_x = junction[0] + reach * direction[0]  # where the strip's own wake ends
+    inner = np.concatenate([p, (p[-1] + (far_x - p[-1, 0]) / direction[0] * direction)[None]])
+    outer = np.concatenate([edge, (junction + reach * direction)[None]])
+    # the strip's own panel is (start, downstream, downstream, end): the line takes the
+    # start's place when the junction is the start, the end's otherwise
+    a, b = (inner, outer) if line.at_start else (outer, inner)
+    return np.stack([a[:-1], a[1:], b[1:], b[:-1]], axis=1)
 
 
 def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray) -> np.ndarray:

@@ -284,16 +284,24 @@ class FlowSolution:
         """Lift coefficient from integrated panel pressure, on the planform area."""
         return float(self.force_coefficients @ self._axes[0])
 
+    @cached_property
+    def _trefftz(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The wake's far cross-section: segments (start, end) and their strengths mu_s."""
+        start, end, strip = self.mesh.trailing_edge.trefftz_segments()
+        return start, end, self.mu_wake[strip]
+
     @property
     def cl_kutta_joukowski(self) -> float:
         """Lift coefficient from the wake circulation (Kutta-Joukowski,
-        F = -rho sum_s mu_s (Q_inf x dl_s) over every trailing-edge segment), a cross-check
-        of :attr:`cl` that is far less sensitive to coarse chordwise meshes."""
+        F = -rho sum_s mu_s (Q_inf x dl_s) over the wake's cross-section far downstream:
+        every trailing-edge segment, and where a wake runs along a body, its span from the
+        body line to the junction), a cross-check of :attr:`cl` that is far less
+        sensitive to coarse chordwise meshes."""
         if self.wake.n == 0:
             return 0.0
-        te = self.mesh.trailing_edge
+        start, end, mu = self._trefftz
         area, _, _ = self._reference
-        f = -(self.mu_wake[:, None] * np.cross(self.qinf, te.end - te.start)).sum(axis=0)
+        f = -(mu[:, None] * np.cross(self.qinf, end - start)).sum(axis=0)
         return float(2.0 * f @ self._axes[0] / (self.flow.speed**2 * area))
 
     @property
@@ -321,8 +329,8 @@ class FlowSolution:
         vertical ones too."""
         if self.wake.n == 0:
             return 0.0
-        te = self.mesh.trailing_edge
-        p1, p2 = te.start[:, 1:], te.end[:, 1:]
+        start, end, mu = self._trefftz
+        p1, p2 = start[:, 1:], end[:, 1:]
         mid = 0.5 * (p1 + p2)
 
         def kernel(r):  # a unit 2D vortex at r from the point, in (y, z)
@@ -331,13 +339,11 @@ class FlowSolution:
             return np.stack([-r[..., 1], r[..., 0]], axis=-1) / r2[..., None]
 
         k = kernel(p2[None, :, :] - mid[:, None, :]) - kernel(p1[None, :, :] - mid[:, None, :])
-        w = (self.mu_wake[None, :, None] * k).sum(axis=1) / (2 * np.pi)
+        w = (mu[None, :, None] * k).sum(axis=1) / (2 * np.pi)
         t = p2 - p1
         n = np.stack([-t[:, 1], t[:, 0]], axis=1)  # length-weighted normal
         area, _, _ = self._reference
-        return float(
-            np.sum(self.mu_wake * np.einsum("ij,ij->i", w, n)) / (self.flow.speed**2 * area)
-        )
+        return float(np.sum(mu * np.einsum("ij,ij->i", w, n)) / (self.flow.speed**2 * area))
 
     def component_loads(self):
         """Pressure loads per component and in total, as a DataFrame with one row per

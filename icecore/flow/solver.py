@@ -108,14 +108,14 @@ def _solve_one(body, flow: FlowSpec) -> FlowSolution:
     mu, solve_info = solve_doublets(
         mesh,
         wake,
-        te.upper if wake.n else no_te,
-        te.lower if wake.n else no_te,
+        te.wake_upper if wake.n else no_te,
+        te.wake_lower if wake.n else no_te,
         sigma,
         far_factor=flow.far_factor,
         method=flow.solver,
         tol=flow.solver_tol,
     )
-    mu_wake = mu[te.upper] - mu[te.lower] if wake.n else np.empty(0)
+    mu_wake = mu[te.wake_upper] - mu[te.wake_lower] if wake.n else np.empty(0)
     return FlowSolution(
         mesh=mesh,
         flow=flow,

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from icecore.geometry.bodywake import attach_wakes
 from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
@@ -154,11 +155,20 @@ def unite(
     else:
         verts, tris, face = _mirrored_half(united, mirror_of, tol * extent)
     quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
-    component = comp_of_quad[origin]
     te, cuts = _trailing_edges(named, quad_offset, verts, quads, origin, tol * extent)
+    lifting = np.array([m.trailing_edge is not None for _, m in named])
+    body = np.where(lifting[comp_of_quad[origin]], -1, comp_of_quad[origin])
+    verts, quads, origin, te, line_edges = attach_wakes(
+        verts, quads, origin, body, te, cuts, tol * extent
+    )
+    cuts = cuts + line_edges
+    component = comp_of_quad[origin]
     vn = vn_of_quad[origin]
     result_info = dict(info or {})
     result_info.update(body="aircraft", components=names)
+    if line_edges:
+        # a body line is a cut for the vertex stencils too (icecore.geometry.mesh.stencil)
+        result_info["_line_vertices"] = frozenset(v for e in line_edges for v in e)
     if np.any(face_of_quad):
         result_info["face"] = face_of_quad[origin]
     if np.any(vn):

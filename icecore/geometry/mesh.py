@@ -9,11 +9,32 @@ import numpy as np
 
 from icecore.geometry import topology
 
-__all__ = ["MeshError", "PanelMesh", "TrailingEdge"]
+__all__ = ["BodyLine", "MeshError", "PanelMesh", "TrailingEdge"]
 
 
 class MeshError(ValueError):
     """A mesh is not usable: not closed, inconsistently or inward oriented, degenerate."""
+
+
+@dataclass(frozen=True, eq=False)
+class BodyLine:
+    """Where a strip's wake runs along a body: the line on the body's surface that the
+    wake's inboard edge follows from the wing-body junction downstream.
+
+    Attributes
+    ----------
+    strip : int
+        The trailing-edge strip whose wake this is.
+    at_start : bool
+        Whether the junction is the strip's ``start`` (else its ``end``).
+    points : (K, 3) float64
+        The line's vertices on the body surface, m, from the junction downstream (panel
+        edges of the mesh: the body's doublets jump across it by the wake's strength).
+    """
+
+    strip: int
+    at_start: bool
+    points: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,16 +48,53 @@ class TrailingEdge:
     upper, lower : (S,) int64
         Body panels on the upper and lower side of each segment: the wake panel shed from
         it has doublet strength ``mu[upper] - mu[lower]``.
+    body_lines : tuple of BodyLine
+        Strips whose wake's inboard edge runs along a body (a wing root on a fuselage):
+        the wake fills the space between the strip's own wake and the body line.
     """
 
     start: np.ndarray
     end: np.ndarray
     upper: np.ndarray
     lower: np.ndarray
+    body_lines: tuple[BodyLine, ...] = ()
 
     @property
     def n_strips(self) -> int:
         return int(self.upper.shape[0])
+
+    @property
+    def wake_strip(self) -> np.ndarray:
+        """(W,) int64: the strip each wake panel takes its strength from, in the order
+        :func:`icecore.flow.problem.wake_panels` builds them (one panel a strip, then each
+        body line's panels: one between consecutive line points, and one downstream)."""
+        per_line = [np.full(line.points.shape[0], line.strip) for line in self.body_lines]
+        return np.concatenate([np.arange(self.n_strips), *per_line]).astype(np.int64)
+
+    @property
+    def wake_upper(self) -> np.ndarray:
+        """(W,) int64: ``upper`` of each wake panel's strip."""
+        return self.upper[self.wake_strip]
+
+    @property
+    def wake_lower(self) -> np.ndarray:
+        """(W,) int64: ``lower`` of each wake panel's strip."""
+        return self.lower[self.wake_strip]
+
+    def trefftz_segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The wake's cross-section far downstream as segments (start (T, 3), end (T, 3),
+        strip (T,)), oriented as their strips: each strip's trailing-edge segment, and for
+        each body line the segment from where the line leaves the body (or reaches the
+        plane of symmetry) to the junction."""
+        starts, ends, strips = [self.start], [self.end], [np.arange(self.n_strips)]
+        for line in self.body_lines:
+            junction, foot = line.points[0], line.points[-1].copy()
+            foot[0] = junction[0]
+            a, b = (foot, junction) if line.at_start else (junction, foot)
+            starts.append(a[None])
+            ends.append(b[None])
+            strips.append(np.array([line.strip]))
+        return np.concatenate(starts), np.concatenate(ends), np.concatenate(strips)
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,21 +262,30 @@ class PanelMesh:
     @cached_property
     def stencil(self) -> np.ndarray:
         """(N, K) panels sharing a vertex with each panel (-1 padded), for surface
-        gradients: without panels across a cut edge (the Kutta trailing edge) or facing
-        the other way (normals more than 120 degrees apart)."""
+        gradients: without panels across a cut edge (the Kutta trailing edge, a body's
+        wake line) or facing the other way (normals more than 120 degrees apart)."""
         n = self.n_panels
         by_vertex: dict[int, set[int]] = {}
         for p in range(n):
             for v in set(self.quads[p].tolist()):
                 by_vertex.setdefault(v, set()).add(p)
         cut = self.info.get("_cut_pairs", set())
+        line = self.info.get("_line_vertices", frozenset())
         rows = []
         for p in range(n):
-            near = set().union(*(by_vertex[v] for v in set(self.quads[p].tolist()))) - {p}
+            own = set(self.quads[p].tolist())
+            near = set().union(*(by_vertex[v] for v in own)) - {p}
             keep = [
                 q
                 for q in near
-                if (min(p, q), max(p, q)) not in cut and self.normals[p] @ self.normals[q] > -0.5
+                if (min(p, q), max(p, q)) not in cut
+                and self.normals[p] @ self.normals[q] > -0.5
+                # panels that meet only at points of a body's wake line lie across it
+                and not (
+                    line
+                    and q not in self.neighbours[p]
+                    and own.intersection(self.quads[q].tolist()) <= line
+                )
             ]
             rows.append(sorted(keep))
         k = max((len(r) for r in rows), default=0)
