@@ -13,6 +13,7 @@ import numpy as np
 from icecore import references as ref
 from icecore.flow.solver import solve_flow
 from icecore.geometry import bodies
+from icecore.geometry.components import fuselage_mesh
 from icecore.geometry.wing import section_airfoil
 from icecore.specs import (
     AircraftSpec,
@@ -375,9 +376,46 @@ def slender_kw(tau: float) -> float:
     )
 
 
+def slender_kb(tau: float) -> float:
+    """K_B(W) of slender-body theory (NACA Report 1307): the lift the wing carries over onto
+    the body, over the wing alone's; with K_W(B) it sums to the combination's (1 + tau)^2."""
+    return float((1 + tau) ** 2 - slender_kw(tau))
+
+
 def wing_body_case(tau: float = 0.2, n_chord: int = 32, n_span: int = 10) -> list[Row]:
-    """K_W(B): the lift of a mid wing on a long cylinder over that of its exposed panels
-    joined, against slender-body theory (exposed semispan 2 m, chord 1 m, AR 4)."""
+    """K_W(B) and K_B(W) of a mid wing on a long cylinder, against slender-body theory
+    (exposed semispan 2 m, chord 1 m, AR 4; the body 15 m long, its cylinder from 4 m ahead
+    of the wing to 5 m behind it).
+
+    K_W(B): the wing panels' lift over the lift of the exposed panels joined (the wing
+    alone).  K_B(W): the lift the wing adds to the body's cylinder, the body alone's lift
+    there subtracted, over the wing alone's.  The nose and the closing tail cone are left
+    out, as the theory does: it gives their lift as separate terms (the nose's is the body
+    alone's; the tail cone in the wing's wake carries a share of its own, reported by
+    :func:`wing_body_loads`)."""
+    loads = wing_body_loads(tau, n_chord, n_span)
+    n = loads["panels"]
+    source = "slender-body theory, NACA Report 1307"
+    return [
+        Row(
+            f"mid wing on a cylinder, a/s = {tau:.2g}, {n} panels: K_W(B)",
+            slender_kw(tau),
+            loads["k_wb"],
+            source,
+        ),
+        Row(
+            f"mid wing on a cylinder, a/s = {tau:.2g}, {n} panels: K_B(W)",
+            slender_kb(tau),
+            loads["k_bw"],
+            source,
+        ),
+    ]
+
+
+def wing_body_loads(tau: float, n_chord: int, n_span: int) -> dict:
+    """The lifts of :func:`wing_body_case` over the wing alone's: ``k_wb``, ``k_bw`` (the
+    cylinder), ``nose``, ``tail`` (the body's nose and tail cone, the body alone's
+    subtracted), ``body`` (the whole body), ``panels``."""
     exposed, chord = 2.0, 1.0
     radius = tau * exposed / (1 - tau)
     flow = FlowSpec(aoa_deg=5.0)
@@ -391,8 +429,8 @@ def wing_body_case(tau: float = 0.2, n_chord: int = 32, n_span: int = 10) -> lis
         height=2 * radius,
         nose_length=2.0,
         tail_length=3.0,
-        n_axial=60,
-        n_around=32,
+        n_axial=60 if n_chord <= 24 else 80,
+        n_around=32 if n_chord <= 24 else 48,
     )
     unit = ReferenceSpec(area=1.0, chord=1.0, span=1.0)
     combo = AircraftSpec(components=[SurfaceSpec(name="wing", wing=wing), body], reference=unit)
@@ -400,15 +438,31 @@ def wing_body_case(tau: float = 0.2, n_chord: int = 32, n_span: int = 10) -> lis
     alone = solve_flow(
         WingSpec(span=exposed, root_chord=chord, n_chord=n_chord, n_span=n_span, mirror=True), flow
     )
-    kw = float(wb.component_loads().loc["wing", "CL"] / (alone.cl * alone.mesh.info["area"]))
-    return [
-        Row(
-            f"mid wing on a cylinder, a/s = {tau:g}, {wb.mesh.n_panels} panels: K_W(B)",
-            slender_kw(tau),
-            kw,
-            "slender-body theory, NACA Report 1307",
-        )
-    ]
+    body_alone = solve_flow(fuselage_mesh(body), flow)
+    l_alone = float(alone.cl * alone.mesh.info["area"])
+    lift_dir = np.array([-np.sin(np.radians(flow.aoa_deg)), 0.0, np.cos(np.radians(flow.aoa_deg))])
+
+    def lift(sol, lo, hi, component=None) -> float:
+        m = sol.mesh
+        sel = (m.centroids[:, 0] >= lo) & (m.centroids[:, 0] < hi)
+        if component is not None:
+            sel &= m.component == m.component_names.index(component)
+        return float(-(sol.cp[sel] * m.areas[sel]) @ m.normals[sel] @ lift_dir)
+
+    x_nose, x_tail = -4.0, 6.0  # where the cylinder starts and ends
+    parts = {"nose": (-np.inf, x_nose), "cylinder": (x_nose, x_tail), "tail": (x_tail, np.inf)}
+    inc = {
+        k: (lift(wb, lo, hi, "fuselage") - lift(body_alone, lo, hi)) / l_alone
+        for k, (lo, hi) in parts.items()
+    }
+    return {
+        "k_wb": float(wb.component_loads().loc["wing", "CL"] / l_alone),
+        "k_bw": inc["cylinder"],
+        "nose": inc["nose"],
+        "tail": inc["tail"],
+        "body": float(wb.component_loads().loc["fuselage", "CL"] / l_alone),
+        "panels": wb.mesh.n_panels,
+    }
 
 
 def run_all(quick: bool = False) -> list[Row]:
@@ -425,7 +479,8 @@ def run_all(quick: bool = False) -> list[Row]:
     rows += near_nose_case(quick)
     rows += munk_case(*((16, 24) if quick else (32, 48)))
     rows += nacelle_flux_case(*((36, 24) if quick else (72, 40)))
-    rows += wing_body_case(0.2, *((24, 6) if quick else (32, 10)))
+    for tau in (0.2, 1 / 3):
+        rows += wing_body_case(tau, *((24, 6) if quick else (32, 10)))
     return rows
 
 

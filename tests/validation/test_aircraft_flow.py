@@ -81,17 +81,61 @@ def test_nacelle_has_no_lift_or_side_force_at_zero_incidence(nacelle_flow):
 
 
 @pytest.mark.slow
-def test_wing_body_lift_interference():
-    """The lift of a mid wing on a long cylinder over that of its exposed panels joined,
-    K_W(B), against slender-body theory (NACA Report 1307) at body radius / semispan
-    0.2: 1.162.  Measured: 1.113 at 24 x 6 panels a side, 1.147 at 32 x 10 (and 1.252 vs
-    1.281 at 0.33).  The tolerance, 5 %, is what the report gives for the theory against
-    its wind-tunnel data at these aspect ratios (exposed AR 4, not slender).
+@pytest.mark.parametrize("tau", [0.2, 1 / 3])
+def test_wing_body_lift_interference(tau):
+    """K_W(B) and K_B(W) of a mid wing on a long cylinder against slender-body theory
+    (NACA Report 1307) at body radius / semispan 0.2 and 1/3: 1.162, 0.278 and 1.284,
+    0.493.  The tolerance, 5 %, is what the report gives for the theory against its
+    wind-tunnel data at these aspect ratios (exposed AR 4, not slender).  The wing's wake
+    runs along the body behind the junction (icecore.geometry.bodywake); with the root
+    vortex left free beside the body instead, K_B(W) came out 19 % and 27 % low.
 
-    The body's share K_B(W) is not checked: with the wake shed only from the exposed
-    trailing edge (none carried through the body), the body up to the trailing edge
-    carries 0.22 of the wing's lift against the theory's 0.28 (README, "Whole aircraft").
+    Measured (K_W(B), K_B(W)): 1.142, 0.262 at 24 x 6 panels a side and 1.151, 0.269 at
+    32 x 10 (a/s = 0.2); 1.290, 0.470 and 1.292, 0.480 (a/s = 1/3).
     """
-    (row,) = validation.wing_body_case(0.2, 32, 10)
-    assert row.icecore == pytest.approx(row.reference, rel=0.05)
-    assert row.icecore == pytest.approx(1.147, abs=2e-3)  # regression pin
+    kw, kb = validation.wing_body_case(tau, 32, 10)
+    assert kw.icecore == pytest.approx(kw.reference, rel=0.05)
+    assert kb.icecore == pytest.approx(kb.reference, rel=0.05)
+    pins = {0.2: (1.1507, 0.2687), 1 / 3: (1.2924, 0.4798)}[tau]  # regression pins
+    assert (kw.icecore, kb.icecore) == pytest.approx(pins, abs=2e-3)
+
+
+@pytest.fixture(scope="module")
+def jet_loads():
+    """``aft_engine_jet()`` at 0 to 10 degrees (one flow basis: the angle is free)."""
+    ac = ic.AircraftSpec.aft_engine_jet()
+    out = {}
+    for a in (0.0, 2.5, 5.0, 7.5, 10.0):
+        sol = ic.solve_flow(ac, ic.FlowSpec(aoa_deg=a))
+        loads = sol.component_loads()
+        fus = loads.loc[[n for n in loads.index if n.startswith("fuselage")], "CL"].sum()
+        out[a] = (float(loads.loc["total", "CL"]), sol.cl_kutta_joukowski, float(fus))
+    return out
+
+
+@pytest.mark.slow
+def test_aircraft_fuselage_lift_is_linear_in_alpha(jet_loads):
+    """A linear potential flow gives loads linear in the angle of attack; a free vortex
+    trailing beside the body gives a part in alpha^2 (it was 1 : 4 : 9 at 2.5, 5 and 7.5
+    degrees, -0.34 at 10).  Fitted from 0 to 10 degrees, the alpha^2 part at 10 degrees is
+    below 10 % of the linear part."""
+    a = np.array(sorted(jet_loads))
+    cl = np.array([jet_loads[k][2] for k in a])
+    c2, c1, _ = np.polyfit(a, cl, 2)
+    assert c1 > 0.0  # the body carries lift over from the wing
+    assert abs(c2 * 10.0**2) < 0.1 * abs(c1 * 10.0)
+    assert cl[2] == pytest.approx(0.0552, abs=2e-3)  # regression pin at 5 degrees
+
+
+@pytest.mark.slow
+def test_aircraft_pressure_lift_matches_the_wakes_circulation(jet_loads):
+    """Integrated pressure against Kutta-Joukowski over the wake's far cross-section
+    (which counts the lift the body carries: the wake's span from the body line to the
+    junction): within 3 % at 5 and 10 degrees and in the lift-curve slope.  Near zero lift
+    the two differ by their zero-lift offsets (0.007 of CL)."""
+    for a in (5.0, 10.0):
+        p, kj, _ = jet_loads[a]
+        assert p == pytest.approx(kj, rel=0.03)
+    slope_p = jet_loads[10.0][0] - jet_loads[0.0][0]
+    slope_kj = jet_loads[10.0][1] - jet_loads[0.0][1]
+    assert slope_p == pytest.approx(slope_kj, rel=0.03)
