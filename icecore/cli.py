@@ -311,7 +311,9 @@ def _add_sweep_parser(sub) -> None:
         metavar="N",
         help="numbers of pieces (default: the spec's)",
     )
-    s.add_argument("--seed", type=int)
+    s.add_argument(
+        "--seed", type=int, help="random seed of every case (default: the spec's, 1)"
+    )
     s.add_argument("--dt", type=float, help="time step, s")
     s.add_argument(
         "--scheduler",
@@ -411,7 +413,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-n", "--n", type=int, help="number of trajectories")
     r.add_argument("--aoa", type=float, help="angle of attack, deg")
     r.add_argument("--sweep", type=float, help="leading-edge sweep, deg")
-    r.add_argument("--seed", type=int)
+    r.add_argument(
+        "--seed",
+        type=int,
+        help="random seed: the same seed gives the same pieces (default: the spec's, 1)",
+    )
     r.add_argument("--dt", type=float, help="time step, s")
     r.add_argument("--threads", type=int, help="kernel threads (default: all cores)")
     r.add_argument(
@@ -427,7 +433,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         help="J: report the fraction of impacts above it (risk tables; always for an aircraft)",
     )
-    r.add_argument("--no-figures", action="store_true")
+    r.add_argument(
+        "--no-figures",
+        action="store_true",
+        help="skip the HTML figures (footprints, pdf_y, pdf_z); the tables are written",
+    )
     r.set_defaults(func=_run)
 
     rp = sub.add_parser(
