@@ -311,9 +311,7 @@ def _add_sweep_parser(sub) -> None:
         metavar="N",
         help="numbers of pieces (default: the spec's)",
     )
-    s.add_argument(
-        "--seed", type=int, help="random seed of every case (default: the spec's, 1)"
-    )
+    s.add_argument("--seed", type=int, help="random seed of every case (default: the spec's, 1)")
     s.add_argument("--dt", type=float, help="time step, s")
     s.add_argument(
         "--scheduler",
