@@ -230,7 +230,8 @@ def setup(app):
 
 
 # ---------------------------------------------------------------- MyST and notebooks
-myst_enable_extensions = ["colon_fence", "dollarmath"]
+myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath"]
+math_numfig = True  # numbered equations, referenced as {eq}`label`
 myst_heading_anchors = 3
 nb_execution_mode = "off" if PRE_EXECUTED else "force"
 nb_execution_timeout = 900
@@ -250,6 +251,8 @@ html_title = f"icecore {release}"
 html_static_path = ["_static"]
 html_theme_options = {
     "navigation_with_keys": False,
+    # Tutorials, User guide, Theory, API, Changelog in the header; Developer notes under "More"
+    "header_links_before_dropdown": 5,
     "show_toc_level": 2,
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
