@@ -258,3 +258,5 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_show_sourcelink = False
+# Quotes and ellipses only: "--out" in the CLI's help text stays two hyphens, not an en dash
+smartquotes_action = "qe"
