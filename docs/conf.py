@@ -251,8 +251,9 @@ html_title = f"icecore {release}"
 html_static_path = ["_static"]
 html_theme_options = {
     "navigation_with_keys": False,
-    # Tutorials, User guide, Theory, API, Changelog in the header; Developer notes under "More"
-    "header_links_before_dropdown": 5,
+    # the header: Tutorials, User guide, Theory, API, Changelog, Developer notes (index.md's
+    # toctree, in that order), none hidden under "More"
+    "header_links_before_dropdown": 6,
     "show_toc_level": 2,
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
