@@ -1203,7 +1203,7 @@ def figure_html(fig: go.Figure, offline: bool = True) -> str:
 
 
 #: Seconds to start the PNG exporter (kaleido's headless Chromium) once, and to render one
-#: figure with it, on the shared 2-core machine at load average 3-6: 4-8 s to start, 0.7 s
+#: figure with it, measured on a busy 2-core machine: 4-8 s to start, 0.7 s
 #: for a small scatter and 2.5-3 s for a sensitivity report's many-panel figures
 #: (``docs/performance.md``); the CLI's time projections add them for the PNGs a command
 #: writes.

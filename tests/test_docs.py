@@ -89,11 +89,59 @@ def test_site_has_the_pages(site):
         "citing",
         "cli",
         "api/index",
+        "tutorials",
+        "user-guide",
+        "theory",
+        "developer/index",
+        "developer/measurements",
+        "developer/history",
     ]:
         assert (site / f"{page}.html").is_file(), page
     assert "SLURMCluster" in _text(site / "dask.html")
     assert "Kolmogorov" in _text(site / "physics.html")
     assert "0.1.0" in _text(site / "changelog.html") or "##" not in _text(site / "changelog.html")
+
+
+def test_site_is_a_manual(site):
+    """The header leads to the tutorials, user guide, theory, API and changelog; the landing
+    page shows the footprint, the install line and a study with its output; the theory has
+    numbered equations; the CLI's options keep their two hyphens."""
+    index = (site / "index.html").read_text(encoding="utf-8")
+    nav = index[index.index("bd-navbar-elements") :]
+    nav = nav[: nav.index("</ul>")]
+    order = [nav.find(f'href="{page}.html"') for page in ["tutorials", "user-guide", "theory"]]
+    order += [nav.find('href="api/index.html"'), nav.find('href="changelog.html"')]
+    assert -1 not in order and order == sorted(order), order
+    assert "_static/footprint.png" in index or "_images/footprint.png" in index
+    landing = _text(site / "index.html")
+    assert "pip install" in landing and "ingestion:" in landing  # the script's output
+    physics = (site / "physics.html").read_text(encoding="utf-8")
+    assert physics.count('class="eqno"') >= 15
+    cli = _text(site / "cli.html")
+    assert "--out" in cli and "\u2013out" not in cli
+    tutorials = (site / "tutorials.html").read_text(encoding="utf-8")
+    started = (site / "getting-started.html").read_text(encoding="utf-8")
+    for nb in sorted((ROOT / "examples").glob("*.ipynb")):  # every notebook, listed
+        assert f"tutorials/{nb.stem}.html" in tutorials, nb.stem
+        assert f"tutorials/{nb.stem}.html" in started, nb.stem
+    assert "{doc}" not in _text(site / "getting-started.html")
+
+
+def test_user_pages_hold_no_development_diary(site):
+    """Commits, stop and issue numbers and load averages belong in the developer notes
+    and the changelog's history, not on the pages a user reads."""
+    commit = r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b"  # letters and digits
+    diary = re.compile(rf"stop [0-9]|[Ii]ssue [0-9]|load average|{commit}")
+    developer = {"performance.html", "search.html", "genindex.html", "py-modindex.html"}
+    pages = [*site.glob("*.html"), *site.glob("api/**/*.html"), *site.glob("tutorials/*.html")]
+    assert len(pages) > 20
+    for page in pages:
+        if page.name in developer:
+            continue
+        html = page.read_text(encoding="utf-8")
+        prose = re.sub(r"<(script|style)\b.*?</\1>", " ", html, flags=re.S)  # not figure data
+        found = diary.findall(re.sub(r"<[^>]+>", " ", prose))
+        assert not found, f"{page.relative_to(site)}: {found[:5]}"
 
 
 def test_api_covers_the_public_names(site):
