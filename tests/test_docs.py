@@ -113,7 +113,7 @@ def test_site_is_a_manual(site):
     order += [nav.find('href="api/index.html"'), nav.find('href="changelog.html"')]
     assert -1 not in order and order == sorted(order), order
     assert "_static/footprint.png" in index or "_images/footprint.png" in index
-    landing = _text(site / "index.html")
+    landing = " ".join(_text(site / "index.html").split())
     assert "pip install" in landing and "ingestion:" in landing  # the script's output
     physics = (site / "physics.html").read_text(encoding="utf-8")
     assert physics.count('class="eqno"') >= 15
@@ -130,7 +130,8 @@ def test_site_is_a_manual(site):
 def test_user_pages_hold_no_development_diary(site):
     """Commits, stop and issue numbers and load averages belong in the developer notes
     and the changelog's history, not on the pages a user reads."""
-    commit = r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b"  # letters and digits
+    # a hash has letters and digits; 1.87599e-05 is a number
+    commit = r"(?<![.\w])(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}(?![\w+-])"
     diary = re.compile(rf"stop [0-9]|[Ii]ssue [0-9]|load average|{commit}")
     developer = {"performance.html", "search.html", "genindex.html", "py-modindex.html"}
     pages = [*site.glob("*.html"), *site.glob("api/**/*.html"), *site.glob("tutorials/*.html")]
