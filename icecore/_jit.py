@@ -107,7 +107,7 @@ def borrowed(typingctx, arrays):
     same data, shape and strides, no owner.
 
     Numba increments and decrements the count of every array argument on entering and
-    leaving each function that is not inlined.  The field tuple holds 62 arrays and a
+    leaving each function that is not inlined.  The field tuple holds 63 arrays and a
     flight's field evaluation passes it down three functions deep, so every evaluation
     paid some 380 atomic updates, on counts that the threads flying other pieces update
     too (the cache lines bounce between cores): measured, 2 us of a 2.3 us grid lookup.

@@ -190,6 +190,11 @@ class FastField:
         The release grids next to the leading edge the pieces leave, the body's and the
         wake's parts together, in their lattices' index coordinates; ``frames`` (L, 4, 3)
         maps a point there (:func:`~icecore.flow.kernels.tables.frame_lookup`).
+    mach : (0,) or (7,) float64
+        The compressibility map (:func:`icecore.flow.compressibility.field_map`): empty in
+        incompressible flow; else the tables hold the equivalent incompressible flow about
+        the stretched body and the kernel maps points and velocities
+        (:func:`~icecore.flow.kernels.tables.fast_point_velocity`).
     """
 
     grid: Grids
@@ -209,6 +214,7 @@ class FastField:
     release: Grids | None = None
     frames: np.ndarray | None = None
     lazy: _LazyField | None = field(default=None, repr=False)
+    mach: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
 
@@ -218,7 +224,7 @@ class FastField:
         object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (62 arrays; the layout is in
+        """The kernels' field tuple (63 arrays; the layout is in
         :func:`icecore.flow.kernels.tables.fast_point_velocity`)."""
         c = self.clusters
         return (
@@ -245,6 +251,7 @@ class FastField:
             np.zeros((0, 3)) if self.grid_wake is None else self.grid_wake,
             np.zeros((0, 4, 3)) if self.frames is None else self.frames,
             *(self.release or Grids.empty()).args()[2:],
+            self.mach,
         )
 
     def coverage(self) -> list[dict]:

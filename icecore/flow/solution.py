@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -81,6 +82,15 @@ class FlowSolution:
         The speed the through-flow faces' normal velocity (``mesh.info["vn_per_speed"]``)
         is scaled by, when it is not ``flow.speed`` (0 on a basis's unit free streams, 1 on
         its face solution).
+    equivalent : FlowSolution or None
+        At ``flow.mach > 0``: the equivalent incompressible solution about the body
+        stretched by 1/beta along x (:mod:`icecore.flow.compressibility`), from which the
+        field velocity, the fast field and the surface velocity are mapped; then ``sigma``,
+        ``mu`` and ``mu_wake`` are its strengths / beta (``mu`` the physical potential
+        jump) and ``wake`` its wake mapped back.  None in incompressible flow.
+    incompressible : FlowSolution or None
+        At ``flow.mach > 0`` with ``cp_rule`` ``"karman_tsien"`` or ``"laitone"``: the same
+        body's M = 0 solution, whose Cp the rule corrects.
     """
 
     mesh: PanelMesh
@@ -95,6 +105,8 @@ class FlowSolution:
     solver_info: dict = field(default_factory=dict)
     freestream: np.ndarray | None = None
     face_speed: float | None = None
+    equivalent: FlowSolution | None = None
+    incompressible: FlowSolution | None = None
 
     def __getstate__(self):
         # the weak reference to the basis a solution was combined from does not pickle,
@@ -130,8 +142,16 @@ class FlowSolution:
         mu = np.concatenate([self.mu, self.mu_wake])
         return np.ascontiguousarray(sigma), np.ascontiguousarray(mu)
 
+    def _incompressible_only(self, what: str) -> None:
+        if self.equivalent is not None:
+            raise ValueError(
+                f"{what} of a compressible flow (mach = {self.flow.mach}) are those of its "
+                "equivalent stretched problem: use sol.equivalent (coordinates x / beta)"
+            )
+
     def field_topology(self, core_ratio: float | None = None) -> FieldTopology:
         """Vertices, edges and cores of body and wake panels (cached per core ratio)."""
+        self._incompressible_only("the field topology")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
         cache = self.__dict__.setdefault("_topology", {})
         if core not in cache:
@@ -140,6 +160,7 @@ class FlowSolution:
 
     def field_tables(self, core_ratio: float | None = None) -> FieldTables:
         """Edge/vertex tables for the field-velocity kernel (cached per core ratio)."""
+        self._incompressible_only("the field tables")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
         cache = self.__dict__.setdefault("_tables", {})
         if core not in cache:
@@ -165,6 +186,8 @@ class FlowSolution:
 
         cache = self.__dict__.setdefault("_fast", {})
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
+        if key not in cache and self.equivalent is not None:
+            cache[key] = self._compressible_fast_field(plane_x, tol, y_range, release, release_line)
         if key not in cache:
             cache[key] = build_fast_field(
                 self,
@@ -175,6 +198,31 @@ class FlowSolution:
                 release_line=release_line,
             )
         return cache[key]
+
+    def _compressible_fast_field(self, plane_x, tol, y_range, release, release_line):
+        """The equivalent problem's fast field, its points and its release line mapped to
+        x / beta, with the kernel's compressibility map: the contract ``tol * U`` on the
+        physical velocity asks ``tol beta² U / U_eq`` of the equivalent's tables (their
+        perturbation is scaled by at most 1 / beta²)."""
+        from icecore.flow import compressibility as cmp
+        from icecore.flow.fastfield import ReleaseLine
+
+        flow, eq = self.flow, self.equivalent
+        b = flow.beta
+        line = release_line
+        if line is not None:
+            axis = np.asarray(line.axis, dtype=np.float64) * np.array([1.0 / b, 1.0, 1.0])
+            line = ReleaseLine.of(
+                cmp.map_points(np.asarray(line.points), flow.mach), axis, line.chord
+            )
+        ff = eq.fast_field(
+            None if plane_x is None else float(plane_x) / b,
+            tol=float(tol) * b * b * flow.speed / eq.flow.speed,
+            y_range=y_range,
+            release=None if release is None else cmp.map_points(np.asarray(release), flow.mach),
+            release_line=line,
+        )
+        return dataclasses.replace(ff, mach=cmp.field_map(flow))
 
     def fast_field_key(
         self, plane_x=None, tol: float = 1e-3, y_range=None, release=None, release_line=None
@@ -204,6 +252,12 @@ class FlowSolution:
         from icecore.flow.fastfield import exact_field
 
         cache = self.__dict__.setdefault("_fast", {})
+        if "exact" not in cache and self.equivalent is not None:
+            from icecore.flow.compressibility import field_map
+
+            cache["exact"] = dataclasses.replace(
+                self.equivalent.exact_field(), mach=field_map(self.flow)
+            )
         if "exact" not in cache:
             cache["exact"] = exact_field(self)
         return cache["exact"]
@@ -225,6 +279,13 @@ class FlowSolution:
             raise ValueError(f"points must have shape (n, 3); got {np.shape(points)}")
         if not np.all(np.isfinite(pts)):
             raise ValueError("points must be finite (found NaN or inf)")
+        if self.equivalent is not None:  # Gothert: read the stretched problem, map back
+            from icecore.flow.compressibility import map_points, map_velocity
+
+            eq = self.equivalent
+            v_eq = eq.velocity(map_points(pts, self.flow.mach), core_ratio)
+            out = map_velocity(v_eq, eq.qinf, self.flow)
+            return out[0] if single else out
         out = self.field_tables(core_ratio).velocity(pts)
         return out[0] if single else out
 
@@ -239,6 +300,11 @@ class FlowSolution:
         """Velocity on each body panel (n, 3) m/s: the tangential free stream minus the
         surface gradient of mu (plus the normal velocity on through-flow faces) (least squares over edge neighbours in the panel's tangent
         plane: central differences on a structured grid, one-sided at its edges)."""
+        if self.equivalent is not None:  # the stretched body's, mapped (Gothert)
+            from icecore.flow.compressibility import map_velocity
+
+            eq = self.equivalent
+            return map_velocity(eq.surface_velocity, eq.qinf, self.flow)
         m = self.mesh
         grad = surface_gradient(m, self.mu)
         q = self.qinf
@@ -250,7 +316,18 @@ class FlowSolution:
 
     @cached_property
     def cp(self) -> np.ndarray:
-        """Pressure coefficient on each body panel, 1 - |V|² / |Q_inf|²."""
+        """Pressure coefficient on each body panel, 1 - |V|² / |Q_inf|² (incompressible);
+        at ``flow.mach > 0`` by ``flow.cp_rule`` (:mod:`icecore.flow.compressibility`)."""
+        if self.equivalent is not None:
+            from icecore.flow import compressibility as cmp
+
+            rule, mach = self.flow.cp_rule, self.flow.mach
+            if rule == "prandtl_glauert":
+                return cmp.gothert_cp(self.equivalent.cp, mach)
+            if self.incompressible is None:
+                raise ValueError(f"cp_rule = {rule!r} needs the body's M = 0 solution")
+            fn = cmp.karman_tsien_cp if rule == "karman_tsien" else cmp.laitone_cp
+            return fn(self.incompressible.cp, mach)
         return (
             1.0
             - np.einsum("ij,ij->i", self.surface_velocity, self.surface_velocity)

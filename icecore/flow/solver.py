@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
+from icecore.flow import compressibility as cmp
 from icecore.flow.basis import cached_basis, uses_basis
 from icecore.flow.linear import solve_doublets
 from icecore.flow.problem import body_mesh, wake_panels
@@ -60,14 +62,59 @@ def solve_flow(
         Combine the solution from the geometry's cached flow basis where the flow allows
         it (default); False solves this flow alone, as before.
 
+    At ``flow.mach > 0`` the flow is the linearised compressible one (Prandtl-Glauert /
+    Gothert, :mod:`icecore.flow.compressibility`): the equivalent incompressible problem
+    about the body stretched along x is solved (``FlowSolution.equivalent``) and mapped
+    back; a warning says when the lowest Cp passes the critical Cp*.
+
     Returns
     -------
     FlowSolution
     """
     flow = flow or FlowSpec()
+    if flow.mach > 0.0:
+        return _compressible(body, flow, basis)
     if basis and uses_basis(body, flow):
         return _from_basis(body, flow)
     return _solve_one(body, flow)
+
+
+def _compressible(body, flow: FlowSpec, basis: bool) -> FlowSolution:
+    """A flow at M > 0: the equivalent incompressible problem about the body stretched by
+    1/beta along x (:mod:`icecore.flow.compressibility`), solved as any other (from its
+    own cached basis: one per geometry and Mach number), wrapped on the physical mesh."""
+    t0 = time.perf_counter()
+    mesh = body_mesh(body)
+    b = flow.beta
+    eq = solve_flow(cmp.stretch_mesh(mesh, 1.0 / b), cmp.equivalent_flow(flow), basis=basis)
+    t_mesh = time.perf_counter() - t0
+    incompressible = None
+    if flow.cp_rule != "prandtl_glauert":
+        incompressible = solve_flow(mesh, flow.replace(mach=0.0), basis=basis)
+    sol = FlowSolution(
+        mesh=mesh,
+        flow=flow,
+        wing=body if isinstance(body, WingSpec) else None,
+        aircraft=body if isinstance(body, AircraftSpec) else None,
+        sigma=eq.sigma / b,
+        mu=eq.mu / b,
+        wake=PanelSet.from_corners(cmp.stretch_x(eq.wake.corners, b)),
+        mu_wake=eq.mu_wake / b,
+        timings={**eq.timings, "mesh_s": t_mesh},
+        solver_info={**eq.solver_info, "mach": flow.mach, "beta": b},
+        equivalent=eq,
+        incompressible=incompressible,
+    )
+    cp_star = cmp.critical_cp(flow.mach)
+    cp_min = float(sol.cp.min(initial=np.inf))
+    if cp_min < cp_star:
+        warnings.warn(
+            f"the lowest Cp ({cp_min:.3f}) is below the critical Cp* ({cp_star:.3f}) at "
+            f"M = {flow.mach:g}: the flow is locally supersonic there and the linearised "
+            f"compressibility rule ({flow.cp_rule}) does not hold",
+            stacklevel=3,
+        )
+    return sol
 
 
 def _from_basis(body, flow: FlowSpec) -> FlowSolution:

@@ -321,7 +321,39 @@ def rest_velocity(px, py, pz, field, scratch):
 
 @jit(inline="always")
 def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
-    """Total velocity at P (m/s) from a fast-field tuple; ``body_scratch`` (Vb +
+    """Total velocity at P (m/s) from a fast-field tuple (arguments as
+    :func:`incompressible_point_velocity`).
+
+    ``field[62]`` is the compressibility map (``icecore.flow.compressibility``): empty in
+    incompressible flow, where this is :func:`incompressible_point_velocity` itself; else
+    (7,) ``(1/beta, sx, sy, sz, Qx, Qy, Qz)``: the tables hold the equivalent
+    incompressible flow about the body stretched by ``1/beta`` along x, so P is read at
+    ``(px / beta, py, pz)``, the perturbation (the tables' velocity less their free stream
+    ``field[36]``) is scaled by ``(sx, sy, sz) = (1/beta², 1/beta, 1/beta)`` and added to
+    the physical free stream ``(Qx, Qy, Qz)`` (Gothert's rule).
+    """
+    c = field[62]
+    if c.shape[0] == 0:
+        return incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
+    q = field[36]
+    u, v, w = incompressible_point_velocity(
+        px * c[0], py, pz, field, body_scratch, wake_scratch
+    )
+    return c[4] + c[1] * (u - q[0]), c[5] + c[2] * (v - q[1]), c[6] + c[3] * (w - q[2])
+
+
+@jit(inline="always")
+def mapped_x(px, field):
+    """P's x in the tables' coordinates: ``px`` (incompressible), ``px / beta`` else."""
+    c = field[62]
+    if c.shape[0] == 0:
+        return px
+    return px * c[0]
+
+
+@jit(inline="always")
+def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
+    """Total velocity at P (m/s) of the tables themselves; ``body_scratch`` (Vb +
     :data:`TREE_ROWS`, 5), ``wake_scratch`` (Vw, 5).
 
     ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
@@ -333,7 +365,8 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     (51-54: cell sets, grids, member offsets, members; :func:`complement_set`), the
     wake's own values on the whole-body grid's nodes (55), and the release grids next to
     the leading edge the pieces leave (56-61: frames, shapes, node and cell offsets,
-    values, flags; :func:`frame_lookup`).
+    values, flags; :func:`frame_lookup`); 62, the compressibility map, is read by
+    :func:`fast_point_velocity` only (P here is in the tables' coordinates).
 
     A point a release grid holds in a clean cell takes its value, the body's and the
     wake's parts together (next to the leading edge no other grid serves, and the exact
@@ -423,7 +456,7 @@ def pending_cells(points, field):
     m = points.shape[0]
     out = np.full(m, -1, dtype=np.int64)
     for i in prange(m):
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        px, py, pz = mapped_x(points[i, 0], field), points[i, 1], points[i, 2]
         if release_serves(px, py, pz, field):
             continue
         flag, _, _, _, _, _, _, _, _, _, cell = whole_body_cell(px, py, pz, field)
@@ -461,7 +494,7 @@ def fast_field_tiers(points, field):
     clevels = field[14][0]
     e_off = field[24]
     for i in prange(m):
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        px, py, pz = mapped_x(points[i, 0], field), points[i, 1], points[i, 2]
         if release_serves(px, py, pz, field):
             out[i, 0] = 3
             continue

@@ -4,7 +4,7 @@ State, parameter and table layouts are those of :mod:`icecore.particle.kernels.a
 events a step is checked for (plane crossing, strike) are located by
 :mod:`icecore.particle.kernels.events`.
 
-Field ``field`` : ``FastField.flat_args()``, one flat tuple of 62 arrays (a parallel loop
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of 63 arrays (a parallel loop
 cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.fast_point_velocity`
 says: grids (none for the exact velocity model), the body's and the wake's edge tables
 (empty for a uniform free stream with no body) and the free stream; ``scratch``
@@ -147,7 +147,7 @@ def rk4_step(y, k1, dt, out, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch
     :func:`plate_rhs`.  Returns the local angles (rad) at the new state.
 
     The four evaluations share one call site, so the field kernel is inlined once, and
-    the step is inlined into :func:`integrate_piece`: the field's 62 arrays cross no
+    the step is inlined into :func:`integrate_piece`: the field's 63 arrays cross no
     function boundary per evaluation (each crossing cost more than a grid lookup).
     """
     alpha = 0.0
