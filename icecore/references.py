@@ -89,13 +89,18 @@ def lifting_line_cl(
 
 
 def helmbold_lift_slope(
-    aspect_ratio: float, sweep_half_chord_deg: float, a0: float = 2 * math.pi
+    aspect_ratio: float, sweep_half_chord_deg: float, a0: float = 2 * math.pi, mach: float = 0.0
 ) -> float:
-    """Lift slope per radian of a swept wing by the Helmbold-Diederich formula (DATCOM 4.1.3.2,
-    incompressible): 2 pi A / (2 + sqrt(A^2 / k^2 (1 + tan^2 L) + 4)), k = a0 / (2 pi)."""
+    """Lift slope per radian of a swept wing by the Helmbold-Diederich formula (DATCOM 4.1.3.2):
+    2 pi A / (2 + sqrt(A^2 beta^2 / k^2 (1 + tan^2 L / beta^2) + 4)), k = a0 / (2 pi) with a0
+    the incompressible section slope, beta = sqrt(1 - M^2) (M = 0: the incompressible form
+    2 pi A / (2 + sqrt(A^2 / k^2 (1 + tan^2 L) + 4)))."""
     k = a0 / (2.0 * math.pi)
     t = math.tan(math.radians(sweep_half_chord_deg))
-    return 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 / k**2 * (1 + t * t) + 4))
+    b2 = 1.0 - mach * mach
+    return 2 * math.pi * aspect_ratio / (
+        2 + math.sqrt(aspect_ratio**2 * b2 / k**2 * (1 + t * t / b2) + 4)
+    )
 
 
 def thickness_lift_factor(
