@@ -42,10 +42,14 @@ def main(n: int = 500) -> None:
         for w in caught:
             print("  warning:", w.message)
         v = sol.velocity(pts)
-        print(f"M = {mach}: CL {sol.cl:.4f} (Kutta-Joukowski {sol.cl_kutta_joukowski:.4f}), "
-              f"min Cp {sol.cp.min():.3f}")
+        print(
+            f"M = {mach}: CL {sol.cl:.4f} (Kutta-Joukowski {sol.cl_kutta_joukowski:.4f}), "
+            f"min Cp {sol.cp.min():.3f}"
+        )
         for p, vv in zip(pts, v):
-            print(f"   V({p[0]:+.2f}, {p[1]:.1f}, {p[2]:.1f}) = ({vv[0]:7.2f}, {vv[1]:6.2f}, {vv[2]:7.2f}) m/s")
+            print(
+                f"   V({p[0]:+.2f}, {p[1]:.1f}, {p[2]:.1f}) = ({vv[0]:7.2f}, {vv[1]:6.2f}, {vv[2]:7.2f}) m/s"
+            )
         res = ic.run_study(base.replace(flow=flow), progress=False, flow=sol)
         fp = res.footprints
         crossed = fp[fp.outcome == "crossed"]
@@ -61,9 +65,11 @@ def main(n: int = 500) -> None:
         )
         print("  ", rows[mach])
     a, b = rows[0.0], rows[0.35]
-    print(f"shift M 0 -> 0.35: mean y {b['mean_y'] - a['mean_y']:+.4f} m, mean z "
-          f"{b['mean_z'] - a['mean_z']:+.4f} m, ingested {b['ingested'] - a['ingested']:+.4f}, "
-          f"struck {b['struck'] - a['struck']:+.4f}")
+    print(
+        f"shift M 0 -> 0.35: mean y {b['mean_y'] - a['mean_y']:+.4f} m, mean z "
+        f"{b['mean_z'] - a['mean_z']:+.4f} m, ingested {b['ingested'] - a['ingested']:+.4f}, "
+        f"struck {b['struck'] - a['struck']:+.4f}"
+    )
 
 
 if __name__ == "__main__":

@@ -98,8 +98,11 @@ def helmbold_lift_slope(
     k = a0 / (2.0 * math.pi)
     t = math.tan(math.radians(sweep_half_chord_deg))
     b2 = 1.0 - mach * mach
-    return 2 * math.pi * aspect_ratio / (
-        2 + math.sqrt(aspect_ratio**2 * b2 / k**2 * (1 + t * t / b2) + 4)
+    return (
+        2
+        * math.pi
+        * aspect_ratio
+        / (2 + math.sqrt(aspect_ratio**2 * b2 / k**2 * (1 + t * t / b2) + 4))
     )
 
 

@@ -90,7 +90,9 @@ def stretch_mesh(mesh: PanelMesh, factor: float) -> PanelMesh:
     centroids, normals, areas, sizes = panel_geometry(corners)
     te = mesh.trailing_edge
     if te is not None:
-        te = TrailingEdge(stretch_x(te.start, factor), stretch_x(te.end, factor), te.upper, te.lower)
+        te = TrailingEdge(
+            stretch_x(te.start, factor), stretch_x(te.end, factor), te.upper, te.lower
+        )
     return dataclasses.replace(
         mesh,
         vertices=vertices,

@@ -35,8 +35,13 @@ def slope(wing: ic.WingSpec, mach: float) -> float:
 def wing_of(sweep: float, n_chord: int, n_span: int) -> ic.WingSpec:
     # a whole wing of AR 5 (two mirrored halves, span 2 x 2.5 m, chord 1 m)
     return ic.WingSpec(
-        span=2.5, sweep_deg=sweep, n_chord=n_chord, n_span=n_span, chord_spacing="cosine",
-        span_spacing="cosine", mirror=True,
+        span=2.5,
+        sweep_deg=sweep,
+        n_chord=n_chord,
+        n_span=n_span,
+        chord_spacing="cosine",
+        span_spacing="cosine",
+        mirror=True,
     )
 
 
@@ -48,8 +53,10 @@ def test_lift_slope_ratio_against_helmbold(sweep):
     for m, c, f in zip(MACHS, coarse, fine):
         r_c, r_f = c / coarse[0], f / fine[0]
         want = ref.helmbold_lift_slope(5.0, sweep, a0, m) / ref.helmbold_lift_slope(5.0, sweep, a0)
-        print(f"sweep {sweep} M {m}: CLa {f:.4f} (coarse {c:.4f}), ratio {r_f:.4f} "
-              f"(coarse {r_c:.4f}), Helmbold {want:.4f}, rel {r_f / want - 1:+.4f}")
+        print(
+            f"sweep {sweep} M {m}: CLa {f:.4f} (coarse {c:.4f}), ratio {r_f:.4f} "
+            f"(coarse {r_c:.4f}), Helmbold {want:.4f}, rel {r_f / want - 1:+.4f}"
+        )
         assert abs(r_f - r_c) < 0.005 * r_f  # the ratio is mesh-converged
         assert r_f == pytest.approx(want, rel=0.02)
 
@@ -70,8 +77,10 @@ def test_naca0012_cp_against_corrected_abbott(naca_wing, mach):
     cp0 = 1.0 - ref.naca0012_speed_ratio_sq(x[sel])
     err_pg = np.abs(cp_pg[sel] - cp0 / b).max()
     err_kt = np.abs(cp_kt[sel] - cmp.karman_tsien_cp(cp0, mach)).max()
-    print(f"M {mach}: max |Cp_gothert - Cp0_abbott/beta| {err_pg:.4f}, "
-          f"max |Cp_KT - KT(Cp0_abbott)| {err_kt:.4f}, peak {cp_pg[sel].min():.3f} vs "
-          f"{(cp0 / b).min():.3f}")
+    print(
+        f"M {mach}: max |Cp_gothert - Cp0_abbott/beta| {err_pg:.4f}, "
+        f"max |Cp_KT - KT(Cp0_abbott)| {err_kt:.4f}, peak {cp_pg[sel].min():.3f} vs "
+        f"{(cp0 / b).min():.3f}"
+    )
     assert err_pg < 0.03
     assert err_kt < 0.03

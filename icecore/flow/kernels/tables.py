@@ -336,9 +336,7 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     if c.shape[0] == 0:
         return incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
     q = field[36]
-    u, v, w = incompressible_point_velocity(
-        px * c[0], py, pz, field, body_scratch, wake_scratch
-    )
+    u, v, w = incompressible_point_velocity(px * c[0], py, pz, field, body_scratch, wake_scratch)
     return c[4] + c[1] * (u - q[0]), c[5] + c[2] * (v - q[1]), c[6] + c[3] * (w - q[2])
 
 
