@@ -6,8 +6,8 @@ Builds an AeroSandbox ``asb.Airplane`` from ``icecore.AircraftSpec.aft_engine_je
 (a) ``asb.VortexLatticeMethod`` (horseshoe vortices on the camber surfaces, trailing legs
     along +x, the same flat wake as icecore's ``wake_direction="chord"``) on the lifting
     surfaces only: wing + htail + fin, and the same with the two pylons (which icecore
-    models as lifting surfaces); no fuselage, no nacelles.  Two lattices, to show the
-    lattice change;
+    models as lifting surfaces); no fuselage, no nacelles.  Three lattices, to show the
+    lattice change (the fin is modelled up to the tail's root: see ``fin_top_eta``);
 (b) ``asb.AeroBuildup`` (semi-empirical build-up: each wing's lift from its NeuralFoil
     section data (viscous, thick section) turned into a finite-wing slope with a
     Helmbold / DATCOM-type correction with Mach; the fuselage and nacelles as slender
