@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from icecore.geometry.bodywake import attach_wakes
+from icecore.geometry.clean import flip_edges
 from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
@@ -150,13 +151,24 @@ def unite(
         raise MeshError(f"the union of the components failed: {united.status()}")
     extent = float(np.ptp(all_corners.reshape(-1, 3), axis=0).max())
     mirror_of = _mirror_map(all_corners, tol * extent)
+    lifting = np.array([m.trailing_edge is not None for _, m in named])
+    # the panels the cleaning may change: a body's (no trailing edge), not a nacelle's face
+    cleanable_quad = ~lifting[comp_of_quad] & (face_of_quad == 0)
     if mirror_of is None:
         verts, tris, face = _arrays(united)
+        quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
+        quads, origin, _ = flip_edges(
+            verts, quads, origin, comp_of_quad[origin], cleanable_quad[origin]
+        )
     else:
-        verts, tris, face = _mirrored_half(united, mirror_of, tol * extent)
-    quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
+        # cleaned on the half y >= 0, then mirrored: exactly symmetric
+        verts, tris, face, on = _half(united, tol * extent)
+        quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
+        quads, origin, _ = flip_edges(
+            verts, quads, origin, comp_of_quad[origin], cleanable_quad[origin]
+        )
+        verts, quads, origin = _mirror_half(verts, quads, origin, on, mirror_of, all_corners)
     te, cuts = _trailing_edges(named, quad_offset, verts, quads, origin, tol * extent)
-    lifting = np.array([m.trailing_edge is not None for _, m in named])
     body = np.where(lifting[comp_of_quad[origin]], -1, comp_of_quad[origin])
     verts, quads, origin, te, line_edges = attach_wakes(
         verts, quads, origin, body, te, cuts, tol * extent
@@ -208,12 +220,13 @@ def _mirror_map(corners: np.ndarray, tol: float) -> np.ndarray | None:
     return image
 
 
-def _mirrored_half(united, mirror_of: np.ndarray, tol: float):
-    """The union of a symmetric set of bodies, made exactly symmetric: the half at y >= 0
-    and its mirror image, joined on the plane y = 0.  A boolean triangulates the regions it
-    cuts in its own order, so a union of both halves at once is not mirror symmetric (a
-    fin's root strip then carried 7 times the wake strength of its neighbours and a side
-    force at zero sideslip)."""
+def _half(united, tol: float):
+    """The half y >= 0 of the union of a symmetric set of bodies, open on the plane y = 0
+    (its vertices there put exactly on it, ``on``), to be cleaned and mirrored
+    (:func:`_mirror_half`).  A boolean triangulates the regions it cuts in its own order,
+    so a union of both halves at once is not mirror symmetric (a fin's root strip then
+    carried 7 times the wake strength of its neighbours and a side force at zero
+    sideslip)."""
     verts, tris, face = _arrays(united.trim_by_plane((0.0, 1.0, 0.0), 0.0))
     on = np.abs(verts[:, 1]) <= tol
     verts[on, 1] = 0.0
@@ -224,13 +237,31 @@ def _mirrored_half(united, mirror_of: np.ndarray, tol: float):
     keep = np.flatnonzero(used)
     renum = -np.ones(verts.shape[0], dtype=np.int64)
     renum[keep] = np.arange(keep.size)
-    verts, tris, on = verts[keep], renum[tris], on[keep]
+    return verts[keep], renum[tris], face, on[keep]
+
+
+def _mirror_half(verts, quads, origin, on, mirror_of, orig_corners):
+    """The half's panels and their images in y -> -y, joined on the plane y = 0: a
+    triangle's image reversed (``[c', b', a', a']``), a whole quad's image in the corner
+    order of its original (the mirrored component's own quad); panels ordered by origin,
+    as :func:`_merge_back` orders them."""
     n = verts.shape[0]
     image = np.where(on, np.arange(n), n + np.cumsum(~on) - 1)
     verts = np.concatenate([verts, verts[~on] * (1.0, -1.0, 1.0)])
-    tris = np.concatenate([tris, image[tris][:, ::-1]])
-    face = np.concatenate([face, mirror_of[face]])
-    return verts, tris, face
+    img = image[quads]
+    tri = quads[:, 2] == quads[:, 3]
+    mq = np.empty_like(quads)
+    mq[tri] = img[tri][:, [2, 1, 0, 0]]
+    mo = mirror_of[origin]
+    if np.any(~tri):
+        q4 = img[~tri]
+        oc = orig_corners[mo[~tri]]  # (N, 4, 3)
+        d = np.linalg.norm(verts[q4][:, None, :, :] - oc[:, :, None, :], axis=3)
+        mq[~tri] = np.take_along_axis(q4, np.argmin(d, axis=2), axis=1)
+    quads = np.concatenate([quads, mq])
+    origin = np.concatenate([origin, mo])
+    order = np.argsort(origin, kind="stable")
+    return verts, quads[order], origin[order]
 
 
 def _merge_back(verts, tris, face, orig_corners, tol):

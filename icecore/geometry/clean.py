@@ -1,0 +1,164 @@
+"""Small panels made good: edge flips in the triangles a mesh boolean left.
+
+Where the union (:func:`icecore.geometry.aircraft.unite`) cuts a coarse fuselage panel
+along a dense intersection curve, manifold3d triangulates what is left of the panel with
+ears along the curve: triangles whose three corners are consecutive points of the curve,
+with an area a ten-thousandth of their neighbours'.  :func:`flip_edges` turns the diagonal
+of each pair of such triangles (Lawson's flips: a flip is made where it raises the
+smaller of the pair's smallest angles), so the ears become a fan from the panel's far
+corners.  A flip never touches
+
+* an edge between two components (the intersection curve is a feature line and stays),
+* a panel outside ``cleanable`` (a lifting surface's panels, with their trailing-edge
+  strips, and a nacelle's inlet and exhaust faces), nor a quad,
+* a pair whose new triangles' normals would turn from the old ones' by more than
+  ``max_turn_deg`` (no inverted or folded panel; the surface is curved, so a pair whose
+  own two normals differ by more is left as it is).
+
+No vertex moves, so the surface stays watertight, consistently oriented and, when the
+cleaning is done on one half before it is mirrored, exactly symmetric.  Each new triangle
+takes the ``origin`` (original quad) of the parent that covers more of it; both parents
+are of the same component.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["flip_edges", "min_angles"]
+
+
+def _tri_normal(p: np.ndarray) -> np.ndarray:
+    n = np.cross(p[1] - p[0], p[2] - p[0])
+    return n
+
+
+def _min_angle(p: np.ndarray) -> float:
+    """Smallest interior angle (radians) of the triangle with corners p (3, 3)."""
+    best = np.pi
+    for k in range(3):
+        u = p[(k + 1) % 3] - p[k]
+        v = p[(k + 2) % 3] - p[k]
+        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+        if nu == 0.0 or nv == 0.0:
+            return 0.0
+        best = min(best, float(np.arccos(np.clip(u @ v / (nu * nv), -1.0, 1.0))))
+    return best
+
+
+def min_angles(verts: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """Smallest interior angle (degrees) of each triangle (a quad with its last corner
+    repeated); NaN for a quad."""
+    out = np.full(len(quads), np.nan)
+    for p, q in enumerate(quads):
+        if q[2] == q[3]:
+            out[p] = np.degrees(_min_angle(verts[q[:3]]))
+    return out
+
+
+def _angle(n1: np.ndarray, n2: np.ndarray) -> float:
+    c = float(n1 @ n2) / (np.linalg.norm(n1) * np.linalg.norm(n2))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def flip_edges(
+    verts: np.ndarray,
+    quads: np.ndarray,
+    origin: np.ndarray,
+    component: np.ndarray,
+    cleanable: np.ndarray,
+    *,
+    max_turn_deg: float = 5.0,
+    max_passes: int = 100,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Lawson's edge flips between triangles of one component (see the module docstring).
+
+    Parameters
+    ----------
+    verts : (V, 3) vertices.
+    quads : (P, 4) panels; a triangle repeats its last corner (``[a, b, c, c]``).
+    origin : (P,) the original quad each panel came from.
+    component : (P,) each panel's component.
+    cleanable : (P,) bool, the panels a flip may change.
+    max_turn_deg : float
+        Largest angle between a new triangle's normal and either old one's (and between
+        the old pair's normals).
+
+    Returns
+    -------
+    quads, origin, n_flips
+        New arrays (the panels keep their places; a flipped pair's two slots are
+        rewritten).
+    """
+    quads = np.array(quads, dtype=np.int64, copy=True)
+    origin = np.array(origin, dtype=np.int64, copy=True)
+    is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
+    # directed edge (i, j) -> panel, over every panel (quads included, to see which edges
+    # exist and which panel lies across)
+    owner: dict[tuple[int, int], int] = {}
+    for p, q in enumerate(quads.tolist()):
+        for k in range(4):
+            i, j = q[k], q[(k + 1) % 4]
+            if i != j:
+                owner[(i, j)] = p
+
+    def tri(p):
+        return quads[p, :3].tolist()
+
+    def try_flip(p1: int, a: int, b: int) -> bool:
+        p2 = owner.get((b, a))
+        if p2 is None or p2 == p1 or not is_tri[p2] or component[p2] != component[p1]:
+            return False
+        t1, t2 = tri(p1), tri(p2)
+        c = t1[(t1.index(a) + 2) % 3]
+        d = t2[(t2.index(b) + 2) % 3]
+        if c == d or (c, d) in owner or (d, c) in owner:
+            return False
+        P = verts
+        n1 = _tri_normal(P[[a, b, c]])
+        n2 = _tri_normal(P[[b, a, d]])
+        m1 = _tri_normal(P[[a, d, c]])
+        m2 = _tri_normal(P[[d, b, c]])
+        if min(np.linalg.norm(m1), np.linalg.norm(m2)) == 0.0:
+            return False
+        if _angle(n1, n2) > max_turn_deg:
+            return False
+        for m in (m1, m2):
+            if _angle(m, n1) > max_turn_deg or _angle(m, n2) > max_turn_deg:
+                return False
+        old = min(_min_angle(P[[a, b, c]]), _min_angle(P[[b, a, d]]))
+        new = min(_min_angle(P[[a, d, c]]), _min_angle(P[[d, b, c]]))
+        if new <= old * (1.0 + 1e-6) + 1e-12:
+            return False
+        # the parent covering more of the new pair: the one whose apex lies farther from ab
+        ab = P[b] - P[a]
+        hc = np.linalg.norm(np.cross(P[c] - P[a], ab))
+        hd = np.linalg.norm(np.cross(P[d] - P[a], ab))
+        o = origin[p1] if hc >= hd else origin[p2]
+        for e in ((a, b), (b, c), (c, a)):
+            del owner[e]
+        for e in ((b, a), (a, d), (d, b)):
+            del owner[e]
+        quads[p1] = (a, d, c, c)
+        quads[p2] = (d, b, c, c)
+        origin[p1] = origin[p2] = o
+        for e in ((a, d), (d, c), (c, a)):
+            owner[e] = p1
+        for e in ((d, b), (b, c), (c, d)):
+            owner[e] = p2
+        return True
+
+    n_flips = 0
+    for _ in range(max_passes):
+        flipped = 0
+        for p in np.flatnonzero(is_tri).tolist():
+            t = tri(p)
+            for k in range(3):
+                a, b = quads[p, k], quads[p, (k + 1) % 3]
+                if a in t and b in t and try_flip(p, int(a), int(b)):
+                    flipped += 1
+                    break
+        n_flips += flipped
+        if not flipped:
+            break
+    return quads, origin, n_flips
