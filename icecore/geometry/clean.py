@@ -11,9 +11,12 @@ corners.  A flip never touches
 * an edge between two components (the intersection curve is a feature line and stays),
 * a panel outside ``cleanable`` (a lifting surface's panels, with their trailing-edge
   strips, and a nacelle's inlet and exhaust faces), nor a quad,
-* a pair whose new triangles' normals would turn from the old ones' by more than
-  ``max_turn_deg`` (no inverted or folded panel; the surface is curved, so a pair whose
-  own two normals differ by more is left as it is).
+* a pair whose new triangles' normals would turn from the old pair's area-weighted
+  normal, or from each other, by more than ``max_turn_deg``, or face against either old
+  normal (no inverted or folded panel), or whose flip would move the surface by more than
+  ``max_gap`` of the pair's size (the volume between the old and the new pair over their
+  area: across a crease of the curved surface only a sliver whose apex lies on the
+  diagonal is flipped).
 
 No vertex moves, so the surface stays watertight, consistently oriented and, when the
 cleaning is done on one half before it is mirrored, exactly symmetric.  Each new triangle
@@ -69,6 +72,7 @@ def flip_edges(
     cleanable: np.ndarray,
     *,
     max_turn_deg: float = 5.0,
+    max_gap: float = 5e-3,
     max_passes: int = 100,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Lawson's edge flips between triangles of one component (see the module docstring).
@@ -81,8 +85,11 @@ def flip_edges(
     component : (P,) each panel's component.
     cleanable : (P,) bool, the panels a flip may change.
     max_turn_deg : float
-        Largest angle between a new triangle's normal and either old one's (and between
-        the old pair's normals).
+        Largest angle between a new triangle's normal and the old pair's area-weighted
+        normal, and between the two new normals (neither may face against an old one).
+    max_gap : float
+        Largest mean gap between the old and the new pair (the volume between them over
+        their area), relative to the square root of their area.
 
     Returns
     -------
@@ -121,11 +128,18 @@ def flip_edges(
         m2 = _tri_normal(P[[d, b, c]])
         if min(np.linalg.norm(m1), np.linalg.norm(m2)) == 0.0:
             return False
-        if _angle(n1, n2) > max_turn_deg:
+        # the new pair lies in the old one's (area-weighted) plane and is not folded
+        mean = n1 + n2
+        if _angle(m1, m2) > max_turn_deg:
             return False
         for m in (m1, m2):
-            if _angle(m, n1) > max_turn_deg or _angle(m, n2) > max_turn_deg:
+            if _angle(m, mean) > max_turn_deg or m @ n1 <= 0.0 or m @ n2 <= 0.0:
                 return False
+        # and the surface moves little: the gap (the tetrahedron abcd over the pair's area)
+        area = 0.5 * (np.linalg.norm(n1) + np.linalg.norm(n2))
+        vol = abs(float(np.linalg.det(np.array([P[b] - P[a], P[c] - P[a], P[d] - P[a]])))) / 6.0
+        if vol / area > max_gap * np.sqrt(area):
+            return False
         old = min(_min_angle(P[[a, b, c]]), _min_angle(P[[b, a, d]]))
         new = min(_min_angle(P[[a, d, c]]), _min_angle(P[[d, b, c]]))
         if new <= old * (1.0 + 1e-6) + 1e-12:
