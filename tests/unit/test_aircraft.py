@@ -135,6 +135,54 @@ def test_untouched_panels_keep_their_quads():
     assert np.sum(~tri) > 0.8 * original_quads
 
 
+def _area_ratio_on_bodies(spec):
+    """The union's mesh, each panel's area over its edge neighbours' mean area, and which
+    panels are a body's (no lifting surface, no nacelle face): those the cleaning treats."""
+    mesh = aircraft_mesh(spec)
+    nb = mesh.neighbours
+    ratio = np.array(
+        [mesh.areas[p] / np.mean(mesh.areas[nb[p][nb[p] >= 0]]) for p in range(mesh.n_panels)]
+    )
+    kinds = {c.name: isinstance(c, SurfaceSpec) for c in spec.components}
+    lifting = [kinds.get(n, kinds.get(n[:-2])) for n in mesh.component_names]
+    on_body = ~np.array(lifting, dtype=bool)[mesh.component]
+    on_body &= np.asarray(mesh.info.get("face", np.zeros(mesh.n_panels))) == 0
+    return mesh, ratio, on_body
+
+
+def test_union_has_no_slivers():
+    # the union's ears along the wing-fuselage curve (three consecutive curve points, a
+    # hundredth of their neighbours' area) are flipped into fans (icecore.geometry.clean)
+    mesh, ratio, on_body = _area_ratio_on_bodies(AircraftSpec.small_wing_body())
+    assert mesh.closed and mesh.volume > 0
+    assert ratio.min() >= 0.01  # 0.009 before the cleaning
+    assert ratio[on_body].min() >= 0.05  # 0.009 before, 3 body panels below 5 %
+
+
+def test_cleaned_union_is_watertight_and_mirror_symmetric():
+    from scipy.spatial import cKDTree
+
+    mesh, ratio, on_body = _area_ratio_on_bodies(AircraftSpec.aft_engine_jet())
+    assert mesh.closed and mesh.volume > 0
+    # 210 body panels below 1 % before the cleaning, the smallest 4e-5; what is left has an
+    # edge on the intersection curve a few hundredths of its others (not moved)
+    assert ratio[on_body].min() >= 0.005
+    assert np.sum(ratio[on_body] < 0.01) <= 4
+    # cleaned on the half, then mirrored: each panel's mirrored centroid is another
+    # panel's, but for 32 fuselage panels under the tail (x > 12) that have no image,
+    # cleaned or not (the same 32 before the cleaning: not the cleaning's doing)
+    c = mesh.centroids
+    extent = float(np.ptp(mesh.vertices, axis=0).max())
+    dist, image = cKDTree(c).query(c * (1.0, -1.0, 1.0))
+    off = dist <= 1e-9 * extent
+    assert np.sum(~off) <= 32 and np.all(c[~off, 0] > 12.0)
+    image = image[off]
+    assert np.allclose(mesh.areas[image], mesh.areas[off], rtol=1e-9, atol=0.0)
+    mirrored = [n[:-2] + {"_r": "_l", "_l": "_r"}[n[-2:]] if n[-2:] in ("_r", "_l") else n for n in mesh.component_names]
+    names = list(mesh.component_names)
+    assert np.array_equal(np.array([names.index(mirrored[k]) for k in mesh.component[image]]), mesh.component[off])
+
+
 def test_solve_flow_takes_a_list_of_bodies():
     sphere = ic.bodies.sphere(0.5, n_theta=8, n_phi=12)
     wing = ic.WingSpec(n_chord=16, n_span=2)
