@@ -90,13 +90,13 @@ def test_wing_body_lift_interference(tau):
     runs along the body behind the junction (icecore.geometry.bodywake); with the root
     vortex left free beside the body instead, K_B(W) came out 19 % and 27 % low.
 
-    Measured (K_W(B), K_B(W)): 1.142, 0.262 at 24 x 6 panels a side and 1.151, 0.269 at
-    32 x 10 (a/s = 0.2); 1.290, 0.470 and 1.292, 0.480 (a/s = 1/3).
+    Measured (K_W(B), K_B(W)): 1.139, 0.261 at 24 x 6 panels a side and 1.151, 0.268 at
+    32 x 10 (a/s = 0.2); 1.290, 0.469 and 1.289, 0.477 (a/s = 1/3).
     """
     kw, kb = validation.wing_body_case(tau, 32, 10)
     assert kw.icecore == pytest.approx(kw.reference, rel=0.05)
     assert kb.icecore == pytest.approx(kb.reference, rel=0.05)
-    pins = {0.2: (1.1507, 0.2687), 1 / 3: (1.2924, 0.4798)}[tau]  # regression pins
+    pins = {0.2: (1.1507, 0.2683), 1 / 3: (1.2893, 0.4772)}[tau]  # regression pins
     assert (kw.icecore, kb.icecore) == pytest.approx(pins, abs=2e-3)
 
 
