@@ -33,13 +33,13 @@ def tabulations():
     """Each angle's fast field, with the number of tabulations its build ran."""
     clear_basis_cache()
     calls = []
-    real = fastfield._tabulate
+    real = fastfield.tabulation._tabulate
 
     def counting(*args):
         calls.append(1)
         return real(*args)
 
-    fastfield._tabulate = counting
+    fastfield.tabulation._tabulate = counting
     try:
         out = {}
         for aoa in (0.0, 5.0, 13.0, -5.0):
@@ -48,7 +48,7 @@ def tabulations():
             out[aoa] = (sol, sol.fast_field(PLANE, TOL, y_range=Y_RANGE), len(calls) - n0)
         return out
     finally:
-        fastfield._tabulate = real
+        fastfield.tabulation._tabulate = real
 
 
 def test_a_new_angle_tabulates_nothing(tabulations):
