@@ -13,6 +13,7 @@ from icecore.flow.fastfield.fill import _LazyField
 from icecore.flow.fastfield.grids import Grids
 from icecore.flow.fastfield.tree import ClusterTree, group_vertices
 from icecore.flow.field import FieldTables
+from icecore.flow.kernels import field_layout as slot
 from icecore.flow.kernels.tables import (
     PENDING,
     WAKE_EXACT,
@@ -99,35 +100,93 @@ class FastField:
         object.__setattr__(self, "v_off", v_off)
 
     def flat_args(self) -> tuple:
-        """The kernels' field tuple (63 arrays; the layout is in
-        :func:`icecore.flow.kernels.tables.fast_point_velocity`)."""
+        """The kernels' field tuple: :data:`~icecore.flow.kernels.field_layout.N_SLOTS`
+        arrays, each put in the slot :mod:`icecore.flow.kernels.field_layout` names (a slot
+        left unfilled is an error)."""
+        s: list = [None] * slot.N_SLOTS
+        (
+            s[slot.GRID_ORIGIN],
+            s[slot.GRID_H],
+            s[slot.GRID_SHAPE],
+            s[slot.GRID_NODE_OFF],
+            s[slot.GRID_CELL_OFF],
+            s[slot.GRID_VALUES],
+            s[slot.GRID_FLAGS],
+        ) = self.grid.args()
+        (
+            s[slot.CLUSTER_ORIGIN],
+            s[slot.CLUSTER_H],
+            s[slot.CLUSTER_SHAPE],
+            s[slot.CLUSTER_NODE_OFF],
+            s[slot.CLUSTER_CELL_OFF],
+            s[slot.CLUSTER_VALUES],
+            s[slot.CLUSTER_FLAGS],
+        ) = self.cluster_grids.args()
+        s[slot.CLUSTER_LEVELS] = np.array([self.cluster_levels], dtype=np.int64)
         c = self.clusters
-        return (
-            *self.grid.args(),
-            *self.cluster_grids.args(),
-            np.array([self.cluster_levels], dtype=np.int64),
-            c.verts,
-            c.vcore2,
-            c.edges,
-            c.elen,
-            c.ecore2,
-            c.gamma,
-            c.esrc,
-            c.squads,
-            c.ssrc,
-            self.e_off,
-            self.s_off,
-            *self.wake.args(),
-            self.qinf,
-            self.v_list,
-            self.v_off,
-            *tree_args(self.rest, self.rest_group),
-            *(self.comp or Complements.empty()).args(),
-            np.zeros((0, 3)) if self.grid_wake is None else self.grid_wake,
-            np.zeros((0, 4, 3)) if self.frames is None else self.frames,
-            *(self.release or Grids.empty()).args()[2:],
-            self.mach,
-        )
+        s[slot.BODY_VERTS] = c.verts
+        s[slot.BODY_VCORE2] = c.vcore2
+        s[slot.BODY_EDGES] = c.edges
+        s[slot.BODY_ELEN] = c.elen
+        s[slot.BODY_ECORE2] = c.ecore2
+        s[slot.BODY_GAMMA] = c.gamma
+        s[slot.BODY_ESRC] = c.esrc
+        s[slot.BODY_SQUADS] = c.squads
+        s[slot.BODY_SSRC] = c.ssrc
+        s[slot.BODY_E_OFF] = self.e_off
+        s[slot.BODY_S_OFF] = self.s_off
+        (
+            s[slot.WAKE_VERTS],
+            s[slot.WAKE_VCORE2],
+            s[slot.WAKE_EDGES],
+            s[slot.WAKE_ELEN],
+            s[slot.WAKE_ECORE2],
+            s[slot.WAKE_GAMMA],
+            s[slot.WAKE_ESRC],
+            s[slot.WAKE_SQUADS],
+            s[slot.WAKE_SSRC],
+            s[slot.WAKE_QINF],
+        ) = self.wake.args()
+        s[slot.QINF] = self.qinf
+        s[slot.V_LIST] = self.v_list
+        s[slot.V_OFF] = self.v_off
+        (
+            s[slot.REST_GROUP],
+            s[slot.REST_E_OFF],
+            s[slot.REST_S_OFF],
+            s[slot.REST_V_LIST],
+            s[slot.REST_V_OFF],
+            s[slot.REST_CENTRES],
+            s[slot.REST_RADIUS2],
+            s[slot.REST_COEF],
+            s[slot.REST_THETA2],
+            s[slot.REST_GAMMA],
+            s[slot.REST_ESRC],
+            s[slot.REST_SSRC],
+        ) = tree_args(self.rest, self.rest_group)
+        (
+            s[slot.COMP_CELL_SET],
+            s[slot.COMP_VALUES],
+            s[slot.COMP_MEM_OFF],
+            s[slot.COMP_MEMBERS],
+        ) = (self.comp or Complements.empty()).args()
+        s[slot.GRID_WAKE] = np.zeros((0, 3)) if self.grid_wake is None else self.grid_wake
+        s[slot.FRAMES] = np.zeros((0, 4, 3)) if self.frames is None else self.frames
+        # the release grids are in their lattices' index coordinates: no origin or spacing
+        (
+            _,
+            _,
+            s[slot.RELEASE_SHAPE],
+            s[slot.RELEASE_NODE_OFF],
+            s[slot.RELEASE_CELL_OFF],
+            s[slot.RELEASE_VALUES],
+            s[slot.RELEASE_FLAGS],
+        ) = (self.release or Grids.empty()).args()
+        s[slot.MACH_MAP] = self.mach
+        missing = [slot.SLOTS[k] for k, a in enumerate(s) if a is None]
+        if missing:
+            raise AssertionError(f"field tuple slots left unfilled: {missing}")
+        return tuple(s)
 
     def coverage(self) -> list[dict]:
         """Per whole-body level: the fraction of its readable cells (those with a whole
@@ -228,9 +287,9 @@ class FastField:
 
 
 def tree_args(tree: ClusterTree | None, group=(-1, 0, 0)) -> tuple:
-    """The field tuple's tree part (arrays 39-50, see
-    :func:`icecore.flow.kernels.tables.fast_point_velocity`): a one-set :class:`ClusterTree`
-    and the group it sums, or empty arrays."""
+    """The field tuple's tree part (slots ``REST_GROUP`` .. ``REST_SSRC`` of
+    :mod:`icecore.flow.kernels.field_layout`, in that order): a one-set
+    :class:`ClusterTree` and the group it sums, or empty arrays."""
     g = np.array(group, dtype=np.int64)
     if tree is None:
         z = np.zeros

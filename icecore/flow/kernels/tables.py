@@ -16,6 +16,71 @@ from __future__ import annotations
 import numpy as np
 
 from icecore._jit import jit, prange
+from icecore.flow.kernels.field_layout import (
+    BODY_E_OFF,
+    BODY_ECORE2,
+    BODY_EDGES,
+    BODY_ELEN,
+    BODY_ESRC,
+    BODY_GAMMA,
+    BODY_S_OFF,
+    BODY_SQUADS,
+    BODY_SSRC,
+    BODY_VCORE2,
+    BODY_VERTS,
+    CLUSTER_CELL_OFF,
+    CLUSTER_FLAGS,
+    CLUSTER_H,
+    CLUSTER_LEVELS,
+    CLUSTER_NODE_OFF,
+    CLUSTER_ORIGIN,
+    CLUSTER_SHAPE,
+    CLUSTER_VALUES,
+    COMP_CELL_SET,
+    COMP_MEM_OFF,
+    COMP_MEMBERS,
+    COMP_VALUES,
+    FRAMES,
+    GRID_CELL_OFF,
+    GRID_FLAGS,
+    GRID_H,
+    GRID_NODE_OFF,
+    GRID_ORIGIN,
+    GRID_SHAPE,
+    GRID_VALUES,
+    GRID_WAKE,
+    MACH_MAP,
+    QINF,
+    RELEASE_CELL_OFF,
+    RELEASE_FLAGS,
+    RELEASE_NODE_OFF,
+    RELEASE_SHAPE,
+    RELEASE_VALUES,
+    REST_CENTRES,
+    REST_COEF,
+    REST_E_OFF,
+    REST_ESRC,
+    REST_GAMMA,
+    REST_GROUP,
+    REST_RADIUS2,
+    REST_S_OFF,
+    REST_SSRC,
+    REST_THETA2,
+    REST_V_LIST,
+    REST_V_OFF,
+    V_LIST,
+    V_OFF,
+    WAKE_ECORE2,
+    WAKE_EDGES,
+    WAKE_ELEN,
+    WAKE_ESRC,
+    WAKE_GAMMA,
+    WAKE_QINF,
+    WAKE_SQUADS,
+    WAKE_SSRC,
+    WAKE_VCORE2,
+    WAKE_VERTS,
+)
 from icecore.flow.kernels.influence import FOUR_PI
 from icecore.flow.kernels.tree import tree_point_velocities
 from icecore.flow.kernels.velocity import (
@@ -116,16 +181,18 @@ def grid_lookup(px, py, pz, origin, h, shape, node_off, cell_off, values, flags)
 
 @jit(refcount=False)
 def whole_body_cell(px, py, pz, field):
-    """The whole-body grid's cell holding P (field tuple 0-6): (flag, fx, fy, fz, i, j, k,
+    """The whole-body grid's cell holding P (slots ``GRID_*``): (flag, fx, fy, fz, i, j, k,
     ny, nz, base, cell), flag 1 and cell -1 where no level holds P (see
     :func:`fast_point_velocity`)."""
-    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, field[0], field[1], field[2])
+    lev, fx, fy, fz, i, j, k = grid_locate(
+        px, py, pz, field[GRID_ORIGIN], field[GRID_H], field[GRID_SHAPE]
+    )
     if lev < 0:
         return 1, fx, fy, fz, i, j, k, 0, 0, 0, -1
-    ny = field[2][lev, 1]
-    nz = field[2][lev, 2]
-    cell = field[4][lev] + (i * (ny - 1) + j) * (nz - 1) + k
-    return field[6][cell], fx, fy, fz, i, j, k, ny, nz, field[3][lev], cell
+    ny = field[GRID_SHAPE][lev, 1]
+    nz = field[GRID_SHAPE][lev, 2]
+    cell = field[GRID_CELL_OFF][lev] + (i * (ny - 1) + j) * (nz - 1) + k
+    return field[GRID_FLAGS][cell], fx, fy, fz, i, j, k, ny, nz, field[GRID_NODE_OFF][lev], cell
 
 
 @jit(refcount=False)
@@ -194,36 +261,45 @@ def complement_set(px, py, pz, field):
     """The complement set (see :class:`icecore.flow.fastfield.Complements`) of the cluster
     tier's cell holding P, with its grid coordinates: (set, fx, fy, fz, i, j, k); set -1
     where none serves (no tables, outside the level, or a cell without one)."""
-    cset = field[51]
+    cset = field[COMP_CELL_SET]
     if cset.shape[0] == 0:
         return -1, 0.0, 0.0, 0.0, 0, 0, 0
-    lev, fx, fy, fz, i, j, k = grid_locate(px, py, pz, field[7][:1], field[8][:1], field[9][:1])
+    lev, fx, fy, fz, i, j, k = grid_locate(
+        px, py, pz, field[CLUSTER_ORIGIN][:1], field[CLUSTER_H][:1], field[CLUSTER_SHAPE][:1]
+    )
     if lev < 0:
         return -1, 0.0, 0.0, 0.0, 0, 0, 0
-    ny = field[9][0, 1]
-    nz = field[9][0, 2]
+    ny = field[CLUSTER_SHAPE][0, 1]
+    nz = field[CLUSTER_SHAPE][0, 2]
     return cset[(i * (ny - 1) + j) * (nz - 1) + k], fx, fy, fz, i, j, k
 
 
 @jit(refcount=False)
 def group_exact(px, py, pz, field, scratch, c):
     """The part (m/s) at P of cluster-tier group c, summed without its grid: the tree sum
-    for the rest-of-the-body group ``field[39][0]``, else its exact edge and source sums
+    for the rest-of-the-body group ``field[REST_GROUP][0]``, else its exact edge and source sums
     over its own vertices."""
-    if c == field[39][0]:
+    if c == field[REST_GROUP][0]:
         return rest_velocity(px, py, pz, field, scratch)
-    e_off = field[24]
-    s_off = field[25]
-    v_list = field[37]
-    v_off = field[38]
+    e_off = field[BODY_E_OFF]
+    s_off = field[BODY_S_OFF]
+    v_list = field[V_LIST]
+    v_off = field[V_OFF]
     # only this group's vertices: on an aircraft the whole body's are thousands, and
     # a group summed exactly here is one nearby cluster of tens of panels
     for q in range(v_off[c], v_off[c + 1]):
-        vertex_offset(px, py, pz, field[15], field[16], scratch, v_list[q])
+        vertex_offset(px, py, pz, field[BODY_VERTS], field[BODY_VCORE2], scratch, v_list[q])
     ue, ve, we = edge_sum(
-        scratch, field[17], field[18], field[19], field[20], field[21], e_off[c], e_off[c + 1]
+        scratch,
+        field[BODY_EDGES],
+        field[BODY_ELEN],
+        field[BODY_ECORE2],
+        field[BODY_GAMMA],
+        field[BODY_ESRC],
+        e_off[c],
+        e_off[c + 1],
     )
-    us, vs, ws = source_sum(scratch, field[22], field[23], s_off[c], s_off[c + 1])
+    us, vs, ws = source_sum(scratch, field[BODY_SQUADS], field[BODY_SSRC], s_off[c], s_off[c + 1])
     return (ue + us) / FOUR_PI, (ve + vs) / FOUR_PI, (we + ws) / FOUR_PI
 
 
@@ -236,18 +312,18 @@ def near_velocity(px, py, pz, field, scratch):
     # one complement grid and the flagged groups' own sums, where the cell has a set
     sid, fx, fy, fz, i, j, k = complement_set(px, py, pz, field)
     if sid >= 0:
-        ny = field[9][0, 1]
-        nz = field[9][0, 2]
-        nn = field[9][0, 0] * ny * nz
-        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, sid * nn, field[52])
-        for q in range(field[53][sid], field[53][sid + 1]):
-            uc, vc, wc = group_exact(px, py, pz, field, scratch, field[54][q])
+        ny = field[CLUSTER_SHAPE][0, 1]
+        nz = field[CLUSTER_SHAPE][0, 2]
+        nn = field[CLUSTER_SHAPE][0, 0] * ny * nz
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, sid * nn, field[COMP_VALUES])
+        for q in range(field[COMP_MEM_OFF][sid], field[COMP_MEM_OFF][sid + 1]):
+            uc, vc, wc = group_exact(px, py, pz, field, scratch, field[COMP_MEMBERS][q])
             u += uc
             v += vc
             w += wc
         return u, v, w
-    clevels = field[14][0]
-    e_off = field[24]
+    clevels = field[CLUSTER_LEVELS][0]
+    e_off = field[BODY_E_OFF]
     u = 0.0
     v = 0.0
     w = 0.0
@@ -260,13 +336,13 @@ def near_velocity(px, py, pz, field, scratch):
                 px,
                 py,
                 pz,
-                field[7][l0:l1],
-                field[8][l0:l1],
-                field[9][l0:l1],
-                field[10][l0:l1],
-                field[11][l0:l1],
-                field[12],
-                field[13],
+                field[CLUSTER_ORIGIN][l0:l1],
+                field[CLUSTER_H][l0:l1],
+                field[CLUSTER_SHAPE][l0:l1],
+                field[CLUSTER_NODE_OFF][l0:l1],
+                field[CLUSTER_CELL_OFF][l0:l1],
+                field[CLUSTER_VALUES],
+                field[CLUSTER_FLAGS],
             )
         if not ok:
             uc, vc, wc = group_exact(px, py, pz, field, scratch, c)
@@ -279,12 +355,13 @@ def near_velocity(px, py, pz, field, scratch):
 @jit(refcount=False)
 def rest_velocity(px, py, pz, field, scratch):
     """The tree sum (:func:`tree_point_velocities`, one strength set) at P of the group
-    ``field[39] = (group, c0, c1)``: its tree clusters c0 .. c1-1 on the clusters' tables
-    (15-23), with the tree's offsets, vertices, centres, radii, expansions, acceptance,
-    and one-set strengths (40-50).  ``scratch`` (Vb + TREE_ROWS, 5): the vertices' rows,
+    ``field[REST_GROUP] = (group, c0, c1)``: its tree clusters c0 .. c1-1 on the clusters'
+    tables (``BODY_VERTS`` .. ``BODY_SSRC``), with the tree's offsets, vertices, centres,
+    radii, expansions, acceptance, and one-set strengths (``REST_E_OFF`` .. ``REST_SSRC``).
+    ``scratch`` (Vb + TREE_ROWS, 5): the vertices' rows,
     then the sum's accumulators."""
-    rest = field[39]
-    nv = field[15].shape[0]
+    rest = field[REST_GROUP]
+    nv = field[BODY_VERTS].shape[0]
     out = scratch[nv : nv + 1, :3]
     acc_e = scratch[nv + 1 : nv + 2, :3]
     acc_s = scratch[nv + 2 : nv + 3, :3]
@@ -292,23 +369,23 @@ def rest_velocity(px, py, pz, field, scratch):
         px,
         py,
         pz,
-        field[15],
-        field[16],
-        field[17],
-        field[18],
-        field[19],
-        field[48],
-        field[49],
-        field[22],
-        field[50],
-        field[40],
-        field[41],
-        field[42],
-        field[43],
-        field[44],
-        field[45],
-        field[46],
-        field[47][0],
+        field[BODY_VERTS],
+        field[BODY_VCORE2],
+        field[BODY_EDGES],
+        field[BODY_ELEN],
+        field[BODY_ECORE2],
+        field[REST_GAMMA],
+        field[REST_ESRC],
+        field[BODY_SQUADS],
+        field[REST_SSRC],
+        field[REST_E_OFF],
+        field[REST_S_OFF],
+        field[REST_V_LIST],
+        field[REST_V_OFF],
+        field[REST_CENTRES],
+        field[REST_RADIUS2],
+        field[REST_COEF],
+        field[REST_THETA2][0],
         rest[1],
         rest[2],
         scratch,
@@ -324,18 +401,18 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
     """Total velocity at P (m/s) from a fast-field tuple (arguments as
     :func:`incompressible_point_velocity`).
 
-    ``field[62]`` is the compressibility map (``icecore.flow.compressibility``): empty in
+    ``field[MACH_MAP]`` is the compressibility map (``icecore.flow.compressibility``): empty in
     incompressible flow, where this is :func:`incompressible_point_velocity` itself; else
     (7,) ``(1/beta, sx, sy, sz, Qx, Qy, Qz)``: the tables hold the equivalent
     incompressible flow about the body stretched by ``1/beta`` along x, so P is read at
     ``(px / beta, py, pz)``, the perturbation (the tables' velocity less their free stream
-    ``field[36]``) is scaled by ``(sx, sy, sz) = (1/beta², 1/beta, 1/beta)`` and added to
+    ``field[QINF]``) is scaled by ``(sx, sy, sz) = (1/beta², 1/beta, 1/beta)`` and added to
     the physical free stream ``(Qx, Qy, Qz)`` (Gothert's rule).
     """
-    c = field[62]
+    c = field[MACH_MAP]
     if c.shape[0] == 0:
         return incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
-    q = field[36]
+    q = field[QINF]
     u, v, w = incompressible_point_velocity(px * c[0], py, pz, field, body_scratch, wake_scratch)
     return c[4] + c[1] * (u - q[0]), c[5] + c[2] * (v - q[1]), c[6] + c[3] * (w - q[2])
 
@@ -343,7 +420,7 @@ def fast_point_velocity(px, py, pz, field, body_scratch, wake_scratch):
 @jit(inline="always")
 def mapped_x(px, field):
     """P's x in the tables' coordinates: ``px`` (incompressible), ``px / beta`` else."""
-    c = field[62]
+    c = field[MACH_MAP]
     if c.shape[0] == 0:
         return px
     return px * c[0]
@@ -354,17 +431,19 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
     """Total velocity at P (m/s) of the tables themselves; ``body_scratch`` (Vb +
     :data:`TREE_ROWS`, 5), ``wake_scratch`` (Vw, 5).
 
-    ``field`` is ``FastField.flat_args()`` (see :mod:`icecore.flow.fastfield`): the
-    whole-body grid levels (0-6), the per-cluster grid levels (7-13) with the number of
-    levels per cluster (14), the clusters' exact tables on shared vertices with their edge
-    and source-panel offsets (15-25), the wake tables (26-35), the free stream (36),
-    each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (37-38), the tree of the
-    group ``field[39][0]`` (39-50, :func:`rest_velocity`), the complement tables
-    (51-54: cell sets, grids, member offsets, members; :func:`complement_set`), the
-    wake's own values on the whole-body grid's nodes (55), and the release grids next to
-    the leading edge the pieces leave (56-61: frames, shapes, node and cell offsets,
-    values, flags; :func:`frame_lookup`); 62, the compressibility map, is read by
-    :func:`fast_point_velocity` only (P here is in the tables' coordinates).
+    ``field`` is ``FastField.flat_args()``, its slots named in
+    :mod:`icecore.flow.kernels.field_layout`: the whole-body grid levels (``GRID_*``), the
+    per-cluster grid levels (``CLUSTER_*``) with the number of levels per cluster
+    (``CLUSTER_LEVELS``), the clusters' exact tables on shared vertices with their edge
+    and source-panel offsets (``BODY_*``), the wake tables (``WAKE_*``), the free stream
+    (``QINF``), each cluster's vertices, ``v_list[v_off[c]:v_off[c+1]]`` (``V_LIST``,
+    ``V_OFF``), the tree of the group ``field[REST_GROUP][0]`` (``REST_*``,
+    :func:`rest_velocity`), the complement tables (``COMP_*``: cell sets, grids, member
+    offsets, members; :func:`complement_set`), the wake's own values on the whole-body
+    grid's nodes (``GRID_WAKE``), and the release grids next to the leading edge the
+    pieces leave (``FRAMES``, ``RELEASE_*``: frames, shapes, node and cell offsets,
+    values, flags; :func:`frame_lookup`); ``MACH_MAP``, the compressibility map, is read
+    by :func:`fast_point_velocity` only (P here is in the tables' coordinates).
 
     A point a release grid holds in a clean cell takes its value, the body's and the
     wake's parts together (next to the leading edge no other grid serves, and the exact
@@ -376,24 +455,32 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
     flagged 1, or a point off the grid, takes the body from :func:`near_velocity` and the
     wake's exact sum.
     """
-    q = field[36]
-    if field[56].shape[0] > 0:
+    q = field[QINF]
+    if field[FRAMES].shape[0] > 0:
         ok, u, v, w = frame_lookup(
-            px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+            px,
+            py,
+            pz,
+            field[FRAMES],
+            field[RELEASE_SHAPE],
+            field[RELEASE_NODE_OFF],
+            field[RELEASE_CELL_OFF],
+            field[RELEASE_VALUES],
+            field[RELEASE_FLAGS],
         )
         if ok:
             return q[0] + u, q[1] + v, q[2] + w
     flag, fx, fy, fz, i, j, k, ny, nz, base, cell = whole_body_cell(px, py, pz, field)
     if flag == 0:
-        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[GRID_VALUES])
         return q[0] + u, q[1] + v, q[2] + w
     if flag == PENDING:
         # served as a flagged cell (within the contract), and asked for
-        body_scratch[field[15].shape[0] + PENDING_ROW, 0] = cell + 1.0
+        body_scratch[field[BODY_VERTS].shape[0] + PENDING_ROW, 0] = cell + 1.0
         flag = 1
     if flag == WAKE_EXACT:
-        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[5])
-        ut, vt, wt = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[55])
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[GRID_VALUES])
+        ut, vt, wt = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[GRID_WAKE])
         u -= ut
         v -= vt
         w -= wt
@@ -403,16 +490,16 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
         px,
         py,
         pz,
-        field[26],
-        field[27],
-        field[28],
-        field[29],
-        field[30],
-        field[31],
-        field[32],
-        field[33],
-        field[34],
-        field[35],
+        field[WAKE_VERTS],
+        field[WAKE_VCORE2],
+        field[WAKE_EDGES],
+        field[WAKE_ELEN],
+        field[WAKE_ECORE2],
+        field[WAKE_GAMMA],
+        field[WAKE_ESRC],
+        field[WAKE_SQUADS],
+        field[WAKE_SSRC],
+        field[WAKE_QINF],
         wake_scratch,
     )
     return q[0] + u + uw, q[1] + v + vw, q[2] + w + ww
@@ -423,8 +510,8 @@ def fast_field_velocity(points, field):
     """:func:`fast_point_velocity` at many points (M, 3) -> (M, 3) m/s."""
     m = points.shape[0]
     out = np.empty((m, 3))
-    nb = field[15].shape[0]
-    nw = field[26].shape[0]
+    nb = field[BODY_VERTS].shape[0]
+    nw = field[WAKE_VERTS].shape[0]
     chunk = work_chunk(m)
     for c in prange((m + chunk - 1) // chunk):
         bs = np.empty((nb + TREE_ROWS, 5))
@@ -440,10 +527,18 @@ def fast_field_velocity(points, field):
 @jit(refcount=False)
 def release_serves(px, py, pz, field):
     """Whether a release grid holds P in a clean cell (:func:`frame_lookup`)."""
-    if field[56].shape[0] == 0:
+    if field[FRAMES].shape[0] == 0:
         return False
     return frame_lookup(
-        px, py, pz, field[56], field[57], field[58], field[59], field[60], field[61]
+        px,
+        py,
+        pz,
+        field[FRAMES],
+        field[RELEASE_SHAPE],
+        field[RELEASE_NODE_OFF],
+        field[RELEASE_CELL_OFF],
+        field[RELEASE_VALUES],
+        field[RELEASE_FLAGS],
     )[0]
 
 
@@ -466,16 +561,16 @@ def pending_cells(points, field):
 @jit(refcount=False)
 def _group_edges(px, py, pz, field, c):
     """The panel edges :func:`group_exact` visits for group c at P."""
-    rest = field[39]
+    rest = field[REST_GROUP]
     if c != rest[0]:
-        return field[24][c + 1] - field[24][c]
+        return field[BODY_E_OFF][c + 1] - field[BODY_E_OFF][c]
     n = 0
     for t in range(rest[1], rest[2]):
-        dx = px - field[44][t, 0]
-        dy = py - field[44][t, 1]
-        dz = pz - field[44][t, 2]
-        if dx * dx + dy * dy + dz * dz <= field[47][0] * field[45][t]:
-            n += field[40][t + 1] - field[40][t]
+        dx = px - field[REST_CENTRES][t, 0]
+        dy = py - field[REST_CENTRES][t, 1]
+        dz = pz - field[REST_CENTRES][t, 2]
+        if dx * dx + dy * dy + dz * dz <= field[REST_THETA2][0] * field[REST_RADIUS2][t]:
+            n += field[REST_E_OFF][t + 1] - field[REST_E_OFF][t]
     return n
 
 
@@ -489,8 +584,8 @@ def fast_field_tiers(points, field):
     wake is summed exactly, not read from the grid."""
     m = points.shape[0]
     out = np.zeros((m, 3), dtype=np.int64)
-    clevels = field[14][0]
-    e_off = field[24]
+    clevels = field[CLUSTER_LEVELS][0]
+    e_off = field[BODY_E_OFF]
     for i in prange(m):
         px, py, pz = mapped_x(points[i, 0], field), points[i, 1], points[i, 2]
         if release_serves(px, py, pz, field):
@@ -503,9 +598,9 @@ def fast_field_tiers(points, field):
         out[i, 0] = 1
         sid = complement_set(px, py, pz, field)[0]
         if sid >= 0:
-            for q in range(field[53][sid], field[53][sid + 1]):
+            for q in range(field[COMP_MEM_OFF][sid], field[COMP_MEM_OFF][sid + 1]):
                 out[i, 0] = 2
-                out[i, 1] += _group_edges(px, py, pz, field, field[54][q])
+                out[i, 1] += _group_edges(px, py, pz, field, field[COMP_MEMBERS][q])
             continue
         for c in range(e_off.shape[0] - 1):
             ok = False
@@ -516,13 +611,13 @@ def fast_field_tiers(points, field):
                     px,
                     py,
                     pz,
-                    field[7][l0:l1],
-                    field[8][l0:l1],
-                    field[9][l0:l1],
-                    field[10][l0:l1],
-                    field[11][l0:l1],
-                    field[12],
-                    field[13],
+                    field[CLUSTER_ORIGIN][l0:l1],
+                    field[CLUSTER_H][l0:l1],
+                    field[CLUSTER_SHAPE][l0:l1],
+                    field[CLUSTER_NODE_OFF][l0:l1],
+                    field[CLUSTER_CELL_OFF][l0:l1],
+                    field[CLUSTER_VALUES],
+                    field[CLUSTER_FLAGS],
                 )
             if not ok:
                 out[i, 0] = 2

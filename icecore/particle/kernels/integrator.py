@@ -4,9 +4,9 @@ State, parameter and table layouts are those of :mod:`icecore.particle.kernels.a
 events a step is checked for (plane crossing, strike) are located by
 :mod:`icecore.particle.kernels.events`.
 
-Field ``field`` : ``FastField.flat_args()``, one flat tuple of 63 arrays (a parallel loop
-cannot take nested tuples) laid out as :func:`icecore.flow.kernels.tables.fast_point_velocity`
-says: grids (none for the exact velocity model), the body's and the wake's edge tables
+Field ``field`` : ``FastField.flat_args()``, one flat tuple of ``N_SLOTS`` arrays (a
+parallel loop cannot take nested tuples), its slots named in
+:mod:`icecore.flow.kernels.field_layout`: grids (none for the exact velocity model), the body's and the wake's edge tables
 (empty for a uniform free stream with no body) and the free stream; ``scratch``
 (Vb + TREE_ROWS + Vw, 5) float64 is the field kernel's work array, one per piece.
 :func:`field_velocity_at` is the one place that calls the field kernel.
@@ -24,6 +24,10 @@ import math
 import numpy as np
 
 from icecore._jit import borrowed, jit, prange
+from icecore.flow.kernels.field_layout import (
+    BODY_VERTS,
+    WAKE_VERTS,
+)
 from icecore.flow.kernels.tables import PENDING_ROW, TREE_ROWS, fast_point_velocity
 from icecore.particle.kernels.aero import (
     N_STATE,
@@ -61,7 +65,7 @@ OUTCOME_PENDING = -1
 def field_velocity_at(px, py, pz, field, scratch):
     """Air velocity (m/s) at P (see the module docstring); the single call site of the flow
     layer's field kernel.  ``scratch`` holds the body tables' rows, then the wake's."""
-    nb = field[15].shape[0] + TREE_ROWS
+    nb = field[BODY_VERTS].shape[0] + TREE_ROWS
     return fast_point_velocity(px, py, pz, field, scratch[:nb], scratch[nb:])
 
 
@@ -147,7 +151,7 @@ def rk4_step(y, k1, dt, out, kn, k2, k3, k4, tmp, p, ta, tb, tcn, field, scratch
     :func:`plate_rhs`.  Returns the local angles (rad) at the new state.
 
     The four evaluations share one call site, so the field kernel is inlined once, and
-    the step is inlined into :func:`integrate_piece`: the field's 63 arrays cross no
+    the step is inlined into :func:`integrate_piece`: the field's arrays cross no
     function boundary per evaluation (each crossing cost more than a grid lookup).
     """
     alpha = 0.0
@@ -276,7 +280,7 @@ def integrate_piece(
     k3 = work[5]
     k4 = work[6]
     tmp = work[7]
-    asked = field[15].shape[0] + PENDING_ROW
+    asked = field[BODY_VERTS].shape[0] + PENDING_ROW
     for j in range(N_STATE):
         y[j] = y_init[j]
     if s0 == 0:
@@ -456,7 +460,7 @@ def integrate_batch(
     cell = np.full(n, -1, dtype=np.int64)
     for i in prange(n):
         work = np.empty((N_WORK, N_PATH))
-        scratch = np.empty((field[15].shape[0] + TREE_ROWS + field[26].shape[0], 5))
+        scratch = np.empty((field[BODY_VERTS].shape[0] + TREE_ROWS + field[WAKE_VERTS].shape[0], 5))
         # every array below is passed down to each field evaluation: borrowed, so that the
         # threads do not fight over their reference counts (see icecore._jit.borrowed)
         o, st, npth, c = integrate_piece(
