@@ -44,6 +44,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _probe import probed  # noqa: E402
 from dt_study import initial_conditions  # noqa: E402
 
+from icecore.flow.kernels import field_layout as slot  # noqa: E402
 from icecore.flow.kernels.tables import TREE_ROWS  # noqa: E402
 from icecore.flow.solver import solve_flow  # noqa: E402
 from icecore.montecarlo.sampling import field_region  # noqa: E402
@@ -287,7 +288,8 @@ def main() -> None:
     # check: the NumPy step equals the kernel's step
     ta, tb, tcn = np.zeros(1), np.zeros(1), np.zeros((1, 1))
     kfield = sol.exact_field().flat_args()  # the same exact sum, in the kernels' layout
-    scratch = np.empty((kfield[15].shape[0] + TREE_ROWS + kfield[26].shape[0], 5))
+    nb, nw = kfield[slot.BODY_VERTS].shape[0], kfield[slot.WAKE_VERTS].shape[0]
+    scratch = np.empty((nb + TREE_ROWS + nw, 5))
     worst = 0.0
     y1, _ = numpy_rk4_step(y, k1, 1e-3, p, field, flow.density, flow.gravity)
     for i in range(min(args.n, 50)):

@@ -11,6 +11,7 @@ import pytest
 
 import icecore as ic
 from icecore.flow import compressibility as cmp
+from icecore.flow.kernels import field_layout as slot
 from icecore.specs import SpecError, dumps_toml, loads_toml
 
 
@@ -103,7 +104,7 @@ def test_mach_zero_is_todays_flow_to_the_bit(wing):
     for x, y in ((a.mu, b.mu), (a.sigma, b.sigma), (a.cp, b.cp)):
         assert np.array_equal(x, y)
     assert np.array_equal(a.velocity(pts), b.velocity(pts))
-    assert a.exact_field().flat_args()[62].shape == (0,)
+    assert a.exact_field().flat_args()[slot.MACH_MAP].shape == (0,)
 
 
 def test_gothert_field_map(wing):
