@@ -13,8 +13,8 @@ wire these pieces to widgets, and they are tested as plain Python.
   sessions ask for the same key at the same time (they all wait on the one flight), and
   cancels it between chunks when the last session waiting for it leaves (a Cancel button,
   a rerun, a closed tab).  A cancelled or failed flight stores nothing.
-* :class:`ByteLRU` is a cache bounded by the bytes of its entries (:func:`deep_nbytes`),
-  least recently used evicted first; an entry larger than the whole budget is refused.
+* :class:`ByteLRU` (from :mod:`icecore.cache`, re-exported) is a cache bounded by the
+  bytes of its entries (:func:`deep_nbytes`), least recently used evicted first.
 * :func:`offline_commands` gives the ``icecore run`` / ``icecore sweep --scheduler`` /
   ``icecore sensitivity`` command lines for a run that is over the server's budget.
 """
@@ -22,15 +22,14 @@ wire these pieces to widgets, and they are tested as plain Python.
 from __future__ import annotations
 
 import math
-import sys
 import threading
 import time
-from collections import OrderedDict, deque
+from collections import deque
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
+from icecore.cache import ByteLRU, deep_nbytes, format_bytes
 
 __all__ = [
     "deep_nbytes",
@@ -49,63 +48,6 @@ __all__ = [
 DEFAULT_RUN_BUDGET_S = 120.0
 
 
-# --------------------------------------------------------------------------- sizes
-def deep_nbytes(obj: Any, _seen: set[int] | None = None, _depth: int = 0) -> int:
-    """Bytes an object holds, counted the way a byte-bounded cache needs them: NumPy
-    arrays by ``nbytes``, pandas objects by ``memory_usage(deep=True)``, objects with an
-    integer ``nbytes`` (a :class:`~icecore.flow.solution.FlowSolution`) by it, containers,
-    dataclasses and plain objects by walking their contents (each object counted once),
-    anything else by ``sys.getsizeof``."""
-    seen = set() if _seen is None else _seen
-    if obj is None or id(obj) in seen:
-        return 0
-    seen.add(id(obj))
-    if isinstance(obj, np.ndarray):
-        return int(obj.nbytes)
-    if isinstance(obj, (str, bytes, bytearray, int, float, complex, bool)):
-        return int(sys.getsizeof(obj))
-    mod = type(obj).__module__ or ""
-    if mod.startswith("pandas"):
-        usage = getattr(obj, "memory_usage", None)
-        if usage is not None:
-            try:
-                u = usage(deep=True)
-                return int(u.sum() if hasattr(u, "sum") else u)
-            except TypeError:  # an Index's memory_usage has deep= too; anything else: size
-                pass
-    nb = getattr(type(obj), "nbytes", None)
-    if isinstance(nb, property):
-        try:
-            return int(obj.nbytes)
-        except Exception:  # noqa: BLE001 - a size is an estimate; walk the object instead
-            pass
-    if _depth > 12:
-        return int(sys.getsizeof(obj))
-    if isinstance(obj, dict):
-        return int(sys.getsizeof(obj)) + sum(
-            deep_nbytes(k, seen, _depth + 1) + deep_nbytes(v, seen, _depth + 1)
-            for k, v in obj.items()
-        )
-    if isinstance(obj, (list, tuple, set, frozenset, deque)):
-        return int(sys.getsizeof(obj)) + sum(deep_nbytes(v, seen, _depth + 1) for v in obj)
-    contents = getattr(obj, "__dict__", None)
-    total = int(sys.getsizeof(obj))
-    if isinstance(contents, dict):
-        total += sum(deep_nbytes(v, seen, _depth + 1) for v in contents.values())
-    for slot in getattr(type(obj), "__slots__", ()) or ():
-        total += deep_nbytes(getattr(obj, slot, None), seen, _depth + 1)
-    return total
-
-
-def format_bytes(n: float) -> str:
-    n = float(n)
-    for unit in ("B", "kB", "MB", "GB"):
-        if abs(n) < 1000 or unit == "GB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.3g} {unit}"
-        n /= 1000
-    return f"{n:.3g} GB"  # pragma: no cover
-
-
 def format_duration(s: float) -> str:
     """Seconds as a short human duration (``"45 s"``, ``"12 min"``, ``"5.4 h"``, ``"3.1 days"``)."""
     if not math.isfinite(s):
@@ -117,132 +59,6 @@ def format_duration(s: float) -> str:
     if s < 2 * 86400:
         return f"{s / 3600:.1f} h"
     return f"{s / 86400:.1f} days"
-
-
-# --------------------------------------------------------------------------- cache
-class ByteLRU:
-    """A thread-safe cache bounded by the bytes of its entries.
-
-    ``budget_bytes`` bounds the sum of the entries' sizes (``sizeof``, default
-    :func:`deep_nbytes`, measured when an entry is stored and again by :meth:`refresh`:
-    a flow solution grows when its fast-field table is built).  Storing evicts the least
-    recently used entries (a hit counts as a use) until the total fits; an entry larger
-    than the whole budget is not stored (:meth:`put` returns False).
-    :meth:`get_or_compute` computes a missing key once however many threads ask."""
-
-    def __init__(self, name: str, budget_bytes: float, sizeof: Callable[[Any], int] = deep_nbytes):
-        self.name = name
-        self.budget_bytes = int(budget_bytes)
-        self.sizeof = sizeof
-        self._data: OrderedDict[Hashable, Any] = OrderedDict()
-        self._sizes: dict[Hashable, int] = {}
-        self._lock = threading.RLock()
-        self._key_locks: dict[Hashable, threading.Lock] = {}
-        self.evictions = 0
-        self.refused = 0
-
-    def __len__(self) -> int:
-        return len(self._data)
-
-    def __contains__(self, key: Hashable) -> bool:
-        return key in self._data
-
-    @property
-    def nbytes(self) -> int:
-        with self._lock:
-            return int(sum(self._sizes.values()))
-
-    def keys(self) -> list:
-        with self._lock:
-            return list(self._data)
-
-    def get(self, key: Hashable) -> Any:
-        """The entry of ``key`` (now the most recently used); ``KeyError`` if absent."""
-        with self._lock:
-            value = self._data[key]
-            self._data.move_to_end(key)
-            return value
-
-    def peek(self, key: Hashable, default: Any = None) -> Any:
-        """The entry of ``key`` without counting a use (or ``default``)."""
-        with self._lock:
-            return self._data.get(key, default)
-
-    def put(self, key: Hashable, value: Any) -> bool:
-        """Store ``value`` unless it alone exceeds the budget; evict the least recently used
-        entries until the total fits.  True if it is stored."""
-        size = int(self.sizeof(value))
-        with self._lock:
-            if size > self.budget_bytes:
-                self.refused += 1
-                self._data.pop(key, None)
-                self._sizes.pop(key, None)
-                return False
-            self._data[key] = value
-            self._data.move_to_end(key)
-            self._sizes[key] = size
-            self._evict(keep=key)
-            return key in self._data
-
-    def refresh(self, key: Hashable) -> None:
-        """Measure an entry again (it grew in place) and evict what no longer fits."""
-        with self._lock:
-            if key not in self._data:
-                return
-            self._sizes[key] = int(self.sizeof(self._data[key]))
-            if self._sizes[key] > self.budget_bytes:
-                self._data.pop(key)
-                self._sizes.pop(key)
-                self.evictions += 1
-            self._evict(keep=key)
-
-    def _evict(self, keep: Hashable | None = None) -> None:
-        total = sum(self._sizes.values())
-        for k in list(self._data):
-            if total <= self.budget_bytes:
-                break
-            if k == keep:
-                continue
-            total -= self._sizes.pop(k)
-            self._data.pop(k)
-            self.evictions += 1
-
-    def pop(self, key: Hashable) -> None:
-        with self._lock:
-            self._data.pop(key, None)
-            self._sizes.pop(key, None)
-
-    def clear(self) -> None:
-        with self._lock:
-            self._data.clear()
-            self._sizes.clear()
-
-    def get_or_compute(self, key: Hashable, compute: Callable[[], Any]) -> Any:
-        """The entry of ``key``, computed by ``compute()`` and stored on a miss; threads
-        asking for the same missing key at once wait for one computation.  A value too
-        large to store is still returned."""
-        try:
-            return self.get(key)
-        except KeyError:
-            pass
-        with self._lock:
-            lock = self._key_locks.setdefault(key, threading.Lock())
-        with lock:
-            try:
-                return self.get(key)
-            except KeyError:
-                pass
-            value = compute()
-            self.put(key, value)
-        with self._lock:
-            self._key_locks.pop(key, None)
-        return value
-
-    def summary(self) -> str:
-        return (
-            f"{self.name}: {len(self)} entries, {format_bytes(self.nbytes)} of "
-            f"{format_bytes(self.budget_bytes)}"
-        )
 
 
 # --------------------------------------------------------------------------- cost

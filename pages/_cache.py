@@ -43,7 +43,7 @@ import pyarrow as pa
 import streamlit as st
 
 import icecore as ic
-from icecore.flow.basis import FlowBasis, basis_key, uses_basis
+from icecore.flow.basis import BASIS_CACHE, basis_key, cached_basis, uses_basis
 from icecore.montecarlo.sampling import field_region
 from icecore.serve import (
     DEFAULT_RUN_BUDGET_S,
@@ -115,8 +115,11 @@ def _mb(env: str, name: str, default: float) -> float:
 STUDIES = ByteLRU("studies", _mb("ICECORE_STUDY_CACHE_MB", "study_cache_mb", 1000))
 #: Flow solutions with their fast-field tables (~35 MB each on the default mesh).
 FLOWS = ByteLRU("flows", _mb("ICECORE_FLOW_CACHE_MB", "flow_cache_mb", 1000))
-#: Flow bases, one per wing and wake geometry (every AOA and speed of it without a solve).
-BASES = ByteLRU("flow bases", _mb("ICECORE_BASIS_CACHE_MB", "basis_cache_mb", 250))
+#: Flow bases, one per wing and wake geometry (every AOA and speed of it without a solve):
+#: the process's own basis cache, so the app and ``run_study`` share one; its budget reads
+#: ``[icecore] basis_cache_mb`` too when ``ICECORE_BASIS_CACHE_MB`` is not set.
+BASES = BASIS_CACHE
+BASES.budget_bytes = lambda: _mb("ICECORE_BASIS_CACHE_MB", "basis_cache_mb", 500)
 
 
 def _result_nbytes(value) -> int:
@@ -195,13 +198,11 @@ def _solve(key: tuple[str, str]):
         COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
         return sol
 
-    def build() -> FlowBasis:
-        t0 = time.perf_counter()
-        basis = FlowBasis.build(wing, flow)
+    t0 = time.perf_counter()
+    basis, built = cached_basis(wing, flow)
+    if built:
         COST.learn_flow(wing, flow_s=time.perf_counter() - t0)
-        return basis
-
-    return BASES.get_or_compute(basis_key(wing, flow), build).solution(flow)
+    return basis.solution(flow)
 
 
 def flow_of(spec: StudySpec, aoa_deg: float | None = None, spinner: bool = True):

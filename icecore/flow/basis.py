@@ -22,33 +22,32 @@ moves with the angle of attack, so :func:`icecore.flow.solver.solve_flow` solves
 one by one as before.
 
 :func:`flow_basis` keeps the bases of a process in a cache bounded in bytes
-(``ICECORE_FLOW_BASIS_CACHE_MB``, default 500; least recently used first, the newest always
-kept), keyed on the geometry (:func:`basis_key`): the body and the flow settings that shape
-the system (``wake_length``, ``wake_direction``, ``far_factor``, ``solver``, ``solver_tol``),
+(:data:`BASIS_CACHE`, ``ICECORE_BASIS_CACHE_MB``, default 500; least recently used first,
+the newest always kept), keyed on the geometry (:func:`basis_key`): the body and the flow
+settings that shape the system (``wake_length``, ``wake_direction``, ``far_factor``, ``solver``, ``solver_tol``),
 never the speed, the angle of attack, the density or gravity.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
-import threading
 import time
 import weakref
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
+from icecore.cache import ByteLRU, deep_nbytes, env_budget
 from icecore.flow.linear import MAX_DENSE, solve_doublets_many
 from icecore.flow.problem import body_mesh, wake_panels
-from icecore.flow.solution import FlowSolution, PanelSet, _array_nbytes
+from icecore.flow.solution import FlowSolution, PanelSet
 from icecore.geometry.mesh import PanelMesh
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
 __all__ = [
+    "BASIS_CACHE",
     "GEOMETRY_FIELDS",
     "FlowBasis",
     "basis_key",
@@ -264,7 +263,7 @@ class FlowBasis:
     def nbytes(self) -> int:
         """Bytes of the arrays this basis holds (mesh, strengths, wake, and the unit
         solutions with whatever tables are cached on them)."""
-        return _array_nbytes(self.__dict__, set())
+        return deep_nbytes(self.__dict__, arrays_only=True)
 
     def accepts(self, flow: FlowSpec) -> bool:
         """True when ``flow`` has this basis's :data:`GEOMETRY_FIELDS`."""
@@ -390,53 +389,38 @@ class FlowBasis:
 
 
 # ---------------------------------------------------------------------- process cache
-_CACHE: OrderedDict[str, FlowBasis] = OrderedDict()
-_LOCK = threading.Lock()
-_BUILDING: dict[str, threading.Lock] = {}
-
-
-def _budget() -> float:
-    try:
-        return float(os.environ.get("ICECORE_FLOW_BASIS_CACHE_MB", "500")) * 1e6
-    except ValueError:
-        return 500e6
+#: The bases of this process, keyed on :func:`basis_key`, bounded in bytes
+#: (``ICECORE_BASIS_CACHE_MB``, default 500; least recently used first, the newest always
+#: kept since its caller needs it anyway).  The app's ``BASES`` is this object.
+BASIS_CACHE = ByteLRU(
+    "flow bases",
+    env_budget("ICECORE_BASIS_CACHE_MB", 500),
+    sizeof=lambda basis: basis.nbytes,
+    keep_newest=True,
+)
 
 
 def cached_basis(body, flow: FlowSpec) -> tuple[FlowBasis, bool]:
     """(the cached basis of ``body`` and ``flow``'s geometry, whether this call built it)."""
-    key = basis_key(body, flow)
-    with _LOCK:
-        got = _CACHE.get(key)
-        if got is not None:
-            _CACHE.move_to_end(key)
-            return got, False
-        building = _BUILDING.setdefault(key, threading.Lock())
+    built = []
+
+    def build() -> FlowBasis:
+        built.append(True)
+        return FlowBasis.build(body, flow)
+
     # one build per geometry at a time; other geometries do not wait for it
-    with building:
-        with _LOCK:
-            got = _CACHE.get(key)
-            if got is not None:
-                _CACHE.move_to_end(key)
-                return got, False
-        basis = FlowBasis.build(body, flow)
-        with _LOCK:
-            _CACHE[key] = basis
-            _BUILDING.pop(key, None)
-            budget = _budget()
-            while len(_CACHE) > 1 and sum(b.nbytes for b in _CACHE.values()) > budget:
-                _CACHE.popitem(last=False)
-    return basis, True
+    basis = BASIS_CACHE.get_or_compute(basis_key(body, flow), build)
+    return basis, bool(built)
 
 
 def flow_basis(
     body: WingSpec | AircraftSpec | PanelMesh | Sequence, flow: FlowSpec | None = None
 ) -> FlowBasis:
     """The :class:`FlowBasis` of ``body`` under ``flow``'s geometry settings, built once
-    per process and cached (bounded in bytes: ``ICECORE_FLOW_BASIS_CACHE_MB``)."""
+    per process and cached (:data:`BASIS_CACHE`, bounded in bytes: ``ICECORE_BASIS_CACHE_MB``)."""
     return cached_basis(body, flow or FlowSpec())[0]
 
 
 def clear_basis_cache() -> None:
     """Forget every cached basis (tests; a long-lived process changing meshes)."""
-    with _LOCK:
-        _CACHE.clear()
+    BASIS_CACHE.clear()

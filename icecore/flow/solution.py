@@ -9,6 +9,7 @@ from functools import cached_property
 import numpy as np
 
 from icecore import _hooks
+from icecore.cache import deep_nbytes
 from icecore.flow.field import FieldTables, FieldTopology
 from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
@@ -121,7 +122,7 @@ class FlowSolution:
     def nbytes(self) -> int:
         """Bytes of the NumPy arrays this solution holds: mesh, strengths, wake, and the
         field tables and fast fields cached on it (what a cache bounded in bytes counts)."""
-        return _array_nbytes(self.__dict__, set())
+        return deep_nbytes(self.__dict__, arrays_only=True)
 
     # ----------------------------------------------------------------- field velocity
     @property
@@ -484,24 +485,6 @@ class FlowSolution:
 
     def _repr_html_(self) -> str | None:
         return _hooks.render("flow_html", self, lambda _: None)
-
-
-def _array_nbytes(obj, seen: set[int]) -> int:
-    """Bytes of the arrays reachable from ``obj`` through containers and icecore objects,
-    each counted once."""
-    if id(obj) in seen:
-        return 0
-    seen.add(id(obj))
-    if isinstance(obj, np.ndarray):
-        return int(obj.nbytes)
-    if isinstance(obj, dict):
-        return sum(_array_nbytes(v, seen) for v in obj.values())
-    if isinstance(obj, (list, tuple)):
-        return sum(_array_nbytes(v, seen) for v in obj)
-    contents = getattr(obj, "__dict__", None)
-    if isinstance(contents, dict) and type(obj).__module__.startswith("icecore"):
-        return _array_nbytes(contents, seen)
-    return 0
 
 
 def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import threading
 import time
 from collections.abc import Callable
@@ -22,6 +21,7 @@ import pandas as pd
 
 from icecore import _hooks
 from icecore._version import __version__
+from icecore.cache import ByteLRU, env_budget
 from icecore.flow.solution import FlowSolution
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.sampling import InitialConditions, field_region, sample
@@ -105,14 +105,22 @@ LEGACY_COLUMNS = [c for c in COLUMNS if c not in IMPACT_COLUMNS + SOURCE_COLUMNS
 #: The footprint columns that hold text.
 TEXT_COLUMNS = ["source", "component"]
 
-_FLOW_CACHE: dict[str, FlowSolution] = {}
-_FLOW_LOCK = threading.Lock()
+#: The flow solutions of this process's studies (with their fast-field tables), bounded in
+#: bytes (``ICECORE_PROCESS_FLOW_CACHE_MB``, default 1000; an aircraft flow with its tables
+#: is hundreds of MB), least recently used evicted first, the newest always kept.
+_FLOW_CACHE = ByteLRU(
+    "study flows",
+    env_budget("ICECORE_PROCESS_FLOW_CACHE_MB", 1000),
+    sizeof=lambda sol: sol.nbytes,
+    keep_newest=True,
+)
 
 
 def flow_for(spec: StudySpec) -> FlowSolution:
     """The flow solution of a study's wing (or aircraft) and flow (built once per process
-    and cached; the cache is bounded by its flows' bytes, ``ICECORE_PROCESS_FLOW_CACHE_MB``
-    (default 1000), least recently used evicted first, the newest always kept).
+    and cached in ``_FLOW_CACHE``, bounded by its flows' bytes,
+    ``ICECORE_PROCESS_FLOW_CACHE_MB`` (default 1000), least recently used evicted first,
+    the newest always kept).
 
     The expensive part is keyed on the geometry, not on the flow: ``solve_flow`` combines
     a chordwise-wake flow from the body's cached flow basis
@@ -121,17 +129,9 @@ def flow_for(spec: StudySpec) -> FlowSolution:
     solve; what stays per flow here is the solution with its fast-field tables."""
     body = spec.wing if spec.aircraft is None else spec.aircraft
     key = body.model_dump_json() + spec.flow.model_dump_json()
-    with _FLOW_LOCK:
-        sol = _FLOW_CACHE.get(key)
-        if sol is None:
-            sol = solve_flow(body, spec.flow)
-            _FLOW_CACHE[key] = sol
-        _FLOW_CACHE[key] = _FLOW_CACHE.pop(key)  # most recently used last
-        # bounded in bytes (an aircraft flow with its tables is hundreds of MB), oldest first;
-        # a flow's tables grow as pieces reach new cells, so this is re-checked on every use
-        budget = float(os.environ.get("ICECORE_PROCESS_FLOW_CACHE_MB", "1000")) * 1e6
-        while len(_FLOW_CACHE) > 1 and sum(f.nbytes for f in _FLOW_CACHE.values()) > budget:
-            _FLOW_CACHE.pop(next(iter(_FLOW_CACHE)))
+    sol = _FLOW_CACHE.get_or_compute(key, lambda: solve_flow(body, spec.flow))
+    # a flow's tables grow as pieces reach new cells: measure it again on every use
+    _FLOW_CACHE.refresh(key)
     return sol
 
 

@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from icecore._version import __version__
+from icecore.cache import ByteLRU
 from icecore.montecarlo.runner import chunk_dir, load_study, run_study
 from icecore.sensitivity.design import Design
 from icecore.sensitivity.factors import FactorError, FactorSet, loads_factors
@@ -163,30 +164,25 @@ def _dask_task(spec_toml: str, folder: str | None) -> tuple[dict, dict]:
 
 
 class _FlowCache:
-    """The last few flow solutions (with their fast-field tables) of an evaluation."""
+    """The last few flow solutions (with their fast-field tables) of an evaluation: a
+    :class:`~icecore.cache.ByteLRU` of ``size`` entries (no byte budget: the flows are
+    also in the runner's byte-bounded cache, this only keeps the few an evaluation is
+    using from being evicted there)."""
 
     def __init__(self, size: int = 2):
         self.size = size
-        self.items: dict[str, object] = {}
+        self.items = ByteLRU("sensitivity flows", max_entries=size, sizeof=lambda _: 0)
 
     def put(self, spec: StudySpec, sol) -> None:
         """Keep an already solved flow (with its tables) for the samples that share it."""
-        if len(self.items) >= self.size:
-            self.items.pop(next(iter(self.items)))
-        self.items[flow_key(spec)] = sol
+        self.items.put(flow_key(spec), sol)
 
     def get(self, spec: StudySpec):
         from icecore.montecarlo.runner import flow_for
 
-        key = flow_key(spec)
-        sol = self.items.get(key)
-        if sol is None:
-            # the runner's per-process cache; run_study builds (and caches on it) the fast-field table
-            sol = flow_for(spec)
-            if len(self.items) >= self.size:
-                self.items.pop(next(iter(self.items)))
-            self.items[key] = sol
-        return sol
+        # on a miss, the runner's per-process cache; run_study builds (and caches on it)
+        # the fast-field table
+        return self.items.get_or_compute(flow_key(spec), lambda: flow_for(spec))
 
 
 FlowCache = _FlowCache

@@ -183,10 +183,10 @@ def test_basis_refuses_a_freestream_wake_and_other_settings(wing_basis):
 
 def test_cache_is_bounded_in_bytes(monkeypatch):
     fb.clear_basis_cache()
-    monkeypatch.setenv("ICECORE_FLOW_BASIS_CACHE_MB", "0")
+    monkeypatch.setenv("ICECORE_BASIS_CACHE_MB", "0")
     a = fb.flow_basis(ic.WingSpec(n_chord=8, n_span=2))
     b = fb.flow_basis(ic.WingSpec(n_chord=8, n_span=3))
-    assert len(fb._CACHE) == 1 and next(iter(fb._CACHE.values())) is b
+    assert len(fb.BASIS_CACHE) == 1 and fb.BASIS_CACHE.values() == [b]
     assert a.nbytes > 0
     fb.clear_basis_cache()
 
@@ -197,7 +197,7 @@ def test_study_runner_solves_once_per_geometry(monkeypatch):
     from icecore.montecarlo.runner import flow_for
 
     # an earlier test may have left this wing's flow in the runner's cache: start empty
-    monkeypatch.setattr(runner, "_FLOW_CACHE", {})
+    runner._FLOW_CACHE.clear()
     fb.clear_basis_cache()
     wing = ic.WingSpec(n_chord=12, n_span=3)
     base = ic.StudySpec(wing=wing, n_trajectories=4)

@@ -15,7 +15,7 @@ def test_flow_nbytes_counts_its_arrays_and_tables():
 
 
 def test_flow_cache_evicts_the_oldest_beyond_its_byte_budget(monkeypatch):
-    monkeypatch.setattr(runner, "_FLOW_CACHE", {})
+    runner._FLOW_CACHE.clear()
     a = ic.StudySpec(wing=ic.WingSpec.thesis_mesh())
     b = a.replace(flow=a.flow.replace(aoa_deg=3.0))
     monkeypatch.setenv("ICECORE_PROCESS_FLOW_CACHE_MB", "1000")

@@ -40,6 +40,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "icecore._version",
             "icecore._hooks",
             "icecore._jit",
+            "icecore.cache",
             "icecore.progress",
             "icecore.references",
         ),
