@@ -19,10 +19,18 @@ than ``(done, total)``.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable
 
-__all__ = ["interactive", "ProgressBar", "progress_callback", "progress_stage", "progress_close"]
+__all__ = [
+    "format_duration",
+    "interactive",
+    "ProgressBar",
+    "progress_callback",
+    "progress_stage",
+    "progress_close",
+]
 
 
 def interactive() -> bool:
@@ -133,3 +141,17 @@ def progress_close(progress) -> None:
     """Close a :class:`ProgressBar` (a cancelled or failed run leaves none open)."""
     if isinstance(progress, ProgressBar):
         progress.close()
+
+
+def format_duration(s: float) -> str:
+    """Seconds as a short human duration (``"45 s"``, ``"12 min"``, ``"5.4 h"``,
+    ``"3.1 days"``; ``"unbounded"`` when not finite): the one used by the app and the CLI."""
+    if not math.isfinite(s):
+        return "unbounded"
+    if s < 90:
+        return f"{s:.1f} s" if s < 10 else f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    if s < 2 * 86400:
+        return f"{s / 3600:.1f} h"
+    return f"{s / 86400:.1f} days"

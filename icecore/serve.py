@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from icecore.cache import ByteLRU, deep_nbytes, format_bytes
+from icecore.progress import format_duration
 
 __all__ = [
     "deep_nbytes",
@@ -46,19 +47,6 @@ __all__ = [
 ]
 
 DEFAULT_RUN_BUDGET_S = 120.0
-
-
-def format_duration(s: float) -> str:
-    """Seconds as a short human duration (``"45 s"``, ``"12 min"``, ``"5.4 h"``, ``"3.1 days"``)."""
-    if not math.isfinite(s):
-        return "unbounded"
-    if s < 90:
-        return f"{s:.1f} s" if s < 10 else f"{s:.0f} s"
-    if s < 5400:
-        return f"{s / 60:.0f} min"
-    if s < 2 * 86400:
-        return f"{s / 3600:.1f} h"
-    return f"{s / 86400:.1f} days"
 
 
 # --------------------------------------------------------------------------- cost
@@ -149,14 +137,14 @@ class CostModel:
     ``exact_step_panel_s``: seconds per piece-step per body panel with the exact panel sum;
     ``flight_ratio``: a piece's mean time of flight over the transit time
     ``(plane_x + offset) / speed`` (steps = flight time / dt, at most t_end / dt);
-    ``assemble_s``/``solve_s`` of a flow of ``ref_panels`` (scaled by panels^2 / panels^3),
-    ``field_s_per_panel``: the fast-field table.
+    ``assemble_s``/``solve_s`` of a dense panel solve of ``ref_panels`` (scaled by
+    panels^2 / panels^3), ``iter_s_per_n2``: an iterative (GMRES) solve per panel^2,
+    ``field_s_per_panel``: the fast-field table.  It is the one solve-cost model: the
+    wing, sweep, sensitivity and aircraft pages all project with it.
 
-    The priors were measured on this project's 2-core machine at a load average of ~2
-    (December 2026; the default 112 x 6 mesh, 896 panels: 500 pieces, 94,661 steps in
-    4.0 s with the fast field; 40 pieces, 10,298 steps in 4.9 s exact; solve 0.43 s;
-    fast-field table 23 s; mean flight 0.66 and 0.89 of the transit time, taken as 1.0);
-    :meth:`learn_study` and :meth:`learn_flow` replace them with the server's own last
+    The priors are measured on a small shared 2-core machine (docs/changelog.md lists the
+    measurements), so a fresh server errs on the slow side; :meth:`learn_study`,
+    :meth:`learn_flow` and :meth:`learn_solve` replace them with the server's own last
     measurements."""
 
     def __init__(
@@ -168,6 +156,7 @@ class CostModel:
         assemble_s: float = 0.25,
         solve_s: float = 0.2,
         field_s_per_panel: float = 0.026,
+        iter_s_per_n2: float = 60.1 / 6072**2,
     ):
         self.fast_step_s = float(fast_step_s)
         self.exact_step_panel_s = float(exact_step_panel_s)
@@ -176,6 +165,7 @@ class CostModel:
         self.assemble_s = float(assemble_s)
         self.solve_s = float(solve_s)
         self.field_s_per_panel = float(field_s_per_panel)
+        self.iter_s_per_n2 = float(iter_s_per_n2)
         self.measured: dict[str, float] = {}
         self._lock = threading.Lock()
 
@@ -201,10 +191,27 @@ class CostModel:
         return n * self.steps_per_piece(spec) * self.step_s(spec) * (1.5 if paths else 1.0)
 
     # ------------------------------------------------------------------ flows
-    def flow_s(self, spec) -> float:
-        """Panel solve of the spec's body (assembly ~ panels^2, dense solve ~ panels^3)."""
-        r = _panels_of(spec) / self.ref_panels
+    @staticmethod
+    def iterative(n_panels: int, flow=None) -> bool:
+        """Whether a solve of ``n_panels`` under ``flow`` (a FlowSpec; None: dense) is
+        iterative (``solver="iterative"``, or ``"auto"`` above the dense limit)."""
+        from icecore.flow.linear import MAX_DENSE
+
+        solver = getattr(flow, "solver", "direct")
+        return solver == "iterative" or (solver == "auto" and n_panels > MAX_DENSE)
+
+    def panel_solve_s(self, n_panels: int, flow=None) -> float:
+        """A panel solve of ``n_panels``: dense, assembly ~ n^2 + LU ~ n^3; iterative ~ n^2
+        (near-field assembly and GMRES, about quadratic on these sizes)."""
+        n = max(1, int(n_panels))
+        if self.iterative(n, flow):
+            return self.iter_s_per_n2 * n**2
+        r = n / self.ref_panels
         return self.assemble_s * r**2 + self.solve_s * r**3
+
+    def flow_s(self, spec) -> float:
+        """Panel solve of the spec's body (:meth:`panel_solve_s` of its panels and flow)."""
+        return self.panel_solve_s(_panels_of(spec), getattr(spec, "flow", None))
 
     def field_s(self, spec) -> float:
         """The fast-field table of the spec's flow and plane (about linear in panels)."""
@@ -287,16 +294,27 @@ class CostModel:
             self.measured["step_s"] = per_step
             self.measured["at"] = time.time()
 
+    def learn_solve(self, n_panels: int, flow, seconds: float) -> None:
+        """Update the solve cost of ``flow``'s regime from a measured panel solve."""
+        n = max(1, int(n_panels))
+        if not seconds > 0:
+            return
+        with self._lock:
+            if self.iterative(n, flow):
+                self.iter_s_per_n2 = seconds / n**2
+                return
+            # keep the split between assembly and solve, rescale both to the measurement
+            r = n / self.ref_panels
+            predicted = self.assemble_s * r**2 + self.solve_s * r**3
+            if predicted > 0:
+                self.assemble_s *= seconds / predicted
+                self.solve_s *= seconds / predicted
+
     def learn_flow(self, spec, flow_s: float | None = None, field_s: float | None = None) -> None:
         """Update the flow costs from a measured panel solve and/or fast-field table."""
-        r = _panels_of(spec) / self.ref_panels
+        if flow_s is not None:
+            self.learn_solve(_panels_of(spec), getattr(spec, "flow", None), flow_s)
         with self._lock:
-            if flow_s is not None and flow_s > 0:
-                # keep the split between assembly and solve, rescale both to the measurement
-                predicted = self.assemble_s * r**2 + self.solve_s * r**3
-                if predicted > 0:
-                    self.assemble_s *= flow_s / predicted
-                    self.solve_s *= flow_s / predicted
             if field_s is not None and field_s > 0:
                 self.field_s_per_panel = field_s / max(1, _panels_of(spec))
 

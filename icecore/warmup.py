@@ -11,7 +11,9 @@ import time
 
 
 def warmup() -> float:
-    """Compile the flow and trajectory kernels on tiny cases; returns the seconds it took."""
+    """Compile the flow and trajectory kernels on tiny cases (a panel flow and a uniform
+    free stream); returns the seconds it took.  The one warm-up: ``icecore.warmup`` and
+    ``icecore.particle.warmup`` are this function."""
     t0 = time.perf_counter()
     import numpy as np
 
@@ -25,6 +27,17 @@ def warmup() -> float:
         sol,
         PlateSpec(),
         np.array([[-0.5, 0.5, 0.0]]),
+        np.zeros((1, 3)),
+        np.zeros((1, 3)),
+        np.zeros((1, 3)),
+        dt=1e-3,
+        t_end=2e-3,
+        plane_x=1.0,
+    )
+    simulate_batch(  # a uniform free stream (no panel field) flies through other kernels
+        FlowSpec(),
+        PlateSpec(),
+        np.zeros((1, 3)),
         np.zeros((1, 3)),
         np.zeros((1, 3)),
         np.zeros((1, 3)),

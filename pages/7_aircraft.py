@@ -129,10 +129,10 @@ st.caption(
 
 # ----------------------------------------------------------------------------- the solve
 key = aircraft.flow_key(body, flow)
-proj = aircraft.PACE.solve_s(mesh.n_panels, flow)
+proj = cache.COST.panel_solve_s(mesh.n_panels, flow)
 budget = cache.run_budget_s()
 solved = key in cache.FLOWS
-method = "iterative (GMRES)" if aircraft.PACE.iterative(mesh.n_panels, flow) else "dense LU"
+method = "iterative (GMRES)" if cache.COST.iterative(mesh.n_panels, flow) else "dense LU"
 cols = st.columns([1, 3])
 clicked = cols[0].button("Solve", type="primary", key="btn_ac_solve", icon=":material/play_arrow:")
 cols[1].caption(

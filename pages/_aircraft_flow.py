@@ -14,8 +14,8 @@ except the spinner and progress bar of a solve).
   (:func:`pages._cache.run_budget_s`), and its solution is kept in
   :data:`pages._cache.FLOWS` (byte bounded), keyed on the aircraft spec's TOML (or the
   mesh file's SHA-256 and read options) and the flow's TOML.
-* :data:`PACE` projects the solve from its panel count, starting from a measured prior
-  and learning this server's pace from every aircraft solve.
+* :data:`pages._cache.COST` (the one :class:`icecore.serve.CostModel`) projects the solve
+  from its panel count and learns this server's pace from every aircraft solve.
 """
 
 from __future__ import annotations
@@ -23,13 +23,11 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-import threading
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import icecore as ic
-from icecore.flow.linear import MAX_DENSE
 from icecore.geometry import read_mesh
 from icecore.geometry.aircraft import aircraft_mesh
 from icecore.geometry.mesh import MeshError
@@ -162,55 +160,6 @@ def is_new_mesh(body: Body) -> bool:
     return ("aircraft mesh", body.key) not in cache.RESULTS
 
 
-# --------------------------------------------------------------------------- cost
-class SolvePace:
-    """Projected seconds of an aircraft solve from its panel count ``n``.
-
-    Dense (n <= MAX_DENSE): ``dense_s_per_n2 * n^2`` (assembly) + ``lu_s_per_n3 * n^3``;
-    iterative: ``iter_s_per_n2 * n^2`` (near-field assembly and GMRES, about quadratic
-    on these sizes).  Priors measured on this project's busy 2-core machine (December
-    2026): the aft-engine jet, 6,072 panels, iterative, 60 s (load 13); the thesis
-    wing-body, 4,197 panels, dense, assembly 15.4 s + LU 14.5 s (load 12); each finished solve
-    replaces its regime's factor with the server's own measurement."""
-
-    def __init__(
-        self,
-        iter_s_per_n2: float = 60.1 / 6072**2,
-        dense_s_per_n2: float = 15.4 / 4197**2,
-        lu_s_per_n3: float = 14.5 / 4197**3,
-    ):
-        self.iter_s_per_n2 = float(iter_s_per_n2)
-        self.dense_s_per_n2 = float(dense_s_per_n2)
-        self.lu_s_per_n3 = float(lu_s_per_n3)
-        self.measured: dict[str, float] = {}
-        self._lock = threading.Lock()
-
-    @staticmethod
-    def iterative(n: int, flow: FlowSpec) -> bool:
-        return flow.solver == "iterative" or (flow.solver == "auto" and n > MAX_DENSE)
-
-    def solve_s(self, n: int, flow: FlowSpec) -> float:
-        n = max(1, int(n))
-        if self.iterative(n, flow):
-            return self.iter_s_per_n2 * n**2
-        return self.dense_s_per_n2 * n**2 + self.lu_s_per_n3 * n**3
-
-    def learn(self, n: int, flow: FlowSpec, seconds: float) -> None:
-        if not (seconds > 0 and n >= 500):
-            return  # too small a solve to say anything about the pace
-        with self._lock:
-            if self.iterative(n, flow):
-                self.iter_s_per_n2 = seconds / n**2
-            else:
-                predicted = self.dense_s_per_n2 * n**2 + self.lu_s_per_n3 * n**3
-                self.dense_s_per_n2 *= seconds / predicted
-                self.lu_s_per_n3 *= seconds / predicted
-            self.measured = {"panels": float(n), "seconds": float(seconds), "at": time.time()}
-
-
-PACE = SolvePace()
-
-
 # --------------------------------------------------------------------------- solve
 def flow_key(body: Body, flow: FlowSpec) -> tuple[str, ...]:
     """The body's solution's key in FLOWS: for an aircraft spec, the key an aircraft study
@@ -243,7 +192,7 @@ def start_solve(body: Body, flow: FlowSpec, mesh):
         flight.stage = f"solving {mesh.n_panels:,} panels"
         t0 = time.perf_counter()
         sol = ic.solve_flow(mesh, flow)
-        PACE.learn(mesh.n_panels, flow, time.perf_counter() - t0)
+        cache.COST.learn_solve(mesh.n_panels, flow, time.perf_counter() - t0)
         if spec is not None:
             sol = replace(sol, aircraft=spec)
         flight.info["stored"] = cache.FLOWS.put(key, sol)

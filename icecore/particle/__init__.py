@@ -19,8 +19,8 @@ from icecore.particle.trajectory import (
     quaternion_to_euler,
     simulate_batch,
     simulate_trajectory,
-    warmup,
 )
+from icecore.warmup import warmup
 
 __all__ = [
     "DEFAULT_DT",

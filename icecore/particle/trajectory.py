@@ -68,7 +68,6 @@ __all__ = [
     "intake_panels",
     "euler_to_quaternion",
     "quaternion_to_euler",
-    "warmup",
 ]
 
 # Default time step (s), from bench/dt_study.py on the Table 3.2 case (N = 1000, dt from
@@ -821,19 +820,4 @@ def simulate_batch(
         paths=rec[0] if rec else None,
         path_length=rec[1] if rec else None,
         panel=panel,
-    )
-
-
-def warmup() -> None:
-    """Compile (or load from the cache) the trajectory kernels with a tiny batch, so no
-    caller compiles in a hot path."""
-    simulate_batch(
-        FlowSpec(),
-        PlateSpec(),
-        np.zeros((1, 3)),
-        np.zeros((1, 3)),
-        np.zeros((1, 3)),
-        dt=1e-3,
-        t_end=2e-3,
-        plane_x=1.0,
     )

@@ -7,20 +7,12 @@ import math
 import time
 from pathlib import Path
 
+from icecore.progress import format_duration
+
 __all__ = ["add_parsers", "format_duration"]
 
 SOBOL_REFERENCE_N = 256
 REFERENCE_WORKERS = 64
-
-
-def format_duration(s: float) -> str:
-    if not math.isfinite(s):
-        return "?"
-    if s < 90:
-        return f"{s:.0f} s"
-    if s < 5400:
-        return f"{s / 60:.1f} min"
-    return f"{s / 3600:.1f} h"
 
 
 def _base_spec(args: argparse.Namespace):
