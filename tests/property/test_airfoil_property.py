@@ -87,12 +87,10 @@ def test_perturbed_dat_files(pts, sep, header, crlf, fmt):
 @FAST
 @given(st.text(max_size=400))
 def test_random_text_is_not_an_airfoil(text):
-    try:
-        foil = af.parse_dat(text)
-    except af.AirfoilError as exc:
-        message_ok(exc)
-        return
-    check_contour(foil)
+    """Random text is refused with a clean message (a parser that accepted it fails here)."""
+    with pytest.raises(af.AirfoilError) as err:
+        af.parse_dat(text)
+    message_ok(err.value)
 
 
 @FAST

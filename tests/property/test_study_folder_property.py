@@ -68,7 +68,11 @@ def test_round_trip_is_exact(good):
 @FAST
 @given(st.binary(max_size=200))
 def test_meta_json_replaced_by_random_bytes(good, tmp_path_factory, data):
-    load_clean(variant(good[0], tmp_path_factory.mktemp("m"), meta=data))
+    """Garbage meta.json is refused, naming the file (a loader that accepted it fails here)."""
+    with pytest.raises(ValueError) as err:
+        load_study(variant(good[0], tmp_path_factory.mktemp("m"), meta=data))
+    message_ok(err.value)
+    assert "meta.json" in str(err.value)
 
 
 @FAST
