@@ -22,7 +22,8 @@ from icecore.specs import (
 SMALL_WING = ic.WingSpec(n_chord=24, n_span=4, mirror=True)
 
 
-def small_wing_body() -> AircraftSpec:
+def mirrored_wing_body() -> AircraftSpec:
+    """A mirrored wing on a longer fuselage (not the shared ``small_wing_body`` fixture)."""
     return AircraftSpec(
         components=[
             SurfaceSpec(name="wing", wing=SMALL_WING, position=(0.0, 0.0, -0.1)),
@@ -98,7 +99,7 @@ def winding(mesh, points):
 
 
 def test_union_is_watertight_and_nothing_lies_inside_another_body():
-    spec = small_wing_body()
+    spec = mirrored_wing_body()
     parts = dict(component_meshes(spec))
     mesh = aircraft_mesh(spec)
     assert mesh.closed and mesh.volume > 0
@@ -124,7 +125,7 @@ def test_union_is_watertight_and_nothing_lies_inside_another_body():
 
 
 def test_untouched_panels_keep_their_quads():
-    spec = small_wing_body()
+    spec = mirrored_wing_body()
     parts = component_meshes(spec)
     mesh = unite(parts)
     tri = np.any(mesh.quads == np.roll(mesh.quads, -1, axis=1), axis=1)
@@ -150,10 +151,10 @@ def _area_ratio_on_bodies(spec):
     return mesh, ratio, on_body
 
 
-def test_union_has_no_slivers():
+def test_union_has_no_slivers(small_wing_body):
     # the union's ears along the wing-fuselage curve (three consecutive curve points, a
     # hundredth of their neighbours' area) are flipped into fans (icecore.geometry.clean)
-    mesh, ratio, on_body = _area_ratio_on_bodies(AircraftSpec.small_wing_body())
+    mesh, ratio, on_body = _area_ratio_on_bodies(small_wing_body)
     assert mesh.closed and mesh.volume > 0
     assert ratio.min() >= 0.01  # 0.009 before the cleaning
     assert ratio[on_body].min() >= 0.05  # 0.009 before, 3 body panels below 5 %

@@ -19,11 +19,7 @@ from icecore.montecarlo.sampling import field_region
 TOL = 1e-3
 
 
-def small_aircraft() -> ic.AircraftSpec:
-    return ic.AircraftSpec.small_wing_body()
-
-
-SPEC = ic.StudySpec(aircraft=small_aircraft(), n_trajectories=24)
+SPEC = ic.StudySpec(aircraft=ic.AircraftSpec.small_wing_body(), n_trajectories=24)
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +45,7 @@ def test_contract_next_to_every_component(sol, fast):
     near = near_wake_points(fast.wake, rng, 2000)
     groups["wakes"] = near[np.all((near > lo) & (near < hi), axis=1)]
     # the intake: points on the nacelle's axis band between the highlight and the fan face
-    nac = small_aircraft().components[2]
+    nac = SPEC.aircraft.components[2]
     x = nac.position[0] + rng.uniform(0.0, nac.fan_depth, 800)
     r = 0.9 * nac.fan_radius * np.sqrt(rng.random(800))
     phi = rng.uniform(0, 2 * np.pi, 800)
