@@ -142,8 +142,8 @@ class CostModel:
     ``field_s_per_panel``: the fast-field table.  It is the one solve-cost model: the
     wing, sweep, sensitivity and aircraft pages all project with it.
 
-    The priors are measured on a small shared 2-core machine (docs/changelog.md lists the
-    measurements), so a fresh server errs on the slow side; :meth:`learn_study`,
+    The priors are measured on a small shared 2-core machine (docs/developer/history.md
+    lists the measurements), so a fresh server errs on the slow side; :meth:`learn_study`,
     :meth:`learn_flow` and :meth:`learn_solve` replace them with the server's own last
     measurements."""
 

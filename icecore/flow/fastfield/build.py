@@ -94,11 +94,9 @@ def build_fast_field(
         default mesh: 19 clusters of 48 fly 1.25x faster than 56 of 16).
     near_level : bool
         Add a level of half the fine spacing within 0.15 chord of the wing (where the
-        pieces start; the cluster tier's box either way).  Measured on the default study
-        (5,000 pieces, December 2026): without it a new geometry's set-up is 0.5-0.7 s
-        shorter (2.3-2.5 against 3.0 s), a new AOA's flight 8-22 % longer, and the
-        fast-vs-exact crossing difference at 9 degrees larger (median 0.065 against
-        0.056 mm, max 0.64 against 0.33 mm).
+        pieces start; the cluster tier's box either way): a little more set-up for shorter
+        flights and a closer fast-vs-exact crossing (measurements:
+        docs/developer/history.md).
     theta : float
         Tree acceptance: a cluster acts by its multipole expansion at points beyond
         ``theta`` × its radius from its centre (its exact sum nearer).  The error falls

@@ -34,17 +34,9 @@ class ReleaseLine:
 
 #: The release grids (:func:`release_levels`), finest first: the spacing along the stream,
 #: along the edge and across it, and how far the box reaches beyond the release points
-#: along the same three axes (lower, upper), all in chords.  Measured on the Table 3.2
-#: wing (NACA 0012, 1 cm ahead of the leading edge), the exact sum at the stencils: a
-#: spacing of 0.002 chord passes the check at 88 % of the points the exact sum served in
-#: the first 20 steps, 0.003 at 27 %, 0.0015 at 86 %; along the edge the error is the same
-#: for 0.002 and 0.1 chord.  The coarse box holds the first 20 steps of 200 pieces at -5,
-#: 0, 5 and 13 degrees.  Set-up and 500 pieces' flight (probe 0.26-0.28, same runs): no
-#: release grids, 1.8-2.2 s a flight; a fine box of 0.08 x 0.12 chord at 0.1 along the
-#: edge with a coarse level of 0.006 chord, 9.7 s set-up and 1.03-1.20 s; the coarse level
-#: at 0.015, 6.2 s and 1.06-1.18 s, and with 0.15 along the fine box's edge, 4.6 s and
-#: 1.15-1.18 s; the fine box cut to 0.05 x 0.08 chord, 3.7 s and 1.17-1.28 s.  These are
-#: the last two together: 2.9 s and 1.04-1.24 s (none: 1.59-1.96 s, the same run).
+#: along the same three axes (lower, upper), all in chords.  The finest spacing that passes
+#: the fast field's check where the pieces start, in the smallest boxes that hold their
+#: first steps, for the shortest set-up and flight (measurements: docs/developer/history.md).
 RELEASE_LEVELS = (
     ((0.002, 0.15, 0.002), (-0.02, -0.15, -0.04), (0.03, 0.15, 0.04)),
     ((0.015, 0.15, 0.015), (-0.06, -0.3, -0.14), (0.25, 0.3, 0.14)),
