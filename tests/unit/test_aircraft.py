@@ -179,9 +179,14 @@ def test_cleaned_union_is_watertight_and_mirror_symmetric():
     assert np.sum(~off) <= 32 and np.all(c[~off, 0] > 12.0)
     image = image[off]
     assert np.allclose(mesh.areas[image], mesh.areas[off], rtol=1e-9, atol=0.0)
-    mirrored = [n[:-2] + {"_r": "_l", "_l": "_r"}[n[-2:]] if n[-2:] in ("_r", "_l") else n for n in mesh.component_names]
+    mirrored = [
+        n[:-2] + {"_r": "_l", "_l": "_r"}[n[-2:]] if n[-2:] in ("_r", "_l") else n
+        for n in mesh.component_names
+    ]
     names = list(mesh.component_names)
-    assert np.array_equal(np.array([names.index(mirrored[k]) for k in mesh.component[image]]), mesh.component[off])
+    assert np.array_equal(
+        np.array([names.index(mirrored[k]) for k in mesh.component[image]]), mesh.component[off]
+    )
 
 
 def test_solve_flow_takes_a_list_of_bodies():
