@@ -17,7 +17,14 @@ distributed = pytest.importorskip("distributed")
 from icecore.montecarlo import distributed as D  # noqa: E402
 from icecore.montecarlo import runner  # noqa: E402
 from icecore.montecarlo.runner import load_study  # noqa: E402
-from icecore.specs import PlateSpec, SpecError, StudySpec, WingSpec, save_toml  # noqa: E402
+from icecore.specs import (  # noqa: E402
+    AircraftSpec,
+    PlateSpec,
+    SpecError,
+    StudySpec,
+    WingSpec,
+    save_toml,
+)
 from icecore.store import StoreError, write_parquet  # noqa: E402
 
 # The exact velocity model: no 34 MB fast-field table to build (~5 s) for each new flow.
@@ -58,6 +65,26 @@ def test_bitwise_equal_to_in_process_runner(client, ref, flow_on):
     assert list(res.footprints["piece"]) == list(range(SPEC.n_trajectories))
     assert calls[0] == (0, 120) and calls[-1] == (120, 120)
     assert [d for d, _ in calls] == sorted(d for d, _ in calls) and len(calls) == 6
+
+
+# The default study: the fast field, and a flow combined from the cached flow basis (whose
+# tables its fast field is combined from).  SPEC above flies the exact field and missed that
+# a flow shipped to the workers lost its basis and tabulated its own (issue "Risk along the
+# whole leading edge", item 5: crossings off by up to 5e-5 m).
+DEFAULT_SPECS = {
+    "wing": StudySpec(n_trajectories=128, seed=1),
+    "aircraft": StudySpec(aircraft=AircraftSpec.small_wing_body(), n_trajectories=48, seed=1),
+}
+
+
+@pytest.mark.parametrize("body", list(DEFAULT_SPECS))
+def test_default_study_bitwise_equal_to_in_process_runner(client, body):
+    spec = DEFAULT_SPECS[body]
+    want = runner.run_study(spec, progress=False)
+    assert want.flow.solver_info.get("from_basis")
+    res = D.run_study(spec, client, chunk_size=spec.n_trajectories // 2, progress=False)
+    assert res.complete
+    assert_same(res.footprints, want.footprints)
 
 
 def test_kernels_compiled_once_per_worker_not_per_task(client):
