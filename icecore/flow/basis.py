@@ -37,7 +37,7 @@ import time
 import weakref
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 
 import numpy as np
@@ -253,6 +253,15 @@ class FlowBasis:
         if not uses_basis(body, sol.flow):
             raise ValueError("a flow with wake_direction='freestream' has no flow basis")
         return flow_basis(body, sol.flow)
+
+    def __getstate__(self):
+        # what a solution shipped to another process needs of its basis: its fields, the
+        # strengths (its caches, the tables with their locks and the unit solutions, are
+        # rebuilt there, to the bit)
+        return {f.name: self.__dict__[f.name] for f in fields(self)}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
 
     # ------------------------------------------------------------------ combining
     @property

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -109,13 +110,30 @@ class FlowSolution:
     incompressible: FlowSolution | None = None
 
     def __getstate__(self):
-        # the weak reference to the basis a solution was combined from does not pickle,
-        # nor do its fast fields (their tables fill as pieces read them, under a lock):
-        # a solution sent to a Dask worker tabulates its own fast field there
-        return {k: v for k, v in self.__dict__.items() if k not in ("_basis", "_fast")}
+        # Fast fields do not pickle (their tables fill as pieces read them, under a lock):
+        # a solution sent to a Dask worker tabulates its own fast field there.  It must be
+        # the same field to the bit, so the basis it is combined from travels with it (its
+        # strengths, without its tables; a weak reference does not pickle): a solution
+        # tabulated on its own differs from the basis's combination by rounding, and by
+        # flags (up to 7.6e-4 m/s next to the default wing's leading edge, crossings by
+        # 5.6e-5 m).
+        state = {k: v for k, v in self.__dict__.items() if k not in ("_basis", "_fast")}
+        ref = self.__dict__.get("_basis")
+        basis = ref() if ref is not None else None
+        if basis is not None:
+            state["_basis"] = basis
+        return state
 
     def __setstate__(self, state):
+        basis = state.pop("_basis", None)
+        if isinstance(basis, weakref.ref):  # pragma: no cover - never pickled so
+            basis = basis()
         self.__dict__.update(state)
+        if basis is not None:
+            # held here (no process cache holds a shipped basis), referred to as in the
+            # process it came from
+            self.__dict__["_basis_held"] = basis
+            self.__dict__["_basis"] = weakref.ref(basis)
 
     @property
     def nbytes(self) -> int:
