@@ -97,6 +97,28 @@ def test_a_solution_tabulated_on_its_own_pickles_with_its_tables():
     assert 0 < again.evaluated < 0.5 * first.evaluated
 
 
+def test_a_basis_combined_solution_pickles_with_its_basis():
+    """A flow combined from a basis (the chordwise wake, the default) takes the basis's
+    strengths along when pickled, as a Dask scatter sends it: the copy combines its fast
+    field from the basis too, so its values (and a study's footprints) equal the
+    original's to the bit.  Tabulated on its own it differed at rounding, and by flags."""
+    import pickle
+
+    spec = StudySpec(wing=WingSpec(n_chord=10, n_span=3, chord_spacing="cosine"), n_trajectories=4)
+    sol = solve_flow(spec.wing, spec.flow)
+    assert sol.solver_info["from_basis"]
+    region = field_region(spec)
+    first = sol.fast_field(spec.plane_x, **region)
+    copy = pickle.loads(pickle.dumps(sol))
+    same = copy.fast_field(spec.plane_x, **region)
+    assert same.info["basis"] == first.info["basis"] is not None
+    pts = np.column_stack([np.linspace(-0.3, 6.0, 64), np.full(64, 1.5), np.linspace(-0.2, 0.2, 64)])
+    assert np.array_equal(same.velocity(pts), first.velocity(pts))
+    a = fly_pieces(spec, 0, 4, flow=sol)[1]
+    b = fly_pieces(spec, 0, 4, flow=copy)[1]
+    assert np.array_equal(a.final_state, b.final_state)
+
+
 def test_a_study_flies_the_table_it_was_given():
     """The table a study builds first is the one its chunks fly (one table per flow, not
     one per chunk): a wing's tables do not depend on the release points the trajectory
