@@ -21,11 +21,16 @@ How it works
 * **Flow.**  ``flow_on="client"`` (default) solves the panel flow once in this process,
   builds the velocity tables the pieces fly through (``velocity_model="fast"``: a
   tabulated field, ~5 s and ~34 MB for the thesis wing; ``"exact"``: small edge tables)
-  and broadcasts the ``FlowSolution`` with them to every worker.  ``flow_on="cluster"``
-  does the same in one task on a worker (the sweeps' flows are then built in parallel, and
-  workers fetch them from each other instead of from the client); ``flow_on="workers"``
-  lets every worker solve and tabulate it itself, once (``flow_for`` caches it per
-  process).  All three give the same footprints; ``bench/bench_distributed.py`` times them.
+  and broadcasts the ``FlowSolution`` to every worker.  The tables do not pickle: each
+  worker tabulates the field again, combined from the flow basis that travels with the
+  solution (its strengths), so its values are the process's to the bit.
+  ``flow_on="cluster"`` solves in one task on a worker (the sweeps' flows are then built
+  in parallel, and workers fetch them from each other instead of from the client);
+  ``flow_on="workers"`` lets every worker solve and tabulate it itself, once
+  (``flow_for`` caches it per process).  Only ``"client"`` is bitwise the in-process
+  runner: on a worker the basis's dense solve runs on one BLAS thread (Dask's nanny sets
+  ``OPENBLAS_NUM_THREADS=1``), which moves the doublets by ~7e-15 and the crossings by
+  ~3e-15 m; ``bench/bench_distributed.py`` times the three.
 * **Tasks.**  Chunks of >= 64 pieces (a task costs ~2 ms of scheduling, a 64-piece chunk
   30-100 ms of flying at dt = 1e-3), about eight per worker for load balance, at most 1024.
   At most ``3 x (worker threads)`` chunks are in flight: results are gathered as they
@@ -270,8 +275,9 @@ def _worker_threads(client: Client) -> int:
 
 # ==================================================================== tasks
 def _prime_flow(flow: FlowSolution, spec: StudySpec) -> FlowSolution:
-    """Build the velocity tables the pieces will use (cached on the solution), so they are
-    built once and travel with the flow instead of being rebuilt by every worker."""
+    """Build the velocity tables the pieces will use (cached on the solution): the
+    in-process flow's, and what :attr:`StudyResult.flow` holds (they do not pickle; a
+    worker rebuilds them, from the flow's basis, to the bit)."""
     if spec.velocity_model == "fast":
         flow.fast_field(spec.plane_x, **field_region(spec))
     else:
