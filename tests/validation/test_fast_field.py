@@ -112,7 +112,9 @@ def test_a_basis_combined_solution_pickles_with_its_basis():
     copy = pickle.loads(pickle.dumps(sol))
     same = copy.fast_field(spec.plane_x, **region)
     assert same.info["basis"] == first.info["basis"] is not None
-    pts = np.column_stack([np.linspace(-0.3, 6.0, 64), np.full(64, 1.5), np.linspace(-0.2, 0.2, 64)])
+    pts = np.column_stack(
+        [np.linspace(-0.3, 6.0, 64), np.full(64, 1.5), np.linspace(-0.2, 0.2, 64)]
+    )
     assert np.array_equal(same.velocity(pts), first.velocity(pts))
     a = fly_pieces(spec, 0, 4, flow=sol)[1]
     b = fly_pieces(spec, 0, 4, flow=copy)[1]
