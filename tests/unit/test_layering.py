@@ -35,7 +35,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
         "specs and store (the bottom: inputs, results on disk, and helpers that import "
         "nothing above them)",
         (
-            "icecore.specs",
+            "icecore.specs",  # the package and every module of it
             "icecore.store",
             "icecore._version",
             "icecore._hooks",
@@ -129,6 +129,9 @@ def imports_of(module: str) -> dict[str, int]:
 
 def test_the_scan_sees_the_package():
     assert {"icecore", "icecore.specs", "icecore.display", "icecore.cli"} <= set(MODULES)
+    # the specs are a package: its modules are the bottom layer too
+    assert {"icecore.specs.base", "icecore.specs.study", "icecore.specs.io"} <= set(MODULES)
+    assert layer_of("icecore.specs.study") == layer_of("icecore.specs") == 0
     assert "icecore.flow.solution" in MODULES and "icecore.montecarlo.runner" in MODULES
     # function-level imports are seen: the CLI imports the runner inside a function
     assert "icecore.montecarlo.runner" in imports_of("icecore.cli")

@@ -24,7 +24,7 @@ All coefficients on the preset's reference (S = 28.95 m^2, c = S / b = 1.986 m, 
 7.61 m, z = 0), nose-up positive.  Slopes per radian from a least-squares line through
 alpha = 0, 2.5, 5 deg.  The neutral point x_np = x_ref - CM_alpha / CL_alpha * c_ref.
 
-Geometry (icecore's conventions, specs.py ``WingSpec`` / ``SurfaceSpec``): a section is
+Geometry (icecore's conventions, icecore.specs ``WingSpec`` / ``SurfaceSpec``): a section is
 twisted about its own quarter chord, linearly from the root to ``twist_deg`` at the tip;
 sweep is of the leading-edge line; dihedral shears the sections up; a surface is then
 pitched by ``incidence_deg`` about its root leading edge, rolled by ``roll_deg`` about x
