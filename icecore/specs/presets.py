@@ -31,7 +31,8 @@ def aft_engine_jet() -> dict[str, Any]:
         dihedral_deg=2.5,
         twist_deg=-2.0,
         n_chord=112,
-        n_span=6,
+        # 12 strips a side: the loads are within 0.1 % of CL of 36 (docs: aircraft.md)
+        n_span=12,
         mirror=True,
     )
     tail = {"airfoil": "NACA0012", "n_chord": 32}
@@ -60,9 +61,10 @@ def aft_engine_jet() -> dict[str, Any]:
                 root_chord=1.5,
                 taper=0.55,
                 sweep_deg=25.0,
-                n_span=4,
+                # 64 x 8: the tail's small load is converged (docs: aircraft.md)
+                n_span=8,
                 mirror=True,
-                **tail,
+                **{**tail, "n_chord": 64},
             ),
             position=(15.5, 0.0, 2.6),
             incidence_deg=-2.0,
