@@ -311,7 +311,7 @@ def test_png_exporter_starts_once_for_many_figures(tmp_path, monkeypatch):
     """A figure each starting its own browser cost seconds apiece (issue 19): inside one
     ``png_exporter`` block the exporter starts once, lazily, and is closed at the end."""
     starts: list[_FakeExporter] = []
-    monkeypatch.setattr(plots, "_start_png_exporter", lambda: _FakeExporter(starts))
+    monkeypatch.setattr(plots.export, "_start_png_exporter", lambda: _FakeExporter(starts))
     fig = go.Figure(go.Scatter(x=[0, 1], y=[1, 0]))
     with plots.png_exporter():
         assert starts == []  # nothing started before a PNG is asked for
@@ -332,7 +332,7 @@ def test_png_exporter_that_fails_to_start_skips_every_png_once(tmp_path, monkeyp
         skipped = "kaleido failed: BrowserFailedError: no browser"
 
     starts: list = []
-    monkeypatch.setattr(plots, "_start_png_exporter", lambda: Broken(starts))
+    monkeypatch.setattr(plots.export, "_start_png_exporter", lambda: Broken(starts))
     fig = go.Figure(go.Scatter(x=[0, 1], y=[1, 0]))
     with plots.png_exporter():
         outs = [plots.save_figure(fig, tmp_path / f"f{i}.html", png=True) for i in range(3)]
@@ -347,7 +347,7 @@ def test_sensitivity_report_figures_share_one_exporter(tmp_path, monkeypatch):
     from icecore.sensitivity.report import report_figure_count, write_report
 
     starts: list[_FakeExporter] = []
-    monkeypatch.setattr(plots, "_start_png_exporter", lambda: _FakeExporter(starts))
+    monkeypatch.setattr(plots.export, "_start_png_exporter", lambda: _FakeExporter(starts))
     factors = FactorSet((Factor("a", "dummy", 0.0, 1.0), Factor("b", "dummy", 0.0, 1.0)))
     res = sensitivity(lambda x: {"f": x[0] + 2 * x[1], "g": x[0] * x[1]}, factors, "morris", 4)
     calls = []

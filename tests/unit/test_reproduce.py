@@ -43,7 +43,7 @@ def _tiny_wing_body() -> AircraftSpec:
 
 def test_reproduce_smoke(tmp_path, monkeypatch):
     starts: list[_FakeExporter] = []
-    monkeypatch.setattr(plots, "_start_png_exporter", lambda: _FakeExporter(starts))
+    monkeypatch.setattr(plots.export, "_start_png_exporter", lambda: _FakeExporter(starts))
     seen: dict[str, tuple[int, int]] = {}
     report = reproduce(
         tmp_path,
