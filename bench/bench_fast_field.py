@@ -40,7 +40,7 @@ def main():
     t = time.perf_counter()
     fast = build_fast_field(sol, spec.plane_x, y_range=yr)
     setup = time.perf_counter() - t
-    sol.__dict__.setdefault("_fast", {})[sol.fast_field_key(spec.plane_x, 1e-3, yr)] = fast
+    sol.cache.fast[sol.fast_field_key(spec.plane_x, 1e-3, yr)] = fast
     print(
         f"fast field: set-up {setup:.2f} s, {fast.nbytes / 1e6:.1f} MB, {fast.info['nodes']} + {fast.info.get('cluster_nodes', 0)} nodes, "
         f"{fast.info['clusters']} clusters (the whole-body levels fill as the pieces read them)"

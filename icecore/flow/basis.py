@@ -40,6 +40,7 @@ from functools import cached_property
 import numpy as np
 
 from icecore.cache import ByteLRU, deep_nbytes, env_budget
+from icecore.flow.caches import FlowCaches
 from icecore.flow.linear import MAX_DENSE, solve_doublets_many
 from icecore.flow.problem import body_mesh, wake_panels
 from icecore.flow.solution import FlowSolution, PanelSet
@@ -145,6 +146,9 @@ class FlowBasis:
         ``mesh_s``, ``assemble_s``, ``solve_s`` of building the basis.
     solver_info : dict
         :func:`icecore.flow.linear.solve_doublets_many`'s ``info`` (``rhs``: basis size).
+    cache : FlowCaches
+        The unit solutions' fast-field tabulations and node store, under its lock
+        (:class:`~icecore.flow.caches.FlowCaches`); not an argument.
     """
 
     mesh: PanelMesh
@@ -156,6 +160,7 @@ class FlowBasis:
     mu: dict
     timings: dict = field(default_factory=dict)
     solver_info: dict = field(default_factory=dict)
+    cache: FlowCaches = field(default_factory=FlowCaches, init=False, repr=False, compare=False)
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -346,7 +351,7 @@ class FlowBasis:
         )
         # the fast field's tables are combined from the unit solutions' (a weak reference:
         # a solution does not keep an evicted basis alive, nor count its bytes)
-        sol.__dict__["_basis"] = weakref.ref(self)
+        sol.cache.basis = weakref.ref(self)
         return sol
 
     @cached_property

@@ -10,6 +10,7 @@ import numpy as np
 
 from icecore import _hooks
 from icecore.cache import deep_nbytes
+from icecore.flow.caches import FlowCaches
 from icecore.flow.field import FieldTables, FieldTopology
 from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
@@ -92,6 +93,9 @@ class FlowSolution:
     incompressible : FlowSolution or None
         At ``flow.mach > 0`` with ``cp_rule`` ``"karman_tsien"`` or ``"laitone"``: the same
         body's M = 0 solution, whose Cp the rule corrects.
+    cache : FlowCaches
+        What this solution computed once and keeps (fast fields, field tables, the basis it
+        was combined from): :class:`~icecore.flow.caches.FlowCaches`; not an argument.
     """
 
     mesh: PanelMesh
@@ -108,15 +112,9 @@ class FlowSolution:
     face_speed: float | None = None
     equivalent: FlowSolution | None = None
     incompressible: FlowSolution | None = None
-
-    def __getstate__(self):
-        # the weak reference to the basis a solution was combined from does not pickle,
-        # nor do its fast fields (their tables fill as pieces read them, under a lock):
-        # a solution sent to a Dask worker tabulates its own fast field there
-        return {k: v for k, v in self.__dict__.items() if k not in ("_basis", "_fast")}
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
+    # pickled without the basis reference and the fast fields (FlowCaches.__getstate__):
+    # a solution sent to a Dask worker tabulates its own fast field there
+    cache: FlowCaches = field(default_factory=FlowCaches, init=False, repr=False, compare=False)
 
     @property
     def nbytes(self) -> int:
@@ -154,7 +152,7 @@ class FlowSolution:
         """Vertices, edges and cores of body and wake panels (cached per core ratio)."""
         self._incompressible_only("the field topology")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
-        cache = self.__dict__.setdefault("_topology", {})
+        cache = self.cache.topology
         if core not in cache:
             cache[core] = FieldTopology.build(self.panels.corners, self.mesh.n_panels, core)
         return cache[core]
@@ -163,7 +161,7 @@ class FlowSolution:
         """Edge/vertex tables for the field-velocity kernel (cached per core ratio)."""
         self._incompressible_only("the field tables")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
-        cache = self.__dict__.setdefault("_tables", {})
+        cache = self.cache.tables
         if core not in cache:
             sigma, mu = self.strengths
             cache[core] = self.field_topology(core).tables(sigma, mu, self.qinf)
@@ -185,7 +183,7 @@ class FlowSolution:
         (:class:`~icecore.flow.fastfield.ReleaseLine`; None: no release grids)."""
         from icecore.flow.fastfield import build_fast_field
 
-        cache = self.__dict__.setdefault("_fast", {})
+        cache = self.cache.fast
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
         if key not in cache and self.equivalent is not None:
             cache[key] = self._compressible_fast_field(plane_x, tol, y_range, release, release_line)
@@ -246,13 +244,13 @@ class FlowSolution:
     ) -> bool:
         """Whether :meth:`fast_field` with these arguments is already built."""
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
-        return key in self.__dict__.get("_fast", {})
+        return key in self.cache.fast
 
     def exact_field(self):
         """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`)."""
         from icecore.flow.fastfield import exact_field
 
-        cache = self.__dict__.setdefault("_fast", {})
+        cache = self.cache.fast
         if "exact" not in cache and self.equivalent is not None:
             from icecore.flow.compressibility import field_map
 

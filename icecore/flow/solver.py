@@ -133,7 +133,7 @@ def _from_basis(body, flow: FlowSpec) -> FlowSolution:
     if not changes:
         return sol
     out = dataclasses.replace(sol, **changes)
-    out.__dict__["_basis"] = sol.__dict__["_basis"]  # what its fast field is combined from
+    out.cache.basis = sol.cache.basis  # what its fast field is combined from
     return out
 
 

@@ -106,7 +106,7 @@ def test_a_study_flies_the_table_it_was_given():
     table = sol.fast_field(spec.plane_x, **field_region(spec))
     fly_pieces(spec, 0, 4, flow=sol)
     fly_pieces(spec, 4, 8, flow=sol)
-    assert list(sol.__dict__["_fast"].values()) == [table]
+    assert list(sol.cache.fast.values()) == [table]
     # and it has release grids along the leading edge the pieces leave
     assert table.info["release_nodes"] > 0
 

@@ -101,19 +101,19 @@ def test_another_release_station_reuses_the_tables_and_equals_a_fresh_build(tabu
     the last bit, those a process that never met the first station builds."""
     sol = tabulations[5.0][0]
     sol.fast_field(PLANE, TOL, y_range=Y_RANGE).complete()  # the first station's whole tables
-    store = fastfield._basis_of(sol).__dict__["_nodes"]
+    store = fastfield._basis_of(sol).cache.nodes
     n0 = store.evaluated
     near = sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6)).complete()
     added = store.evaluated - n0
     clear_basis_cache()
     fresh_sol = solve_flow(WING, FlowSpec(aoa_deg=5.0))
     fresh = fresh_sol.fast_field(PLANE, TOL, y_range=(2.6, 2.6)).complete()
-    first = fastfield._basis_of(fresh_sol).__dict__["_nodes"].evaluated
+    first = fastfield._basis_of(fresh_sol).cache.nodes.evaluated
     # the stations' levels are 0.8 chord wide or more along the span: a 0.1 chord step
     # leaves most of them shared (measured: 8 % of a fresh build's points), but for the
     # finest, whose tree sums take near clusters from the cluster tier, whose box follows
     # the stations: it is the new station's own
-    fresh_store = fastfield._basis_of(fresh_sol).__dict__["_nodes"]
+    fresh_store = fastfield._basis_of(fresh_sol).cache.nodes
     own = sum(  # the points of one of its fields (they are evaluated together)
         int(b.done.sum())
         for (tag, _, _), family in fresh_store.families.items()

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +23,7 @@ def _basis_of(sol):
     """The :class:`~icecore.flow.basis.FlowBasis` ``sol`` was combined from, while it is
     alive, or None (a solution solved on its own, or one whose ``core_ratio``, free for the
     strengths but not for tables next to the body, differs from the basis's)."""
-    ref = sol.__dict__.get("_basis")
+    ref = sol.cache.basis
     basis = ref() if ref is not None else None
     if basis is None or basis.flow.core_ratio != sol.flow.core_ratio:
         return None
@@ -32,7 +31,7 @@ def _basis_of(sol):
 
 
 def _evaluated(owner) -> int:
-    store = owner.__dict__.get("_nodes")
+    store = owner.cache.nodes
     return 0 if store is None else store.evaluated
 
 
@@ -67,9 +66,8 @@ def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
     first time, together), kept on the basis under ``key``.  Every flow's grids are the same sum in the
     same order whatever was tabulated before, so a footprint does not depend on which
     flows a process met first (bitwise, on any worker)."""
-    lock = basis.__dict__.setdefault("_raw_lock", threading.Lock())
-    with lock:
-        store = basis.__dict__.setdefault("_raw", {}).setdefault(key, {})
+    with basis.cache.lock:
+        store = basis.cache.raw.setdefault(key, {})
         # the missing ones together, with the geometry of each exact sum shared
         missing = [k for k in basis.keys if k in coef and k not in store]
         if missing:
@@ -149,7 +147,9 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
     units = getattr(owner, "unit_solutions", None)
     sols = [owner] if units is None else [units[k] for k in names]
     mesh = sols[0].mesh
-    store = owner.__dict__.setdefault("_nodes", _NodeStore(mesh.vertices.min(axis=0)))
+    if owner.cache.nodes is None:
+        owner.cache.nodes = _NodeStore(mesh.vertices.min(axis=0))
+    store = owner.cache.nodes
     trees = {}
 
     def tree_of(labels):

@@ -1,0 +1,64 @@
+"""What a :class:`~icecore.flow.solution.FlowSolution` or a
+:class:`~icecore.flow.basis.FlowBasis` computes once and keeps: one explicit object, the
+``cache`` field of each, in place of attributes written into their ``__dict__`` by the
+modules that fill them."""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["FlowCaches"]
+
+
+@dataclass(eq=False)
+class FlowCaches:
+    """The caches of one solution or basis (each filled by the module named).
+
+    Attributes
+    ----------
+    basis : weakref.ref or None
+        A solution combined from a :class:`~icecore.flow.basis.FlowBasis`: a weak reference
+        to it (:meth:`FlowBasis.solution`), so that its fast field is combined from the
+        basis's tabulated unit solutions (:mod:`icecore.flow.fastfield.combine`) and an
+        evicted basis is neither kept alive nor counted in the solution's bytes.
+    fast : dict
+        :meth:`FlowSolution.fast_field` tables by :meth:`FlowSolution.fast_field_key`, and
+        ``"exact"`` (:meth:`FlowSolution.exact_field`).
+    topology, tables : dict
+        :class:`~icecore.flow.field.FieldTopology` and :class:`~icecore.flow.field.FieldTables`
+        per core ratio (:meth:`FlowSolution.field_topology`, ``field_tables``).
+    nodes : _NodeStore or None
+        The fast field's velocities at lattice nodes already evaluated
+        (:func:`icecore.flow.fastfield.combine._raw`), on a basis or a solution tabulated
+        on its own.
+    raw : dict
+        A basis: its unit solutions tabulated on a plan's grids, by plan key and unit key
+        (:func:`icecore.flow.fastfield.combine._basis_parts`), under ``lock``.
+    lock : threading.Lock
+        Guards ``raw``.
+
+    Pickled (a solution sent to a Dask worker) without ``basis`` and ``fast``: neither
+    pickles (a weak reference; tables that fill as pieces read them, under a lock), and
+    the worker tabulates its own fast field.  The lock is made anew on unpickling.
+    """
+
+    basis: weakref.ref | None = None
+    fast: dict = field(default_factory=dict)
+    topology: dict = field(default_factory=dict)
+    tables: dict = field(default_factory=dict)
+    nodes: Any = None
+    raw: dict = field(default_factory=dict)
+    lock: Any = field(default_factory=threading.Lock)
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in ("basis", "fast", "lock")}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.basis = None
+        self.fast = {}
+        self.lock = threading.Lock()
