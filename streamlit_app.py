@@ -11,7 +11,7 @@ they share are named with a leading underscore, so Streamlit never lists them as
 * ``pages/_session.py``: this session's state (defaults, URL, uploads) and its spec;
 * ``pages/_sidebar.py``: the shared sidebar's widgets;
 * ``pages/_cache.py``: kernels, flow solutions, studies and statistics cached per process,
-  bounded in bytes; the run budget, the run gate and shared runs (``icecore.serve``);
+  bounded in bytes; the run budget, the run gate and shared runs (``icecore.ui.serve``);
 * ``pages/_run.py``: the Run button, its budget check, queue place, progress and Cancel,
   which result a page shows;
 * ``pages/_display.py``: figures, downloads and messages.

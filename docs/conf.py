@@ -78,7 +78,7 @@ API_MODULES = [
     ("icecore.montecarlo.distributed", "Studies and sweeps on Dask"),
     ("icecore.sensitivity", "Sensitivity analysis and calibration"),
     ("icecore.plots", "Figures"),
-    ("icecore.display", "Notebook display"),
+    ("icecore.ui.display", "Notebook display"),
     ("icecore.store", "Results on disk"),
 ]
 

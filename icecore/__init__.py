@@ -8,9 +8,6 @@ from __future__ import annotations
 
 from importlib import import_module
 
-# Registers the notebook reprs and StudyResult.plot of the lower layers' objects in
-# icecore._hooks (those layers never import icecore.display); it imports nothing heavy.
-from icecore import display as _display  # noqa: F401
 from icecore import geometry
 from icecore._version import __version__
 from icecore.flow.basis import FlowBasis, flow_basis
@@ -36,6 +33,10 @@ from icecore.specs import (
     load_toml,
     save_toml,
 )
+
+# Registers the notebook reprs and StudyResult.plot of the lower layers' objects in
+# icecore._hooks (those layers never import icecore.ui.display); it imports nothing heavy.
+from icecore.ui import display as _display  # noqa: F401
 
 # Bound eagerly: the function shares its module's name, and a lazy binding would lose to the
 # submodule attribute Python sets on the package when anything imports icecore.warmup

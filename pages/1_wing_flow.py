@@ -11,8 +11,8 @@ import streamlit as st
 from icecore import plots, references
 from icecore.geometry.wing import section_airfoil
 from icecore.montecarlo.sampling import shed_point
-from icecore.serve import format_duration
 from icecore.specs import dumps_toml
+from icecore.ui.serve import format_duration
 from pages import _cache as cache
 from pages import _display as display
 from pages import _run as run

@@ -9,9 +9,9 @@ import pandas as pd
 import streamlit as st
 
 from icecore import plots
-from icecore.serve import format_duration, offline_commands
 from icecore.specs import StudySpec
 from icecore.stats import fit_binormal, fit_normal
+from icecore.ui.serve import format_duration, offline_commands
 from pages import _cache as cache
 from pages import _display as display
 from pages import _run as runner

@@ -20,8 +20,8 @@ from icecore.sensitivity import (
 from icecore.sensitivity.design import make_design
 from icecore.sensitivity.report import OUTPUT_LABELS, indices_figure, indices_table, scatter_figure
 from icecore.sensitivity.studies import sample_specs
-from icecore.serve import format_duration, offline_commands
 from icecore.specs import dumps_toml
+from icecore.ui.serve import format_duration, offline_commands
 from pages import _cache as cache
 from pages import _display as display
 from pages import _run as runner

@@ -11,8 +11,8 @@ import time
 import streamlit as st
 
 from icecore import plots
-from icecore.serve import format_duration
 from icecore.specs import dumps_toml
+from icecore.ui.serve import format_duration
 from pages import _aircraft_flow as aircraft
 from pages import _aircraft_study as ac_study
 from pages import _cache as cache

@@ -14,7 +14,7 @@ except the spinner and progress bar of a solve).
   (:func:`pages._cache.run_budget_s`), and its solution is kept in
   :data:`pages._cache.FLOWS` (byte bounded), keyed on the aircraft spec's TOML (or the
   mesh file's SHA-256 and read options) and the flow's TOML.
-* :data:`pages._cache.COST` (the one :class:`icecore.serve.CostModel`) projects the solve
+* :data:`pages._cache.COST` (the one :class:`icecore.ui.serve.CostModel`) projects the solve
   from its panel count and learns this server's pace from every aircraft solve.
 """
 

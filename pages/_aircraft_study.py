@@ -144,7 +144,7 @@ def chosen_spec(base: StudySpec, key: str) -> StudySpec:
 
 def caption(spec: StudySpec) -> str:
     """One line saying what an aircraft study is."""
-    from icecore.display import case_line
+    from icecore.ui.display import case_line
 
     return case_line(spec)
 

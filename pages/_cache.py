@@ -1,5 +1,5 @@
 """What the app computes once per server process and shares between sessions, and the
-rules that keep one user from taking the server (:mod:`icecore.serve` does the work).
+rules that keep one user from taking the server (:mod:`icecore.ui.serve` does the work).
 
 * kernels: compiled (or loaded from numba's cache) once, behind a spinner;
 * flow solutions: :data:`FLOWS`, keyed on the TOML text of the study's whole geometry
@@ -45,7 +45,8 @@ import streamlit as st
 import icecore as ic
 from icecore.flow.basis import BASIS_CACHE, basis_key, cached_basis, uses_basis
 from icecore.montecarlo.sampling import field_region
-from icecore.serve import (
+from icecore.specs import StudySpec, dumps_toml, loads_toml
+from icecore.ui.serve import (
     DEFAULT_RUN_BUDGET_S,
     ByteLRU,
     CostModel,
@@ -55,7 +56,6 @@ from icecore.serve import (
     deep_nbytes,
     heavy_run_slots,
 )
-from icecore.specs import StudySpec, dumps_toml, loads_toml
 
 SPINNER_TEXT = "Compiling the flow and trajectory kernels (first start only)…"
 

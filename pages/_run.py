@@ -11,8 +11,8 @@ from dataclasses import replace
 import numpy as np
 import streamlit as st
 
-from icecore.serve import Flight, format_bytes, format_duration, offline_commands
 from icecore.specs import StudySpec, dumps_toml
+from icecore.ui.serve import Flight, format_bytes, format_duration, offline_commands
 
 from . import _cache as cache
 from ._cache import study_key

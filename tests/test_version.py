@@ -31,7 +31,7 @@ def test_version_is_single_sourced():
 
 def test_cli_version():
     out = subprocess.run(
-        [sys.executable, "-m", "icecore.cli", "--version"], capture_output=True, text=True
+        [sys.executable, "-m", "icecore.ui.cli", "--version"], capture_output=True, text=True
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == f"icecore {ic.__version__}"

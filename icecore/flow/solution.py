@@ -471,7 +471,7 @@ class FlowSolution:
         return (c[:, 0] - x_le) / chord, self.cp[idx]
 
     # ----------------------------------------------------------------- notebook display
-    # renderers that icecore.display registers in icecore._hooks (it sits above the flow
+    # renderers that icecore.ui.display registers in icecore._hooks (it sits above the flow
     # layer, which never imports it)
     def __repr__(self) -> str:
         return _hooks.render(

@@ -421,13 +421,13 @@ class StudyResult:
     def plot(self):
         """The app's figures of this study: ``res.plot.footprint()``, ``.density()``,
         ``.pdf()``, ``.ecdf()``, ``.convergence()``, ``.trajectories()``
-        (:class:`icecore.display.StudyPlots`; each returns a Plotly figure).
+        (:class:`icecore.ui.display.StudyPlots`; each returns a Plotly figure).
 
-        icecore.display sits above the Monte-Carlo layer, so this looks the class up in
-        :mod:`icecore._hooks`, where icecore.display registers it (``import icecore`` does)."""
+        icecore.ui.display sits above the Monte-Carlo layer, so this looks the class up in
+        :mod:`icecore._hooks`, where icecore.ui.display registers it (``import icecore`` does)."""
         plots = _hooks.get("study_plots")
         if plots is None:
-            raise RuntimeError("StudyResult.plot needs icecore.display: import icecore first")
+            raise RuntimeError("StudyResult.plot needs icecore.ui.display: import icecore first")
         return plots(self)
 
     def __repr__(self) -> str:

@@ -1,4 +1,4 @@
-"""``icecore sensitivity`` and ``icecore calibrate`` (registered by :mod:`icecore.cli`)."""
+"""``icecore sensitivity`` and ``icecore calibrate`` (registered by :mod:`icecore.ui.cli`)."""
 
 from __future__ import annotations
 

@@ -73,8 +73,8 @@ def test_caches_and_cost_key_on_the_whole_aircraft():
     """The flow cache keys an aircraft study on the aircraft (not the default wing it
     carries), and the cost projection counts the aircraft's panels."""
     import icecore as ic
-    from icecore.serve import CostModel, aircraft_panels
     from icecore.specs import AircraftSpec
+    from icecore.ui.serve import CostModel, aircraft_panels
     from pages import _cache as cache
 
     jet, body = AircraftSpec.aft_engine_jet(), AircraftSpec.thesis_wing_body()

@@ -386,7 +386,7 @@ def test_eight_sessions_one_asks_for_the_largest_study(kernels, server, monkeypa
     load_after = os.getloadavg()
     probe_after = probe_s()
 
-    from icecore.serve import heavy_run_slots
+    from icecore.ui.serve import heavy_run_slots
 
     slots = cache.GATE.slots
     # the documented bound (README, "Running a shared server"): the caches' byte budgets

@@ -1,4 +1,4 @@
-"""The app as a shared server (:mod:`icecore.serve` and its use by the pages): projected
+"""The app as a shared server (:mod:`icecore.ui.serve` and its use by the pages): projected
 cost and the run budget, the run gate's queue, one flight per study however many ask,
 Cancel between chunks with nothing cached, and caches bounded in bytes."""
 
@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import icecore as ic
-from icecore.serve import ByteLRU, CostModel, Flights, RunGate, deep_nbytes, offline_commands
+from icecore.ui.serve import ByteLRU, CostModel, Flights, RunGate, deep_nbytes, offline_commands
 
 ROOT = Path(__file__).resolve().parents[2]
 FOOTPRINT = "pages/3_footprint.py"

@@ -1,4 +1,4 @@
-"""Hostile input to the real command line (``python -m icecore.cli`` in subprocesses): exit
+"""Hostile input to the real command line (``python -m icecore.ui.cli`` in subprocesses): exit
 status 2 and one ``icecore: error: ...`` line on stderr, never a traceback.
 
 The subprocesses start at once (module fixture) so the suite waits for the slowest, not the sum.
@@ -134,7 +134,7 @@ def subprocess_outcomes(files):
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     procs = {}
     for name in SUBPROCESS:
-        cmd = [sys.executable, "-m", "icecore.cli", *[str(a) for a in CASES[name][0](files)]]
+        cmd = [sys.executable, "-m", "icecore.ui.cli", *[str(a) for a in CASES[name][0](files)]]
         procs[name] = subprocess.Popen(
             cmd, cwd=d, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
@@ -151,7 +151,7 @@ def subprocess_outcomes(files):
 
 
 def _in_process(files, name, capsys, monkeypatch):
-    from icecore import cli
+    from icecore.ui import cli
 
     monkeypatch.chdir(files["ok"].parent)
     try:

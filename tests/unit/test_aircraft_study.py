@@ -371,8 +371,8 @@ def test_risk_of_a_study(res):
 
 
 def test_cli_runs_an_aircraft_study(tmp_path, capsys, sol):
-    from icecore.cli import main
     from icecore.specs import save_toml
+    from icecore.ui.cli import main
 
     save_toml(study(n_trajectories=4), tmp_path / "aircraft.toml")
     out = tmp_path / "out"
@@ -510,8 +510,8 @@ def test_hit_map(res):
 
 
 def test_cli_sweep_flag_is_refused_for_an_aircraft(tmp_path, capsys):
-    from icecore.cli import main
     from icecore.specs import save_toml
+    from icecore.ui.cli import main
 
     save_toml(study(n_trajectories=2), tmp_path / "aircraft.toml")
     code = main(

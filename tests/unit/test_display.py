@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import icecore as ic
-from icecore import display, plots
+from icecore import plots
 from icecore.progress import ProgressBar, interactive, progress_callback
 from icecore.specs import SpecError
+from icecore.ui import display
 
 pretty = pytest.importorskip("IPython.lib.pretty").pretty
 

@@ -169,7 +169,7 @@ def test_cli_sweep_on_a_running_scheduler(client, tmp_path):
     cmd = [
         sys.executable,
         "-m",
-        "icecore.cli",
+        "icecore.ui.cli",
         "sweep",
         str(toml),
         "--aoa",

@@ -1,5 +1,5 @@
 """The low layers' objects get their notebook reprs and ``StudyResult.plot`` from
-icecore.display through icecore._hooks (they never import it), and fall back to plain
+icecore.ui.display through icecore._hooks (they never import it), and fall back to plain
 representations when no renderer is registered."""
 
 from __future__ import annotations
@@ -8,8 +8,9 @@ import pandas as pd
 import pytest
 
 import icecore as ic
-from icecore import _hooks, display
+from icecore import _hooks
 from icecore.montecarlo.runner import StudyResult
+from icecore.ui import display
 
 
 def _result() -> StudyResult:
@@ -44,7 +45,7 @@ def test_fallbacks_without_renderers(monkeypatch):
     res = _result()
     assert repr(res).startswith("<StudyResult: 0 pieces")
     assert res._repr_html_() is None
-    with pytest.raises(RuntimeError, match="icecore.display"):
+    with pytest.raises(RuntimeError, match="icecore.ui.display"):
         _ = res.plot
 
 

@@ -53,12 +53,17 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     # them.  Plots and display, which need the runner's results, stay above it.
     ("stats", ("icecore.stats",)),
     ("montecarlo", ("icecore.montecarlo",)),
-    ("plots and display", ("icecore.plots", "icecore.display")),
+    # icecore.ui groups the layer that draws and serves: its display sits here, its cli and
+    # serve at the top (the package's own __init__ imports nothing)
+    ("plots and display", ("icecore.plots", "icecore.ui", "icecore.ui.display")),
     (
         "sensitivity, validation, reproduce",
         ("icecore.sensitivity", "icecore.validation", "icecore.reproduce"),
     ),
-    ("cli, app and facade", ("icecore.cli", "icecore.serve", "icecore", "pages", "streamlit_app")),
+    (
+        "cli, app and facade",
+        ("icecore.ui.cli", "icecore.ui.serve", "icecore", "pages", "streamlit_app"),
+    ),
 ]
 RANK = {name: rank for rank, (_, names) in enumerate(LAYERS) for name in names}
 
@@ -128,10 +133,10 @@ def imports_of(module: str) -> dict[str, int]:
 
 
 def test_the_scan_sees_the_package():
-    assert {"icecore", "icecore.specs", "icecore.display", "icecore.cli"} <= set(MODULES)
+    assert {"icecore", "icecore.specs", "icecore.ui.display", "icecore.ui.cli"} <= set(MODULES)
     assert "icecore.flow.solution" in MODULES and "icecore.montecarlo.runner" in MODULES
     # function-level imports are seen: the CLI imports the runner inside a function
-    assert "icecore.montecarlo.runner" in imports_of("icecore.cli")
+    assert "icecore.montecarlo.runner" in imports_of("icecore.ui.cli")
 
 
 def test_every_module_has_a_layer():

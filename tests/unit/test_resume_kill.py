@@ -27,7 +27,7 @@ def _cmd(toml, out, *extra):
     return [
         sys.executable,
         "-m",
-        "icecore.cli",
+        "icecore.ui.cli",
         "run",
         str(toml),
         "--out",

@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from icecore.cli import main
 from icecore.montecarlo.runner import run_study
 from icecore.particle.kernels.aero import P_CN_SCALE, P_CP_OFFSET
 from icecore.particle.plate import centre_of_pressure, normal_force_coefficient, plate_params
@@ -34,6 +33,7 @@ from icecore.sensitivity.calibrate import (
     thesis_targets_path,
 )
 from icecore.specs import FlowSpec, PlateSpec, SpecError, StudySpec, WingSpec, save_toml
+from icecore.ui.cli import main
 
 SMALL = WingSpec(n_chord=18, n_span=5)
 

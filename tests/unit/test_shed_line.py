@@ -86,7 +86,7 @@ def test_line_round_trips_and_the_default_study_is_unchanged():
     assert loads_toml(dumps_toml(s)) == s and "[StudySpec.shed.line]" in dumps_toml(s)
     assert "[StudySpec.shed.line]" not in dumps_toml(ic.StudySpec())
     assert s.release_y_range == (0.5, 4.5)
-    from icecore.display import case_line
+    from icecore.ui.display import case_line
 
     assert "shed along y = 0.5 – 4.5 m (triangular)" in case_line(s)
 
