@@ -7,7 +7,7 @@ tips, 113 m/s, AOA 5 deg), ``PlateSpec()`` (0.2122 x 0.1061 x 0.002 m, 7.6 g, de
 laws), released at the leading edge of y = 3 m moved 0.01 m upstream, (-0.01, 3, 0);
 each piece i draws, from its own ``SeedSequence(seed).spawn(n)[i]`` generator, its three
 Euler angles uniform in [-90, 90] deg and then its three velocity components uniform in
-[0, 0.7] m/s (PHYSICS.md section 5, ``uniform`` recipe); plane x = 6.5 m, t_end = 1 s,
+[0, 0.7] m/s (docs/physics.md section 5, ``uniform`` recipe); plane x = 6.5 m, t_end = 1 s,
 contact distance 2 mm.
 
 Columns: crossing y, z (mean ± standard error, std) over the pieces that crossed; outcome
@@ -25,7 +25,7 @@ crossing converges only at first order (median difference 3.1 cm at 1e-3, 5.6 mm
 2.9 mm at 1e-4: about 2x per halving).  That is the model, not the integrator: the linear
 spin law's sign(P), sign(Q) and the |sin beta|, |cos beta| in the chord c are not smooth, so
 RK4 is locally first order wherever a body rate or an in-plane wind component changes sign
-(PHYSICS.md section 4).  On a smooth case RK4 shows its fourth order (see
+(docs/physics.md section 4).  On a smooth case RK4 shows its fourth order (see
 tests/validation/test_trajectory_validation.py).  The rule picks 2e-4 s, the package's
 ``DEFAULT_DT``.
 

@@ -1,7 +1,7 @@
 """icecore: where ice shed from a wing goes.
 
 A 3D panel method for the flow, Numba-jitted 6-DOF flat-plate trajectories, Monte-Carlo
-footprint statistics.  The public API is re-exported here (see DESIGN.md, "API contract").
+footprint statistics.  The public API is re-exported here (``__all__``).
 """
 
 from __future__ import annotations

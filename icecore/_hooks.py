@@ -3,8 +3,8 @@
 A spec, a flow solution and a study result live in low layers (specs, flow, montecarlo);
 the code that draws them, the notebook reprs and the :class:`~icecore.ui.display.StudyPlots`
 figure builders, lives in :mod:`icecore.ui.display`, which needs the runner, the plots and the
-statistics. Layers import downward only (DESIGN.md), so the low classes never import
-:mod:`icecore.ui.display`; they look their renderers up here by name instead, and
+statistics. Layers import downward only (tests/unit/test_layering.py), so the low classes
+never import :mod:`icecore.ui.display`; they look their renderers up here by name instead, and
 :mod:`icecore.ui.display` registers them when it is imported. ``icecore/__init__`` imports it,
 and Python runs that before any ``icecore.*`` submodule, so the hooks are in place whenever
 any icecore object exists. Without them (a hook not registered) each object falls back to

@@ -586,8 +586,9 @@ DIFFERENCES = """\
   "thesis mesh" above; README "Near-leading-edge flow").  icecore's default mesh is
   converged there (within 0.5 % U).
 * **Normal-force law.** The thesis takes C_N from Richards et al. (2008) without printing
-  it; icecore's default is Lindenburg's large-angle flat-plate model (PHYSICS.md 3). The
-  normal force sets how hard a plate is thrown up or down, so the spread of P(Z) follows it.
+  it; icecore's default is Lindenburg's large-angle flat-plate model (docs/physics.md
+  section 3). The normal force sets how hard a plate is thrown up or down, so the spread of
+  P(Z) follows it.
 * **Rotational moment.** The thesis's F_DM (Ignatowicz et al. 2019) is not printed either;
   icecore uses the documented linear law with k_dm = 0.1. Spin sets how the plate's normal
   force averages out over a tumble.

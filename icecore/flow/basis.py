@@ -3,7 +3,7 @@
 With the wake along the chord (``FlowSpec.wake_direction="chord"``, the default; every
 lifting surface of an aircraft sheds along +x too) the wake's geometry does not depend on
 the free stream, so neither do the influence matrices C_eff and B of the Dirichlet system
-(PHYSICS.md section 2).  The sources are linear in the free stream,
+(docs/physics.md section 2).  The sources are linear in the free stream,
 
     sigma = U vn_per_speed - n . Q_inf,    Q_inf = U (cos a, 0, sin a),
 

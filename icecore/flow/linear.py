@@ -1,6 +1,6 @@
 """The panel method's linear system: dense LU, or GMRES with a matrix-free operator.
 
-The Dirichlet system (PHYSICS.md section 2) is
+The Dirichlet system (docs/physics.md section 2) is
 
     C_eff mu = -B sigma,    C_eff = C + W (E_upper - E_lower),
 

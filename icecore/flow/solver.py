@@ -1,4 +1,4 @@
-"""Dirichlet source/doublet panel solution with a flat Kutta wake (PHYSICS.md section 2).
+"""Dirichlet source/doublet panel solution with a flat Kutta wake (docs/physics.md section 2).
 
 On every body panel i, the perturbation potential just inside the body is zero:
 

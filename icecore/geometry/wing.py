@@ -1,4 +1,4 @@
-"""Wing surface mesh with closed tips (PHYSICS.md section 1, thesis 2.1.7).
+"""Wing surface mesh with closed tips (docs/physics.md section 1, thesis 2.1.7).
 
 Geometry conventions (README "Method"; each is tested in ``tests/unit/test_wing.py``):
 

@@ -1,4 +1,4 @@
-"""Random initial conditions of the released pieces (PHYSICS.md section 5, thesis 2.3).
+"""Random initial conditions of the released pieces (docs/physics.md section 5, thesis 2.3).
 
 Piece ``i`` of a study always draws from its own stream,
 ``SeedSequence(seed, spawn_key=(i,))`` (the i-th child of ``SeedSequence(seed).spawn``),

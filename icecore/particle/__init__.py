@@ -1,4 +1,4 @@
-"""Ice pieces as 6-DOF flat plates flown through the panel flow (PHYSICS.md sections 3-4)."""
+"""Ice pieces as 6-DOF flat plates flown through the panel flow (docs/physics.md sections 3-4)."""
 
 from icecore.particle.plate import (
     THICKNESS_RATIO_LIMIT,

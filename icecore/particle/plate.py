@@ -1,6 +1,6 @@
 """The ice plate: mass, inertia and aerodynamic model, packed for the kernels.
 
-A piece is a homogeneous rectangular flat plate (PHYSICS.md section 3), length L along body
+A piece is a homogeneous rectangular flat plate (docs/physics.md section 3), length L along body
 x, width l along body y, thickness e along body z (its normal), mass m, principal inertias
 ``I_x = m (l² + e²) / 12``, ``I_y = m (L² + e²) / 12``, ``I_z = m (L² + l²) / 12``
 (:attr:`icecore.specs.PlateSpec.inertia`).

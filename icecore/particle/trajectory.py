@@ -77,7 +77,7 @@ __all__ = [
 # converges only at first order (about 2x per halving), not fourth: the linear spin law's
 # sign(P), sign(Q) and the |sin beta|, |cos beta| of the chord c are not smooth, so RK4 is
 # locally first order wherever a rate or an in-plane wind component changes sign
-# (PHYSICS.md section 4; on a smooth case the tests show the full fourth order).
+# (docs/physics.md section 4; on a smooth case the tests show the full fourth order).
 DEFAULT_DT = 2e-4
 
 # codes 0-4 are the kernels'; 5 is given here to a strike on an inlet face (appended, so

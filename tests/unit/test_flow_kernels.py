@@ -23,7 +23,7 @@ def _tilted(seed):
 
 
 def test_signs_and_jumps():
-    # PHYSICS.md 2: source potential negative; doublet -> -1/2 above, +1/2 below.
+    # docs/physics.md section 2: source potential negative; doublet -> -1/2 above, +1/2 below.
     s_up, d_up = K.quad_potentials(0.5, 0.5, 1e-9, QUAD, CENTROID, NORMAL)
     s_dn, d_dn = K.quad_potentials(0.5, 0.5, -1e-9, QUAD, CENTROID, NORMAL)
     assert s_up < 0 and s_dn < 0
@@ -68,7 +68,7 @@ def test_velocity_is_gradient_of_potential(seed):
 
 
 def test_far_field_matches_exact_at_distance():
-    # PHYSICS.md: at 10 panel sizes the point source/doublet error is ~0.2%.
+    # docs/physics.md section 2: at 10 panel sizes the point source/doublet error is ~0.2%.
     size = np.linalg.norm(QUAD[2] - QUAD[0])
     area = 0.5 * np.linalg.norm(np.cross(QUAD[2] - QUAD[0], QUAD[3] - QUAD[1]))
     for direction in ([1, 0, 1], [0, 1, 0.2], [0, 0, 1]):

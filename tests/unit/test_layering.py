@@ -1,4 +1,4 @@
-"""Layers import downward only (DESIGN.md), and the modules' import graph has no cycle.
+"""Layers import downward only, and the modules' import graph has no cycle.
 
 Every module of ``icecore`` (and the app's ``pages``) is parsed with :mod:`ast`; every
 import counts: at module level, inside a function or method, under ``if TYPE_CHECKING``,

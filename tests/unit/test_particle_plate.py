@@ -1,6 +1,6 @@
 """Plate model: aerodynamic laws, centre of pressure, force direction, spec checks.
 
-Sources of the reference values are given test by test (PHYSICS.md section 3 unless said).
+Sources of the reference values are given test by test (docs/physics.md section 3 unless said).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ SQUARE = PlateSpec(length=0.1, width=0.1, thickness=0.002, mass=0.01)
 
 
 def test_inertia_of_a_homogeneous_plate():
-    # closed form I = m (a² + b²) / 12 about the centroid (PHYSICS.md section 3)
+    # closed form I = m (a² + b²) / 12 about the centroid (docs/physics.md section 3)
     p = plate_params(PlateSpec(), FlowSpec())[0]
     m, L, l, e = 0.0076, 0.2122, 0.1061, 0.002
     assert p[aero.P_IX] == pytest.approx(m * (l * l + e * e) / 12, rel=1e-14)
@@ -37,7 +37,7 @@ def test_inertia_of_a_homogeneous_plate():
 
 
 def test_lindenburg_square_plate_at_90_deg_is_1_18():
-    # PHYSICS.md: 2 (1 - 0.41 (1 - exp(-17))) = 1.18 for AR = 1 (Lindenburg 2001)
+    # docs/physics.md section 3: 2 (1 - 0.41 (1 - exp(-17))) = 1.18 for AR = 1 (Lindenburg 2001)
     cn = normal_force_coefficient(SQUARE, 90.0, 0.0)
     assert float(cn) == pytest.approx(2.0 * (1.0 - 0.41 * (1.0 - math.exp(-17.0))), abs=1e-12)
     assert float(cn) == pytest.approx(1.18, abs=1e-6)

@@ -175,7 +175,7 @@ def test_timeout_and_nan_columns_when_not_crossed():
 
 
 def test_divergence_is_flagged_not_dropped():
-    # a spin of more than half a turn per step is 'diverged' (PHYSICS.md section 4)
+    # a spin of more than half a turn per step is 'diverged' (docs/physics.md section 4)
     res = simulate_batch(
         VACUUM,
         PlateSpec(),

@@ -1,6 +1,7 @@
 """The footprint of the default mesh is converged: a coarser mesh of the same family gives
 the same statistics within their standard errors, the thesis's 18 x 5 mesh does not
-(PHYSICS.md 3, "Near-surface velocity"; the N = 4,000 study is bench/footprint_convergence.py)."""
+(docs/physics.md section 3, "Near-surface velocity"; the N = 4,000 study is
+bench/footprint_convergence.py)."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,6 @@
 """Field velocity next to the wing: bounded and continuous down to 0.1 mm, and converging
-to the potential flow where the pieces start (PHYSICS.md 3, "Near-surface velocity")."""
+to the potential flow where the pieces start (docs/physics.md section 3, "Near-surface
+velocity")."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,5 @@
-"""Wing flow vs 2D airfoil theory, lifting line, DATCOM and Katz & Plotkin (PHYSICS.md 2).
+"""Wing flow vs 2D airfoil theory, lifting line, DATCOM and Katz & Plotkin (docs/physics.md
+section 2).
 
 Each loose physics tolerance is paired with a tight regression pin of today's value, so a
 change in the numerics shows up even while physics still agrees."""

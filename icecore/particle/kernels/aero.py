@@ -1,6 +1,6 @@
 """Jitted flat-plate model: state and parameter layouts, attitude, aerodynamic loads.
 
-The model is PHYSICS.md sections 3-4 (thesis 2.2 and 2.5).  Everything in
+The model is docs/physics.md sections 3-4 (thesis 2.2 and 2.5).  Everything in
 :mod:`icecore.particle.kernels` works on plain float64 arrays and scalars and imports only
 the flow kernels below it (:mod:`icecore.flow.kernels`); the Python layer
 (:mod:`icecore.particle.plate`, :mod:`icecore.particle.trajectory`) packs specs into these
