@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -11,6 +10,7 @@ import numpy as np
 
 from icecore import _hooks
 from icecore.cache import deep_nbytes
+from icecore.flow.caches import FlowCaches
 from icecore.flow.field import FieldTables, FieldTopology
 from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
@@ -93,6 +93,9 @@ class FlowSolution:
     incompressible : FlowSolution or None
         At ``flow.mach > 0`` with ``cp_rule`` ``"karman_tsien"`` or ``"laitone"``: the same
         body's M = 0 solution, whose Cp the rule corrects.
+    cache : FlowCaches
+        What this solution computed once and keeps (fast fields, field tables, the basis it
+        was combined from): :class:`~icecore.flow.caches.FlowCaches`; not an argument.
     """
 
     mesh: PanelMesh
@@ -109,32 +112,10 @@ class FlowSolution:
     face_speed: float | None = None
     equivalent: FlowSolution | None = None
     incompressible: FlowSolution | None = None
-
-    def __getstate__(self):
-        # Fast fields do not pickle (their tables fill as pieces read them, under a lock):
-        # a solution sent to a Dask worker tabulates its own fast field there.  It must be
-        # the same field to the bit, so the basis it is combined from travels with it (its
-        # strengths, without its tables; a weak reference does not pickle): a solution
-        # tabulated on its own differs from the basis's combination by rounding, and by
-        # flags (up to 7.6e-4 m/s next to the default wing's leading edge, crossings by
-        # 5.6e-5 m).
-        state = {k: v for k, v in self.__dict__.items() if k not in ("_basis", "_fast")}
-        ref = self.__dict__.get("_basis")
-        basis = ref() if ref is not None else None
-        if basis is not None:
-            state["_basis"] = basis
-        return state
-
-    def __setstate__(self, state):
-        basis = state.pop("_basis", None)
-        if isinstance(basis, weakref.ref):  # pragma: no cover - never pickled so
-            basis = basis()
-        self.__dict__.update(state)
-        if basis is not None:
-            # held here (no process cache holds a shipped basis), referred to as in the
-            # process it came from
-            self.__dict__["_basis_held"] = basis
-            self.__dict__["_basis"] = weakref.ref(basis)
+    # pickled without the fast fields, and with the basis it is combined from
+    # (FlowCaches.__getstate__): a solution sent to a Dask worker tabulates the same
+    # fast field there, to the bit
+    cache: FlowCaches = field(default_factory=FlowCaches, init=False, repr=False, compare=False)
 
     @property
     def nbytes(self) -> int:
@@ -172,7 +153,7 @@ class FlowSolution:
         """Vertices, edges and cores of body and wake panels (cached per core ratio)."""
         self._incompressible_only("the field topology")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
-        cache = self.__dict__.setdefault("_topology", {})
+        cache = self.cache.topology
         if core not in cache:
             cache[core] = FieldTopology.build(self.panels.corners, self.mesh.n_panels, core)
         return cache[core]
@@ -181,7 +162,7 @@ class FlowSolution:
         """Edge/vertex tables for the field-velocity kernel (cached per core ratio)."""
         self._incompressible_only("the field tables")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
-        cache = self.__dict__.setdefault("_tables", {})
+        cache = self.cache.tables
         if core not in cache:
             sigma, mu = self.strengths
             cache[core] = self.field_topology(core).tables(sigma, mu, self.qinf)
@@ -203,7 +184,7 @@ class FlowSolution:
         (:class:`~icecore.flow.fastfield.ReleaseLine`; None: no release grids)."""
         from icecore.flow.fastfield import build_fast_field
 
-        cache = self.__dict__.setdefault("_fast", {})
+        cache = self.cache.fast
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
         if key not in cache and self.equivalent is not None:
             cache[key] = self._compressible_fast_field(plane_x, tol, y_range, release, release_line)
@@ -264,13 +245,13 @@ class FlowSolution:
     ) -> bool:
         """Whether :meth:`fast_field` with these arguments is already built."""
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
-        return key in self.__dict__.get("_fast", {})
+        return key in self.cache.fast
 
     def exact_field(self):
         """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`)."""
         from icecore.flow.fastfield import exact_field
 
-        cache = self.__dict__.setdefault("_fast", {})
+        cache = self.cache.fast
         if "exact" not in cache and self.equivalent is not None:
             from icecore.flow.compressibility import field_map
 
@@ -491,7 +472,7 @@ class FlowSolution:
         return (c[:, 0] - x_le) / chord, self.cp[idx]
 
     # ----------------------------------------------------------------- notebook display
-    # renderers that icecore.display registers in icecore._hooks (it sits above the flow
+    # renderers that icecore.ui.display registers in icecore._hooks (it sits above the flow
     # layer, which never imports it)
     def __repr__(self) -> str:
         return _hooks.render(
