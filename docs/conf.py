@@ -179,7 +179,12 @@ source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-n
 
 # ---------------------------------------------------------------- API reference
 autosummary_generate = True
-autodoc_default_options = {"members": True, "member-order": "bysource"}
+autodoc_default_options = {
+    "members": True,
+    "member-order": "bysource",
+    # pydantic's machinery, not the API: a spec's fields are its Attributes section below
+    "exclude-members": "model_config, model_fields, model_computed_fields",
+}
 autodoc_typehints = "none"  # numpydoc writes the parameters from the docstrings
 autodoc_mock_imports: list[str] = []
 numpydoc_show_class_members = False
@@ -201,6 +206,52 @@ def _plain_bars(app, what, name, obj, options, lines) -> None:
         lines[i] = "".join(
             p if k % 2 else re.sub(r"(?<!\\)\|", r"\\|", p) for k, p in enumerate(parts)
         )
+
+
+def _type_text(annotation) -> str:
+    """A field's annotation as numpydoc type text: ``float``, ``float or None``,
+    ``{'fast', 'exact'}``, ``list[tuple[float, float]]``."""
+    import types
+    import typing
+
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is typing.Annotated:
+        return _type_text(args[0])
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_text(a) for a in args)
+    if origin is typing.Literal:
+        return "{" + ", ".join(repr(a) for a in args) + "}"
+    if origin is not None:
+        return f"{origin.__name__}[{', '.join(_type_text(a) for a in args)}]"
+    if annotation is type(None):
+        return "None"
+    return annotation.__name__ if isinstance(annotation, type) else str(annotation)
+
+
+def _spec_fields(app, what, name, obj, options, lines) -> None:
+    """A spec's fields (pydantic's, not class attributes autodoc can see) as the numpydoc
+    ``Attributes`` section of its page: type, default and ``Field(description=...)``, the
+    one source of each field's meaning and unit (also in ``model_json_schema()``).  Runs
+    before numpydoc parses the docstring."""
+    fields = getattr(obj, "model_fields", None) if what == "class" else None
+    if not fields or not isinstance(obj, type) or any(l.strip() == "Attributes" for l in lines):
+        return
+    from pydantic import BaseModel
+    from pydantic_core import PydanticUndefined
+
+    out = ["", "Attributes", "----------"]
+    for field, info in fields.items():
+        value = info.default
+        if value is PydanticUndefined:
+            default = "required"
+        elif isinstance(value, BaseModel):  # a nested spec: its own page lists its fields
+            default = f"default ``{type(value).__name__}()``"
+        else:
+            default = f"default ``{value!r}``"
+        text = info.description or "(undocumented)"
+        out.append(f"{field} : {_type_text(info.annotation)}, {default}")
+        out.append(f"    {text[0].upper()}{text[1:]}.")
+    lines.extend(out)
 
 
 def _plotly_on_tutorials(app, pagename, templatename, context, doctree) -> None:
@@ -225,6 +276,7 @@ def _no_cdn(app, exception) -> None:
 
 def setup(app):
     app.connect("autodoc-process-docstring", _plain_bars)
+    app.connect("autodoc-process-docstring", _spec_fields, priority=400)  # before numpydoc
     app.connect("html-page-context", _plotly_on_tutorials)
     app.connect("build-finished", _no_cdn)
 

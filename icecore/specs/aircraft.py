@@ -23,9 +23,19 @@ class AircraftSpec(_Spec):
     the surface is trimmed (:func:`icecore.geometry.aircraft.aircraft_mesh`).
     """
 
-    name: str = "aircraft"
-    components: list[Component] = Field(min_length=1, max_length=32)
-    reference: ReferenceSpec = ReferenceSpec()
+    name: str = Field(
+        "aircraft",
+        description="the aircraft's name",
+    )
+    components: list[Component] = Field(
+        min_length=1,
+        max_length=32,
+        description="lifting surfaces, fuselages and nacelles (1 to 32), names unique",
+    )
+    reference: ReferenceSpec = Field(
+        ReferenceSpec(),
+        description="reference values of the coefficients (zeros: from the first lifting surface)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> AircraftSpec:

@@ -58,14 +58,43 @@ class SurfaceSpec(_Spec):
     shed a Kutta wake from the trailing edge (False for a thin fairing).
     """
 
-    kind: Literal["surface"] = "surface"
-    name: str = Field("wing", pattern=_NAME)
-    wing: WingSpec = WingSpec()
-    position: Vec3 = (0.0, 0.0, 0.0)
-    incidence_deg: float = Field(0.0, ge=-20.0, le=20.0)
-    roll_deg: float = Field(0.0, ge=-180.0, le=180.0)
-    mirror: bool = False
-    lifting: bool = True
+    kind: Literal["surface"] = Field(
+        "surface",
+        description="discriminator of the aircraft's components, always 'surface'",
+    )
+    name: str = Field(
+        "wing",
+        pattern=_NAME,
+        description="the component's name, unique on the aircraft (a mirrored one becomes name_r and name_l)",
+    )
+    wing: WingSpec = Field(
+        WingSpec(),
+        description="planform, section and panelling, in the surface's own frame (x along the root chord, y along the span)",
+    )
+    position: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="where the root leading edge is placed, (x, y, z) in the aircraft frame, m",
+    )
+    incidence_deg: float = Field(
+        0.0,
+        ge=-20.0,
+        le=20.0,
+        description="nose-up rotation about the surface's y axis through the root leading edge, degrees",
+    )
+    roll_deg: float = Field(
+        0.0,
+        ge=-180.0,
+        le=180.0,
+        description="rotation about the x axis, positive rolling the span from +y towards +z, degrees (90: a fin whose span runs up)",
+    )
+    mirror: bool = Field(
+        False,
+        description="add the image in y -> -y (a wing continuous through y = 0 is wing.mirror instead)",
+    )
+    lifting: bool = Field(
+        True,
+        description="shed a Kutta wake from the trailing edge (False for a thin fairing)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> SurfaceSpec:
@@ -86,18 +115,71 @@ class FuselageSpec(_Spec):
     tip (m).  ``n_axial`` panels nose to tail (clustered at both ends), ``n_around`` round.
     """
 
-    kind: Literal["fuselage"] = "fuselage"
-    name: str = Field("fuselage", pattern=_NAME)
-    position: Vec3 = (0.0, 0.0, 0.0)
-    length: float = Field(17.0, gt=0.0, le=200.0)
-    width: float = Field(1.8, gt=0.0, le=20.0)
-    height: float = Field(1.8, gt=0.0, le=20.0)
-    nose_length: float = Field(3.0, gt=0.0, le=100.0)
-    tail_length: float = Field(6.0, gt=0.0, le=100.0)
-    tail_upsweep: float = Field(0.0, ge=-10.0, le=10.0)
-    radius_profile: list[tuple[float, float]] | None = None
-    n_axial: int = Field(60, ge=6, le=400)
-    n_around: int = Field(32, ge=8, le=256)
+    kind: Literal["fuselage"] = Field(
+        "fuselage",
+        description="discriminator of the aircraft's components, always 'fuselage'",
+    )
+    name: str = Field(
+        "fuselage",
+        pattern=_NAME,
+        description="the component's name, unique on the aircraft",
+    )
+    position: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="the nose tip, (x, y, z) in the aircraft frame, m",
+    )
+    length: float = Field(
+        17.0,
+        gt=0.0,
+        le=200.0,
+        description="length nose to tail, m",
+    )
+    width: float = Field(
+        1.8,
+        gt=0.0,
+        le=20.0,
+        description="width of the cylindrical part, m",
+    )
+    height: float = Field(
+        1.8,
+        gt=0.0,
+        le=20.0,
+        description="height of the cylindrical part, m",
+    )
+    nose_length: float = Field(
+        3.0,
+        gt=0.0,
+        le=100.0,
+        description="length of the elliptic nose, m",
+    )
+    tail_length: float = Field(
+        6.0,
+        gt=0.0,
+        le=100.0,
+        description="length of the tail cone, m",
+    )
+    tail_upsweep: float = Field(
+        0.0,
+        ge=-10.0,
+        le=10.0,
+        description="height of the tail cone's end point above the axis, m",
+    )
+    radius_profile: list[tuple[float, float]] | None = Field(
+        None,
+        description="(x from the nose, radius) points, m, from 0 to length, radius 0 at both ends: a body of revolution instead of the parameters (None: the parameters)",
+    )
+    n_axial: int = Field(
+        60,
+        ge=6,
+        le=400,
+        description="panels from nose to tail (clustered at both ends)",
+    )
+    n_around: int = Field(
+        32,
+        ge=8,
+        le=256,
+        description="panels round the section",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> FuselageSpec:
@@ -150,19 +232,77 @@ class NacelleSpec(_Spec):
     adds the image nacelle in y -> -y.
     """
 
-    kind: Literal["nacelle"] = "nacelle"
-    name: str = Field("nacelle", pattern=_NAME)
-    position: Vec3 = (0.0, 0.0, 0.0)
-    length: float = Field(2.5, gt=0.0, le=50.0)
-    highlight_radius: float = Field(0.45, gt=0.0, le=10.0)
-    max_radius: float = Field(0.55, gt=0.0, le=10.0)
-    fan_radius: float = Field(0.40, gt=0.0, le=10.0)
-    exit_radius: float = Field(0.40, gt=0.0, le=10.0)
-    fan_depth: float = Field(0.5, gt=0.0, le=20.0)
-    mfr: float = Field(0.7, ge=0.0, le=3.0)
-    mirror: bool = False
-    n_meridian: int = Field(40, ge=12, le=400)
-    n_around: int = Field(24, ge=8, le=256)
+    kind: Literal["nacelle"] = Field(
+        "nacelle",
+        description="discriminator of the aircraft's components, always 'nacelle'",
+    )
+    name: str = Field(
+        "nacelle",
+        pattern=_NAME,
+        description="the component's name, unique on the aircraft (a mirrored one becomes name_r and name_l)",
+    )
+    position: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="centre of the inlet highlight, (x, y, z) in the aircraft frame, m",
+    )
+    length: float = Field(
+        2.5,
+        gt=0.0,
+        le=50.0,
+        description="length from the highlight to the exhaust face, m",
+    )
+    highlight_radius: float = Field(
+        0.45,
+        gt=0.0,
+        le=10.0,
+        description="radius of the inlet lip (highlight), m",
+    )
+    max_radius: float = Field(
+        0.55,
+        gt=0.0,
+        le=10.0,
+        description="largest radius of the outer cowl, m",
+    )
+    fan_radius: float = Field(
+        0.40,
+        gt=0.0,
+        le=10.0,
+        description="radius of the fan (inlet) face, m",
+    )
+    exit_radius: float = Field(
+        0.40,
+        gt=0.0,
+        le=10.0,
+        description="radius of the exhaust face, m",
+    )
+    fan_depth: float = Field(
+        0.5,
+        gt=0.0,
+        le=20.0,
+        description="distance of the fan face behind the highlight, m",
+    )
+    mfr: float = Field(
+        0.7,
+        ge=0.0,
+        le=3.0,
+        description="mass-flow ratio A_inf / A_highlight of the captured stream tube, dimensionless",
+    )
+    mirror: bool = Field(
+        False,
+        description="add the image nacelle in y -> -y",
+    )
+    n_meridian: int = Field(
+        40,
+        ge=12,
+        le=400,
+        description="panels along the cowl's meridian",
+    )
+    n_around: int = Field(
+        24,
+        ge=8,
+        le=256,
+        description="panels round the axis",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> NacelleSpec:
@@ -217,7 +357,25 @@ class ReferenceSpec(_Spec):
     """Reference values of the aircraft's coefficients: area (m²), chord (m), span (m) and the
     moment reference point (m).  Zeros: taken from the first lifting surface."""
 
-    area: float = Field(0.0, ge=0.0, le=1e5)
-    chord: float = Field(0.0, ge=0.0, le=1e3)
-    span: float = Field(0.0, ge=0.0, le=1e4)
-    moment_ref: Vec3 = (0.0, 0.0, 0.0)
+    area: float = Field(
+        0.0,
+        ge=0.0,
+        le=1e5,
+        description="reference area of the coefficients, m² (0: the first lifting surface's)",
+    )
+    chord: float = Field(
+        0.0,
+        ge=0.0,
+        le=1e3,
+        description="reference chord, m (0: the first lifting surface's mean chord)",
+    )
+    span: float = Field(
+        0.0,
+        ge=0.0,
+        le=1e4,
+        description="reference span, m (0: the first lifting surface's)",
+    )
+    moment_ref: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="moment reference point, (x, y, z) in the aircraft frame, m",
+    )

@@ -37,18 +37,70 @@ class FlowSpec(_Spec):
     applied to the same body's incompressible Cp); the velocity field is the same for all.
     """
 
-    speed: float = Field(113.0, gt=0, le=400.0)
-    aoa_deg: float = Field(5.0, ge=-30.0, le=30.0)
-    density: float = Field(0.77, ge=0.0, le=2.0)
-    gravity: float = Field(9.671, ge=0.0, le=30.0)
-    wake_length: float = Field(30.0, ge=1.0, le=1000.0)
-    wake_direction: Literal["chord", "freestream"] = "chord"
-    far_factor: float = Field(10.0, ge=0.0, le=1000.0)
-    core_ratio: float = Field(0.1, ge=0.0, le=1.0)
-    solver: Literal["auto", "direct", "iterative"] = "auto"
-    solver_tol: float = Field(1e-10, gt=0.0, le=1e-3)
-    mach: float = 0.0
-    cp_rule: Literal["prandtl_glauert", "karman_tsien", "laitone"] = "prandtl_glauert"
+    speed: float = Field(
+        113.0,
+        gt=0,
+        le=400.0,
+        description="free-stream speed, m/s",
+    )
+    aoa_deg: float = Field(
+        5.0,
+        ge=-30.0,
+        le=30.0,
+        description="angle of attack of the free stream, degrees (free stream speed * (cos aoa, 0, sin aoa))",
+    )
+    density: float = Field(
+        0.77,
+        ge=0.0,
+        le=2.0,
+        description="air density, kg/m³",
+    )
+    gravity: float = Field(
+        9.671,
+        ge=0.0,
+        le=30.0,
+        description="gravitational acceleration along -z, m/s²",
+    )
+    wake_length: float = Field(
+        30.0,
+        ge=1.0,
+        le=1000.0,
+        description="length of the Kutta wake, in spans of the modelled surface",
+    )
+    wake_direction: Literal["chord", "freestream"] = Field(
+        "chord",
+        description="the wake's direction: 'chord' (along the chord, every angle of attack from one basis) or 'freestream'",
+    )
+    far_factor: float = Field(
+        10.0,
+        ge=0.0,
+        le=1000.0,
+        description="beyond this many panel sizes a panel acts as a point source and doublet, dimensionless (0 disables the switch)",
+    )
+    core_ratio: float = Field(
+        0.1,
+        ge=0.0,
+        le=1.0,
+        description="regularisation core of the field-velocity kernel, as a fraction of each panel's size (0: the bare kernel)",
+    )
+    solver: Literal["auto", "direct", "iterative"] = Field(
+        "auto",
+        description="the linear solve: 'direct' (dense LU), 'iterative' (GMRES, matrix-free) or 'auto' (direct up to icecore.flow.linear.MAX_DENSE panels)",
+    )
+    solver_tol: float = Field(
+        1e-10,
+        gt=0.0,
+        le=1e-3,
+        description="GMRES's relative residual tolerance, dimensionless",
+    )
+    mach: float = Field(
+        0.0,
+        description="free-stream Mach number, 0 <= mach < 1, dimensionless (0: incompressible; warns above 0.7)",
+    )
+    cp_rule: Literal["prandtl_glauert", "karman_tsien", "laitone"] = Field(
+        "prandtl_glauert",
+        description="the pressure coefficient at mach > 0: 'prandtl_glauert', 'karman_tsien' or 'laitone'",
+    )
 
     @field_validator("mach")
     @classmethod

@@ -31,20 +31,82 @@ class PlateSpec(_Spec):
     ``"damping"`` (F_DM(x) = -``k_damp`` x) or ``"none"``.
     """
 
-    length: float = Field(0.2122, gt=0, le=5.0)
-    width: float = Field(0.1061, gt=0, le=5.0)
-    thickness: float = Field(0.002, gt=0, le=1.0)
-    mass: float | None = Field(None, gt=0, le=1000.0)
-    density: float | None = Field(None, gt=0, le=20000.0)
-    cn_law: Literal["lindenburg", "sin", "table"] = "lindenburg"
-    cn90: float = Field(1.18, gt=0, le=3.0)
-    cn_table: str | None = None
-    cp_law: Literal["linear"] = "linear"
-    cp_offset: float = Field(0.25, ge=0.0, le=0.5)
-    cn_scale: float = Field(1.0, gt=0, le=5.0)
-    moment_law: Literal["linear", "damping", "none"] = "linear"
-    k_dm: float = Field(0.1, ge=0.0, le=10.0)
-    k_damp: float = Field(0.1, ge=0.0, le=10.0)
+    length: float = Field(
+        0.2122,
+        gt=0,
+        le=5.0,
+        description="plate length along body x, m",
+    )
+    width: float = Field(
+        0.1061,
+        gt=0,
+        le=5.0,
+        description="plate width along body y, m (<= length)",
+    )
+    thickness: float = Field(
+        0.002,
+        gt=0,
+        le=1.0,
+        description="plate thickness along body z (the normal), m (<= width)",
+    )
+    mass: float | None = Field(
+        None,
+        gt=0,
+        le=1000.0,
+        description="plate mass, kg (None: from density, or the thesis's 7.6 g; give mass or density, not both)",
+    )
+    density: float | None = Field(
+        None,
+        gt=0,
+        le=20000.0,
+        description="ice density, kg/m³ (None: from mass; give mass or density, not both)",
+    )
+    cn_law: Literal["lindenburg", "sin", "table"] = Field(
+        "lindenburg",
+        description="normal-force law: 'lindenburg' (aspect-ratio dependent), 'sin' (C_N = cn90 sin alpha) or 'table' (cn_table)",
+    )
+    cn90: float = Field(
+        1.18,
+        gt=0,
+        le=3.0,
+        description="normal-force coefficient at alpha = 90 degrees of the 'sin' law, dimensionless",
+    )
+    cn_table: str | None = Field(
+        None,
+        description="C_N(alpha, beta) as CSV text: a header row of beta and a first column of alpha, degrees (cn_law 'table')",
+    )
+    cp_law: Literal["linear"] = Field(
+        "linear",
+        description="centre-of-pressure law: 'linear' (from the quarter chord at alpha = 0 to the centroid at 90 degrees)",
+    )
+    cp_offset: float = Field(
+        0.25,
+        ge=0.0,
+        le=0.5,
+        description="centre of pressure's offset from the centroid at alpha = 0, fraction of the wind chord, dimensionless",
+    )
+    cn_scale: float = Field(
+        1.0,
+        gt=0,
+        le=5.0,
+        description="factor on C_N of every law, dimensionless (1: the law as published)",
+    )
+    moment_law: Literal["linear", "damping", "none"] = Field(
+        "linear",
+        description="damping-moment law: 'linear' (F_DM(x) = k_dm (1 - x)), 'damping' (F_DM(x) = -k_damp x) or 'none'",
+    )
+    k_dm: float = Field(
+        0.1,
+        ge=0.0,
+        le=10.0,
+        description="coefficient of the 'linear' moment law, dimensionless",
+    )
+    k_damp: float = Field(
+        0.1,
+        ge=0.0,
+        le=10.0,
+        description="coefficient of the 'damping' moment law, dimensionless",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> PlateSpec:

@@ -32,11 +32,32 @@ class ShedLineSpec(_Spec):
     or number of Dask workers.
     """
 
-    start: float = Field(ge=0.0, le=1000.0)
-    end: float = Field(ge=0.0, le=1000.0)
-    distribution: Literal["uniform", "normal", "triangular"] = "uniform"
-    mode: float | None = Field(None, ge=0.0, le=1000.0)
-    sd: float | None = Field(None, gt=0.0, le=1000.0)
+    start: float = Field(
+        ge=0.0,
+        le=1000.0,
+        description="first station of the shed line, m (span station from the root, or on a fuselage behind the nose tip)",
+    )
+    end: float = Field(
+        ge=0.0,
+        le=1000.0,
+        description="last station of the shed line, m (> start)",
+    )
+    distribution: Literal["uniform", "normal", "triangular"] = Field(
+        "uniform",
+        description="distribution of the pieces along the line: 'uniform', 'normal' (truncated) or 'triangular'",
+    )
+    mode: float | None = Field(
+        None,
+        ge=0.0,
+        le=1000.0,
+        description="peak of the 'normal' or 'triangular' distribution, m (None: the middle of the line)",
+    )
+    sd: float | None = Field(
+        None,
+        gt=0.0,
+        le=1000.0,
+        description="standard deviation of the 'normal' distribution, m (None: a quarter of the line's length)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> ShedLineSpec:
@@ -105,10 +126,39 @@ class ShedSpec(_Spec):
     A wing-alone study has no surface to name and no point.
     """
 
-    span_y: float = Field(3.0, ge=0.0)
-    offset: float = Field(0.01, ge=0.0, le=10.0)
-    surface: str | None = Field(None, pattern=r"^[A-Za-z][A-Za-z0-9_]{0,39}$")
-    station_x: float | None = Field(None, gt=0.0, le=1000.0)
-    angle_deg: float | None = Field(None, ge=-180.0, le=180.0)
-    point: tuple[float, float, float] | None = None
-    line: ShedLineSpec | None = None
+    span_y: float = Field(
+        3.0,
+        ge=0.0,
+        description="span station of the release point on the leading edge, from the root, m",
+    )
+    offset: float = Field(
+        0.01,
+        ge=0.0,
+        le=10.0,
+        description="distance the release point is moved upstream along -x (on a fuselage: out along the surface normal), m",
+    )
+    surface: str | None = Field(
+        None,
+        pattern=r"^[A-Za-z][A-Za-z0-9_]{0,39}$",
+        description="on an aircraft, the lifting surface or fuselage the pieces leave (None: the surface named 'wing')",
+    )
+    station_x: float | None = Field(
+        None,
+        gt=0.0,
+        le=1000.0,
+        description="on a fuselage, the release station behind the nose tip, m",
+    )
+    angle_deg: float | None = Field(
+        None,
+        ge=-180.0,
+        le=180.0,
+        description="on a fuselage, the release point's angle round the section, degrees (0 on top, 90 starboard, 180 underneath, -90 port; None: 0)",
+    )
+    point: tuple[float, float, float] | None = Field(
+        None,
+        description="on an aircraft, a release point (x, y, z) in the aircraft frame, m (surface, span_y and offset are then not used)",
+    )
+    line: ShedLineSpec | None = Field(
+        None,
+        description="a shed line along the leading edge (or a fuselage) instead of the one station span_y (None: one station)",
+    )

@@ -28,20 +28,59 @@ class SamplingSpec(_Spec):
     thickness together), ``spin_max`` (rad/s, each body rate uniform +-).
     """
 
-    recipe: Literal["uniform", "thesis"] = "uniform"
-    angle_range_deg: float = Field(90.0, ge=0.0, le=180.0)
-    speed_max: float = Field(0.7, ge=0.0, le=50.0)
-    span_jitter: float = Field(0.0, ge=0.0, le=100.0)
-    size_jitter: float = Field(0.0, ge=0.0, lt=1.0)
-    spin_max: float = Field(0.0, ge=0.0, le=5000.0)
+    recipe: Literal["uniform", "thesis"] = Field(
+        "uniform",
+        description="how the Euler angles are drawn: 'uniform' (each uniform in +-angle_range_deg) or 'thesis' (the MATLAB recipe (R - 0.5) * randi(180) degrees)",
+    )
+    angle_range_deg: float = Field(
+        90.0,
+        ge=0.0,
+        le=180.0,
+        description="half-range of each initial Euler angle with recipe 'uniform', degrees",
+    )
+    speed_max: float = Field(
+        0.7,
+        ge=0.0,
+        le=50.0,
+        description="each initial velocity component of a piece is uniform in [0, speed_max], m/s",
+    )
+    span_jitter: float = Field(
+        0.0,
+        ge=0.0,
+        le=100.0,
+        description="release span station uniform in span_y +- span_jitter, m (0: every piece at span_y)",
+    )
+    size_jitter: float = Field(
+        0.0,
+        ge=0.0,
+        lt=1.0,
+        description="relative size spread: length, width and thickness scaled together by 1 + uniform(+-size_jitter), dimensionless",
+    )
+    spin_max: float = Field(
+        0.0,
+        ge=0.0,
+        le=5000.0,
+        description="each initial body rate uniform in +-spin_max, rad/s",
+    )
 
 
 class InletSpec(_Spec):
     """An engine inlet: a disc on the collection plane, centre (y, z) and radius, m."""
 
-    y: float = 3.0
-    z: float = 0.5
-    radius: float = Field(0.5, gt=0, le=100.0)
+    y: float = Field(
+        3.0,
+        description="centre of the inlet disc on the collection plane, spanwise coordinate y, m",
+    )
+    z: float = Field(
+        0.5,
+        description="centre of the inlet disc on the collection plane, vertical coordinate z, m",
+    )
+    radius: float = Field(
+        0.5,
+        gt=0,
+        le=100.0,
+        description="radius of the inlet disc, m",
+    )
 
 
 class StudySpec(_Spec):
@@ -53,22 +92,73 @@ class StudySpec(_Spec):
     (docs/aircraft.md, "Ice past the aircraft").
     """
 
-    wing: WingSpec = WingSpec()
-    aircraft: AircraftSpec | None = None
-    flow: FlowSpec = FlowSpec()
-    plate: PlateSpec = PlateSpec()
-    shed: ShedSpec = ShedSpec()
-    sampling: SamplingSpec = SamplingSpec()
-    inlet: InletSpec | None = None
-    #: the collection plane, m (6.5: the thesis's; on an aircraft whose shed point lies
-    #: behind it, the aftmost fan face unless given)
-    plane_x: float = Field(6.5, le=1e4)
-    n_trajectories: int = Field(500, ge=1, le=MAX_TRAJECTORIES)
-    seed: int = Field(1, ge=0, lt=2**63)
-    dt: float = Field(2e-4, gt=0, le=0.01)
-    t_end: float = Field(1.0, gt=0, le=100.0)
-    contact_distance: float = Field(0.002, ge=0.0, le=1.0)
-    velocity_model: Literal["fast", "exact"] = "fast"
+    wing: WingSpec = Field(
+        WingSpec(),
+        description="the wing of a wing-alone study (left at its default with aircraft)",
+    )
+    aircraft: AircraftSpec | None = Field(
+        None,
+        description="a whole aircraft to fly the pieces past instead of wing (None: the wing alone)",
+    )
+    flow: FlowSpec = Field(
+        FlowSpec(),
+        description="free stream and panel-method settings",
+    )
+    plate: PlateSpec = Field(
+        PlateSpec(),
+        description="the ice piece (flat plate) and its aerodynamic laws",
+    )
+    shed: ShedSpec = Field(
+        ShedSpec(),
+        description="where the pieces leave the wing or aircraft",
+    )
+    sampling: SamplingSpec = Field(
+        SamplingSpec(),
+        description="how each piece's random initial conditions are drawn",
+    )
+    inlet: InletSpec | None = Field(
+        None,
+        description="an engine inlet disc on the collection plane, for the ingestion probability (None: no inlet)",
+    )
+    plane_x: float = Field(
+        6.5,
+        le=1e4,
+        description="x of the collection plane, m (6.5: the thesis's; on an aircraft whose shed point lies behind it, the aftmost fan face unless given)",
+    )
+    n_trajectories: int = Field(
+        500,
+        ge=1,
+        le=MAX_TRAJECTORIES,
+        description="number of pieces (trajectories) simulated, dimensionless count",
+    )
+    seed: int = Field(
+        1,
+        ge=0,
+        lt=2**63,
+        description="seed of the random draws; piece i's draws depend on (seed, i) only, so results do not depend on threads, chunks or workers",
+    )
+    dt: float = Field(
+        2e-4,
+        gt=0,
+        le=0.01,
+        description="integration time step, s",
+    )
+    t_end: float = Field(
+        1.0,
+        gt=0,
+        le=100.0,
+        description="longest flight time of a piece, s (a piece still flying then is 'timeout')",
+    )
+    contact_distance: float = Field(
+        0.002,
+        ge=0.0,
+        le=1.0,
+        description="a piece strikes the surface when its centroid comes within this distance of it, m",
+    )
+    velocity_model: Literal["fast", "exact"] = Field(
+        "fast",
+        description="the flow velocity along the trajectories: 'fast' (tabulated field, interpolated) or 'exact' (the panel sums at every step)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> StudySpec:

@@ -51,20 +51,78 @@ class WingSpec(_Spec):
     cosine mesh is :meth:`thesis_mesh`, kept for reproduction and for quick looks.
     """
 
-    airfoil: str = "NACA0012"
-    coordinates: list[tuple[float, float]] | None = None
-    span: float = Field(5.0, gt=0, le=1000.0)
-    root_chord: float = Field(1.0, gt=0, le=100.0)
-    taper: float = Field(1.0, gt=0, le=2.0)
-    sweep_deg: float = Field(0.0, gt=-80.0, lt=80.0)
-    dihedral_deg: float = Field(0.0, ge=-45.0, le=45.0)
-    twist_deg: float = Field(0.0, ge=-20.0, le=20.0)
-    n_chord: int = Field(112, ge=4, le=400)
-    n_span: int = Field(6, ge=1, le=200)
-    chord_spacing: Literal["cosine", "nose", "uniform"] = "nose"
-    span_spacing: Literal["uniform", "cosine"] = "uniform"
-    close_tips: bool = True
-    mirror: bool = False
+    airfoil: str = Field(
+        "NACA0012",
+        description="the section: 'NACAxxxx' (4-digit), 'NACA230xx' (5-digit) or a path to a Selig/Lednicer .dat file",
+    )
+    coordinates: list[tuple[float, float]] | None = Field(
+        None,
+        description="airfoil coordinates (x, z) given inline, in chords; they take precedence over airfoil (None: from airfoil)",
+    )
+    span: float = Field(
+        5.0,
+        gt=0,
+        le=1000.0,
+        description="length of the modelled surface along y, root to tip, m (the full wing spans 2 * span with mirror)",
+    )
+    root_chord: float = Field(
+        1.0,
+        gt=0,
+        le=100.0,
+        description="chord at y = 0, m",
+    )
+    taper: float = Field(
+        1.0,
+        gt=0,
+        le=2.0,
+        description="tip chord / root chord, dimensionless",
+    )
+    sweep_deg: float = Field(
+        0.0,
+        gt=-80.0,
+        lt=80.0,
+        description="sweep of the leading-edge line, degrees (positive: tip aft)",
+    )
+    dihedral_deg: float = Field(
+        0.0,
+        ge=-45.0,
+        le=45.0,
+        description="dihedral, degrees (positive: tip up)",
+    )
+    twist_deg: float = Field(
+        0.0,
+        ge=-20.0,
+        le=20.0,
+        description="geometric twist at the tip (linear from 0 at the root, about the local quarter chord), degrees, positive nose-up",
+    )
+    n_chord: int = Field(
+        112,
+        ge=4,
+        le=400,
+        description="panels around the whole section (upper + lower), even",
+    )
+    n_span: int = Field(
+        6,
+        ge=1,
+        le=200,
+        description="panels from root to tip of the modelled surface",
+    )
+    chord_spacing: Literal["cosine", "nose", "uniform"] = Field(
+        "nose",
+        description="node distribution around the section: 'nose' (dense at the leading edge), 'cosine' or 'uniform'",
+    )
+    span_spacing: Literal["uniform", "cosine"] = Field(
+        "uniform",
+        description="node distribution along the span: 'uniform' or 'cosine'",
+    )
+    close_tips: bool = Field(
+        True,
+        description="close the surface's open ends (root and tip, or both tips with mirror) with end caps",
+    )
+    mirror: bool = Field(
+        False,
+        description="model the whole wing, y in [-span, span], continuous through y = 0 (False: the half from root to tip)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> WingSpec:
