@@ -183,6 +183,10 @@ class FlowBasis:
             more right-hand side is one back-substitution), ``("x", "z")`` for an iterative
             one (each is one more GMRES and near-field pass; FlowSpec has no sideslip).
 
+        Returns
+        -------
+        FlowBasis
+
         Raises
         ------
         ValueError
@@ -248,6 +252,14 @@ class FlowBasis:
         """The (cached) basis of a solution's geometry, built if the process has none:
         what a per-basis consumer (a fast-field table) needs from a ``FlowSolution``.
 
+        Parameters
+        ----------
+        sol : FlowSolution
+
+        Returns
+        -------
+        FlowBasis
+
         Raises
         ------
         ValueError
@@ -281,7 +293,16 @@ class FlowBasis:
         return deep_nbytes(self.__dict__, arrays_only=True)
 
     def accepts(self, flow: FlowSpec) -> bool:
-        """True when ``flow`` has this basis's :data:`GEOMETRY_FIELDS`."""
+        """True when ``flow`` has this basis's :data:`GEOMETRY_FIELDS`.
+
+        Parameters
+        ----------
+        flow : FlowSpec
+
+        Returns
+        -------
+        bool
+        """
         return all(getattr(flow, k) == getattr(self.flow, k) for k in GEOMETRY_FIELDS)
 
     def coefficients(self, flow: FlowSpec) -> dict[str, float]:
@@ -289,6 +310,15 @@ class FlowBasis:
         ``sol(flow) = sum_k coefficients[k] * unit_solutions[k]`` (strengths, free stream,
         face speed, and so the field velocity).  ``x``, ``y``, ``z``: the free stream's
         components (``FlowSpec.freestream``); ``face``: the speed.
+
+        Parameters
+        ----------
+        flow : FlowSpec
+
+        Returns
+        -------
+        dict of str to float
+            Weight per basis solution (``x``, ``y``, ``z``, ``face``), m/s.
 
         Raises
         ------
@@ -321,7 +351,16 @@ class FlowBasis:
 
     def strengths(self, flow: FlowSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(sigma, mu, mu_wake) of ``flow``: body sources (N,) m/s, body doublets (N,) and
-        wake doublets (S,) m²/s, combined from the basis."""
+        wake doublets (S,) m²/s, combined from the basis.
+
+        Parameters
+        ----------
+        flow : FlowSpec
+
+        Returns
+        -------
+        sigma, mu, mu_wake : numpy.ndarray
+        """
         coef = self.coefficients(flow)
         n = self.mesh.n_panels
         sigma = np.zeros(n)
@@ -337,7 +376,17 @@ class FlowBasis:
         """The :class:`~icecore.flow.solution.FlowSolution` of ``flow`` (default
         ``FlowSpec()``), combined from the basis: no assembly, no solve.  Its ``timings``
         hold ``mesh_s = assemble_s = solve_s = 0`` and ``basis_s`` (the combination);
-        ``solver_info`` is the basis's, with ``from_basis=True``."""
+        ``solver_info`` is the basis's, with ``from_basis=True``.
+
+        Parameters
+        ----------
+        flow : FlowSpec, optional
+            With this basis's geometry settings (default ``FlowSpec()``).
+
+        Returns
+        -------
+        FlowSolution
+        """
         flow = flow or FlowSpec()
         t0 = time.perf_counter()
         sigma, mu, mu_wake = self.strengths(flow)
@@ -432,7 +481,24 @@ def flow_basis(
     body: WingSpec | AircraftSpec | PanelMesh | Sequence, flow: FlowSpec | None = None
 ) -> FlowBasis:
     """The :class:`FlowBasis` of ``body`` under ``flow``'s geometry settings, built once
-    per process and cached (:data:`BASIS_CACHE`, bounded in bytes: ``ICECORE_BASIS_CACHE_MB``)."""
+    per process and cached (:data:`BASIS_CACHE`, bounded in bytes: ``ICECORE_BASIS_CACHE_MB``).
+
+    Parameters
+    ----------
+    body : WingSpec, AircraftSpec, PanelMesh, or a list of them
+        As :func:`icecore.solve_flow` takes it.
+    flow : FlowSpec, optional
+        Only its geometry settings count (:data:`GEOMETRY_FIELDS`: ``wake_length``,
+        ``wake_direction``, ``far_factor``, ``solver``, ``solver_tol``); default
+        ``FlowSpec()``.
+
+    Returns
+    -------
+    FlowBasis
+        The unit free-stream solutions; ``basis.solution(flow)`` gives the
+        :class:`FlowSolution` of any flow with the same geometry settings, without a
+        solve.
+    """
     return cached_basis(body, flow or FlowSpec())[0]
 
 

@@ -150,7 +150,18 @@ class FlowSolution:
             )
 
     def field_topology(self, core_ratio: float | None = None) -> FieldTopology:
-        """Vertices, edges and cores of body and wake panels (cached per core ratio)."""
+        """Vertices, edges and cores of body and wake panels (cached per core ratio).
+
+        Parameters
+        ----------
+        core_ratio : float, optional
+            Regularisation core as a fraction of each panel's size, dimensionless
+            (default ``flow.core_ratio``).
+
+        Returns
+        -------
+        FieldTopology
+        """
         self._incompressible_only("the field topology")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
         cache = self.cache.topology
@@ -159,7 +170,19 @@ class FlowSolution:
         return cache[core]
 
     def field_tables(self, core_ratio: float | None = None) -> FieldTables:
-        """Edge/vertex tables for the field-velocity kernel (cached per core ratio)."""
+        """Edge/vertex tables for the field-velocity kernel (cached per core ratio).
+
+        Parameters
+        ----------
+        core_ratio : float, optional
+            Regularisation core as a fraction of each panel's size, dimensionless
+            (default ``flow.core_ratio``).
+
+        Returns
+        -------
+        FieldTables
+            Its ``velocity(points)`` is :meth:`velocity`'s kernel.
+        """
         self._incompressible_only("the field tables")
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
         cache = self.cache.tables
@@ -181,7 +204,27 @@ class FlowSolution:
         ``y_range`` (m) is the span stations a wing's pieces are released from (None: the
         whole span), ``release`` (k, 3) m an aircraft's release points (None: everywhere),
         ``release_line`` the leading edge they leave
-        (:class:`~icecore.flow.fastfield.ReleaseLine`; None: no release grids)."""
+        (:class:`~icecore.flow.fastfield.ReleaseLine`; None: no release grids).
+
+        Parameters
+        ----------
+        plane_x : float, optional
+            x of the collection plane the table reaches, m (None: the default extent).
+        tol : float, default 1e-3
+            Largest error of the tabulated velocity, as a fraction of the free-stream
+            speed, dimensionless.
+        y_range : (float, float), optional
+            Span stations a wing's pieces are released from, m (None: the whole span).
+        release : array_like, shape (k, 3), optional
+            An aircraft's release points, m (None: everywhere).
+        release_line : ReleaseLine, optional
+            The leading edge the pieces leave (None: no release grids).
+
+        Returns
+        -------
+        FastField
+            The tables the trajectory kernels interpolate (``velocity_model="fast"``).
+        """
         from icecore.flow.fastfield import build_fast_field
 
         cache = self.cache.fast
@@ -229,7 +272,18 @@ class FlowSolution:
     ) -> tuple:
         """The key :meth:`fast_field` caches a table under (hashable, by value).  A single
         body's tables do not depend on ``release`` (only an aircraft's are planned around
-        it), so it is left out of the key there: every caller finds the same table."""
+        it), so it is left out of the key there: every caller finds the same table.
+
+        Parameters
+        ----------
+        plane_x, tol, y_range, release, release_line
+            As :meth:`fast_field` (m; ``tol`` a fraction of the free-stream speed).
+
+        Returns
+        -------
+        tuple
+            ``(plane_x, tol, y_range, release, release_line)``, normalised.
+        """
         yr = None if y_range is None else tuple(sorted(float(v) for v in y_range))
         if int(self.mesh.component.max(initial=0)) == 0:
             release = None
@@ -243,12 +297,29 @@ class FlowSolution:
     def has_fast_field(
         self, plane_x=None, tol: float = 1e-3, y_range=None, release=None, release_line=None
     ) -> bool:
-        """Whether :meth:`fast_field` with these arguments is already built."""
+        """Whether :meth:`fast_field` with these arguments is already built.
+
+        Parameters
+        ----------
+        plane_x, tol, y_range, release, release_line
+            As :meth:`fast_field` (m; ``tol`` a fraction of the free-stream speed).
+
+        Returns
+        -------
+        bool
+        """
         key = self.fast_field_key(plane_x, tol, y_range, release, release_line)
         return key in self.cache.fast
 
     def exact_field(self):
-        """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`)."""
+        """The exact panel sum in the fast path's layout (:func:`~icecore.flow.fastfield.exact_field`),
+        what ``velocity_model="exact"`` flies through; cached on this solution.
+
+        Returns
+        -------
+        FastField
+            A field with no tables: every velocity is the panel sum.
+        """
         from icecore.flow.fastfield import exact_field
 
         cache = self.cache.fast
@@ -271,6 +342,31 @@ class FlowSolution:
         zero core a point exactly on an edge drops that edge's singular term.  Inside a
         closed body the perturbation potential is zero, so the velocity there is close to
         the free stream.  Never NaN for finite input.
+
+        Parameters
+        ----------
+        points : array_like, shape (n, 3) or (3,)
+            Field points, m, in the body's frame (x downstream, y starboard, z up).
+        core_ratio : float, optional
+            Regularisation core as a fraction of each panel's size, dimensionless
+            (default ``flow.core_ratio``; 0: the bare kernel).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3) or (3,)
+            Total velocity (free stream plus perturbation), m/s.
+
+        Raises
+        ------
+        ValueError
+            Points of another shape, or not finite.
+
+        Examples
+        --------
+        >>> import icecore as ic
+        >>> sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
+        >>> sol.velocity([[-1.0, 2.5, 0.0]]).shape
+        (1, 3)
         """
         pts = np.asarray(points, dtype=np.float64)
         single = pts.ndim == 1
@@ -290,7 +386,18 @@ class FlowSolution:
         return out[0] if single else out
 
     def inside(self, points) -> np.ndarray:
-        """Boolean mask: which points lie inside the closed body (solid-angle test)."""
+        """Boolean mask: which points lie inside the closed body (solid-angle test).
+
+        Parameters
+        ----------
+        points : array_like, shape (n, 3) or (3,)
+            Points, m.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (n,)
+            True inside the body.
+        """
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
         return solid_angle_sum(pts, self.mesh.corners) > 0.5
 
@@ -428,7 +535,22 @@ class FlowSolution:
         solution), CY (side force, +y), CM (pitching moment about ``moment_ref``, nose-up
         positive), all on the mesh's reference area and chord (``mesh.info``: the main
         wing's planform area and mean chord for an aircraft), and the panel count.  The
-        nacelles' inlet and exhaust faces are left out (walls only)."""
+        nacelles' inlet and exhaust faces are left out (walls only).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``component`` (the mesh's component names, then ``total``); columns
+            ``CL``, ``CD``, ``CY``, ``CM`` (dimensionless) and ``panels``; ``attrs`` hold the
+            reference ``area`` (m²), ``chord`` (m) and ``moment_ref`` (m).
+
+        Examples
+        --------
+        >>> import icecore as ic
+        >>> sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
+        >>> list(sol.component_loads().columns)
+        ['CL', 'CD', 'CY', 'CM', 'panels']
+        """
         import pandas as pd
 
         area, chord, ref = self._reference
@@ -458,7 +580,24 @@ class FlowSolution:
     def section_cp(self, y: float) -> tuple[np.ndarray, np.ndarray]:
         """Chordwise Cp of the wing strip nearest span station ``y`` (m): returns
         (x/c of the collocation points, Cp), in the panel order of the section (TE over
-        the upper surface to the LE, then the lower surface back to the TE)."""
+        the upper surface to the LE, then the lower surface back to the TE).
+
+        Parameters
+        ----------
+        y : float
+            Span station, m (the strip whose centre is nearest is taken).
+
+        Returns
+        -------
+        x_over_c, cp : numpy.ndarray
+            Chordwise position of the collocation points as a fraction of the local
+            chord, and the pressure coefficient there (both dimensionless).
+
+        Raises
+        ------
+        ValueError
+            A solution whose mesh is not a wing's (no strips).
+        """
         info = self.mesh.info
         if "strip_panels" not in info:
             raise ValueError("section_cp needs a wing mesh")

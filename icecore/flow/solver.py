@@ -70,6 +70,19 @@ def solve_flow(
     Returns
     -------
     FlowSolution
+        Source and doublet strengths on the body (``sigma``, ``mu``) and the wake, with
+        :meth:`~FlowSolution.velocity` (m/s at points in m), ``cp`` per panel, the
+        coefficients ``cl``, ``cdi``, ``cm`` and :meth:`~FlowSolution.component_loads`,
+        ``timings`` (s) and ``solver_info``.
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> sol = ic.solve_flow(ic.WingSpec.thesis_mesh(), ic.FlowSpec())
+    >>> sol.mesh.n_panels
+    126
+    >>> 0.2 < sol.cl < 0.6
+    True
     """
     flow = flow or FlowSpec()
     if flow.mach > 0.0:

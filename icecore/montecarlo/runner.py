@@ -361,18 +361,48 @@ class StudyResult:
         return self.footprints[self.footprints["outcome"] == "crossed"]
 
     def outcome_counts(self) -> dict[str, int]:
+        """Pieces per outcome.
+
+        Returns
+        -------
+        dict of str to int
+            ``crossed``, ``struck``, ``timeout``, ``diverged`` and ``ingested``, each
+            present (0 where no piece had it); they sum to ``len(footprints)``.
+        """
         counts = self.footprints["outcome"].value_counts()
         return {name: int(counts.get(name, 0)) for name in OUTCOME_NAMES[1:]}
 
     def plane_coordinates(self) -> tuple[np.ndarray, np.ndarray]:
         """Crossing y and z in piece order, NaN where a piece did not cross (the form the
-        statistics take: the first N pieces are a study of N)."""
+        statistics take: the first N pieces are a study of N).
+
+        Returns
+        -------
+        y, z : numpy.ndarray, shape (n_pieces,)
+            Crossing coordinates on the collection plane, m.
+        """
         f = self.footprints
         hit = (f["outcome"] == "crossed").to_numpy()
         return np.where(hit, f["y"].to_numpy(), np.nan), np.where(hit, f["z"].to_numpy(), np.nan)
 
     def stats(self, ns=(50, 200, 500, 1000, 5000), eps: float = 0.01) -> dict:
-        """Fits, KS tests, convergence tables and ingestion (:func:`icecore.stats.summarize`)."""
+        """Fits, KS tests, convergence tables and ingestion (:func:`icecore.stats.summarize`).
+
+        Parameters
+        ----------
+        ns : sequence of int, default (50, 200, 500, 1000, 5000)
+            Study sizes (numbers of pieces) of the convergence tables.
+        eps : float, default 0.01
+            Tolerance of the thesis's convergence rule, m on the mean and m² on the
+            variance, and the target of :func:`icecore.stats.n_required`.
+
+        Returns
+        -------
+        dict
+            As :func:`icecore.stats.summarize`: ``n_pieces``, ``n_crossed``, the fits
+            (``normal_y``, ``binormal_z``, ``gmm_z``; m), the KS tests, the convergence
+            tables and, with ``spec.inlet``, the ingestion probability and its interval.
+        """
         from icecore.stats import summarize
 
         y, z = self.plane_coordinates()
@@ -388,7 +418,24 @@ class StudyResult:
         (:func:`icecore.stats.risk.risk_tables`): the probability of each outcome per
         component and engine with its interval, the impact energies (with the fraction
         above ``energy_threshold``, J) and ingestion per engine beside the plane-disc
-        estimate of ``spec.inlet`` from the same pieces."""
+        estimate of ``spec.inlet`` from the same pieces.
+
+        Parameters
+        ----------
+        energy_threshold : float, optional
+            Impact energy, J: add the fraction of impacts above it and the probability
+            per piece of such an impact (default: none).
+        level : float, default 0.95
+            Confidence level of every interval.
+        method : {'wilson', 'clopper-pearson'}
+            Interval of every proportion.
+
+        Returns
+        -------
+        RiskTables
+            :class:`icecore.stats.risk.RiskTables`: the outcome, impact-energy and
+            ingestion tables (pandas DataFrames).
+        """
         from icecore.stats.risk import risk_tables
 
         components, engines = self.component_names()
@@ -404,7 +451,14 @@ class StudyResult:
 
     def component_names(self) -> tuple[list[str], list[str]]:
         """The components the pieces can strike and the engines (nacelles) that can ingest
-        them, named as in the ``component`` column."""
+        them, named as in the ``component`` column.
+
+        Returns
+        -------
+        components, engines : list of str
+            Component names (``["wing"]`` for a wing alone) and engine names (none for a
+            wing alone; ``n_r`` and ``n_l`` for a mirrored nacelle ``n``).
+        """
         ac = self.spec.aircraft
         if ac is None:
             names = list(self.flow.mesh.component_names) if self.flow is not None else ["wing"]
@@ -450,7 +504,18 @@ class StudyResult:
         ``meta.json`` is what makes a folder a study: an old one is removed first and the
         new one written last, so a save that fails half-way (a full disk, a read-only
         folder: an ``OSError`` naming the folder) leaves a folder that does not load,
-        never footprints under another study's metadata."""
+        never footprints under another study's metadata.
+
+        Parameters
+        ----------
+        path : str or Path
+            The folder (created if missing; a study already there is replaced).
+
+        Returns
+        -------
+        Path
+            The folder, for :func:`load_study`.
+        """
         path = Path(path)
         try:
             path.mkdir(parents=True, exist_ok=True)
@@ -556,7 +621,35 @@ def read_chunk(path: Path, start: int, stop: int, spec: StudySpec | None = None)
 def load_study(path: str | Path) -> StudyResult:
     """Read a study saved by :meth:`StudyResult.save`.  Files are parsed as data (JSON,
     TOML, Parquet), never executed or unpickled; anything that is not what icecore wrote
-    raises :class:`~icecore.store.StoreError` naming the file."""
+    raises :class:`~icecore.store.StoreError` naming the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The study's folder (``footprints.parquet`` and ``meta.json``), as given to
+        :meth:`StudyResult.save` or to ``run_study(results_dir=...)``.
+
+    Returns
+    -------
+    StudyResult
+        The saved spec, footprints, ``complete`` flag and timings, exactly as saved;
+        ``flow`` is None (a flow is not saved: ``ic.solve_flow`` gives it again).
+
+    Raises
+    ------
+    StoreError
+        A file that is missing, not what icecore wrote, or of another format.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import icecore as ic
+    >>> res = ic.run_study(ic.StudySpec(wing=ic.WingSpec.thesis_mesh(), n_trajectories=20), progress=False)
+    >>> folder = res.save(tempfile.mkdtemp())
+    >>> back = ic.load_study(folder)
+    >>> back.spec == res.spec, back.footprints.equals(res.footprints)
+    (True, True)
+    """
     path = Path(path)
     meta_path = path / "meta.json"
     meta = read_json(meta_path)
@@ -670,6 +763,9 @@ def run_study(
     Parameters
     ----------
     spec : StudySpec
+        The study: the wing or aircraft, flow, piece, shed point, sampling, collection
+        plane (``plane_x``, m), number of pieces, seed, time step ``dt`` and flight time
+        ``t_end`` (s).
     progress : callable(done, total), True, False or None
         A callable is called after the flow solve and the fast field's set-up
         (``done = 0``) and after every chunk.  ``True`` draws a ``tqdm.auto`` bar (a widget
@@ -683,10 +779,48 @@ def run_study(
         Checked between chunks; when set, the run stops and returns the finished pieces
         with ``complete=False``.
     results_dir : path, optional
-        Write each finished chunk there (atomically) and the final study at the end;
-        with ``resume=True`` chunks already there are read back instead of re-run.
+        Write each finished chunk there (atomically) and the final study at the end
+        (:meth:`StudyResult.save`, read back by :func:`load_study`); with
+        ``resume=True`` chunks already there are read back instead of re-run.
+    resume : bool, default False
+        Continue a run that ``results_dir`` already holds (a killed or cancelled one):
+        its chunks are read back, the rest are run, with the chunk size saved there.  The
+        spec must equal the saved one (:class:`SpecError` otherwise); without ``resume``
+        a folder that holds a run raises :class:`SpecError`.  The result is the same as
+        an uninterrupted run's.
     flow : FlowSolution, optional
-        A flow already solved for ``spec.wing`` and ``spec.flow``.
+        A flow already solved for ``spec.wing`` (or ``spec.aircraft``) and ``spec.flow``
+        (default: solved here, from the cached flow basis where it can be).
+
+    Returns
+    -------
+    StudyResult
+        ``footprints`` (a :class:`pandas.DataFrame`, one row per piece in piece order:
+        ``outcome`` ``"crossed"``, ``"struck"``, ``"timeout"``, ``"diverged"`` or
+        ``"ingested"``; the crossing or event point ``x, y, z`` (m) at time ``t`` (s),
+        the velocity ``u, v, w`` (m/s) there and the initial conditions),
+        ``complete`` (False when cancelled), ``timings`` (s: ``flow_s``, ``field_s``,
+        ``trajectories_s``, ``total_s``) and ``flow``; :meth:`StudyResult.stats` and
+        :meth:`StudyResult.risk` summarise it.
+
+    Raises
+    ------
+    SpecError
+        A ``chunk_size`` below 1, or a ``results_dir`` that holds another run.
+
+    See Also
+    --------
+    icecore.montecarlo.distributed.run_study : the same study on a Dask cluster.
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> spec = ic.StudySpec(wing=ic.WingSpec.thesis_mesh(), n_trajectories=20)
+    >>> res = ic.run_study(spec, progress=False)
+    >>> len(res.footprints), res.complete
+    (20, True)
+    >>> res.outcome_counts()["crossed"] + res.outcome_counts()["struck"]
+    20
     """
     t0 = time.perf_counter()
     progress = progress_callback(progress, "Study")
