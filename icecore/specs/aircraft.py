@@ -21,6 +21,17 @@ class AircraftSpec(_Spec):
     (:class:`FuselageSpec`) and nacelles (:class:`NacelleSpec`); names must be unique
     (a mirrored component ``n`` becomes ``n_r`` at +y and ``n_l`` at -y).  Where they meet,
     the surface is trimmed (:func:`icecore.geometry.aircraft.aircraft_mesh`).
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> ac = ic.AircraftSpec.small_wing_body()
+    >>> [type(c).__name__ for c in ac.components]
+    ['SurfaceSpec', 'FuselageSpec', 'NacelleSpec']
+    >>> jet = ic.AircraftSpec.aft_engine_jet()
+    >>> study = ic.StudySpec(aircraft=jet, n_trajectories=20)
+    >>> study.shed_surface_name
+    'wing'
     """
 
     name: str = Field(
@@ -53,6 +64,22 @@ class AircraftSpec(_Spec):
         return out
 
     def component(self, name: str):
+        """The component called ``name`` (a mirrored one answers to ``name_r`` and
+        ``name_l`` too).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        SurfaceSpec, FuselageSpec or NacelleSpec
+
+        Raises
+        ------
+        KeyError
+            No component of that name (the message lists them).
+        """
         for c in self.components:
             if name in (c.name, f"{c.name}_r", f"{c.name}_l"):
                 return c
@@ -83,6 +110,15 @@ class AircraftSpec(_Spec):
         tailplane sizes and positions, and the sections (NACA 23012 wing, NACA 0012 tails
         and pylons: the real sections are not public).  ``fields`` override
         :class:`AircraftSpec` fields (e.g. ``components``).
+
+        Parameters
+        ----------
+        **fields
+            :class:`AircraftSpec` fields that override the preset's (e.g. ``components``).
+
+        Returns
+        -------
+        AircraftSpec
         """
         return cls(**{**presets.aft_engine_jet(), **fields})
 
@@ -92,7 +128,17 @@ class AircraftSpec(_Spec):
         united): a 24 x 5 Table 3.2 wing on a slim fuselage (1 m, from x = -3 to 6 m),
         with one through-flow nacelle 2.5 m behind the shed station y = 3 m, its
         highlight (radius 0.5 m) centred 0.2 m above the chord plane.  Pieces shed at
-        y = 3 m strike the wing, are ingested, or cross the plane x = 6.5 m."""
+        y = 3 m strike the wing, are ingested, or cross the plane x = 6.5 m.
+
+        Parameters
+        ----------
+        **fields
+            :class:`AircraftSpec` fields that override the preset's (e.g. ``components``).
+
+        Returns
+        -------
+        AircraftSpec
+        """
         return cls(**{**presets.small_wing_body(), **fields})
 
     @classmethod
@@ -107,5 +153,14 @@ class AircraftSpec(_Spec):
         centred on today's inlet disc (y = 3, z = 0.5 m) with its highlight radius equal
         to the disc's 0.5 m, on a pylon from the rear fuselage.  The shed station
         (y = 3 m) and the pieces are the wing-alone case's, so the two compare directly.
+
+        Parameters
+        ----------
+        **fields
+            :class:`AircraftSpec` fields that override the preset's (e.g. ``components``).
+
+        Returns
+        -------
+        AircraftSpec
         """
         return cls(**{**presets.thesis_wing_body(), **fields})

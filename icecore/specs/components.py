@@ -348,7 +348,18 @@ class NacelleSpec(_Spec):
 
     def face_speeds(self, speed: float) -> tuple[float, float]:
         """Normal speeds (m/s) into the inlet face and out of the exhaust face at free-stream
-        ``speed``: Q / A_fan and Q / A_exit with Q = mfr * A_highlight * speed."""
+        ``speed``: Q / A_fan and Q / A_exit with Q = mfr * A_highlight * speed.
+
+        Parameters
+        ----------
+        speed : float
+            Free-stream speed, m/s.
+
+        Returns
+        -------
+        inlet, exhaust : float
+            Normal speed into the fan face and out of the exhaust face, m/s.
+        """
         q = self.mfr * self.highlight_area * speed
         return q / self.fan_area, q / self.exit_area
 

@@ -35,6 +35,16 @@ class FlowSpec(_Spec):
     ``cp_rule``: the pressure coefficient at M > 0: ``"prandtl_glauert"`` (Gothert's form
     Cp_i / beta² of the stretched body), ``"karman_tsien"`` or ``"laitone"`` (the rules
     applied to the same body's incompressible Cp); the velocity field is the same for all.
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> flow = ic.FlowSpec(speed=90.0, aoa_deg=3.0)
+    >>> round(flow.freestream[0], 3)
+    89.877
+    >>> high = ic.FlowSpec.at_altitude(6000.0, speed=150.0)
+    >>> 0.4 < high.mach < 0.5, high.density < 0.77
+    (True, True)
     """
 
     speed: float = Field(
@@ -124,7 +134,26 @@ class FlowSpec(_Spec):
         """The flow at ``speed`` (m/s) at a geometric altitude (m) of the ICAO standard
         atmosphere (``ambiance``): density and Mach number (speed over the ISA speed of
         sound) set from it, other fields as given (gravity stays the default unless
-        given).  The thesis's 113 m/s at 0.77 kg/m³ is about 4,580 m, M = 0.35."""
+        given).  The thesis's 113 m/s at 0.77 kg/m³ is about 4,580 m, M = 0.35.
+
+        Parameters
+        ----------
+        altitude_m : float
+            Geometric altitude, m, in [-5000, 80000].
+        speed : float
+            Free-stream speed, m/s.
+        **fields
+            Any other :class:`FlowSpec` field (e.g. ``aoa_deg``), overriding these.
+
+        Returns
+        -------
+        FlowSpec
+
+        Raises
+        ------
+        SpecError
+            An altitude outside the ISA's range, or a field out of range.
+        """
         from ambiance import Atmosphere
 
         if not (isinstance(altitude_m, (int, float)) and -5000.0 <= altitude_m <= 80000.0):

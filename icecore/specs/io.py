@@ -28,13 +28,45 @@ def _drop_none(obj: Any) -> Any:
 
 
 def save_toml(spec: _Spec, path: str | Path) -> None:
-    """Write a spec as TOML (floats written with full precision: it round-trips exactly)."""
+    """Write a spec as TOML (floats written with full precision: it round-trips exactly).
+
+    Parameters
+    ----------
+    spec : spec
+        Any spec (:class:`StudySpec`, :class:`WingSpec`, ...): written as one table
+        named after its class, fields in SI units and degrees as in the spec.
+    path : str or Path
+        The file, written atomically.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import icecore as ic
+    >>> path = Path(tempfile.mkdtemp()) / "study.toml"
+    >>> ic.save_toml(ic.StudySpec(n_trajectories=20), path)
+    >>> ic.load_toml(path) == ic.StudySpec(n_trajectories=20)
+    True
+    """
     from icecore.store import atomic_write_bytes
 
     atomic_write_bytes(Path(path), dumps_toml(spec).encode())
 
 
 def dumps_toml(spec: _Spec) -> str:
+    """A spec as TOML text, one table named after its class (what :func:`save_toml` writes).
+
+    Parameters
+    ----------
+    spec : spec
+        Any spec.
+
+    Returns
+    -------
+    str
+        TOML; unset optional fields (None) are left out; :func:`loads_toml` reads it
+        back to an equal spec.
+    """
     return tomli_w.dumps({type(spec).__name__: _drop_none(spec.model_dump())})
 
 
@@ -42,7 +74,26 @@ MAX_TOML_BYTES = 1_000_000
 
 
 def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
-    """Parse TOML text made by :func:`save_toml` (or written by hand) into a spec."""
+    """Parse TOML text made by :func:`save_toml` (or written by hand) into a spec.
+
+    Parameters
+    ----------
+    text : str
+        TOML, at most ``MAX_TOML_BYTES`` long.
+    kind : type, optional
+        The spec class to read (e.g. ``StudySpec``); the TOML may then hold its table
+        or its fields bare.  Default: the one table the TOML holds names it.
+
+    Returns
+    -------
+    spec
+        The validated spec.
+
+    Raises
+    ------
+    SpecError
+        Text that is not TOML, not one known table, or a field out of range.
+    """
     if not isinstance(text, str):
         raise SpecError(f"TOML must be text (str), not {type(text).__name__}")
     if len(text) > MAX_TOML_BYTES:
@@ -86,6 +137,26 @@ def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
 
 
 def load_toml(path: str | Path, kind: type[_Spec] | None = None) -> _Spec:
+    """Read a spec from a TOML file (:func:`save_toml`'s, or written by hand).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, UTF-8, at most ``MAX_TOML_BYTES`` long.
+    kind : type, optional
+        The spec class to read (e.g. ``StudySpec``); the TOML may then hold its table
+        or its fields bare.  Default: the one table the TOML holds names it.
+
+    Returns
+    -------
+    spec
+        The validated spec.
+
+    Raises
+    ------
+    SpecError
+        As :func:`loads_toml`, or a file over the size limit.
+    """
     p = Path(path)
     if p.stat().st_size > MAX_TOML_BYTES:
         raise SpecError(f"{p}: {p.stat().st_size} bytes, the limit is {MAX_TOML_BYTES}")

@@ -90,6 +90,22 @@ class StudySpec(_Spec):
     ``wing`` (which must then be left at its default); they are shed from the lifting
     surface ``shed.surface`` and can strike every component or be ingested by an engine
     (docs/aircraft.md, "Ice past the aircraft").
+
+    Every field, its unit and its default is listed under Attributes (from each field's
+    ``Field(description=...)``, also in ``StudySpec.model_json_schema()``).
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> spec = ic.StudySpec(n_trajectories=20, seed=7, dt=1e-4)
+    >>> spec.plane_x, spec.t_end
+    (6.5, 1.0)
+    >>> spec.replace(n_trajectories=50).n_trajectories
+    50
+    >>> ic.StudySpec(dt=-1.0)
+    Traceback (most recent call last):
+    ...
+    icecore.specs.base.SpecError: StudySpec.dt = -1.0: must be > 0.0
     """
 
     wing: WingSpec = Field(

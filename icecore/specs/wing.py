@@ -49,6 +49,15 @@ class WingSpec(_Spec):
     "Near-leading-edge flow"): the pieces start 1 cm ahead of a 1.6 cm nose, and there
     the field is within 1 % U of the converged panel solution.  The thesis's own 18 x 5
     cosine mesh is :meth:`thesis_mesh`, kept for reproduction and for quick looks.
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> wing = ic.WingSpec(span=4.0, root_chord=1.2, taper=0.5, sweep_deg=10.0)
+    >>> round(wing.area, 6)
+    3.6
+    >>> ic.WingSpec.thesis_mesh().n_chord, ic.WingSpec.thesis_mesh().n_span
+    (18, 5)
     """
 
     airfoil: str = Field(
@@ -145,7 +154,17 @@ class WingSpec(_Spec):
     @classmethod
     def thesis_mesh(cls, **fields: Any) -> WingSpec:
         """The thesis's Table 3.2 panelling (18 x 5, cosine chordwise): coarse, not
-        converged next to the leading edge; other fields as given."""
+        converged next to the leading edge; other fields as given.
+
+        Parameters
+        ----------
+        **fields
+            Any other :class:`WingSpec` field (m, degrees), e.g. ``span=4.0``.
+
+        Returns
+        -------
+        WingSpec
+        """
         return cls(**{**THESIS_MESH, **fields})
 
     @property
