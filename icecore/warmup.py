@@ -13,7 +13,13 @@ import time
 def warmup() -> float:
     """Compile the flow and trajectory kernels on tiny cases (a panel flow and a uniform
     free stream); returns the seconds it took.  The one warm-up: ``icecore.warmup`` and
-    ``icecore.particle.warmup`` are this function."""
+    ``icecore.particle.warmup`` are this function.
+
+    Returns
+    -------
+    float
+        Wall time of the warm-up, s (small once numba's on-disk cache holds the kernels).
+    """
     t0 = time.perf_counter()
     import numpy as np
 

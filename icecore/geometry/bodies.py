@@ -33,6 +33,16 @@ def spheroid(
         the polar angle, which clusters nodes at the poles in x).
     name : str
         The body's name and component tag.
+
+    Returns
+    -------
+    PanelMesh
+        ``n_theta * n_phi`` quadrilateral panels, normals outward, closed.
+
+    Raises
+    ------
+    ValueError
+        A semi-axis <= 0, fewer than 3 panels either way, or an unknown spacing.
     """
     if a <= 0 or b <= 0:
         raise ValueError(f"spheroid semi-axes must be > 0; got a={a}, b={b}")
@@ -64,7 +74,28 @@ def spheroid(
 
 def sphere(radius: float = 1.0, n_theta: int = 24, n_phi: int = 48) -> PanelMesh:
     """Sphere centred at the origin, poles on the x axis (so theta is the angle from the
-    free stream of a flow along x)."""
+    free stream of a flow along x).
+
+    Parameters
+    ----------
+    radius : float, default 1.0
+        Radius, m.
+    n_theta, n_phi : int
+        Panels from pole to pole (cosine spacing in x) and around the axis.
+
+    Returns
+    -------
+    PanelMesh
+        A closed body, ``info["radius"]`` set; ``ic.solve_flow`` solves it as a
+        non-lifting body.
+
+    Examples
+    --------
+    >>> import icecore as ic
+    >>> mesh = ic.bodies.sphere(0.5, n_theta=12, n_phi=24)
+    >>> mesh.n_panels
+    288
+    """
     m = spheroid(radius, radius, n_theta, n_phi, name="sphere")
     m.info.update(radius=radius)
     return m

@@ -42,7 +42,18 @@ def as_finite_1d(samples: npt.ArrayLike, name: str = "samples", min_n: int = 1) 
 
 def finite_values(values: npt.ArrayLike) -> FloatArray:
     """The finite entries of ``values``, flattened to a 1-D float64 array (NaN -- a piece
-    that did not cross the plane -- and inf dropped).  Shared by the plots and the app."""
+    that did not cross the plane -- and inf dropped).  Shared by the plots and the app.
+
+    Parameters
+    ----------
+    values : array_like
+        Any shape; e.g. crossing coordinates, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k,)
+        The finite values, float64, in their order.
+    """
     a = np.asarray(values, dtype=np.float64).ravel()
     return a[np.isfinite(a)]
 
@@ -50,7 +61,23 @@ def finite_values(values: npt.ArrayLike) -> FloatArray:
 def inlet_disc(inlet: Any) -> tuple[float, float, float]:
     """(centre_y, centre_z, radius) of an engine inlet given as an object with ``y``, ``z``
     and ``radius`` (an :class:`~icecore.specs.InletSpec`), a mapping with those keys, or a
-    ``(centre_y, centre_z, radius)`` tuple.  Shared by the statistics and the plots."""
+    ``(centre_y, centre_z, radius)`` tuple.  Shared by the statistics and the plots.
+
+    Parameters
+    ----------
+    inlet : InletSpec, mapping or tuple
+        The disc, m.
+
+    Returns
+    -------
+    centre_y, centre_z, radius : float
+        m.
+
+    Raises
+    ------
+    TypeError
+        Anything else.
+    """
     if isinstance(inlet, Mapping):
         return float(inlet["y"]), float(inlet["z"]), float(inlet["radius"])
     if all(hasattr(inlet, a) for a in ("y", "z", "radius")):

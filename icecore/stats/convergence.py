@@ -177,6 +177,19 @@ def component_convergence(
     Each N takes the first N pieces and then splits them, so the per-side sample counts
     ``n`` vary with N as they would in a fresh study of N pieces.
 
+    Parameters
+    ----------
+    z : array_like, shape (n_pieces,)
+        Crossing z in piece order, m; NaN for pieces that did not cross.
+    ns : sequence of int, default (50, 200, 500, 1000, 5000)
+        Study sizes (numbers of pieces).
+    split : float, default 0.0
+        z that splits P(Z) into function 1 (below) and function 2, m.
+    eps : float, default 0.01
+        Tolerance of the convergence rule, m on the mean and m² on the variance.
+    level : float, keyword-only, default 0.95
+        Confidence level of the intervals.
+
     Returns
     -------
     pandas.DataFrame

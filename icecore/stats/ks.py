@@ -126,6 +126,17 @@ def ks_normal(samples: npt.ArrayLike) -> KSResult:
 
     The Lilliefors p-value is included (this is exactly the fitted-parameters case it
     corrects).  Used for P(Y).
+
+    Parameters
+    ----------
+    samples : array_like
+        At least 2 finite values (non-finite ones are dropped), e.g. crossing y, m.
+
+    Returns
+    -------
+    KSResult
+        The KS statistic D against the fitted normal, the 5 % critical value and the
+        p-values (the Lilliefors one included): see :class:`KSResult`.
     """
     x = as_finite_1d(samples, min_n=2)
     return ks_test(x, fit_normal(x))

@@ -39,7 +39,28 @@ def proportion_interval(
     k: int, n: int, level: float = 0.95, method: str = "wilson"
 ) -> tuple[float, float]:
     """Two-sided ``level`` interval of a binomial proportion k / n (Wilson score by
-    default, or ``"clopper-pearson"``); (0, 1) when ``n`` is 0."""
+    default, or ``"clopper-pearson"``); (0, 1) when ``n`` is 0.
+
+    Parameters
+    ----------
+    k : int
+        Successes (e.g. pieces ingested).
+    n : int
+        Trials (pieces released).
+    level : float, default 0.95
+        Confidence level, in (0, 1).
+    method : {'wilson', 'clopper-pearson'}
+
+    Returns
+    -------
+    low, high : float
+        The interval's bounds, probabilities in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        An unknown method or a level outside (0, 1).
+    """
     if method not in _METHODS:
         raise ValueError(f"method must be 'wilson' or 'clopper-pearson', got {method!r}")
     if not 0.0 < level < 1.0:
