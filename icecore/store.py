@@ -10,6 +10,13 @@ from pathlib import Path
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that a reader sees the old file or the new one, never half.
 
+    Parameters
+    ----------
+    path : Path
+        The file (its folder must exist).
+    data : bytes
+        The whole content.
+
     Raises
     ------
     OSError
@@ -40,7 +47,17 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 def parquet_bytes(frame) -> bytes:
     """A DataFrame as the Parquet bytes icecore writes everywhere (a saved study, a run's
     chunks, the app's download): zstd compression, page checksums, no index; float64
-    columns round-trip bitwise."""
+    columns round-trip bitwise.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+
+    Returns
+    -------
+    bytes
+        The Parquet file's content.
+    """
     import io
 
     import pyarrow as pa
@@ -57,7 +74,14 @@ def parquet_bytes(frame) -> bytes:
 
 
 def write_parquet(frame, path: Path) -> None:
-    """Write a DataFrame to Parquet (:func:`parquet_bytes`) atomically."""
+    """Write a DataFrame to Parquet (:func:`parquet_bytes`) atomically.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+    path : Path
+        The file (:func:`atomic_write_bytes`).
+    """
     atomic_write_bytes(Path(path), parquet_bytes(frame))
 
 
@@ -113,7 +137,26 @@ def read_parquet(path: Path, columns: list[str] | None = None):
     """Read a Parquet file written by :func:`write_parquet`, checking its columns.
 
     Any failure of the reader (a damaged footer, hostile pandas metadata) becomes a
-    :class:`StoreError` naming the file.  Parquet holds data only: nothing is executed."""
+    :class:`StoreError` naming the file.  Parquet holds data only: nothing is executed.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    columns : list of str, optional
+        Columns that must be there; only they are returned (default: all).
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    StoreError
+        A file that is not a readable Parquet table of plain types, or lacks a column.
+    """
     import pyarrow.parquet as pq
 
     path = Path(path)
@@ -142,7 +185,26 @@ def read_parquet(path: Path, columns: list[str] | None = None):
 
 
 def read_json(path: Path, limit: int = 10_000_000) -> dict:
-    """Read a small JSON object written by icecore; errors name the file."""
+    """Read a small JSON object written by icecore; errors name the file.
+
+    Parameters
+    ----------
+    path : Path
+        The file, UTF-8.
+    limit : int, default 10_000_000
+        Largest size accepted, bytes.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    StoreError
+        Larger than ``limit``, not valid JSON, or not a JSON object.
+    """
     import json
 
     path = Path(path)
