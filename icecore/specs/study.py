@@ -139,7 +139,7 @@ class StudySpec(_Spec):
     plane_x: float = Field(
         6.5,
         le=1e4,
-        description="x of the collection plane, m (6.5: the thesis's; on an aircraft whose shed point lies behind it, the aftmost fan face unless given)",
+        description="the collection plane's x, m (6.5: the thesis's; on an aircraft whose shed point lies behind it, the aftmost fan face unless given)",
     )
     n_trajectories: int = Field(
         500,
