@@ -57,7 +57,17 @@ def _layout(fig: go.Figure, title: str, height: int = 500, **kwargs: Any) -> go.
         font=_FONT,
         height=height,
         margin=dict(l=70, r=30, t=70, b=60),
-        legend=dict(bgcolor="rgba(255,255,255,0.85)", bordercolor="#cccccc", borderwidth=1),
+        # below the plot, in rows: long entries wrap instead of squeezing a narrow plot
+        legend=dict(
+            orientation="h",
+            x=0.0,
+            xanchor="left",
+            y=-0.2,
+            yanchor="top",
+            bgcolor="rgba(255,255,255,0.85)",
+            bordercolor="#cccccc",
+            borderwidth=1,
+        ),
         **kwargs,
     )
     return fig
@@ -172,9 +182,9 @@ def _equal_scene(points: np.ndarray, pad: float = 0.04, min_frac: float = 0.25) 
     return dict(
         aspectmode="manual",
         aspectratio=dict(x=float(ratio[0]), y=float(ratio[1]), z=float(ratio[2])),
-        xaxis=dict(range=ranges[0], title=dict(text="x, downstream (m)")),
-        yaxis=dict(range=ranges[1], title=dict(text="y, spanwise (m)")),
-        zaxis=dict(range=ranges[2], title=dict(text="z, up (m)")),
+        xaxis=dict(range=ranges[0], title=dict(text="x (m)")),
+        yaxis=dict(range=ranges[1], title=dict(text="y (m)")),
+        zaxis=dict(range=ranges[2], title=dict(text="z (m)")),
     )
 
 

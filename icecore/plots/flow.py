@@ -174,7 +174,7 @@ def cl_alpha_figure(alphas_deg: Sequence[float], cls: Sequence[float], reference
         )
     )
     _layout(fig, "Lift curve", height=420)
-    fig.update_layout(legend=dict(x=0.01, y=0.99, xanchor="left", yanchor="top"))
+    fig.update_layout(legend=dict(orientation="v", x=0.01, y=0.99, xanchor="left", yanchor="top"))
     fig.update_xaxes(title="angle of attack α (deg)", zeroline=True, zerolinecolor="#999")
     fig.update_yaxes(title="CL", zeroline=True, zerolinecolor="#999")
     return fig

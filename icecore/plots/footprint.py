@@ -166,7 +166,7 @@ def density_figure(
         _layout(fig, title, height=520)
         fig.update_xaxes(title="Y, spanwise (m)")
         fig.update_yaxes(title="Z, vertical (m)")
-        fig.update_layout(legend=dict(x=0.01, y=0.99))
+        fig.update_layout(legend=dict(orientation="v", x=0.01, y=0.99))
         _equal_axes(fig)
         # shrink the plot area rather than pad the ranges: no blank bands around the map
         outline = _wing_plane_outline(wing) if wing is not None else None

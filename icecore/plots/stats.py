@@ -214,7 +214,7 @@ def ecdf_figure(samples, cdf_fit, ks_result=None, axis_label: str = "Y (m)") -> 
     _layout(fig, title, height=460 + 18 * max(0, len(lines) - 1))
     fig.update_layout(
         margin=dict(t=70 + 20 * len(lines)),
-        legend=dict(x=0.01, y=0.99, xanchor="left", yanchor="top"),
+        legend=dict(orientation="v", x=0.01, y=0.99, xanchor="left", yanchor="top"),
     )
     fig.update_xaxes(title=axis_label, nticks=10)
     fig.update_yaxes(title="cumulative probability", range=[-0.02, 1.02])
