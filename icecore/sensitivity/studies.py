@@ -148,7 +148,10 @@ def _finish_sample(
                 stats = study_statistics(res)
                 _write_stats(folder, spec, stats, res.timings)
                 return stats, res.timings
-    res = run_study(spec, threads=threads, results_dir=folder, resume=True, flow=flow)
+    # the design's own progress counts the studies: no bar per study
+    res = run_study(
+        spec, threads=threads, results_dir=folder, resume=True, flow=flow, progress=False
+    )
     stats = study_statistics(res)
     if folder is not None:
         _write_stats(folder, spec, stats, res.timings)
