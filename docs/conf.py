@@ -34,6 +34,8 @@ for key, value in {
     "ICECORE_NB_N": "150",
     "ICECORE_NB_MESH": "18x5",
     "ICECORE_NB_WORKERS": "2",
+    # no progress bars: a static page would show them frozen at 0 %
+    "ICECORE_NB_PROGRESS": "0",
     # Figures as Plotly JSON and HTML that draws with the tutorial pages' own plotly.js
     # (copied into _static below; setup() drops the renderer's CDN import).
     "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",

@@ -1,8 +1,10 @@
 """The example notebooks run top to bottom at CI size, and are committed clean.
 
 Each notebook reads its sizes from the environment (``ICECORE_NB_N`` pieces,
-``ICECORE_NB_MESH`` panels, ``ICECORE_NB_WORKERS``, ``ICECORE_NB_OUT``): a user who runs
-all cells gets the full-size defaults, these tests a small case.
+``ICECORE_NB_MESH`` panels, ``ICECORE_NB_WORKERS``, ``ICECORE_NB_OUT``; and
+``ICECORE_NB_PROGRESS=0``: no progress bars): a user who runs all cells gets the full-size
+defaults and the bars, these tests (and the documentation build) a small case, which the
+notebooks say they were run at.
 
 To clean the notebooks after editing them in Jupyter::
 
@@ -26,6 +28,7 @@ CI_ENV = {
     "ICECORE_NB_N": "150",
     "ICECORE_NB_MESH": "18x5",
     "ICECORE_NB_WORKERS": "2",
+    "ICECORE_NB_PROGRESS": "0",
     "PLOTLY_RENDERER": "plotly_mimetype+notebook_connected",
 }
 PLOTLY = "application/vnd.plotly.v1+json"
