@@ -16,7 +16,7 @@ class PlateSpec(_Spec):
     Give ``mass`` (kg) or ``density`` (kg/m³), not both; the default is the thesis's
     Table 3.2 plate (0.2122 x 0.1061 x 0.002 m, 7.6 g).
 
-    Aerodynamic model (PHYSICS.md section 3):
+    Aerodynamic model (docs/physics.md, section 3):
 
     ``cn_law``: ``"lindenburg"`` (default, aspect-ratio dependent large-angle model),
     ``"sin"`` (C_N = ``cn90`` sin alpha) or ``"table"`` (C_N(alpha, beta) from

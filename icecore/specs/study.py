@@ -19,7 +19,7 @@ from icecore.specs.wing import WingSpec
 
 
 class SamplingSpec(_Spec):
-    """How each piece's random initial conditions are drawn (PHYSICS.md section 5).
+    """How each piece's random initial conditions are drawn (docs/physics.md, section 5).
 
     ``recipe``: ``"uniform"`` (each Euler angle uniform in +-``angle_range_deg``, each
     velocity component uniform in [0, ``speed_max``]) or ``"thesis"`` (the MATLAB recipe
