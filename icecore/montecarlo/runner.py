@@ -36,6 +36,7 @@ from icecore.montecarlo.result import (  # noqa: F401  (StudyResult, load_study,
     read_chunk,
 )
 from icecore.montecarlo.sampling import InitialConditions, field_region, sample
+from icecore.particle.impacts import inlet_faces
 from icecore.particle.trajectory import OUTCOME_NAMES, simulate_batch
 from icecore.progress import progress_callback, progress_close, progress_stage
 from icecore.specs import SpecError, StudySpec, dumps_toml, loads_toml
@@ -237,14 +238,7 @@ def check_engines(spec: StudySpec, mesh) -> None:
     ac = spec.aircraft
     if ac is None or not ac.nacelles:
         return
-    tags = mesh.info.get("face")
-    vn = mesh.info.get("vn_per_speed")
-    if tags is not None:
-        face = np.asarray(tags) == 1
-    elif vn is not None:
-        face = np.asarray(vn) < 0.0
-    else:
-        face = np.zeros(mesh.n_panels, dtype=bool)
+    face = inlet_faces(mesh)
     with_face = {mesh.component_names[c] for c in np.unique(mesh.component[face])}
     for k, c in enumerate(ac.components):
         if not isinstance(c, NacelleSpec):

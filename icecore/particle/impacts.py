@@ -11,7 +11,7 @@ import numpy as np
 
 from icecore.particle.kernels.events import PANEL_GROUP, nearest_panel
 
-__all__ = ["panel_boxes", "nearest_panels", "intake_panels"]
+__all__ = ["panel_boxes", "nearest_panels", "inlet_faces", "intake_panels"]
 
 
 def panel_boxes(body: np.ndarray) -> np.ndarray:
@@ -45,6 +45,19 @@ def nearest_panels(points, body: np.ndarray, pbox: np.ndarray) -> np.ndarray:
     return np.array([nearest_panel(p[0], p[1], p[2], body, pbox)[1] for p in pts], dtype=np.int64)
 
 
+def inlet_faces(mesh) -> np.ndarray:
+    """(N,) bool: the panels of the engines' inlet (fan) faces: ``info["face"] == 1`` (kept
+    by the union even at mfr = 0), or ``info["vn_per_speed"] < 0`` on a mesh without face
+    tags; none on a mesh with neither."""
+    tags = mesh.info.get("face")
+    if tags is not None:
+        return np.asarray(tags) == 1
+    vn = mesh.info.get("vn_per_speed")
+    if vn is not None:
+        return np.asarray(vn) < 0.0
+    return np.zeros(mesh.n_panels, dtype=bool)
+
+
 def intake_panels(mesh) -> np.ndarray:
     """(N,) bool: the panels inside an engine's inlet -- its fan face and the inner lip from
     the highlight back to it -- where a strike is an ingestion.
@@ -54,17 +67,8 @@ def intake_panels(mesh) -> np.ndarray:
     area-weighted centre and its inward normal give
     the engine axis; the inner lip is the component's panels ahead of the face whose
     outward normal points towards the axis (the outer cowl's point away from it)."""
-    n = mesh.n_panels
-    out = np.zeros(n, dtype=bool)
-    tags = mesh.info.get("face")  # 1 on inlet faces, kept by the union even at mfr = 0
-    vn = mesh.info.get("vn_per_speed")
-    if tags is not None:
-        face = np.asarray(tags) == 1
-    elif vn is not None:
-        face = np.asarray(vn) < 0.0
-    else:
-        return out
-    out |= face
+    face = inlet_faces(mesh)
+    out = face.copy()
     for c in np.unique(mesh.component[face]):
         own = mesh.component == c
         f = face & own
