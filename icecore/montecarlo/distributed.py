@@ -155,8 +155,27 @@ CONNECT_TIMEOUT_S = 30.0
 @contextmanager
 def local_client(n_workers: int = 2, **cluster_kwargs) -> Iterator[Client]:
     """A client on a private ``LocalCluster`` bound to 127.0.0.1: ``n_workers`` processes
-    with one thread each, no dashboard.  Closed on exit.  ``cluster_kwargs`` go to
-    ``LocalCluster`` (e.g. ``memory_limit``)."""
+    with one thread each, no dashboard.  Closed on exit.  Numba's on-disk kernel cache is
+    filled here (:func:`icecore.warmup`) before the workers start.
+
+    Parameters
+    ----------
+    n_workers : int, default 2
+        Worker processes (one thread each); must be >= 1.
+    **cluster_kwargs
+        Passed to ``LocalCluster`` (e.g. ``memory_limit``), overriding the defaults above.
+
+    Yields
+    ------
+    distributed.Client
+        A client on the cluster; client and cluster are closed when the ``with`` block
+        exits.
+
+    Raises
+    ------
+    SpecError
+        ``n_workers`` < 1.
+    """
     n_workers = int(n_workers)
     if n_workers < 1:
         raise SpecError(f"n_workers = {n_workers}: must be >= 1")
@@ -181,8 +200,26 @@ def connect(address: str, timeout: float = CONNECT_TIMEOUT_S) -> Client:
     """A client on a running scheduler: ``"tcp://host:port"`` (or ``tls://``...) or the
     path of a scheduler file written by ``dask-scheduler --scheduler-file``.
 
+    Parameters
+    ----------
+    address : str
+        Scheduler address (``"tcp://host:8786"``, ``"tls://..."``) or the path of a
+        scheduler file (a name ending in ``.json`` without ``://``).  Surrounding white
+        space is ignored.
+    timeout : float, default 30.0
+        Seconds to wait for the scheduler (:data:`CONNECT_TIMEOUT_S`).
+
+    Returns
+    -------
+    distributed.Client
+        A connected client; the caller closes it.
+
     Raises
     ------
+    SpecError
+        ``address`` is empty, not a string, or not a Dask address.
+    FileNotFoundError
+        ``address`` names a scheduler file that does not exist.
     OSError
         The scheduler cannot be reached within ``timeout`` seconds (the message names it).
     """
@@ -245,13 +282,32 @@ class WarmupPlugin(WorkerPlugin):
     name = "icecore-warmup"
 
     def setup(self, worker) -> None:
+        """Warm this worker process (once; later calls return at once).
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+            The worker the plugin is set up on (Dask's plugin hook; not used).
+        """
         _warm_here()
 
 
 def warm_workers(client: Client) -> dict[str, float]:
     """Compile (or load from numba's cache) the kernels on every worker, and on workers that
-    join later.  One worker per host goes first, so a cold cache is written once per host.
-    Returns the first warm-up time (s) of each worker, keyed by worker address."""
+    join later.  One worker per host goes first, so a cold cache is written once per host;
+    then :class:`WarmupPlugin` is registered for the rest and for workers that join later.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        A client on the cluster to warm.
+
+    Returns
+    -------
+    dict of str to float
+        The first warm-up time of each warm worker, s, keyed by worker address (workers
+        warmed before keep their first time).
+    """
     workers = list(client.nthreads())  # every worker (scheduler_info() may list only a few)
     report = client.run(_warm_report) if workers else {}
     cold = [addr for addr in workers if report.get(addr) is None]
@@ -560,7 +616,22 @@ def run_study(
 
 
 def case_name(aoa_deg: float, sweep_deg: float, n: int) -> str:
-    """Folder name of a sweep case, e.g. ``aoa5_sweep30_n200``."""
+    """Folder name of a sweep case, e.g. ``aoa5_sweep30_n200``.
+
+    Parameters
+    ----------
+    aoa_deg : float
+        Angle of attack, degrees (written with up to 12 significant digits).
+    sweep_deg : float
+        Sweep angle, degrees.
+    n : int
+        Study size (trajectories).
+
+    Returns
+    -------
+    str
+        ``f"aoa{aoa_deg:.12g}_sweep{sweep_deg:.12g}_n{n}"``.
+    """
     return f"aoa{float(aoa_deg):.12g}_sweep{float(sweep_deg):.12g}_n{int(n)}"
 
 
@@ -714,7 +785,21 @@ def run_sweep(
 def sweep_summary(results: dict[tuple[float, float, int], StudyResult]) -> pd.DataFrame:
     """One row per case: ``aoa_deg, sweep_deg, n``, the outcome counts, and the mean and
     standard deviation (ddof = 1; NaN with fewer than two crossings) of the crossing y and
-    z, m, and the case folder name."""
+    z, m, and the case folder name.
+
+    Parameters
+    ----------
+    results : dict
+        ``(aoa_deg, sweep_deg, n) -> StudyResult``, as returned by :func:`run_sweep`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``aoa_deg, sweep_deg, n``, the piece counts ``crossed, struck, timeout,
+        diverged, ingested``, ``mean_y, std_y, mean_z, std_z`` (m; the mean NaN with no
+        crossing) and ``folder`` (:func:`case_name`); one row per case, in the order of
+        ``results``.
+    """
     rows = []
     for (a, s, k), res in results.items():
         crossed = res.crossed

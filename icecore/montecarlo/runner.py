@@ -283,7 +283,21 @@ def default_chunk_size(n: int, workers: int = 1) -> int:
     progress is reported every few per cent) and about eight per Dask worker (load
     balance), clipped to [:data:`MIN_CHUNK`, :data:`MAX_CHUNK`].  The in-process runner
     runs one chunk at a time over all kernel threads, so it counts as one worker.  Results
-    never depend on the chunk size."""
+    never depend on the chunk size.
+
+    Parameters
+    ----------
+    n : int
+        Pieces (trajectories) in the study.
+    workers : int, default 1
+        Dask worker threads (values below 1 count as 1).
+
+    Returns
+    -------
+    int
+        ``ceil(n / max(20, 8 * workers))`` clipped to [``MIN_CHUNK``, ``MAX_CHUNK``] =
+        [64, 1024].
+    """
     per = max(20, 8 * max(1, int(workers)))
     return int(min(max(MIN_CHUNK, math.ceil(n / per)), MAX_CHUNK))
 
