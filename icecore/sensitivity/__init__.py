@@ -90,7 +90,18 @@ __all__ = [
 
 def sensitivity_outputs(spec: StudySpec) -> list[str]:
     """The outputs indices are computed for: :data:`SENSITIVITY_OUTPUTS`, ``ingestion`` only
-    when the spec has an inlet."""
+    when the spec has an inlet.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The base spec (only whether it has an ``inlet`` matters).
+
+    Returns
+    -------
+    list of str
+        Output names, in the order of :data:`SENSITIVITY_OUTPUTS`.
+    """
     return [o for o in SENSITIVITY_OUTPUTS if o != "ingestion" or spec.inlet is not None]
 
 
@@ -145,6 +156,69 @@ def run_sensitivity(
     figures are written.  ``dask`` / ``client`` run the studies on a Dask cluster.
     ``progress(done, total)`` counts the studies; ``figure_progress(done, total)`` the
     report's figures after them (their PNGs take seconds each; one exporter for all).
+
+    Parameters
+    ----------
+    base : StudySpec
+        The base study; every sample is this spec with the factors set.
+    factors : FactorSet
+        The uncertain factors and their ranges (checked against ``base`` first).
+    method : {"morris", "sobol"}, default "morris"
+        The design (:func:`make_design`).
+    n : int, default 10
+        Morris trajectories or Sobol' base sample (a power of 2); the studies run are
+        :func:`n_runs`.
+    levels : int, default 4
+        Morris grid levels (even, >= 2).
+    seed : int, default 0
+        Seed of the design's sampler and of the bootstrap, not of the pieces.
+    out_dir : str or path-like, optional
+        Results folder (layout in :mod:`icecore.sensitivity.studies`); ``None`` keeps
+        everything in memory and writes nothing.
+    resume : bool, default False
+        Finish the design already in ``out_dir`` (it must be the same design and base
+        spec); without it an ``out_dir`` holding a design is an error.
+    progress : callable(done, total), optional
+        Called with the studies finished.
+    threads : int, optional
+        Kernel threads of the in-process studies (default: all cores).
+    client : distributed.Client or str, optional
+        Run the studies on this Dask cluster (a client, scheduler address or
+        scheduler-file path), one task per study.
+    dask : bool, default False
+        Run them on a private ``LocalCluster`` of ``n_workers`` workers.
+    n_workers : int, default 2
+        Workers of that local cluster.
+    cancel : threading.Event or callable, optional
+        Stops the evaluation when set (finished studies stay in ``out_dir``).
+    num_resamples : int, default 1000
+        Bootstrap resamples for the confidence intervals.
+    report : bool, default True
+        With ``out_dir``, also write ``report.md`` and its figures.
+    png : bool, default True
+        Export the report's figures as PNG as well as HTML.
+    flow_cache : FlowCache, optional
+        In-process flow cache (e.g. holding the flow of :func:`project_time`).
+    figure_progress : callable(done, total), optional
+        Called after each report figure.
+
+    Returns
+    -------
+    SensitivityResult
+        The design, the outputs of every study (:func:`sensitivity_outputs`, one row per
+        sample), the indices (:func:`analyze`) and ``info``: ``pieces``, ``seed``,
+        ``wall_s`` (s), ``flows``, ``base_values`` and ``mc_resolution`` (per output, one
+        study's median standard error over the output's standard deviation across the
+        design).
+
+    Raises
+    ------
+    FactorError
+        A factor's range does not fit ``base``, or the design settings are invalid.
+    SpecError
+        ``out_dir`` holds another design, or holds one and ``resume`` is False.
+    RuntimeError
+        ``cancel`` was set before every study finished.
     """
     t0 = time.perf_counter()
     factors.check(base)

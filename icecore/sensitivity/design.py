@@ -53,12 +53,26 @@ class Design:
         return int(self.X.shape[0])
 
     def frame(self) -> pd.DataFrame:
-        """The samples as a table (one column per factor, ``sample`` index)."""
+        """The samples as a table (one column per factor, ``sample`` index).
+
+        Returns
+        -------
+        pandas.DataFrame
+            A ``sample`` column (0, 1, ..., int64) then one column per factor, in factor
+            order; one row per model run (the rows of :attr:`X`).
+        """
         df = pd.DataFrame(self.X, columns=self.factors.names)
         df.insert(0, "sample", np.arange(len(df), dtype=np.int64))
         return df
 
     def settings(self) -> dict:
+        """The design's settings, as saved with a design folder.
+
+        Returns
+        -------
+        dict
+            ``method``, ``n``, ``levels``, ``seed`` and ``n_runs``.
+        """
         return {
             "method": self.method,
             "n": self.n,
@@ -69,7 +83,22 @@ class Design:
 
 
 def n_runs(method: Method, n: int, n_factors: int) -> int:
-    """Model runs of a design: ``n (D + 1)`` (Morris) or ``n (D + 2)`` (Sobol', first and total)."""
+    """Model runs of a design: ``n (D + 1)`` (Morris) or ``n (D + 2)`` (Sobol', first and total).
+
+    Parameters
+    ----------
+    method : {"morris", "sobol"}
+        The design (anything but ``"morris"`` counts as Sobol').
+    n : int
+        Morris trajectories or Sobol' base samples.
+    n_factors : int
+        D, the number of factors.
+
+    Returns
+    -------
+    int
+        The number of model runs (design rows).
+    """
     return n * (n_factors + 1) if method == "morris" else n * (n_factors + 2)
 
 
@@ -88,7 +117,34 @@ def make_design(
     seed: int = 0,
 ) -> Design:
     """Sample a design: ``n`` Morris trajectories on ``levels`` levels, or a Saltelli design
-    of base sample ``n`` (a power of 2)."""
+    of base sample ``n`` (a power of 2).
+
+    Parameters
+    ----------
+    factors : FactorSet
+        The factors (at least 2) and their ranges.
+    method : {"morris", "sobol"}, default "morris"
+        Morris screening or Sobol' (first-order and total indices, scrambled Sobol'
+        sequence, no second-order terms).
+    n : int, default 10
+        Morris trajectories, or the Sobol' base sample (a power of 2); at least 2.
+    levels : int, default 4
+        Morris grid levels (even, >= 2); not used by Sobol'.
+    seed : int, default 0
+        Seed of SALib's sampler.
+
+    Returns
+    -------
+    Design
+        The design, with :func:`n_runs` rows in ``X`` (float64, factor values in the units
+        of their spec fields).
+
+    Raises
+    ------
+    FactorError
+        An unknown ``method``, ``n`` < 2, fewer than 2 factors, odd or < 2 ``levels``
+        (Morris), or ``n`` not a power of 2 (Sobol').
+    """
     method = _check_method(method)
     n = int(n)
     if n < 2:
@@ -129,13 +185,38 @@ def analyze(
 ) -> pd.DataFrame:
     """Sensitivity indices of every output column of ``Y`` (one row per design run).
 
-    Returns a long table, one row per (output, factor): Morris ``mu_star``,
-    ``mu_star_conf`` (bootstrap half-width at ``conf_level``), ``mu``, ``sigma``; Sobol'
-    ``S1``, ``S1_conf``, ``ST``, ``ST_conf``; ``n_used``, the Morris trajectories or Sobol'
-    base samples used.  Where an output has no value in some runs (a study in which no
-    piece crossed has no mean z), only the trajectories / base samples in which it is
-    defined everywhere are used; with fewer than 2 left, or (Sobol') no variation at all,
-    the output is left out with a warning.
+    Where an output has no value in some runs (a study in which no piece crossed has no
+    mean z), only the trajectories / base samples in which it is defined everywhere are
+    used; with fewer than 2 left, or (Sobol') no variation at all, the output is left out
+    with a warning.  A Morris output that does not vary gets all-zero indices.
+
+    Parameters
+    ----------
+    design : Design
+        The design the outputs were computed on.
+    Y : pandas.DataFrame or mapping of str to sequence of float
+        One column per output, one row per design run (``design.n_runs`` rows, in design
+        order); NaN or inf where a run has no value.
+    num_resamples : int, default 1000
+        Bootstrap resamples for the confidence intervals.
+    conf_level : float, default 0.95
+        Confidence level of the intervals.
+    seed : int, default 0
+        Seed of SALib's bootstrap.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A long table, one row per (output, factor): ``output``, ``factor``, then Morris
+        ``mu_star``, ``mu_star_conf`` (bootstrap half-width at ``conf_level``), ``mu``,
+        ``sigma`` (in the output's unit) or Sobol' ``S1``, ``S1_conf``, ``ST``,
+        ``ST_conf`` (dimensionless); ``n_used``, the Morris trajectories or Sobol' base
+        samples used.
+
+    Raises
+    ------
+    ValueError
+        ``Y`` does not have ``design.n_runs`` rows.
     """
     Y = pd.DataFrame(Y)
     if len(Y) != design.n_runs:
@@ -263,7 +344,21 @@ class SensitivityResult:
     info: dict = field(default_factory=dict)
 
     def top(self, output: str, k: int = 3) -> list[str]:
-        """The ``k`` factors with the largest index (mu* or ST) for ``output``."""
+        """The ``k`` factors with the largest index (mu* or ST) for ``output``.
+
+        Parameters
+        ----------
+        output : str
+            An output of :attr:`indices` (e.g. ``"mean_z"``).
+        k : int, default 3
+            How many factors.
+
+        Returns
+        -------
+        list of str
+            Up to ``k`` factor names, largest mu* (Morris) or ST (Sobol') first; empty when
+            ``output`` has no indices.
+        """
         key = "mu_star" if self.design.method == "morris" else "ST"
         d = self.indices[self.indices["output"] == output].sort_values(key, ascending=False)
         return list(d["factor"].head(k))
@@ -280,7 +375,29 @@ def sensitivity(
     num_resamples: int = DEFAULT_RESAMPLES,
 ) -> SensitivityResult:
     """Sample a design, evaluate ``model`` on every row (``model(x) -> {output: value}``) and
-    compute the indices: the driver without footprint studies (any Python model)."""
+    compute the indices: the driver without footprint studies (any Python model).
+
+    Parameters
+    ----------
+    model : callable(x) -> mapping of str to float
+        Called once per design row ``x`` (float array, one value per factor in factor
+        order); returns the outputs by name.
+    factors : FactorSet
+        The factors and their ranges.
+    method : {"morris", "sobol"}, default "sobol"
+        As for :func:`make_design`.
+    n : int, default 256
+        Morris trajectories or Sobol' base sample (a power of 2).
+    levels, seed :
+        As for :func:`make_design`; ``seed`` also seeds the bootstrap.
+    num_resamples : int, default 1000
+        Bootstrap resamples for the confidence intervals (:func:`analyze`).
+
+    Returns
+    -------
+    SensitivityResult
+        The design, the model's outputs (one row per run) and the indices; ``info`` empty.
+    """
     design = make_design(factors, method, n, levels=levels, seed=seed)
     Y = pd.DataFrame([dict(model(x)) for x in design.X])
     return SensitivityResult(design, Y, analyze(design, Y, num_resamples=num_resamples, seed=seed))

@@ -75,7 +75,18 @@ class Factor:
         return self.path == DUMMY
 
     def value(self, x: float) -> float | int:
-        """The value given to the spec field for the design value ``x``."""
+        """The value given to the spec field for the design value ``x``.
+
+        Parameters
+        ----------
+        x : float
+            The factor's value in a design row, in the unit of the spec field.
+
+        Returns
+        -------
+        float or int
+            ``x`` as a float, or rounded to the nearest int for an integer field.
+        """
         if self.integer:
             return int(round(x))
         return float(x)
@@ -175,7 +186,23 @@ class FactorSet:
         }
 
     def subset(self, names: Sequence[str]) -> FactorSet:
-        """The factors called ``names``, in that order."""
+        """The factors called ``names``, in that order.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Factor names, each one of :attr:`names`.
+
+        Returns
+        -------
+        FactorSet
+            A new set of those factors, in the order of ``names``.
+
+        Raises
+        ------
+        FactorError
+            A name is not a factor of this set.
+        """
         by = {f.name: f for f in self.factors}
         missing = [n for n in names if n not in by]
         if missing:
@@ -185,8 +212,25 @@ class FactorSet:
     def apply(self, spec: StudySpec, x: Sequence[float]) -> StudySpec:
         """``spec`` with every factor set to its value in the design row ``x``.
 
-        Raises :class:`FactorError` naming the factors and values when the spec refuses the
-        combination (a rule between fields)."""
+        Parameters
+        ----------
+        spec : StudySpec
+            The base spec; fields no factor sets keep their values.
+        x : sequence of float
+            One design row: a value per factor, in factor order, in the unit of each
+            factor's spec field (the dummy's value is ignored).
+
+        Returns
+        -------
+        StudySpec
+            A new, validated spec (``spec`` is not changed).
+
+        Raises
+        ------
+        FactorError
+            ``x`` does not have one value per factor, or the spec refuses the combination
+            (a rule between fields); the message names the factors and values.
+        """
         x = np.asarray(x, dtype=float).reshape(-1)
         if x.size != len(self.factors):
             raise FactorError(
@@ -205,7 +249,20 @@ class FactorSet:
             raise FactorError(f"the spec refuses the factor values ({shown}): {exc}") from None
 
     def base_values(self, spec: StudySpec) -> dict[str, float]:
-        """Each factor's value in ``spec`` (NaN for the dummy)."""
+        """Each factor's value in ``spec`` (NaN for the dummy).
+
+        Parameters
+        ----------
+        spec : StudySpec
+            The spec to read the factors' fields from.
+
+        Returns
+        -------
+        dict of str to float
+            Factor name -> the value of its field in ``spec``, in the field's unit; NaN for
+            the dummy and for a field left unset (``None``), except a plate ``mass``, which
+            gives the plate's resolved ``mass_kg``.
+        """
         out = {}
         for f in self.factors:
             if f.is_dummy:
@@ -222,7 +279,19 @@ class FactorSet:
 
     def check(self, spec: StudySpec) -> None:
         """Each factor at its low and its high end, the others at the spec's values, must be
-        a valid spec (the pydantic bounds of the field and the rules between fields)."""
+        a valid spec (the pydantic bounds of the field and the rules between fields).
+
+        Parameters
+        ----------
+        spec : StudySpec
+            The base spec the ranges are checked against.
+
+        Raises
+        ------
+        FactorError
+            A factor's ``low`` or ``high`` end makes an invalid spec (names the factor, the
+            end and the spec's reason).
+        """
         for f in self.factors:
             if f.is_dummy:
                 continue
@@ -238,6 +307,14 @@ class FactorSet:
                     ) from None
 
     def to_toml(self) -> str:
+        """The set as a factors TOML text that :func:`loads_factors` reads back.
+
+        Returns
+        -------
+        str
+            One ``[factors.NAME]`` table per factor, in order, with ``path``, ``low``,
+            ``high`` and (when not empty) ``description``.
+        """
         import tomli_w
 
         body = {}
@@ -256,8 +333,28 @@ def _number(factor: str, key: str, value: Any) -> float:
 
 
 def loads_factors(text: str, spec: StudySpec | None = None) -> FactorSet:
-    """Parse a factors TOML text; with ``spec``, also check every range against it
-    (:meth:`FactorSet.check`).  ``spec=None`` checks against the default ``StudySpec()``."""
+    """Parse a factors TOML text and check every range against a spec
+    (:meth:`FactorSet.check`).
+
+    Parameters
+    ----------
+    text : str
+        The TOML text: one ``[factors.NAME]`` table per factor with ``path``, ``low``,
+        ``high`` and optionally ``description`` and ``unit`` (at most 64 factors).
+    spec : StudySpec, optional
+        The spec the ranges are checked against (default: ``StudySpec()``).
+
+    Returns
+    -------
+    FactorSet
+        The factors in file order.
+
+    Raises
+    ------
+    FactorError
+        The text is not valid TOML, a factor is malformed (missing or unknown key, a path
+        naming no numeric spec field, ``low >= high``) or its range does not fit ``spec``.
+    """
     if not isinstance(text, str):
         raise FactorError(f"a factors file must be text, not {type(text).__name__}")
     try:
@@ -303,7 +400,25 @@ def loads_factors(text: str, spec: StudySpec | None = None) -> FactorSet:
 
 
 def load_factors(path: str | Path, spec: StudySpec | None = None) -> FactorSet:
-    """Read and check a factors TOML file (see :func:`loads_factors`)."""
+    """Read and check a factors TOML file (see :func:`loads_factors`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The factors file (UTF-8 TOML).
+    spec : StudySpec, optional
+        The spec the ranges are checked against (default: ``StudySpec()``).
+
+    Returns
+    -------
+    FactorSet
+        The factors in file order.
+
+    Raises
+    ------
+    FactorError
+        The file cannot be read, is not UTF-8, or is not a valid factors file for ``spec``.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -315,9 +430,32 @@ def load_factors(path: str | Path, spec: StudySpec | None = None) -> FactorSet:
 
 
 def default_factors_path() -> Path:
-    """The documented default factor set shipped with icecore (``default_factors.toml``)."""
+    """The documented default factor set shipped with icecore (``default_factors.toml``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path of ``default_factors.toml`` in the installed package.
+    """
     return Path(str(resources.files("icecore.sensitivity") / "default_factors.toml"))
 
 
 def default_factors(spec: StudySpec | None = None) -> FactorSet:
+    """The documented default factor set (:func:`default_factors_path`), read and checked.
+
+    Parameters
+    ----------
+    spec : StudySpec, optional
+        The spec the ranges are checked against (default: ``StudySpec()``).
+
+    Returns
+    -------
+    FactorSet
+        The default factors.
+
+    Raises
+    ------
+    FactorError
+        A default range does not fit ``spec``.
+    """
     return load_factors(default_factors_path(), spec)

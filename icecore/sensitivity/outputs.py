@@ -91,11 +91,18 @@ def footprint_statistics(
     Parameters
     ----------
     y, z : (n,) array
-        Crossing coordinates in piece order, NaN for pieces that did not cross.
+        Crossing coordinates in piece order, m, NaN for pieces that did not cross.
     n_struck : int, optional
         Pieces that struck the wing (``struck_fraction`` is NaN without it).
     inlet : InletSpec or (y, z, radius), optional
-        Adds ``ingestion``.
+        Adds ``ingestion``: the inlet disc's centre and radius in the plane, m.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        ``name -> (value, standard error)`` for every statistic of the module table
+        (``ingestion`` only with ``inlet``); fractions are dimensionless, means and
+        standard deviations in m, variances in m².  NaN where a statistic cannot be formed.
     """
     y = np.asarray(y, dtype=float).reshape(-1)
     z = np.asarray(z, dtype=float).reshape(-1)
@@ -124,7 +131,19 @@ def footprint_statistics(
 
 
 def study_statistics(result) -> dict[str, tuple[float, float]]:
-    """:func:`footprint_statistics` of a :class:`~icecore.montecarlo.runner.StudyResult`."""
+    """:func:`footprint_statistics` of a :class:`~icecore.montecarlo.runner.StudyResult`.
+
+    Parameters
+    ----------
+    result : StudyResult
+        A finished study; its plane coordinates, its ``struck`` count and its spec's inlet
+        are used.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        ``name -> (value, standard error)``, as :func:`footprint_statistics`.
+    """
     y, z = result.plane_coordinates()
     counts = result.outcome_counts()
     return footprint_statistics(y, z, n_struck=counts.get("struck", 0), inlet=result.spec.inlet)

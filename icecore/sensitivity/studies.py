@@ -79,7 +79,28 @@ def flow_key(spec: StudySpec) -> str:
 
 
 def sample_specs(base: StudySpec, factors: FactorSet, X: np.ndarray) -> list[StudySpec]:
-    """One spec per design row (all built, hence validated, before anything runs)."""
+    """One spec per design row (all built, hence validated, before anything runs).
+
+    Parameters
+    ----------
+    base : StudySpec
+        The base spec (its ``seed`` is kept in every sample: common random numbers).
+    factors : FactorSet
+        The factors the columns of ``X`` set.
+    X : (runs, len(factors)) array
+        The design matrix (:attr:`Design.X`), factor values in the units of their spec
+        fields.
+
+    Returns
+    -------
+    list of StudySpec
+        ``factors.apply(base, x)`` for every row ``x``, in row order.
+
+    Raises
+    ------
+    FactorError
+        The spec refuses a row's values (the message names the sample).
+    """
     specs = []
     for i, x in enumerate(np.asarray(X, dtype=float)):
         try:
@@ -210,6 +231,38 @@ def evaluate_specs(
     distinct wing and flow); with ``dask=True`` (or a ``client``: a ``distributed.Client``
     or a scheduler address) every sample is one task on a single-threaded worker.  With
     ``out_dir`` each finished sample is kept there and not run again.
+
+    Parameters
+    ----------
+    specs : sequence of StudySpec
+        One spec per sample (:func:`sample_specs`).
+    out_dir : str or path-like, optional
+        The design's results folder; sample ``i`` is kept in ``samples/s-00000i/`` (see
+        the module's layout).  ``None``: nothing is written.
+    progress : callable(done, total), optional
+        Called with the samples finished (those read back from ``out_dir`` included)
+        before the first run and after each sample.
+    threads : int, optional
+        Kernel threads of the in-process runs (default: all cores).
+    client : distributed.Client or str, optional
+        A Dask client or scheduler address (or scheduler-file path); runs on the cluster.
+    dask : bool, default False
+        Run on a private ``LocalCluster`` of ``n_workers`` workers (when no ``client``).
+    n_workers : int, default 2
+        Workers of that local cluster.
+    cancel : threading.Event or callable, optional
+        Checked before each in-process sample and after each Dask sample; when set the
+        evaluation stops.
+    flow_cache : FlowCache, optional
+        The in-process flow cache to use (e.g. one holding the flow of
+        :func:`project_time`); default a new two-entry cache.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per spec, in order; ``NAME`` and ``NAME_se`` (value and standard error)
+        columns for every statistic some sample has (:func:`stats_frame`), in the units of
+        :mod:`icecore.sensitivity.outputs`.
 
     Raises
     ------
@@ -397,14 +450,45 @@ class Projection:
     cores: int
 
     def local(self, runs: int, flows: int) -> float:
-        """Wall seconds in process: every run's pieces, plus one flow per distinct flow."""
+        """Wall seconds in process: every run's pieces, plus one flow per distinct flow.
+
+        Parameters
+        ----------
+        runs : int
+            Samples (studies of ``pieces`` pieces) in the design.
+        flows : int
+            Distinct flows among them (:func:`count_flows`).
+
+        Returns
+        -------
+        float
+            ``runs * pieces * piece_s + flows * flow_s``, s.
+        """
         return runs * self.pieces * self.piece_s + flows * self.flow_s
 
     def cluster(self, runs: int, flows: int, workers: int, task_overhead_s: float = 0.005) -> float:
         """Wall seconds on ``workers`` single-threaded Dask workers of this machine's core
         speed: each worker runs ``ceil(runs / workers)`` samples at one core
         (``cores x piece_s`` a piece) and solves each distinct flow it meets once, at one
-        core (``cores x flow_s``, pessimistic: the table build is partly parallel)."""
+        core (``cores x flow_s``, pessimistic: the table build is partly parallel).
+
+        Parameters
+        ----------
+        runs : int
+            Samples in the design.
+        flows : int
+            Distinct flows among them (:func:`count_flows`); a worker solves at most one
+            per sample it runs.
+        workers : int
+            Single-threaded Dask workers (>= 1).
+        task_overhead_s : float, default 0.005
+            Scheduling cost of one task, s.
+
+        Returns
+        -------
+        float
+            Projected wall time, s.
+        """
         per_worker = math.ceil(runs / workers)
         flows_per_worker = min(flows, per_worker)
         one_core = self.cores
@@ -418,7 +502,26 @@ def project_time(
     base: StudySpec, probe_pieces: int = 200, threads: int | None = None
 ) -> tuple[Projection, object]:
     """Time one fresh flow (solve + fast-field table) and ``probe_pieces`` pieces of the
-    base spec here; returns the :class:`Projection` and the flow (reuse it)."""
+    base spec here; returns the :class:`Projection` and the flow (reuse it).
+
+    Parameters
+    ----------
+    base : StudySpec
+        The base spec; its wing and flow are solved and a study of its first
+        ``probe_pieces`` pieces is run (in process, nothing written).
+    probe_pieces : int, default 200
+        Pieces of the probe study (1 to ``base.n_trajectories``).
+    threads : int, optional
+        Kernel threads (default: all cores); also the ``cores`` of the projection.
+
+    Returns
+    -------
+    projection : Projection
+        Seconds per piece and per new flow on this machine, ``base.n_trajectories``
+        pieces per sample.
+    flow : FlowSolution
+        The solved flow of ``base`` (with its fast-field table built), to pass on.
+    """
     import os
 
     from icecore.flow.solver import solve_flow
@@ -438,4 +541,17 @@ def project_time(
 
 
 def count_flows(specs: Sequence[StudySpec]) -> int:
+    """How many distinct flows (flow solutions and fast-field tables) ``specs`` need.
+
+    Parameters
+    ----------
+    specs : sequence of StudySpec
+        The samples' specs.
+
+    Returns
+    -------
+    int
+        The number of distinct flow keys: specs share a flow when their wing (or aircraft),
+        flow, plane position, velocity model and release span range are the same.
+    """
     return len({flow_key(s) for s in specs})
