@@ -19,7 +19,21 @@ class SavedFigures(list):
 
 def figure_html(fig: go.Figure, offline: bool = True) -> str:
     """A figure as a standalone HTML page: plotly.js inlined (``offline``, ~3.5 MB) or
-    loaded from the CDN."""
+    loaded from the CDN.
+
+    Parameters
+    ----------
+    fig : plotly.graph_objects.Figure
+        The figure.
+    offline : bool, default True
+        Inline plotly.js (the page works without a network); ``False`` loads it from the
+        CDN (a small page).
+
+    Returns
+    -------
+    str
+        A full HTML document.
+    """
     return fig.to_html(include_plotlyjs=True if offline else "cdn", full_html=True)
 
 
@@ -122,6 +136,11 @@ def png_exporter() -> Iterator[None]:
     exporter.  It starts on the first PNG asked for (a block that writes none starts
     nothing); when kaleido or a browser is missing it is not retried for every figure:
     each PNG is skipped with the same reason.
+
+    Yields
+    ------
+    None
+        Nothing: a ``with`` block; the outermost block closes the exporter on exit.
     """
     if _EXPORTERS.stack:
         yield

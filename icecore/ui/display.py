@@ -133,7 +133,20 @@ def airfoil_label(wing) -> str:
 
 
 def wing_line(wing) -> str:
-    """e.g. ``NACA0012 wing, span 5 m, root chord 1 m, taper 1, sweep 0°, 18 × 5 panels``."""
+    """e.g. ``NACA0012 wing, span 5 m, root chord 1 m, taper 1, sweep 0°, 18 × 5 panels``.
+
+    Parameters
+    ----------
+    wing : WingSpec
+        The wing.
+
+    Returns
+    -------
+    str
+        Airfoil, span (m; "(mirrored)" for a mirrored wing), root chord (m), taper, sweep
+        and (when not zero) dihedral and twist (degrees), and the chordwise × spanwise
+        panels.
+    """
     w = wing
     parts = [
         f"{airfoil_label(w)} wing, span {w.span:g} m" + (" (mirrored)" if w.mirror else ""),
@@ -150,12 +163,36 @@ def wing_line(wing) -> str:
 
 
 def flow_line(flow) -> str:
-    """e.g. ``113 m/s, AOA 5°, ρ 0.77 kg/m³``."""
+    """e.g. ``113 m/s, AOA 5°, ρ 0.77 kg/m³``.
+
+    Parameters
+    ----------
+    flow : FlowSpec
+        The free stream.
+
+    Returns
+    -------
+    str
+        Speed (m/s), angle of attack (degrees) and air density (kg/m³).
+    """
     return f"{flow.speed:g} m/s, AOA {flow.aoa_deg:g}°, ρ {flow.density:g} kg/m³"
 
 
 def case_line(spec) -> str:
-    """A study in one line: wing · flow · plate · shed point · plane · N."""
+    """A study in one line: wing · flow · plate · shed point · plane · N.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study (a wing or an aircraft study).
+
+    Returns
+    -------
+    str
+        :func:`wing_line` (or the aircraft's name and components), :func:`flow_line`, the
+        plate (mm and g), where pieces are shed (m), the plane's x (m), and the number of
+        pieces and the seed, joined by `` · ``.
+    """
     p = spec.plate
     ac = getattr(spec, "aircraft", None)
     line = getattr(spec.shed, "line", None)
@@ -229,7 +266,19 @@ def _spec_summary(spec) -> str:
 
 
 def spec_text(spec) -> str:
-    """Plain text: the one-line case and the fields (sub-specs one line each)."""
+    """Plain text: the one-line case and the fields (sub-specs one line each).
+
+    Parameters
+    ----------
+    spec : StudySpec or any other icecore spec
+        The spec shown (``WingSpec``, ``FlowSpec``, ``PlateSpec``, ...).
+
+    Returns
+    -------
+    str
+        Lines: ``Name: summary``, then one line per sub-spec and one for the remaining
+        fields (``name = value unit``).
+    """
     name = type(spec).__name__
     lines = [f"{name}: {_spec_summary(spec)}"]
     for sub, value in _sub_specs(spec):
@@ -272,7 +321,18 @@ def _header(kind: str, line: str, extra: str = "") -> str:
 
 def spec_html(spec) -> str:
     """HTML: the one-line case and a table of the fields; values that differ from the
-    defaults are bold."""
+    defaults are bold.
+
+    Parameters
+    ----------
+    spec : StudySpec or any other icecore spec
+        The spec shown.
+
+    Returns
+    -------
+    str
+        An HTML fragment (a ``<div class="icecore-repr">``); user text is escaped.
+    """
     subs = _sub_specs(spec)
     rows = []
     for sub, value in subs:
@@ -333,11 +393,36 @@ def _flow_case(sol) -> str:
 
 
 def flow_repr(sol) -> str:
+    """The ``repr`` of a flow solution: the case, panels, CL and CDi in one line.
+
+    Parameters
+    ----------
+    sol : FlowSolution
+        A solved flow (of a wing or a closed body).
+
+    Returns
+    -------
+    str
+        ``FlowSolution(<wing> · <flow>; N panels, CL = ..., CDi = ...)``.
+    """
     k = _flow_numbers(sol)
     return f"FlowSolution({_flow_case(sol)}; {k['panels']} panels, CL = {_num(k['cl'])}, CDi = {_num(k['cdi'])})"
 
 
 def flow_text(sol) -> str:
+    """Plain text: the case, panels and solve time, CL, CDi and CM with their cross-checks.
+
+    Parameters
+    ----------
+    sol : FlowSolution
+        A solved flow.
+
+    Returns
+    -------
+    str
+        Four lines: the case; body and wake panels and the solve time (s); CL by pressure
+        and by Kutta–Joukowski; CDi by pressure and in the Trefftz plane, and CM.
+    """
     k = _flow_numbers(sol)
     return "\n".join(
         [
@@ -350,7 +435,19 @@ def flow_text(sol) -> str:
 
 
 def flow_html(sol) -> str:
-    """HTML: the case in one line, and panels, CL, CDi, CM with their cross-checks."""
+    """HTML: the case in one line, and panels, CL, CDi, CM with their cross-checks.
+
+    Parameters
+    ----------
+    sol : FlowSolution
+        A solved flow.
+
+    Returns
+    -------
+    str
+        An HTML fragment: the case and a table of panels, planform (area m², aspect
+        ratio; wings only), CL, CDi, CM and the solve time (s).
+    """
     k = _flow_numbers(sol)
     rows = [
         ("panels", f"{k['panels']:,} body + {k['wake']:,} wake"),
@@ -432,6 +529,19 @@ def _ingestion_text(res, ing) -> str:
 
 
 def result_repr(res) -> str:
+    """The ``repr`` of a study result: the case, the outcome counts and the status in one
+    line.
+
+    Parameters
+    ----------
+    res : StudyResult
+        A finished (or cancelled) study.
+
+    Returns
+    -------
+    str
+        ``StudyResult(<case>; N pieces: k crossed, ...; complete)``.
+    """
     k = _result_numbers(res)
     c = k["counts"]
     outcomes = ", ".join(f"{v:,} {name}" for name, v in c.items())
@@ -452,6 +562,21 @@ def _timing_line(res) -> str:
 
 
 def result_text(res) -> str:
+    """Plain text: the case and status, outcome counts and shares, the footprint's means
+    and standard deviations, the ingestion probability and the timings.
+
+    Parameters
+    ----------
+    res : StudyResult
+        A finished (or cancelled) study.
+
+    Returns
+    -------
+    str
+        Lines: the status and case; outcomes (count and %); crossing y and z, mean ± std
+        (ddof = 1), m; ingestion (with its 95 % interval, or why there is none); timings
+        (s), when recorded.
+    """
     k = _result_numbers(res)
     n = max(k["n"], 1)
     lines = [
@@ -468,7 +593,19 @@ def result_text(res) -> str:
 
 def result_html(res) -> str:
     """HTML: the case in one line, outcome counts, footprint means and standard
-    deviations, the ingestion probability, timings, and the spec (folded)."""
+    deviations, the ingestion probability, timings, and the spec (folded).
+
+    Parameters
+    ----------
+    res : StudyResult
+        A finished (or cancelled) study.
+
+    Returns
+    -------
+    str
+        An HTML fragment (a ``<div class="icecore-repr">``; means and standard deviations
+        in m), with :func:`spec_html` of the study's spec in a ``<details>`` element.
+    """
     k = _result_numbers(res)
     n = max(k["n"], 1)
     counts = k["counts"]
@@ -504,14 +641,38 @@ THESIS_NS = (50, 200, 500, 1000, 5000)
 
 def pdf_sizes(n: int) -> list[int]:
     """Study sizes the app's Statistics page compares by default: the largest three of the
-    thesis's N (50, 200, 500, 1000, 5000) up to ``n``, and ``n``."""
+    thesis's N (50, 200, 500, 1000, 5000) up to ``n``, and ``n``.
+
+    Parameters
+    ----------
+    n : int
+        Pieces in the study.
+
+    Returns
+    -------
+    list of int
+        Up to three sizes, increasing, the last ``n`` (e.g. ``[500, 1000, 2000]`` for
+        2000).
+    """
     choices = sorted({m for m in THESIS_NS if m <= n} | {int(n)})
     return choices[-3:]
 
 
 def convergence_sizes(n: int) -> tuple[int, ...]:
     """Study sizes of the convergence curves (as the app's Statistics page): the thesis's
-    N plus a log-spaced grid up to ``n``."""
+    N plus a log-spaced grid up to ``n``.
+
+    Parameters
+    ----------
+    n : int
+        Pieces in the study.
+
+    Returns
+    -------
+    tuple of int
+        Distinct sizes, increasing: 30 log-spaced values from ``min(20, n)`` to ``n``
+        (rounded down), the thesis's N up to ``n``, and ``n``.
+    """
     grid = np.unique(np.geomspace(min(20, n), n, 30).astype(int)) if n >= 2 else np.array([n])
     thesis = [m for m in THESIS_NS if m <= n]
     return tuple(sorted({int(v) for v in grid} | set(thesis) | {int(n)}))
@@ -541,14 +702,46 @@ class StudyPlots:
     def footprint(self, inlet=None, wing=None):
         """Crossings on the plane with the wing and the inlet
         (:func:`~icecore.plots.footprint_figure`); ``inlet=None`` draws the spec's inlet
-        with its ingestion probability, ``False`` none."""
+        with its ingestion probability, ``False`` none.
+
+        Parameters
+        ----------
+        inlet : InletSpec, (y, z, radius), mapping, None or False, optional
+            The inlet drawn as a circle (m); None: the spec's inlet (if any); False: none.
+        wing : WingSpec, FlowSolution, None or False, optional
+            The wing drawn at the plane; None: the study spec's wing; False: none.
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            The crossed pieces on the plane (y across, z up, m, equal scale), the wing and
+            the inlet.
+        """
         from icecore import plots
 
         return plots.footprint_figure(self.result, wing=wing, inlet=inlet)
 
     def density(self, kind: str = "heatmap", grid_shape: tuple[int, int] = (80, 80)):
         """P(Y, Z) by a 2D KDE as a heat map (with the wing) or a surface
-        (:func:`~icecore.plots.density_figure`)."""
+        (:func:`~icecore.plots.density_figure`).
+
+        Parameters
+        ----------
+        kind : {"heatmap", "surface"}, default "heatmap"
+            A heat map with the study spec's wing, or a 3D surface (no wing).
+        grid_shape : (int, int), default (80, 80)
+            KDE grid points along y and z.
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            The density, 1/m², over the crossing y and z, m.
+
+        Raises
+        ------
+        ValueError
+            Fewer than 3 crossings, or crossings on a line.
+        """
         from icecore import plots
 
         y, z = self._coords()
@@ -557,7 +750,27 @@ class StudyPlots:
 
     def pdf(self, axis: str = "y", ns=None, fit: bool = True):
         """P(Y) or P(Z) of the first N pieces for each N in ``ns`` (default
-        :func:`pdf_sizes`), with the fit of the largest (:func:`~icecore.plots.pdf_figure`)."""
+        :func:`pdf_sizes`), with the fit of the largest (:func:`~icecore.plots.pdf_figure`).
+
+        Parameters
+        ----------
+        axis : {"y", "z"}, default "y"
+            Which crossing coordinate: Y with a normal fit, Z with the split binormal.
+        ns : sequence of int, optional
+            Study sizes (the first N pieces each; default :func:`pdf_sizes`).
+        fit : bool, default True
+            Draw the fit of the largest sample.
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            One KDE line (1/m, over the coordinate in m) per size, plus the fit.
+
+        Raises
+        ------
+        ValueError
+            ``axis`` is not ``"y"`` or ``"z"``.
+        """
         from icecore import plots
 
         axis = _check_axis(axis)
@@ -568,7 +781,24 @@ class StudyPlots:
 
     def ecdf(self, axis: str = "y"):
         """Empirical against fitted CDF with the Kolmogorov–Smirnov test: the normal fit of
-        Y, the split binormal of Z (:func:`~icecore.plots.ecdf_figure`)."""
+        Y, the split binormal of Z (:func:`~icecore.plots.ecdf_figure`).
+
+        Parameters
+        ----------
+        axis : {"y", "z"}, default "y"
+            Which crossing coordinate (all crossed pieces).
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            The empirical CDF, the fitted CDF and the KS result (for Z, of function 1 and
+            function 2), over the coordinate in m.
+
+        Raises
+        ------
+        ValueError
+            ``axis`` is not ``"y"`` or ``"z"``.
+        """
         from icecore import plots
         from icecore.stats import fit_binormal, fit_normal, ks_components, ks_test
 
@@ -585,7 +815,30 @@ class StudyPlots:
     def convergence(self, axis: str = "y", quantity: str = "mean", ns=None, eps: float = 0.01):
         """Mean or variance of Y or Z against N with 95 % bands (Z: function 1 and 2
         separately) (:func:`~icecore.plots.convergence_figure`); ``ns`` defaults to
-        :func:`convergence_sizes`."""
+        :func:`convergence_sizes`.
+
+        Parameters
+        ----------
+        axis : {"y", "z"}, default "y"
+            Which crossing coordinate; Z is split at z = 0 into function 1 and 2.
+        quantity : {"mean", "var"}, default "mean"
+            The estimate drawn (m, or m² for the variance).
+        ns : sequence of int, optional
+            Study sizes (the first N pieces each; default :func:`convergence_sizes`).
+        eps : float, default 0.01
+            Tolerance of the thesis's convergence rule, m on the mean and m² on the
+            variance (:func:`icecore.stats.convergence_table`).
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            Per component, the estimate against N with its 95 % band.
+
+        Raises
+        ------
+        ValueError
+            ``axis`` is not ``"y"`` or ``"z"``.
+        """
         from icecore import plots
         from icecore.stats import component_convergence, convergence_table
 
@@ -603,7 +856,22 @@ class StudyPlots:
         """Fly the study's first ``n_paths`` pieces again (the same initial conditions)
         with their paths recorded every ~0.5 ms, through the study's flow and fast field,
         as the app's Trajectories page does: a
-        :class:`~icecore.particle.trajectory.BatchResult`."""
+        :class:`~icecore.particle.trajectory.BatchResult`.
+
+        Parameters
+        ----------
+        n_paths : int, default 30
+            Pieces to fly (clipped to 1 ... ``spec.n_trajectories``).
+        flow : FlowSolution, optional
+            The flow to fly through (default: the result's flow, else the study spec's,
+            solved or taken from the cache).
+
+        Returns
+        -------
+        BatchResult
+            The pieces' outcomes and their paths, a point every ``round(5e-4 / dt)`` steps
+            (about 0.5 ms).
+        """
         from icecore.montecarlo.runner import flow_for, fly_pieces
 
         spec = self.result.spec
@@ -616,7 +884,25 @@ class StudyPlots:
     def trajectories(self, n_paths: int = 30, view: str = "3d", batch=None, flow=None):
         """The first ``n_paths`` pieces' trajectories in 3D or the ``"xz"`` / ``"yz"`` view
         (:func:`~icecore.plots.trajectories_figure`); pass ``batch`` from :meth:`paths` to
-        draw several views of one flight."""
+        draw several views of one flight.
+
+        Parameters
+        ----------
+        n_paths : int, default 30
+            Pieces drawn (and flown, when ``batch`` is None).
+        view : {"3d", "xz", "yz"}, default "3d"
+            3D, side (x downstream, z up) or front (y spanwise, z up) view; all but the
+            front view also draw the collection plane.
+        batch : BatchResult, optional
+            Paths already flown (:meth:`paths`); default: fly them now.
+        flow : FlowSolution, optional
+            The flow (default: the result's flow, else the study spec's).
+
+        Returns
+        -------
+        plotly.graph_objects.Figure
+            One line per piece (m), coloured by outcome, and the wing.
+        """
         from icecore import plots
         from icecore.montecarlo.runner import flow_for
 
