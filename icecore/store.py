@@ -96,7 +96,23 @@ def check_parquet_schema(schema, path: Path) -> None:
     ``arrow.py_extension_type`` unpickles its payload, CVE-2023-47248) and pandas metadata
     naming Python-object or extension dtypes (``numpy_type`` other than a plain NumPy
     dtype or a string column) raise :class:`StoreError` before any data is converted, so
-    the guarantee does not rest on the installed pyarrow alone."""
+    the guarantee does not rest on the installed pyarrow alone.
+
+    Parameters
+    ----------
+    schema : pyarrow.Schema
+        The file's schema (``pyarrow.parquet.read_schema``), read before the data.
+    path : pathlib.Path
+        The file, named in the error message only.
+
+    Raises
+    ------
+    StoreError
+        A column declares an Arrow extension type, the pandas metadata cannot be parsed,
+        or it names a column's ``numpy_type`` that is neither a plain NumPy dtype (bool,
+        integer, float, complex, datetime, timedelta; categoricals pass by their codes)
+        nor that of a string column.
+    """
     import json
 
     import numpy as np

@@ -166,7 +166,23 @@ class PanelMesh:
             )
 
     def panels_of(self, name: str) -> np.ndarray:
-        """Indices of the panels of component ``name``."""
+        """Indices of the panels of component ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of :attr:`component_names`.
+
+        Returns
+        -------
+        numpy.ndarray of int64
+            Panel indices, increasing.
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not a component of the mesh.
+        """
         if name not in self.component_names:
             raise KeyError(f"no component {name!r}; components: {list(self.component_names)}")
         return np.flatnonzero(self.component == self.component_names.index(name))
@@ -197,6 +213,44 @@ class PanelMesh:
         ``require_closed`` the mesh must be watertight, consistently oriented and outward
         (positive enclosed volume), else :class:`MeshError`.  ``component`` (N,) and
         ``component_names`` tag each panel with the component it belongs to.
+
+        Parameters
+        ----------
+        vertices : (V, 3) array_like of float
+            Vertex coordinates, m (finite).
+        quads : (N, 4) array_like of int
+            Vertex indices of each panel's corners, in order (counter-clockwise seen from
+            outside for an outward normal); a repeated index makes a triangle.
+        trailing_edge : TrailingEdge, optional
+            The Kutta edge of a lifting surface, stored on the mesh.
+        require_closed : bool, default True
+            Require a watertight, consistently oriented mesh with outward normals.
+        cut_edges : iterable of (int, int), default ()
+            Vertex-index pairs (indices into ``vertices``) whose edges the neighbour graph
+            does not cross.
+        merge_tol : float, default 1e-12
+            Vertices closer than this fraction of the mesh's largest extent are merged.
+        info : dict, optional
+            Free-form metadata kept in :attr:`info` (e.g. ``"body"``, the name of a single
+            body).
+        component : (N,) array_like of int, optional
+            Component index of each panel into ``component_names`` (default all 0).
+        component_names : sequence of str, default ()
+            One name per component (default: ``info["body"]``, else ``"body"``).
+
+        Returns
+        -------
+        PanelMesh
+            The mesh with merged vertices, panel geometry, local frames and neighbours;
+            ``closed`` tells whether it is watertight and consistently oriented.
+
+        Raises
+        ------
+        MeshError
+            Wrong shapes, no panels, NaN or inf vertices, indices out of range, degenerate
+            (zero-area) panels, component tags out of range, or (``require_closed``) open,
+            non-manifold or misoriented edges or inward normals; the message locates the
+            first offending panels.
         """
         v = np.ascontiguousarray(vertices, dtype=np.float64)
         q = np.ascontiguousarray(quads, dtype=np.int64)

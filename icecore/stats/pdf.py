@@ -235,15 +235,48 @@ class NormalFit:
         return stats.norm(loc=self.mean, scale=self.std)
 
     def pdf(self, x: npt.ArrayLike) -> FloatArray:
-        """Probability density at ``x``."""
+        """Probability density at ``x``.
+
+        Parameters
+        ----------
+        x : array_like of float
+            Values, in the unit of the fitted samples (m for a crossing coordinate).
+
+        Returns
+        -------
+        numpy.ndarray or float
+            Probability density, in the inverse unit of ``x`` (1/m for a coordinate in m).  Same shape as ``x`` (a float for a scalar).
+        """
         return stats.norm.pdf(x, loc=self.mean, scale=self.std)
 
     def logpdf(self, x: npt.ArrayLike) -> FloatArray:
-        """Log of the probability density at ``x``."""
+        """Log of the probability density at ``x``.
+
+        Parameters
+        ----------
+        x : array_like of float
+            Values, in the unit of the fitted samples (m for a crossing coordinate).
+
+        Returns
+        -------
+        numpy.ndarray or float
+            Natural log of the density (of 1/unit of ``x``).  Same shape as ``x`` (a float for a scalar).
+        """
         return stats.norm.logpdf(x, loc=self.mean, scale=self.std)
 
     def cdf(self, x: npt.ArrayLike) -> FloatArray:
-        """Cumulative distribution function at ``x``."""
+        """Cumulative distribution function at ``x``.
+
+        Parameters
+        ----------
+        x : array_like of float
+            Values, in the unit of the fitted samples (m for a crossing coordinate).
+
+        Returns
+        -------
+        numpy.ndarray or float
+            P(X <= x), in [0, 1].  Same shape as ``x`` (a float for a scalar).
+        """
         return stats.norm.cdf(x, loc=self.mean, scale=self.std)
 
 
