@@ -191,7 +191,7 @@ def case_line(spec) -> str:
     str
         :func:`wing_line` (or the aircraft's name and components), :func:`flow_line`, the
         plate (mm and g), where pieces are shed (m), the plane's x (m), and the number of
-        pieces and the seed, joined by `` · ``.
+        pieces and the seed, joined by middle dots (``·``).
     """
     p = spec.plate
     ac = getattr(spec, "aircraft", None)
