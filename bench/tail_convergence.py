@@ -13,7 +13,6 @@ the htail's share of the lift-curve slope, and the change from the default.  Wri
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 
