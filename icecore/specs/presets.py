@@ -61,8 +61,9 @@ def aft_engine_jet() -> dict[str, Any]:
                 root_chord=1.5,
                 taper=0.55,
                 sweep_deg=25.0,
-                # 64 x 8: the tail's small load is converged (docs: aircraft.md)
-                n_span=8,
+                # 64 x 16: the tail's small load is converged, the strip the fin trims
+                # included (docs: aircraft.md)
+                n_span=16,
                 mirror=True,
                 **{**tail, "n_chord": 64},
             ),
