@@ -175,6 +175,9 @@ class StudyResult:
         energy_threshold: float | None = None,
         level: float = 0.95,
         method: str = "wilson",
+        *,
+        by: str | None = None,
+        bins=10,
     ):
         """What the pieces hit, how hard, and which engine took them in
         (:func:`icecore.stats.risk.risk_tables`): the probability of each outcome per
@@ -191,15 +194,27 @@ class StudyResult:
             Confidence level of every interval.
         method : {'wilson', 'clopper-pearson'}
             Interval of every proportion.
+        by : {None, 'station'}
+            ``"station"``: the risk map along the study's shed line instead
+            (:meth:`station_risk`).
+        bins : int or sequence of float, default 10
+            With ``by="station"``: equal bins over the line or their edges, m.
 
         Returns
         -------
-        RiskTables
+        RiskTables or pandas.DataFrame
             :class:`icecore.stats.risk.RiskTables`: the outcome, impact-energy and
-            ingestion tables (pandas DataFrames).
+            ingestion tables (pandas DataFrames); with ``by="station"`` the table of
+            :func:`icecore.stats.risk.station_risk`.
         """
         from icecore.stats.risk import risk_tables
 
+        if by is not None:
+            if by != "station":
+                raise ValueError(
+                    f"by = {by!r}: the risk is mapped by 'station' or not at all (None)"
+                )
+            return self.station_risk(bins, energy_threshold, level, method)
         components, engines = self.component_names()
         return risk_tables(
             self.footprints,
@@ -208,6 +223,46 @@ class StudyResult:
             energy_threshold=energy_threshold,
             inlet=self.spec.inlet,
             level=level,
+            method=method,
+        )
+
+    def station_risk(
+        self,
+        bins=10,
+        energy_threshold: float | None = None,
+        level: float = 0.95,
+        method: str = "wilson",
+    ) -> pd.DataFrame:
+        """The risk map along the study's shed line (``spec.shed.line``): per station bin,
+        the probability of ingestion per engine, of a strike per component and of an
+        impact above ``energy_threshold`` (J), each with its interval
+        (:func:`icecore.stats.risk.station_risk`; an int ``bins`` divides the line's
+        [start, end] equally).
+
+        Raises
+        ------
+        ValueError
+            A study without a shed line or a table without ``shed_station``, bad ``bins``.
+        """
+        from icecore.stats.risk import station_risk
+
+        line = self.spec.shed.line
+        if line is None:
+            raise ValueError(
+                "risk(by='station') needs a study shed along a line (spec.shed.line); "
+                "this one sheds every piece from one station"
+            )
+        if "shed_station" not in self.footprints.columns:
+            raise ValueError("risk(by='station'): the footprints have no 'shed_station' column")
+        components, engines = self.component_names()
+        return station_risk(
+            self.footprints,
+            bins,
+            components,
+            engines,
+            energy_threshold,
+            level,
+            span=(line.start, line.end),
             method=method,
         )
 

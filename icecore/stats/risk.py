@@ -25,7 +25,15 @@ from statsmodels.stats.proportion import proportion_confint
 from ._common import inlet_disc
 from .ingestion import ingestion_probability
 
-__all__ = ["OUTCOMES", "RiskTables", "proportion_interval", "risk_tables"]
+__all__ = [
+    "OUTCOMES",
+    "STATION_COLUMNS",
+    "RiskTables",
+    "proportion_interval",
+    "risk_tables",
+    "station_bins",
+    "station_risk",
+]
 
 #: The outcomes of a piece, in the order the tables list them.
 OUTCOMES = ("crossed", "struck", "ingested", "timeout", "diverged")
@@ -267,3 +275,191 @@ def risk_tables(
         )
     ingestion = pd.DataFrame(irows, columns=["model", "engine", "k", "n", "p", "low", "high"])
     return RiskTables(outcomes, energy_table, ingestion, n, level, method, energy_threshold)
+
+
+# --------------------------------------------------------------------------------------
+# risk along a shed line
+# --------------------------------------------------------------------------------------
+#: The columns of :func:`station_risk`'s table, in order.
+STATION_COLUMNS = [
+    "station_lo",
+    "station_hi",
+    "station_mid",
+    "n",
+    "quantity",
+    "component",
+    "k",
+    "p",
+    "low",
+    "high",
+]
+
+
+def station_bins(
+    bins: int | Sequence[float], span: tuple[float, float] | None = None
+) -> np.ndarray:
+    """The edges (m) of the station bins of :func:`station_risk`.
+
+    Parameters
+    ----------
+    bins : int or sequence of float
+        A number of equal bins over ``span``, or the edges themselves (m, at least two,
+        finite, strictly increasing).
+    span : (float, float), optional
+        The line's first and last station (m, ``ShedLineSpec.start, end``); needed with
+        an int ``bins``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The edges, float, ``len(bins) + 1`` of them for an int.
+
+    Raises
+    ------
+    ValueError
+        A count below 1, a bool, edges that are not a 1-D increasing finite sequence of
+        at least two, or an int without a span (or a span with end <= start).
+    """
+    if isinstance(bins, bool):
+        raise ValueError(f"bins = {bins!r}: give a number of bins (int >= 1) or their edges (m)")
+    if isinstance(bins, (int, np.integer)):
+        if bins < 1:
+            raise ValueError(f"bins = {bins}: the number of station bins must be >= 1")
+        if span is None:
+            raise ValueError(f"bins = {bins}: a number of bins needs the line's (start, end), m")
+        lo, hi = float(span[0]), float(span[1])
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            raise ValueError(f"span = {span!r}: the line's end must be finite and > its start")
+        return np.linspace(lo, hi, int(bins) + 1)
+    try:
+        edges = np.asarray(bins, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"bins = {bins!r}: give a number of bins (int >= 1) or their edges (m)"
+        ) from None
+    if edges.ndim != 1 or edges.size < 2:
+        raise ValueError(f"bins = {bins!r}: the edges must be a flat sequence of at least two (m)")
+    if not np.all(np.isfinite(edges)):
+        raise ValueError(f"bins = {bins!r}: every edge must be finite (m)")
+    if not np.all(np.diff(edges) > 0.0):
+        raise ValueError(f"bins = {bins!r}: the edges must be strictly increasing (m)")
+    return edges
+
+
+def station_risk(
+    footprints: pd.DataFrame,
+    bins: int | Sequence[float] = 10,
+    components: Sequence[str] = (),
+    engines: Sequence[str] = (),
+    energy_threshold: float | None = None,
+    level: float = 0.95,
+    *,
+    span: tuple[float, float] | None = None,
+    method: Literal["wilson", "clopper-pearson"] = "wilson",
+) -> pd.DataFrame:
+    """The risk along a shed line: per station bin, the probability of ingestion per
+    engine, of a strike per component and of an impact above an energy, with intervals.
+
+    Each piece falls in the bin of its ``shed_station`` (bins are [lo, hi), the last one
+    [lo, hi]; a piece outside every bin is in none); within a bin each piece is a
+    Bernoulli trial as in :func:`risk_tables`, the interval that of
+    :func:`proportion_interval`.
+
+    Parameters
+    ----------
+    footprints : pandas.DataFrame
+        One row per released piece with ``shed_station`` (m), ``outcome``, ``component``
+        and ``impact_energy`` (J): a study's footprint table.
+    bins : int or sequence of float, default 10
+        A number of equal bins over ``span`` (by default the stations' own range) or the
+        edges (m), :func:`station_bins`.
+    components : sequence of str
+        Components listed in the ``struck`` rows even where nothing struck them; others
+        found in the table are added.
+    engines : sequence of str
+        Engines listed in the ``ingested`` rows even where nothing was ingested.
+    energy_threshold : float, optional
+        J: add the probability of a strike or an ingestion with ``impact_energy`` above it.
+    level : float, default 0.95
+        Confidence level of every interval.
+    span : (float, float), optional
+        The line's first and last station, m (``ShedLineSpec.start, end``).
+    method : {'wilson', 'clopper-pearson'}
+
+    Returns
+    -------
+    pandas.DataFrame
+        A row per bin x quantity (bins in order along the line, then the quantities), the
+        columns :data:`STATION_COLUMNS`: ``station_lo, station_hi, station_mid`` (m), ``n``
+        (pieces in the bin), ``quantity`` (``"ingested"``, ``"struck"`` or ``"energy>X
+        J"``), ``component`` (the engine, the component, ``"all"`` for any of them), ``k``
+        (pieces of the bin with it), ``p = k / n`` and its interval ``low, high``.  An
+        empty bin has p = 0 and the interval [0, 1]: the table holds no NaN.
+
+    Raises
+    ------
+    ValueError
+        A table without the columns, no pieces, bad ``bins`` (:func:`station_bins`), a
+        negative or non-finite threshold, a bad level or method.
+    """
+    need = {"shed_station", "outcome", "component", "impact_energy"}
+    missing = sorted(need - set(footprints.columns))
+    if missing:
+        raise ValueError(
+            f"footprints lack the columns {missing} (a study's footprint table, shed along a line)"
+        )
+    if len(footprints) == 0:
+        raise ValueError("station_risk needs at least one piece: the risk of no piece is undefined")
+    if energy_threshold is not None and not (
+        np.isfinite(energy_threshold) and energy_threshold >= 0.0
+    ):
+        raise ValueError(f"energy_threshold = {energy_threshold!r}: must be a finite number >= 0 J")
+    proportion_interval(0, 1, level, method)  # checks level and method
+    station = footprints["shed_station"].to_numpy(dtype=float)
+    if span is None and isinstance(bins, (int, np.integer)) and not isinstance(bins, bool):
+        lo, hi = float(np.min(station)), float(np.max(station))
+        span = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
+    edges = station_bins(bins, span)
+    # bin b holds edges[b] <= s < edges[b + 1]; the last bin also holds s == edges[-1]
+    which = np.searchsorted(edges, station, side="right") - 1
+    which[station == edges[-1]] = edges.size - 2
+    which[(station < edges[0]) | (station > edges[-1]) | ~np.isfinite(station)] = -1
+
+    outcome = footprints["outcome"].astype(str).to_numpy()
+    comp = footprints["component"].astype(str).to_numpy()
+    energy = footprints["impact_energy"].to_numpy(dtype=float)
+    struck, ingested = outcome == "struck", outcome == "ingested"
+    quantities: list[tuple[str, str, np.ndarray]] = []
+    for name, mask, names in (
+        ("ingested", ingested, engines),
+        ("struck", struck, components),
+    ):
+        quantities.append((name, ALL, mask))
+        quantities += [(name, c, mask & (comp == c)) for c in _ordered(names, comp[mask])]
+    if energy_threshold is not None:
+        hit = (struck | ingested) & (energy > energy_threshold)
+        quantities.append((f"energy>{energy_threshold:g} J", ALL, hit))
+
+    rows = []
+    for b in range(edges.size - 1):
+        in_bin = which == b
+        n = int(in_bin.sum())
+        lo, hi = float(edges[b]), float(edges[b + 1])
+        for name, c, mask in quantities:
+            k = int(np.count_nonzero(mask & in_bin))
+            plo, phi = proportion_interval(k, n, level, method)
+            rows.append(
+                {
+                    "station_lo": lo,
+                    "station_hi": hi,
+                    "station_mid": 0.5 * (lo + hi),
+                    "n": n,
+                    "quantity": name,
+                    "component": c,
+                    "k": k,
+                    "p": k / n if n else 0.0,
+                    "low": plo,
+                    "high": phi,
+                }
+            )
+    return pd.DataFrame(rows, columns=STATION_COLUMNS)
