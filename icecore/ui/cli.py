@@ -123,15 +123,19 @@ def _run(args: argparse.Namespace) -> int:
         )
     if spec.aircraft is not None or args.energy_threshold is not None:
         _print_risk(res, out, args.energy_threshold)
+    by_station = _write_station_risk(res, out, args.energy_threshold)
     if not args.no_figures:
         from icecore import plots
 
         wing = spec.wing if spec.aircraft is None else False
-        for name, fig in (
+        figures = [
             ("footprints", plots.footprint_figure(res, wing=wing, inlet=spec.inlet)),
             ("pdf_y", plots.pdf_figure({"y": res.plane_coordinates()[0]}, axis="y")),
             ("pdf_z", plots.pdf_figure({"z": res.plane_coordinates()[1]}, axis="z")),
-        ):
+        ]
+        if by_station is not None:
+            figures.append(("risk_by_station", plots.risk_map_figure(by_station)))
+        for name, fig in figures:
             plots.save_figure(fig, out / f"{name}.html", png=False)
     res.footprints.to_csv(out / "footprints.csv", index=False)
     print(f"results in {out}/ (footprints.parquet, footprints.csv, meta.json, figures)")
@@ -163,6 +167,17 @@ def _print_risk(res, out, threshold) -> None:
         ("ingestion", risk.ingestion),
     ):
         table.to_csv(out / f"risk_{name}.csv", index=False)
+
+
+def _write_station_risk(res, out, threshold):
+    """The risk map along a shed line (``res.risk(by="station")``, 10 equal bins), written
+    as ``risk_by_station.csv``; None (nothing written) for a study without a shed line."""
+    if res.spec.shed.line is None or not len(res.footprints):
+        return None
+    table = res.risk(by="station", bins=10, energy_threshold=threshold)
+    table.to_csv(out / "risk_by_station.csv", index=False)
+    print(f"risk along the shed line: risk_by_station.csv ({table['station_lo'].nunique()} bins)")
+    return table
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -434,7 +449,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--no-figures",
         action="store_true",
-        help="skip the HTML figures (footprints, pdf_y, pdf_z); the tables are written",
+        help="skip the HTML figures (footprints, pdf_y, pdf_z, risk_by_station); the tables are written",
     )
     r.set_defaults(func=_run)
 
