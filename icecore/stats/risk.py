@@ -393,7 +393,8 @@ def station_risk(
         columns :data:`STATION_COLUMNS`: ``station_lo, station_hi, station_mid`` (m), ``n``
         (pieces in the bin), ``quantity`` (``"ingested"``, ``"struck"`` or ``"energy>X
         J"``), ``component`` (the engine, the component, ``"all"`` for any of them), ``k``
-        (pieces of the bin with it), ``p = k / n`` and its interval ``low, high``.  An
+        (pieces of the bin with it), ``p = k / n`` and its interval ``low, high`` (which
+        always contains p: a bound off by a rounding at k = 0 or k = n is clipped to it).  An
         empty bin has p = 0 and the interval [0, 1]: the table holds no NaN.
 
     Raises
@@ -447,7 +448,10 @@ def station_risk(
         lo, hi = float(edges[b]), float(edges[b + 1])
         for name, c, mask in quantities:
             k = int(np.count_nonzero(mask & in_bin))
+            p = k / n if n else 0.0
             plo, phi = proportion_interval(k, n, level, method)
+            # Wilson's bound at k = 0 (k = n) can miss p by a rounding (5.6e-17): clip it
+            plo, phi = min(plo, p), max(phi, p)
             rows.append(
                 {
                     "station_lo": lo,
@@ -457,7 +461,7 @@ def station_risk(
                     "quantity": name,
                     "component": c,
                     "k": k,
-                    "p": k / n if n else 0.0,
+                    "p": p,
                     "low": plo,
                     "high": phi,
                 }
