@@ -35,8 +35,8 @@ def risk_map_figure(
         :func:`icecore.stats.risk.station_risk` (``StudyResult.risk(by="station")``).
     quantities : sequence of (str, str), optional
         The (quantity, component) pairs to draw, e.g. ``[("ingested", "nacelle_r")]``
-        (default: every pair of the table; the ``"all"`` rows only where a quantity has
-        no other, or more than one other, component).
+        (default: every pair of the table; the ``"all"`` row of a quantity only where
+        more than one of its components is drawn, or none).
     drop_zero : bool, default True
         Leave out a pair whose probability is zero in every bin (named in the title's
         note), so the map shows what the pieces did.
@@ -64,10 +64,15 @@ def risk_map_figure(
         raise ValueError(f"table lacks the columns {missing} (icecore.stats.risk.station_risk)")
     pairs = list(dict.fromkeys(zip(table["quantity"], table["component"], strict=True)))
     if quantities is None:
+        nonzero = set(
+            zip(table["quantity"][table["p"] > 0], table["component"][table["p"] > 0], strict=True)
+        )
         chosen = []
         for q in dict.fromkeys(table["quantity"]):
             own = [p for p in pairs if p[0] == q and p[1] != "all"]
-            chosen += own if len(own) == 1 else [p for p in pairs if p[0] == q]
+            live = [p for p in own if p in nonzero or not drop_zero]
+            # one component (left) is the "all" row itself: draw it alone
+            chosen += live if len(live) == 1 else [p for p in pairs if p[0] == q]
     else:
         chosen = [tuple(p) for p in quantities]
         unknown = [p for p in chosen if p not in pairs]

@@ -227,3 +227,12 @@ def test_cli_writes_risk_by_station(tmp_path, small_wing_body):
     assert list(t.columns) == STATION_COLUMNS and not t.isna().any().any()
     assert t.drop_duplicates("station_lo")["n"].sum() == 4 and t["station_lo"].nunique() == 10
     assert (out / "risk_by_station.html").exists() and (out / "footprints.html").exists()
+
+
+def test_figure_of_one_engine_of_two_draws_that_engine_alone():
+    pieces = PIECES.replace({"component": {"nacelle": "nacelle_r"}})
+    t = station_risk(pieces, 3, ["wing"], ["nacelle_r", "nacelle_l"])
+    fig = plots.risk_map_figure(t)
+    names = [tr.name for tr in fig.data if tr.showlegend is not False]
+    assert [n for n in names if n.startswith("ingested")] == ["ingested: nacelle_r"]
+    assert "ingested nacelle_l" in fig.layout.title.text
