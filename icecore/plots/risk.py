@@ -85,7 +85,6 @@ def risk_map_figure(
     for q, c in chosen:
         t = table[(table["quantity"] == q) & (table["component"] == c)].sort_values("station_mid")
         if drop_zero and quantities is None and not (t["p"] > 0).any():
-            dropped.append(f"{q} {c}")
             continue
         top = max(top, float(t["high"].max()))
         color = OUTCOME_COLORS.get(q) if c == "all" else None
@@ -129,6 +128,8 @@ def risk_map_figure(
                 ),
             )
         )
+    if drop_zero and quantities is None:
+        dropped = [f"{q} {c}" for q, c in pairs if (q, c) not in nonzero and c != "all"]
     if dropped:
         title += f"<br><sup>zero in every bin: {', '.join(dropped)}</sup>"
     _layout(fig, title, height=520)
