@@ -85,9 +85,10 @@ class Projection:
         return "; ".join(out) or "nothing to compute"
 
 
-#: The united aircraft mesh over its components' panels (the union's cut triangles):
-#: 6,072 / 4,656 on ``aft_engine_jet()``, 4,197 / 3,584 on ``thesis_wing_body()``.
-UNION_PANEL_FACTOR = 1.3
+#: The united aircraft mesh over its components' panels (the union's cut triangles, the
+#: body panels split along the wakes, less what the bodies trim away): 9,310 / 7,856 on
+#: ``aft_engine_jet()``, 4,197 / 3,584 on ``thesis_wing_body()``.
+UNION_PANEL_FACTOR = 1.2
 
 
 def _wing_panels(wing) -> int:

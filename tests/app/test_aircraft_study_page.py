@@ -78,8 +78,7 @@ def test_caches_and_cost_key_on_the_whole_aircraft():
     from pages import _cache as cache
 
     jet, body = AircraftSpec.aft_engine_jet(), AircraftSpec.thesis_wing_body()
-    # the united meshes' counts (the estimate counts the wing inside the body, cut away)
-    assert abs(aircraft_panels(jet) / 8286 - 1) < 0.10
+    assert abs(aircraft_panels(jet) / 9310 - 1) < 0.05  # the united meshes' counts
     assert abs(aircraft_panels(body) / 4197 - 1) < 0.15
     a = ic.StudySpec(aircraft=small_aircraft(), velocity_model="exact")
     b = ic.StudySpec(
