@@ -71,22 +71,30 @@ def test_fast_and_exact_fly_the_same_pieces(sol):
     assert np.median(d) < 1e-3, f"median end-point difference {np.median(d) * 1e3:.2f} mm"
 
 
-def test_another_release_point_reuses_the_whole_body_tables(sol, fast):
-    """Issue 19 items 3 and 6 on several bodies: release 0.15 m further out along the
-    wing and the whole-body levels share their lattice points with the first plan's (the
-    corridor moves with the release; the rectangular wing's spacing does not), so the new
-    tables evaluate a small part of what a fresh build does, and still meet the contract
-    next to the new release point."""
-    spec = SPEC.replace(shed=SPEC.shed.replace(span_y=SPEC.shed.span_y + 0.15))
-    fast.complete()  # the first plan's whole tables
-    other = sol.fast_field(spec.plane_x, **field_region(spec)).complete()
-    assert other is not fast
-    # the shed wing's near levels and the cluster tier span 0.8 chord about the release:
-    # a 0.15 chord step renews about a fifth of them, the corridor a few per cent
-    assert 0 < other.evaluated < 0.3 * fast.evaluated
-    rng = np.random.default_rng(11)
+def test_every_station_of_the_surface_reads_one_field(sol, fast):
+    """A new shed station, or a shed line, on the same surface reads the first study's
+    fast field (its tables are filled where the new pieces go, not built again), and the
+    field meets the contract next to the new stations and flies their pieces as the exact
+    field does."""
+    wing = SPEC.aircraft.components[0].wing
+    root = 0.6  # outside the fuselage (radius 0.5 m)
+    others = [
+        SPEC.replace(shed=SPEC.shed.replace(span_y=root + 0.1)),
+        SPEC.replace(shed=SPEC.shed.replace(span_y=0.9 * wing.span)),
+        SPEC.replace(shed=ic.ShedSpec(line=ic.ShedLineSpec(start=root, end=wing.span))),
+    ]
+    for spec in others:
+        assert sol.fast_field(spec.plane_x, **field_region(spec)) is fast
     mesh = sol.mesh
-    pts = off_panel_points(mesh, rng, 1500, h_max=0.1, sel=mesh.component == 0)
-    pts = pts[~sol.inside(pts)]
-    err = np.abs(other.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
-    assert err.max() <= TOL
+    rng = np.random.default_rng(11)
+    for spec in others[:2]:
+        y = spec.shed.span_y
+        pts = off_panel_points(mesh, rng, 3000, h_max=0.1, sel=mesh.component == 0)
+        pts = pts[(np.abs(pts[:, 1] - y) < 0.3) & ~sol.inside(pts)]
+        err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
+        assert len(pts) > 100 and err.max() <= TOL, f"y = {y}: {err.max():.2e} U"
+        _, f = fly_pieces(spec, 0, 12, flow=sol)
+        _, e = fly_pieces(spec.replace(velocity_model="exact"), 0, 12, flow=sol)
+        assert np.array_equal(f.outcome, e.outcome)
+        d = np.linalg.norm(f.final_position - e.final_position, axis=1)
+        assert np.median(d) < 1e-3, f"y = {y}: median end-point difference {np.median(d):.2e} m"

@@ -201,12 +201,16 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
     ext = hi_k - lo_k
     scale = np.median(ext, axis=1)
     # the shed surface's span axis (its longest extent across the stream) and its chord
-    # at the stations: the streamwise extent of its panels there
+    # at the stations: the streamwise extent of its panels about each release point,
+    # averaged (a swept edge's whole length would otherwise count its sweep as chord)
     ax = 1 + int(np.argmax(ext[s, 1:]))
-    band = (comp == s) & (
-        np.abs(mesh.centroids[:, ax] - centre[ax]) <= 0.5 * (r_hi - r_lo)[ax] + 0.5 * scale[s]
-    )
-    chord = float(np.ptp(corners[band][:, :, 0])) if band.any() else float(scale[s])
+    on_s = comp == s
+    chords = []
+    for p in rel:
+        band = on_s & (np.abs(mesh.centroids[:, ax] - p[ax]) <= 0.5 * scale[s])
+        if band.any():
+            chords.append(float(np.ptp(corners[band][:, :, 0])))
+    chord = float(np.mean(chords)) if chords else float(scale[s])
     scale[s] = chord
     if plane_x is None:
         plane_x = float(r_hi[0] + 6.5 * chord)
@@ -248,14 +252,14 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
         lab = _kmeans(mesh.centroids[idx], max(1, round(len(idx) / ppc)))
         labels[idx] = lab + nxt
         nxt += int(lab.max()) + 1
-    # the cluster tier's own groups: the shed surface's clusters that reach its box (a
-    # cluster further away is smooth there, and joins the rest)
+    # the cluster tier's own groups: the clusters that reach its box, of any component (a
+    # fuselage's next to a wing root as well as the wing's own; summed exactly there they
+    # cost a piece passing the junction twice the edges).  A cluster further away is
+    # smooth there, and joins the rest
     reach = 0.5 * chord
     own_mask = np.zeros(nxt, dtype=bool)
     for c in range(nxt):
         sel = labels == c
-        if comp[sel][0] != s:
-            continue
         pts = corners[sel].reshape(-1, 3)
         own_mask[c] = bool(
             np.all(pts.max(axis=0) >= tier_box[0] - reach)
