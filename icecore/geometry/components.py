@@ -202,22 +202,8 @@ def revolve(
 
 def fuselage_sections(spec: FuselageSpec, s: np.ndarray) -> tuple[np.ndarray, ...]:
     """Section half-width, half-height and centre-line height at x = s (m from the nose):
-    the radius profile (a body of revolution) or the nose / cylinder / tail-cone shape."""
-    s = np.asarray(s, dtype=float)
-    if spec.radius_profile is not None:
-        px, pr = np.asarray(spec.radius_profile, dtype=float).T
-        r = np.interp(s, px, pr)
-        return r, r, np.zeros_like(s)
-    L, ln, lt = spec.length, spec.nose_length, spec.tail_length
-    shape = np.ones_like(s)
-    nose = s < ln
-    # an elliptic nose: r / R = sqrt(1 - (1 - x/Ln)^2), round at the tip
-    shape[nose] = np.sqrt(np.clip(1.0 - (1.0 - s[nose] / ln) ** 2, 0.0, 1.0))
-    xi = np.clip((s - (L - lt)) / lt, 0.0, 1.0)
-    tail = xi > 0
-    # a tail cone r / R = 1 - xi^2: tangent to the cylinder, closing to a point
-    shape[tail] = 1.0 - xi[tail] ** 2
-    return 0.5 * spec.width * shape, 0.5 * spec.height * shape, spec.tail_upsweep * xi**2
+    :meth:`FuselageSpec.sections`."""
+    return spec.sections(s)
 
 
 def fuselage_mesh(spec: FuselageSpec) -> PanelMesh:

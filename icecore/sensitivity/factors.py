@@ -457,5 +457,14 @@ def default_factors(spec: StudySpec | None = None) -> FactorSet:
     ------
     FactorError
         A default range does not fit ``spec``.
+
+    Notes
+    -----
+    A spec that sheds along a line (``shed.line``, an aircraft study's default) places
+    its pieces along the span by the line's distribution, so the span jitter is left out.
     """
-    return load_factors(default_factors_path(), spec)
+    fs = load_factors(default_factors_path())
+    if spec is not None and spec.shed.line is not None:
+        fs = fs.subset([f.name for f in fs.factors if f.path != "sampling.span_jitter"])
+    fs.check(spec if spec is not None else StudySpec())
+    return fs

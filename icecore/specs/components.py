@@ -215,6 +215,58 @@ class FuselageSpec(_Spec):
                 )
         return self
 
+    def sections(self, s):
+        """Section half-width, half-height and centre-line height (m) at ``s`` (m behind
+        the nose tip, a float or an array): the radius profile (a body of revolution) or
+        the nose / cylinder / tail-cone shape.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Stations behind the nose tip, m.
+
+        Returns
+        -------
+        half_width, half_height, centre_z : numpy.ndarray
+            Each the shape of ``s``, m.
+        """
+        import numpy as np
+
+        s = np.asarray(s, dtype=float)
+        if self.radius_profile is not None:
+            px, pr = np.asarray(self.radius_profile, dtype=float).T
+            r = np.interp(s, px, pr)
+            return r, r, np.zeros_like(s)
+        L, ln, lt = self.length, self.nose_length, self.tail_length
+        shape = np.ones_like(s)
+        nose = s < ln
+        # an elliptic nose: r / R = sqrt(1 - (1 - x/Ln)^2), round at the tip
+        shape[nose] = np.sqrt(np.clip(1.0 - (1.0 - s[nose] / ln) ** 2, 0.0, 1.0))
+        xi = np.clip((s - (L - lt)) / lt, 0.0, 1.0)
+        tail = xi > 0
+        # a tail cone r / R = 1 - xi^2: tangent to the cylinder, closing to a point
+        shape[tail] = 1.0 - xi[tail] ** 2
+        return 0.5 * self.width * shape, 0.5 * self.height * shape, self.tail_upsweep * xi**2
+
+    def contains(self, point) -> bool:
+        """Whether ``point`` (3,) m, in the aircraft frame, lies inside the smooth shape
+        the mesh is drawn from.
+
+        Parameters
+        ----------
+        point : (3,) array_like
+            m, aircraft frame.
+
+        Returns
+        -------
+        bool
+        """
+        x, y, z = (float(v) - float(o) for v, o in zip(point, self.position))
+        if not 0.0 < x < self.length:
+            return False
+        a, b, zc = (float(v) for v in self.sections(x))
+        return a > 0.0 and b > 0.0 and (y / a) ** 2 + ((z - zc) / b) ** 2 < 1.0
+
 
 class NacelleSpec(_Spec):
     """A through-flow engine nacelle: a cowl of revolution about an axis along x, with an

@@ -14,7 +14,7 @@ from icecore.specs.base import MAX_TRAJECTORIES, SpecError, _fail, _Spec
 from icecore.specs.components import FuselageSpec, SurfaceSpec, surface_point
 from icecore.specs.flow import FlowSpec
 from icecore.specs.piece import PlateSpec
-from icecore.specs.shed import ShedSpec
+from icecore.specs.shed import ShedLineSpec, ShedSpec
 from icecore.specs.wing import WingSpec
 
 
@@ -81,6 +81,55 @@ class InletSpec(_Spec):
         le=100.0,
         description="radius of the inlet disc, m",
     )
+
+
+#: The default number of pieces of an aircraft study, shed along the wing's whole leading
+#: edge: about 200 pieces in each tenth of the span, so that each bin of the spanwise risk
+#: map (:meth:`StudyResult.risk` with ``by="station"``) reads a probability of a few per
+#: cent to within about +-3 points (the 95 % Wilson interval at 4 % and 200 pieces is
+#: 1.9-7.7 %), and the whole line's ingestion of under 1 % to within about half its value.
+AIRCRAFT_N_TRAJECTORIES = 2000
+
+#: The default shed line starts this fraction of the root chord outboard of where the
+#: leading edge leaves the fuselage, so that every piece starts outside the body's facets.
+ROOT_CLEARANCE = 0.02
+
+
+def default_shed_line(aircraft: AircraftSpec, surface: str = "wing") -> ShedLineSpec | None:
+    """The shed line along the whole leading edge of ``surface``, root to tip: from where
+    it leaves every fuselage (plus :data:`ROOT_CLEARANCE` root chords) to its tip, in the
+    surface's own span stations (m); None when the aircraft has no such surface or the
+    whole edge lies inside a body.
+
+    Parameters
+    ----------
+    aircraft : AircraftSpec
+    surface : str
+        The lifting surface's name.
+
+    Returns
+    -------
+    ShedLineSpec or None
+    """
+    surf = next((c for c in aircraft.surfaces if c.name == surface), None)
+    if surf is None:
+        return None
+    w = surf.wing
+    fuselages = [c for c in aircraft.components if isinstance(c, FuselageSpec)]
+    t_sweep, t_dih = math.tan(math.radians(w.sweep_deg)), math.tan(math.radians(w.dihedral_deg))
+
+    def inside(y: float) -> bool:
+        p = surface_point(surf, (y * t_sweep, y, y * t_dih))
+        return any(f.contains(p) for f in fuselages)
+
+    n = 2000
+    root = next((w.span * k / n for k in range(n + 1) if not inside(w.span * k / n)), None)
+    if root is None:
+        return None
+    start = math.ceil((root + ROOT_CLEARANCE * w.root_chord * (root > 0.0)) * 1000.0) / 1000.0
+    if start >= w.span:
+        return None
+    return ShedLineSpec(start=start, end=w.span)
 
 
 class StudySpec(_Spec):
@@ -280,6 +329,15 @@ class StudySpec(_Spec):
         return self
 
     def _check_aircraft(self) -> StudySpec:
+        # the defaults of an aircraft study: the wing's whole leading edge, and enough
+        # pieces to read its spanwise risk map (AIRCRAFT_N_TRAJECTORIES)
+        given = self.model_fields_set
+        if "shed" not in given and not self.sampling.span_jitter:
+            line = default_shed_line(self.aircraft)
+            if line is not None:
+                object.__setattr__(self, "shed", ShedSpec(line=line))
+        if "n_trajectories" not in given:
+            object.__setattr__(self, "n_trajectories", AIRCRAFT_N_TRAJECTORIES)
         if self.wing != WingSpec():
             _fail(
                 "StudySpec",

@@ -5,6 +5,8 @@ Spec and sampling checks run on ``aft_engine_jet()`` without solving its flow; t
 the small test aircraft of ``test_aircraft_study.py`` (~580 panels) and a few pieces.
 """
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -390,3 +392,29 @@ def test_engine_without_an_inlet_face_is_refused():
     ):
         check_engines(s, aircraft_mesh(buried))
     check_engines(small_study(), aircraft_mesh(AC))  # the small aircraft's engine is fine
+
+
+def test_an_aircraft_study_sheds_along_the_whole_leading_edge_by_default():
+    """The default aircraft study sheds along the wing's leading edge from where it leaves
+    the fuselage to the tip.  On the jet the root is where the edge line (z = z0 + y tan
+    dihedral, at the wing's x the cylinder's radius R) meets the circle y² + z² = R²."""
+    from icecore.specs.study import AIRCRAFT_N_TRAJECTORIES, ROOT_CLEARANCE
+
+    s = ic.StudySpec(aircraft=JET)
+    wing = JET.components[1]
+    assert wing.name == "wing" and s.n_trajectories == AIRCRAFT_N_TRAJECTORIES
+    line = s.shed.line
+    assert line is not None and line.distribution == "uniform" and line.end == wing.wing.span
+    R, z0 = 0.5 * JET.components[0].width, wing.position[2]
+    t = math.tan(math.radians(wing.wing.dihedral_deg))
+    # y² + (z0 + t y)² = R²
+    a, b, c = 1 + t * t, 2 * z0 * t, z0 * z0 - R * R
+    root = (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+    assert line.start - ROOT_CLEARANCE * wing.wing.root_chord == pytest.approx(root, abs=5e-3)
+    # what the user gives is kept; a span jitter means a station; a wing keeps 500
+    assert ic.StudySpec(aircraft=JET, shed=ic.ShedSpec()).shed.line is None
+    jit = ic.StudySpec(aircraft=JET, sampling=ic.SamplingSpec(span_jitter=0.1))
+    assert jit.shed.line is None
+    assert ic.StudySpec(aircraft=JET, n_trajectories=30).n_trajectories == 30
+    assert ic.StudySpec().n_trajectories == 500 and ic.StudySpec().shed.line is None
+    assert loads_toml(dumps_toml(s)) == s and s.replace(seed=2).shed == s.shed
