@@ -163,7 +163,7 @@ def test_api_covers_the_public_names(site):
     for module, names in [
         ("icecore.stats", ["summarize", "fit_binormal", "ks_test", "ingestion_probability"]),
         ("icecore.sensitivity", ["run_sensitivity", "analyze", "default_factors"]),
-        ("icecore.montecarlo.distributed", ["run_sweep"]),
+        ("icecore.montecarlo.sweep", ["run_sweep", "run_envelope"]),
     ]:
         for name in names:
             assert f"{module}.{name}" in generated, f"{module}.{name}"

@@ -1,6 +1,7 @@
-"""Monte-Carlo studies and parameter sweeps on a Dask cluster.
+"""Monte-Carlo studies on a Dask cluster.
 
-:func:`run_study` runs one footprint study and :func:`run_sweep` an AOA x sweep x N grid
+:func:`run_study` runs one footprint study and :func:`~icecore.montecarlo.sweep.run_sweep`
+(in :mod:`icecore.montecarlo.sweep`) an AOA x sweep x N grid
 on a ``dask.distributed`` cluster.  Every chunk of pieces is one task that calls
 :func:`icecore.montecarlo.runner.run_chunk` on a worker with one kernel thread, so the
 footprints are **bitwise identical** to the in-process
@@ -42,7 +43,7 @@ How it works
   in-process runner: a run killed half-way is finished by ``run_study(...,
   resume=True)`` here, by ``icecore run --resume`` or by the in-process runner, and the
   final footprints are identical to an uninterrupted run.
-* **Sweeps share N.**  :func:`run_sweep` flies ``max(n)`` pieces once per (aoa, sweep)
+* **Sweeps share N.**  :func:`~icecore.montecarlo.sweep.run_sweep` flies ``max(n)`` pieces once per (aoa, sweep)
   pair and gives the case of ``n`` pieces the first ``n`` rows: piece *i* is the same
   piece in every study of the same seed, so the first ``n`` pieces of a study of N *are*
   the study of n (bitwise).  All cases' chunks share one task queue, so small cases do not
@@ -67,7 +68,8 @@ tasks are single-threaded numba kernels, and as many worker processes as cores):
 or from Python::
 
     from distributed import Client
-    from icecore.montecarlo.distributed import run_study, run_sweep
+    from icecore.montecarlo.distributed import run_study
+    from icecore.montecarlo.sweep import run_sweep
     with Client("tcp://HEAD:8786") as client:
         res = run_study(spec, client=client, results_dir="run1")
         cases = run_sweep(spec, aoa_deg=[0, 5, 10], sweep_deg=[0, 30], n=[500, 5000],
@@ -95,10 +97,9 @@ call again with ``resume=True`` (``icecore sweep ... --resume``).
 from __future__ import annotations
 
 import hashlib
-import math
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -129,20 +130,16 @@ from icecore.montecarlo.runner import (  # noqa: F401  (MIN_CHUNK, MAX_CHUNK, de
     run_chunk,
 )
 from icecore.montecarlo.sampling import field_region, sample
-from icecore.particle.trajectory import OUTCOME_NAMES
 from icecore.progress import progress_callback, progress_close, progress_stage
 from icecore.specs import SpecError, StudySpec, dumps_toml
 from icecore.store import write_parquet
 
 __all__ = [
     "run_study",
-    "run_sweep",
     "local_client",
     "connect",
     "warm_workers",
     "WarmupPlugin",
-    "sweep_summary",
-    "case_name",
     "default_chunk_size",
 ]
 
@@ -613,217 +610,3 @@ def run_study(
         result.save(rdir)
     progress_close(progress)
     return result
-
-
-def case_name(aoa_deg: float, sweep_deg: float, n: int) -> str:
-    """Folder name of a sweep case, e.g. ``aoa5_sweep30_n200``.
-
-    Parameters
-    ----------
-    aoa_deg : float
-        Angle of attack, degrees (written with up to 12 significant digits).
-    sweep_deg : float
-        Sweep angle, degrees.
-    n : int
-        Study size (trajectories).
-
-    Returns
-    -------
-    str
-        ``f"aoa{aoa_deg:.12g}_sweep{sweep_deg:.12g}_n{n}"``.
-    """
-    return f"aoa{float(aoa_deg):.12g}_sweep{float(sweep_deg):.12g}_n{int(n)}"
-
-
-def _unique(values, what: str, cast) -> list:
-    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-        values = [values]
-    out = []
-    for v in values:
-        if isinstance(v, bool):
-            raise SpecError(f"{what} = {v!r}: must be a number")
-        try:
-            c = cast(v)
-        except (TypeError, ValueError, OverflowError):
-            raise SpecError(f"{what} = {v!r}: must be a number") from None
-        if cast is int and c != v:
-            raise SpecError(f"{what} = {v!r}: must be an integer")
-        if c not in out:
-            out.append(c)
-    if not out:
-        raise SpecError(f"{what}: give at least one value")
-    return out
-
-
-def run_sweep(
-    base: StudySpec,
-    aoa_deg=None,
-    sweep_deg=None,
-    n=None,
-    client: Client | str | None = None,
-    *,
-    progress: Progress | None = None,
-    chunk_size: int | None = None,
-    n_workers: int = 2,
-    out_dir: str | Path | None = None,
-    resume: bool = False,
-    cancel: threading.Event | Callable[[], bool] | None = None,
-    flow_on: Literal["client", "cluster", "workers"] = "client",
-) -> dict[tuple[float, float, int], StudyResult]:
-    """Run ``base`` for every (angle of attack, sweep, number of pieces) on a Dask cluster.
-
-    Parameters
-    ----------
-    base : StudySpec
-        Everything but the swept values (wing, plate, seed, dt, ...).
-    aoa_deg, sweep_deg : float or list of float, optional
-        ``FlowSpec.aoa_deg`` and ``WingSpec.sweep_deg`` values (default: the base's).
-    n : int or list of int, optional
-        Study sizes (default: ``base.n_trajectories``).  ``max(n)`` pieces fly once per
-        (aoa, sweep); the case of ``n`` pieces is their first ``n`` (bitwise the study of
-        ``n``: piece i is the same piece in every study of one seed).
-    client, chunk_size, n_workers, cancel, flow_on :
-        As for :func:`run_study`; all cases' chunks share one task queue.
-    progress : callable(done, total), True, False or None
-        Pieces finished over all (aoa, sweep) pairs (``total = pairs x max(n)``); ``True``
-        or ``None`` as for :func:`run_study` (a bar, with a set-up step per pair).
-    out_dir : path, optional
-        One results folder per case, :func:`case_name` (``aoa5_sweep30_n200``), readable
-        with :func:`icecore.load_study`, and ``summary.csv`` (:func:`sweep_summary`).  The
-        ``max(n)`` folder of each pair is also its run folder (chunks written as they
-        finish); ``resume=True`` finishes an interrupted sweep.
-
-    Returns
-    -------
-    dict
-        ``(aoa_deg, sweep_deg, n) -> StudyResult``, in grid order (aoa, then sweep, then n).
-        With ``cancel`` set, only the cases whose pieces all flew.
-
-    Raises
-    ------
-    SpecError
-        A grid value out of range (checked for every case before anything runs).
-    """
-    if not isinstance(base, StudySpec):
-        raise SpecError(f"base must be a StudySpec, got {type(base).__name__}")
-    t0 = time.perf_counter()
-    aoas = _unique(base.flow.aoa_deg if aoa_deg is None else aoa_deg, "aoa_deg", float)
-    sweeps = _unique(base.wing.sweep_deg if sweep_deg is None else sweep_deg, "sweep_deg", float)
-    ns = sorted(_unique(base.n_trajectories if n is None else n, "n", int))
-    n_max = ns[-1]
-    flow_on = _check_flow_on(flow_on)
-    chunk_size = _check_chunk(chunk_size)
-    is_cancelled = _cancel_fn(cancel)
-    specs: dict[tuple[float, float], StudySpec] = {}
-    for a in aoas:
-        for s in sweeps:
-            data = base.model_dump(exclude_none=True)
-            data["flow"]["aoa_deg"] = a
-            data["wing"]["sweep_deg"] = s
-            data["n_trajectories"] = n_max
-            specs[(a, s)] = StudySpec(**data)  # validates every case first
-            for k in ns[:-1]:
-                StudySpec(**{**data, "n_trajectories": k})
-    names = [case_name(a, s, k) for a in aoas for s in sweeps for k in ns]
-    if len(set(names)) != len(names):
-        raise SpecError(
-            "aoa_deg / sweep_deg values too close to tell apart in folder names (12 significant digits)"
-        )
-    out = Path(out_dir) if out_dir is not None else None
-    progress = progress_callback(progress, "Sweep")
-    steps = 2 + len(specs)
-    progress_stage(progress, "connecting to the cluster", 0, steps)
-    with _client_for(client, n_workers) as cl:
-        progress_stage(progress, "warming the workers' kernels", 1, steps)
-        warm = warm_workers(cl)
-        chunk = chunk_size or default_chunk_size(n_max * len(specs), _worker_threads(cl))
-        cases = {}
-        for i, (key, sp) in enumerate(specs.items()):
-            what = (
-                "flow and field of" if flow_on == "client" else "case"
-            )  # else built on the cluster, in the tasks
-            progress_stage(
-                progress,
-                f"{what} AOA {key[0]:g}°, sweep {key[1]:g}° ({i + 1} of {len(specs)})",
-                2 + i,
-                steps,
-            )
-            cases[key] = _prepare_case(
-                sp, chunk, out / case_name(*key, n_max) if out else None, resume, None, flow_on
-            )
-        t1 = time.perf_counter()
-        _execute(cl, list(cases.values()), progress, is_cancelled, flow_on)
-    elapsed = time.perf_counter() - t1
-    results: dict[tuple[float, float, int], StudyResult] = {}
-    for (a, s), case in cases.items():
-        footprints, complete = case.prefix()
-        for k in ns:
-            if len(footprints) < k:
-                continue
-            sp = case.spec if k == n_max else case.spec.replace(n_trajectories=k)
-            fp = footprints if k == n_max else footprints.iloc[:k].reset_index(drop=True)
-            timings = {
-                "flow_s": case.flow_s,
-                "trajectories_s": elapsed,
-                "total_s": time.perf_counter() - t0,
-                "warmup_s": max(warm.values(), default=0.0),
-                "workers": len(warm),
-                "shared_with_n": n_max,
-            }
-            res = StudyResult(sp, fp, True, timings, case.flow)
-            results[(a, s, k)] = res
-            if out is not None:
-                res.save(out / case_name(a, s, k))
-    if out is not None and results:
-        from icecore.store import atomic_write_bytes
-
-        atomic_write_bytes(out / "summary.csv", sweep_summary(results).to_csv(index=False).encode())
-    progress_close(progress)
-    return results
-
-
-def sweep_summary(results: dict[tuple[float, float, int], StudyResult]) -> pd.DataFrame:
-    """One row per case: ``aoa_deg, sweep_deg, n``, the outcome counts, and the mean and
-    standard deviation (ddof = 1; NaN with fewer than two crossings) of the crossing y and
-    z, m, and the case folder name.
-
-    Parameters
-    ----------
-    results : dict
-        ``(aoa_deg, sweep_deg, n) -> StudyResult``, as returned by :func:`run_sweep`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``aoa_deg, sweep_deg, n``, the piece counts ``crossed, struck, timeout,
-        diverged, ingested``, ``mean_y, std_y, mean_z, std_z`` (m; the mean NaN with no
-        crossing) and ``folder`` (:func:`case_name`); one row per case, in the order of
-        ``results``.
-    """
-    rows = []
-    for (a, s, k), res in results.items():
-        crossed = res.crossed
-        y, z = crossed["y"].to_numpy(), crossed["z"].to_numpy()
-        row = {"aoa_deg": a, "sweep_deg": s, "n": k, **res.outcome_counts()}
-        row.update(
-            {
-                "mean_y": float(y.mean()) if y.size else math.nan,
-                "std_y": float(y.std(ddof=1)) if y.size > 1 else math.nan,
-                "mean_z": float(z.mean()) if z.size else math.nan,
-                "std_z": float(z.std(ddof=1)) if z.size > 1 else math.nan,
-                "folder": case_name(a, s, k),
-            }
-        )
-        rows.append(row)
-    cols = [
-        "aoa_deg",
-        "sweep_deg",
-        "n",
-        *OUTCOME_NAMES[1:],
-        "mean_y",
-        "std_y",
-        "mean_z",
-        "std_z",
-        "folder",
-    ]
-    return pd.DataFrame(rows, columns=cols)

@@ -76,7 +76,8 @@ def proportion_interval(
     if n == 0:
         return 0.0, 1.0
     lo, hi = proportion_confint(int(k), int(n), alpha=1.0 - level, method=_METHODS[method])
-    return float(lo), float(hi)
+    # both bounds are exact at k = 0 and k = n (the Wilson formula leaves rounding there)
+    return (0.0 if k == 0 else float(lo)), (1.0 if k == n else float(hi))
 
 
 @dataclass(frozen=True)

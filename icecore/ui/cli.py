@@ -221,50 +221,22 @@ def _sweep_base(args: argparse.Namespace):
     return spec.replace(**changes) if changes else spec
 
 
-def _sweep(args: argparse.Namespace) -> int:
-    """``icecore sweep``: every AOA x sweep x N case on a Dask cluster, one results folder
-    per case and ``summary.csv``."""
-    from pathlib import Path
-
+def _on_cluster(args: argparse.Namespace, out, run, close):
+    """``run(client)`` on ``--scheduler`` (or a local cluster, client None), its failures as
+    :class:`SpecError` (an unreachable scheduler, a worker that died: ``--resume``)."""
+    from icecore.montecarlo import distributed as dist
     from icecore.specs import SpecError
 
-    base = _sweep_base(args)
     if args.workers < 1:
         raise SpecError(f"--workers = {args.workers}: must be >= 1")
     if not args.connect_timeout > 0:
         raise SpecError(f"--connect-timeout = {args.connect_timeout}: must be > 0 s")
-    from icecore.montecarlo import distributed as dist
-
-    aoas = args.aoa if args.aoa else [base.flow.aoa_deg]
-    sweeps = args.sweep if args.sweep else [base.wing.sweep_deg]
-    ns = args.n if args.n else [base.n_trajectories]
-    out = Path(args.out)
-    where = args.scheduler or f"a local cluster of {args.workers} worker(s) on 127.0.0.1"
-    print(
-        f"icecore sweep: AOA {' '.join(f'{a:g}' for a in aoas)} deg x sweep {' '.join(f'{s:g}' for s in sweeps)} deg "
-        f"x N {' '.join(str(n) for n in ns)}, dt {base.dt:g} s on {where} -> {out}",
-        flush=True,
-    )
-    cb, close = _progress_bar("trajectories")
     try:
-        if args.scheduler:
-            client = dist.connect(args.scheduler, timeout=args.connect_timeout)
-        else:
-            client = None
+        client = (
+            dist.connect(args.scheduler, timeout=args.connect_timeout) if args.scheduler else None
+        )
         try:
-            results = dist.run_sweep(
-                base,
-                aoas,
-                sweeps,
-                ns,
-                client,
-                progress=cb,
-                chunk_size=args.chunk_size,
-                n_workers=args.workers,
-                out_dir=out,
-                resume=args.resume,
-                flow_on=args.flow_on,
-            )
+            return run(client)
         finally:
             if client is not None:
                 client.close()
@@ -279,9 +251,110 @@ def _sweep(args: argparse.Namespace) -> int:
         ) from None
     finally:
         close()
+
+
+def _envelope(args: argparse.Namespace) -> int:
+    """``icecore envelope``: one study per AOA x speed x shed line x piece size, on a Dask
+    cluster or in this process; one folder per case and ``envelope.csv``."""
+    import time
+    from pathlib import Path
+
     import pandas as pd
 
-    summary = dist.sweep_summary(results)
+    from icecore.montecarlo import sweep
+    from icecore.specs import SpecError
+
+    base = _sweep_base(args)
+    if args.n is not None:
+        base = base.replace(n_trajectories=args.n)
+    lines = None
+    if args.line:
+        lines = []
+        for text in args.line:
+            try:
+                a, b = (float(v) for v in text.split(":"))
+            except ValueError:
+                raise SpecError(f"--line {text!r}: must be START:END, span stations in m") from None
+            lines.append((a, b))
+    specs = sweep.envelope_specs(base, args.aoa, args.speed, lines, args.size)
+    out = Path(args.out)
+    n_all = sum(s.n_trajectories for s in specs.values())
+    where = (
+        "this process"
+        if args.in_process
+        else (args.scheduler or f"a local cluster of {args.workers} worker(s) on 127.0.0.1")
+    )
+    print(f"icecore envelope: {len(specs)} cases, {n_all:,} pieces on {where} -> {out}", flush=True)
+    t0 = time.perf_counter()
+
+    def run(client):
+        return sweep.run_envelope(
+            base, args.aoa, args.speed, lines, args.size, client, in_process=args.in_process,
+            progress=cb, chunk_size=args.chunk_size, n_workers=args.workers, out_dir=out,
+            resume=args.resume, flow_on=args.flow_on,
+        )  # fmt: skip
+
+    cb, close = _progress_bar("trajectories")
+    if args.in_process:
+        try:
+            _, summary = run(None)
+        finally:
+            close()
+    else:
+        _, summary = _on_cluster(args, out, run, close)
+    wall = time.perf_counter() - t0
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(
+            summary.drop(columns=["folder"]).to_string(
+                index=False, float_format=lambda v: f"{v:.4g}"
+            )
+        )
+    print(
+        f"{len(summary)} cases, {n_all:,} pieces in {wall:.1f} s ({1e3 * wall / max(n_all, 1):.3f} ms a piece) "
+        f"in {out}/ (one folder per case; envelope.csv)"
+    )
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    """``icecore sweep``: every AOA x sweep x N case on a Dask cluster, one results folder
+    per case and ``summary.csv``."""
+    from pathlib import Path
+
+    base = _sweep_base(args)
+    from icecore.montecarlo import sweep
+
+    aoas = args.aoa if args.aoa else [base.flow.aoa_deg]
+    sweeps = args.sweep if args.sweep else [base.wing.sweep_deg]
+    ns = args.n if args.n else [base.n_trajectories]
+    out = Path(args.out)
+    where = args.scheduler or f"a local cluster of {args.workers} worker(s) on 127.0.0.1"
+    print(
+        f"icecore sweep: AOA {' '.join(f'{a:g}' for a in aoas)} deg x sweep {' '.join(f'{s:g}' for s in sweeps)} deg "
+        f"x N {' '.join(str(n) for n in ns)}, dt {base.dt:g} s on {where} -> {out}",
+        flush=True,
+    )
+
+    def run(client):
+        return sweep.run_sweep(
+            base,
+            aoas,
+            sweeps,
+            ns,
+            client,
+            progress=cb,
+            chunk_size=args.chunk_size,
+            n_workers=args.workers,
+            out_dir=out,
+            resume=args.resume,
+            flow_on=args.flow_on,
+        )
+
+    cb, close = _progress_bar("trajectories")
+    results = _on_cluster(args, out, run, close)
+    import pandas as pd
+
+    summary = sweep.sweep_summary(results)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(
             summary.drop(columns=["folder"]).to_string(
@@ -292,6 +365,77 @@ def _sweep(args: argparse.Namespace) -> int:
         f"{len(results)} cases in {out}/ (one folder per case: footprints.parquet, meta.json; summary.csv)"
     )
     return 0
+
+
+def _cluster_arguments(s) -> None:
+    """The seed, time step and Dask options that ``sweep`` and ``envelope`` share."""
+    s.add_argument("--seed", type=int, help="random seed of every case (default: the spec's, 1)")
+    s.add_argument("--dt", type=float, help="time step, s")
+    s.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a running Dask scheduler, tcp://host:8786, or its scheduler file "
+        "(default: start a local cluster)",
+    )
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="local-cluster worker processes, one thread each (default 2)",
+    )
+    s.add_argument(
+        "--chunk-size", type=int, help="pieces per task (default: ~8 tasks per worker, 64 .. 1024)"
+    )
+    s.add_argument(
+        "--flow-on",
+        choices=["client", "cluster", "workers"],
+        default="client",
+        help="solve the flow (and its velocity tables) here and broadcast it (default), in one task per case "
+        "on the cluster, or on each worker",
+    )
+    s.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=30.0,
+        help="seconds to wait for --scheduler (default 30)",
+    )
+
+
+def _add_envelope_parser(sub) -> None:
+    e = sub.add_parser(
+        "envelope",
+        help="one study per AOA x speed x shed line x piece size, on Dask or in process (envelope.csv)",
+        description="Fly the study of a TOML spec (or the defaults) for every angle of attack x speed x "
+        "shed line x piece size: each case N pieces (-n, default the spec's), on a local Dask cluster "
+        "(--workers), a running scheduler (--scheduler) or in this process (--in-process). The flow "
+        "basis makes a new AOA or speed cost no panel solve, and one fast field per lifting surface "
+        "serves every shed line: the cost is the flights. Writes one folder per case and envelope.csv "
+        "(outcome counts and the probability of ingestion with its 95%% interval per case).",
+    )
+    e.add_argument("spec", nargs="?", help="StudySpec TOML file (default: thesis Table 3.2 case)")
+    e.add_argument("--aoa", type=float, nargs="+", metavar="DEG", help="angles of attack, deg")
+    e.add_argument("--speed", type=float, nargs="+", metavar="M_S", help="flight speeds, m/s")
+    e.add_argument(
+        "--line",
+        nargs="+",
+        metavar="START:END",
+        help="shed lines along the shed surface's leading edge, span stations in m (default: the spec's)",
+    )
+    e.add_argument(
+        "--size",
+        type=float,
+        nargs="+",
+        metavar="K",
+        help="factors on the plate's length, width and thickness at the same density (default 1)",
+    )
+    e.add_argument("-n", "--n", type=int, help="pieces per case (default: the spec's)")
+    e.add_argument(
+        "--in-process", action="store_true", help="run the cases here, one after another (no Dask)"
+    )
+    _cluster_arguments(e)
+    e.add_argument("--out", default="envelope", help="results folder (default: envelope)")
+    e.add_argument("--resume", action="store_true", help="finish an envelope interrupted in --out")
+    e.set_defaults(func=_envelope)
 
 
 def _add_sweep_parser(sub) -> None:
@@ -326,36 +470,7 @@ def _add_sweep_parser(sub) -> None:
         metavar="N",
         help="numbers of pieces (default: the spec's)",
     )
-    s.add_argument("--seed", type=int, help="random seed of every case (default: the spec's, 1)")
-    s.add_argument("--dt", type=float, help="time step, s")
-    s.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="a running Dask scheduler, tcp://host:8786, or its scheduler file "
-        "(default: start a local cluster)",
-    )
-    s.add_argument(
-        "--workers",
-        type=int,
-        default=2,
-        help="local-cluster worker processes, one thread each (default 2)",
-    )
-    s.add_argument(
-        "--chunk-size", type=int, help="pieces per task (default: ~8 tasks per worker, 64 .. 1024)"
-    )
-    s.add_argument(
-        "--flow-on",
-        choices=["client", "cluster", "workers"],
-        default="client",
-        help="solve the flow (and its velocity tables) here and broadcast it (default), in one task per case "
-        "on the cluster, or on each worker",
-    )
-    s.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=30.0,
-        help="seconds to wait for --scheduler (default 30)",
-    )
+    _cluster_arguments(s)
     s.add_argument("--out", default="sweep", help="results folder (default: sweep)")
     s.add_argument(
         "--resume", action="store_true", help="finish a sweep that was interrupted in --out"
@@ -468,6 +583,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=_bench)
 
     _add_sweep_parser(sub)
+    _add_envelope_parser(sub)
     from icecore.sensitivity.cli import add_parsers as _add_sensitivity_parsers
 
     _add_sensitivity_parsers(sub)  # icecore sensitivity | calibrate

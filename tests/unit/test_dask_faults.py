@@ -15,6 +15,7 @@ distributed = pytest.importorskip("distributed")
 
 from icecore.montecarlo import distributed as D  # noqa: E402
 from icecore.montecarlo import runner  # noqa: E402
+from icecore.montecarlo import sweep as S  # noqa: E402
 from icecore.specs import StudySpec, WingSpec  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX signals")
@@ -131,7 +132,7 @@ def test_scheduler_killed_mid_sweep_then_resume_from_the_folder(tmp_path):
 
     try:
         with pytest.raises(Exception, match="(?i)cancel|lost|closed|connect") as err:
-            D.run_sweep(
+            S.run_sweep(
                 SPEC,
                 aoa_deg=[3.0, 5.0],
                 n=[32, 64],
@@ -153,7 +154,7 @@ def test_scheduler_killed_mid_sweep_then_resume_from_the_folder(tmp_path):
 
     second = _Cluster(tmp_path)
     try:
-        res = D.run_sweep(
+        res = S.run_sweep(
             SPEC, aoa_deg=[3.0, 5.0], n=[32, 64], client=second.address, out_dir=out, resume=True
         )
     finally:
@@ -166,7 +167,7 @@ def test_scheduler_killed_mid_sweep_then_resume_from_the_folder(tmp_path):
         )
         pd.testing.assert_frame_equal(r.footprints, ref.footprints, check_exact=True)
         pd.testing.assert_frame_equal(
-            runner.load_study(out / D.case_name(aoa, 0.0, n)).footprints,
+            runner.load_study(out / S.case_name(aoa, 0.0, n)).footprints,
             ref.footprints,
             check_exact=True,
         )

@@ -16,6 +16,7 @@ distributed = pytest.importorskip("distributed")
 
 from icecore.montecarlo import distributed as D  # noqa: E402
 from icecore.montecarlo import runner  # noqa: E402
+from icecore.montecarlo import sweep as S  # noqa: E402
 from icecore.montecarlo.runner import load_study  # noqa: E402
 from icecore.specs import (  # noqa: E402
     AircraftSpec,
@@ -149,7 +150,7 @@ def test_sweep_shares_n_and_matches_single_studies(client, tmp_path):
         wing=WingSpec.thesis_mesh(), n_trajectories=10, dt=1e-3, seed=3, velocity_model="exact"
     )
     out = tmp_path / "sweep"
-    res = D.run_sweep(
+    res = S.run_sweep(
         base, aoa_deg=[0, 5], sweep_deg=[20], n=[40, 15], client=client, chunk_size=16, out_dir=out
     )
     assert list(res) == [(0.0, 20.0, 15), (0.0, 20.0, 40), (5.0, 20.0, 15), (5.0, 20.0, 40)]
@@ -157,7 +158,7 @@ def test_sweep_shares_n_and_matches_single_studies(client, tmp_path):
         assert (
             r.spec.n_trajectories == n and r.spec.flow.aoa_deg == a and r.spec.wing.sweep_deg == s
         )
-        assert_same(load_study(out / D.case_name(a, s, n)).footprints, r.footprints)
+        assert_same(load_study(out / S.case_name(a, s, n)).footprints, r.footprints)
     single = base.replace(
         n_trajectories=15,
         flow={**base.flow.model_dump(), "aoa_deg": 5.0},
@@ -185,7 +186,7 @@ def test_sweep_shares_n_and_matches_single_studies(client, tmp_path):
         crossed["y"].mean(), rel=1e-12
     )
     with pytest.raises(SpecError, match="aoa_deg"):  # every case validated before anything runs
-        D.run_sweep(base, aoa_deg=[0, 45], client=client)
+        S.run_sweep(base, aoa_deg=[0, 45], client=client)
 
 
 def test_cli_sweep_on_a_running_scheduler(client, tmp_path):
@@ -326,3 +327,37 @@ def test_default_local_cluster(ref):
     assert_same(
         res.footprints, ref.footprints.iloc[:30]
     )  # the first 30 pieces of a study are a study of 30
+
+
+def test_an_envelope_is_each_cases_own_study_on_dask_and_in_process(client, tmp_path):
+    """Every case of an envelope (AOA x speed x shed line x piece size) is bitwise the
+    study of its own spec, on the cluster and in process; the summary's interval is the
+    Wilson interval of its counts."""
+    from statsmodels.stats.proportion import proportion_confint
+
+    base = StudySpec(
+        wing=WingSpec.thesis_mesh(), n_trajectories=12, dt=1e-3, seed=3, velocity_model="exact"
+    )
+    grid = dict(aoa_deg=[0, 5], speed=[113.0], lines=[(2.0, 3.0), (3.0, 4.5)], size=[1.0, 1.5])
+    res, summary = S.run_envelope(base, **grid, client=client, chunk_size=8, out_dir=tmp_path)
+    here, summary2 = S.run_envelope(base, **grid, in_process=True)
+    assert len(res) == 8 and list(res) == list(here)
+    pd.testing.assert_frame_equal(summary.drop(columns="folder"), summary2.drop(columns="folder"))
+    for key, r in res.items():
+        a, u, y0, y1, k = key
+        spec = r.spec
+        assert spec.flow.aoa_deg == a and spec.flow.speed == u
+        assert (spec.shed.line.start, spec.shed.line.end) == (y0, y1)
+        assert spec.plate.length == pytest.approx(base.plate.length * k)
+        assert spec.plate.mass_kg == pytest.approx(base.plate.mass_kg * k**3)
+        alone = runner.run_study(spec)
+        assert_same(r.footprints, alone.footprints)
+        assert_same(here[key].footprints, alone.footprints)
+    row = summary.iloc[0]
+    lo, hi = proportion_confint(int(row.ingested), int(row.n), alpha=0.05, method="wilson")
+    assert (row.p_low, row.p_high) == (pytest.approx(lo), pytest.approx(hi))
+    assert (tmp_path / "envelope.csv").exists()
+    with pytest.raises(SpecError, match="size = 50: must be within"):
+        S.envelope_specs(base, size=[50])
+    with pytest.raises(SpecError, match=r"shed.line.end"):
+        S.envelope_specs(base, lines=[(1.0, 99.0)])

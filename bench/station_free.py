@@ -1,0 +1,77 @@
+"""One fast field for every station of a lifting surface: what a new station costs.
+
+On ``AircraftSpec.aft_engine_jet()`` (the plane at the fan faces, seed 1), in one process:
+
+1. the flow solve;
+2. N pieces at y = 3 m, the first study (the fast field's set-up and fills included);
+3. the same again, everything cached;
+4. N pieces at a new, inboard station (y = 1.5 m: the pieces pass the fuselage), flow
+   cached: the field is the same object, so this costs only the cells its pieces reach
+   first;
+5. the same again, everything cached;
+6. another new station, y = 5 m.
+
+Every row prints the machine probe's scale beside it (``_probe.py``) and the cells
+filled and points evaluated during the step.
+
+    python bench/station_free.py [N=5000]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from _probe import probe, probed
+
+import icecore as ic
+from icecore.montecarlo.runner import flow_for
+from icecore.montecarlo.sampling import field_region
+
+
+def main() -> None:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
+    ic.warmup()
+    ac = ic.AircraftSpec.aft_engine_jet()
+    plane_x = round(max(c.position[0] + c.fan_depth for c in ac.nacelles), 3)
+
+    def spec(y: float) -> ic.StudySpec:
+        return ic.StudySpec(
+            aircraft=ac, plane_x=plane_x, n_trajectories=n, seed=1, shed=ic.ShedSpec(span_y=y)
+        )
+
+    print("| step | wall, s | probe scale | wall x scale, s | fills | points evaluated | ingested |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    p = probe()["scale"]
+    t = time.perf_counter()
+    flow = flow_for(spec(3.0))
+    dt = time.perf_counter() - t
+    print(f"| flow solve ({flow.mesh.n_panels} panels) | {dt:.1f} | {p:.2f} | {dt * p:.1f} | | | |")
+    field = None
+    for label, y in [
+        ("y = 3 m, first study", 3.0),
+        ("y = 3 m, cached", 3.0),
+        ("y = 1.5 m, new station", 1.5),
+        ("y = 1.5 m, cached", 1.5),
+        ("y = 5 m, new station", 5.0),
+    ]:
+        s = spec(y)
+        before = field.fill_stats if field is not None else {"fills": 0, "evaluated": 0}
+        p = probe()["scale"]
+        t = time.perf_counter()
+        res = ic.run_study(s, False, flow=flow)
+        dt = time.perf_counter() - t
+        now = flow.fast_field(s.plane_x, **field_region(s))
+        assert field is None or now is field, "a new station built a new fast field"
+        field = now
+        after = field.fill_stats
+        print(
+            f"| {label} | {dt:.1f} | {p:.2f} | {dt * p:.1f} | {after['fills'] - before['fills']} | "
+            f"{after['evaluated'] - before['evaluated']:,} | {res.outcome_counts()['ingested']} |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    with probed():
+        main()
