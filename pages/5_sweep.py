@@ -76,7 +76,11 @@ for v in values:
         st.error(f"{short} {v:g}°: {exc}", icon=":material/error:")
 
 todo = [cs for cs in cases.values() if cache.study_key(cs) not in cache.STUDIES]
-proj = cache.COST.many(todo, is_new_flow=lambda s: cache.is_new_flow(s) or cache.is_new_field(s))
+proj = cache.COST.many(
+    todo,
+    is_new_flow=lambda s: cache.is_new_flow(s) or cache.is_new_field(s),
+    is_tabulated=cache.is_tabulated,
+)
 budget = cache.run_budget_s()
 st.caption(
     f"{len(cases)} cases, {len(todo)} not run yet on this server: projected {format_duration(proj.total_s)} "

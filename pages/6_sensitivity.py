@@ -121,6 +121,7 @@ if factors is not None:
         proj = cache.COST.many(
             sample_specs(base, factors, design.X),
             is_new_flow=lambda s: cache.is_new_flow(s) or cache.is_new_field(s),
+            is_tabulated=cache.is_tabulated,
         )
     except spec_form.USER_ERRORS as exc:
         display.user_error(exc)

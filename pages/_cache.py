@@ -238,35 +238,69 @@ def _field_args(spec: StudySpec) -> dict:
 
 
 def is_new_field(spec: StudySpec) -> bool:
-    """True when a run of ``spec`` would first build a fast-field table."""
+    """True when a run of ``spec`` would first build its flow's fast field (and fill its
+    first cells)."""
     if spec.velocity_model != "fast":
         return False
     sol = FLOWS.peek(_flow_key(spec))
     return sol is None or not sol.has_fast_field(**_field_args(spec))
 
 
+#: The geometries whose fast-field tables are set up in this process, by
+#: :func:`_tables_key`: a new angle of attack or speed of one combines its tables from
+#: the cached basis instead of tabulating them.
+_TABULATED: set = set()
+
+
+def _tables_key(spec: StudySpec):
+    """What a fast field's set-up depends on: the geometry (its basis key), the plane and
+    the release region; None for a flow without a basis (each is set up on its own)."""
+    body = body_of(spec)
+    if not uses_basis(body, spec.flow):
+        return None
+    args = _field_args(spec)
+    region = tuple(
+        (k, v.tobytes() if isinstance(v, np.ndarray) else v) for k, v in sorted(args.items())
+    )
+    return basis_key(body, spec.flow), region
+
+
+def is_tabulated(spec: StudySpec) -> bool:
+    """True when the spec's geometry has its fast-field tables set up (for another angle
+    of attack or speed) and its basis is still cached: its field costs its fills alone."""
+    key = _tables_key(spec)
+    return key is not None and key in _TABULATED and key[0] in BASES
+
+
 _FIELD_LOCK = threading.Lock()
 
 
-def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = None) -> None:
+def prepare_field(spec: StudySpec, sol, note: Callable[[str], None] | None = None) -> bool:
     """Build the tabulated flow field of the "fast" velocity model now (once per flow and
     plane, cached on the flow solution), so that its cost is announced, not hidden in
-    the first chunk of trajectories."""
+    the first chunk of trajectories.  Returns True when this call built it (the flow's
+    first flights then fill its first cells)."""
     if spec.velocity_model != "fast":
-        return
+        return False
     if sol.has_fast_field(**_field_args(spec)):
-        return
+        return False
     if note:
         note(
             "Tabulating the flow field for the fast velocity model (once per wing, flow and plane)…"
         )
     with _FIELD_LOCK:  # two sessions asking for the same new field build it once
         if sol.has_fast_field(**_field_args(spec)):
-            return
+            return False
+        known = is_tabulated(spec)
         t0 = time.perf_counter()
         sol.fast_field(**_field_args(spec))
-        COST.learn_flow(spec, field_s=time.perf_counter() - t0)
+        if not known:  # a combination from tabulated unit fields is no set-up to learn
+            COST.learn_flow(spec, field_s=time.perf_counter() - t0)
+        key = _tables_key(spec)
+        if key is not None:
+            _TABULATED.add(key)
     FLOWS.refresh(_flow_key(spec))  # the solution grew by its table
+    return True
 
 
 # --------------------------------------------------------------------------- studies
@@ -303,7 +337,12 @@ def projection(spec: StudySpec):
     """Projected cost of running ``spec`` now (nothing when it is cached)."""
     if study_key(spec) in STUDIES:
         return COST.study(spec, new_flow=False, new_field=False, pieces=0)
-    return COST.study(spec, new_flow=is_new_flow(spec), new_field=is_new_field(spec))
+    return COST.study(
+        spec,
+        new_flow=is_new_flow(spec),
+        new_field=is_new_field(spec),
+        tabulated=is_tabulated(spec),
+    )
 
 
 def _study_work(key: str) -> Callable[[Flight], object]:
@@ -324,8 +363,12 @@ def _study_work(key: str) -> Callable[[Flight], object]:
         def note(text: str) -> None:
             flight.stage = text
 
-        prepare_field(run_spec, sol, note)
+        new_field = prepare_field(run_spec, sol, note)
         t_field = time.perf_counter() - t0
+        field = (
+            sol.fast_field(**_field_args(run_spec)) if run_spec.velocity_model == "fast" else None
+        )
+        filled0 = field.fill_stats["fill_s"] if field is not None else 0.0
         flight.stage = "flying ice pieces"
         res = ic.run_study(run_spec, progress=flight.report, cancel=flight.cancel, flow=sol)
         if not res.complete:
@@ -336,6 +379,8 @@ def _study_work(key: str) -> Callable[[Flight], object]:
             res.timings.get("trajectories_s", 0.0),
             float(f["steps"].sum()),
             float(f["t"].mean()) if len(f) else float("nan"),
+            fill_s=(field.fill_stats["fill_s"] - filled0) if field is not None else 0.0,
+            new_field=new_field,
         )
         timings = dict(res.timings)
         timings["field_s"] = t_field

@@ -179,7 +179,13 @@ def run_controls(spec: StudySpec, key: str):
             "already run on this server: it comes back at once"
             if cached
             else f"projected {format_duration(proj.total_s)} at this server's measured pace"
-            + (" (with the new flow's solve and table)" if proj.flows else "")
+            + (
+                " (with the new flow's solve and its fast-field table)"
+                if proj.flows
+                else " (with its new fast-field table)"
+                if proj.tables
+                else ""
+            )
         )
         cap = (
             " · single-user server: no run cap"
@@ -263,6 +269,7 @@ def trajectory_sample(spec: StudySpec, n_paths: int, chunk: int = 10):
         spec,
         new_flow=cache.is_new_flow(spec),
         new_field=cache.is_new_field(spec),
+        tabulated=cache.is_tabulated(spec),
         pieces=n_paths,
         paths=True,
     )

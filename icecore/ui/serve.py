@@ -4,9 +4,10 @@ Nothing here imports Streamlit: the app's pages (``pages/_cache.py``, ``pages/_r
 wire these pieces to widgets, and they are tested as plain Python.
 
 * :class:`CostModel` projects what a run costs before it starts: pieces x steps x the
-  measured seconds a step, plus the panel solve and the fast-field table of a flow that is
-  not cached yet.  It starts from priors measured on a 2-core machine and learns the
-  server's own pace from every finished run.
+  measured seconds a step, plus what is not cached yet: the panel solve of a new flow,
+  the fast-field set-up of a new geometry, the first fills of a new field.  It starts
+  from priors measured on a 2-core machine and learns the server's own pace, a wing's
+  and an aircraft's apart, from every finished run.
 * :class:`RunGate` lets at most ``slots`` heavy runs compute at once, first come first
   served; the others wait and can read their place in the queue.
 * :class:`Flights` runs each computation once in a background thread, however many
@@ -37,6 +38,9 @@ __all__ = [
     "ByteLRU",
     "CostModel",
     "Projection",
+    "Pace",
+    "BODY_KINDS",
+    "body_kind",
     "RunGate",
     "Flight",
     "Flights",
@@ -52,7 +56,9 @@ DEFAULT_RUN_BUDGET_S = 120.0
 # --------------------------------------------------------------------------- cost
 @dataclass(frozen=True)
 class Projection:
-    """What a run is projected to cost (seconds) and of what."""
+    """What a run is projected to cost (seconds) and of what: the flights, and for each
+    flow not cached its panel solve (``flow_s``), its fast-field table's set-up
+    (``field_s``) and the first flights' fills of that table (``fill_s``)."""
 
     total_s: float
     pieces: int = 0
@@ -63,12 +69,15 @@ class Projection:
     flow_s: float = 0.0
     field_s: float = 0.0
     parts: dict = field(default_factory=dict)
+    fill_s: float = 0.0
+    tables: int = 0
 
     def over(self, budget_s: float | None) -> bool:
         """True when the projection exceeds ``budget_s`` (None: no cap)."""
         return budget_s is not None and not self.total_s <= budget_s
 
     def describe(self) -> str:
+        """What the projection counts, one part per kind of work (markdown-free text)."""
         out = []
         if self.pieces:
             out.append(
@@ -78,10 +87,16 @@ class Projection:
         if self.flows:
             out.append(
                 f"{self.flows} new flow{'s' if self.flows > 1 else ''}: "
-                f"{format_duration(self.flow_s + self.field_s)} (panel solve"
-                + (" + fast-field table" if self.field_s else "")
-                + ")"
+                f"panel solve {format_duration(self.flow_s)}"
             )
+        if self.field_s or self.fill_s:
+            what = []
+            if self.field_s:
+                what.append(f"set-up {format_duration(self.field_s)}")
+            if self.fill_s:
+                what.append(f"first fills {format_duration(self.fill_s)}")
+            n = max(1, self.tables)
+            out.append(f"{n} new fast-field table{'s' if n > 1 else ''}: " + " + ".join(what))
         return "; ".join(out) or "nothing to compute"
 
 
@@ -89,6 +104,10 @@ class Projection:
 #: body panels split along the wakes, less what the bodies trim away): 9,310 / 7,856 on
 #: ``aft_engine_jet()``, 4,197 / 3,584 on ``thesis_wing_body()``.
 UNION_PANEL_FACTOR = 1.2
+
+#: The kinds of body a :class:`CostModel` keeps its own paces for: a wing alone, and an
+#: aircraft (whose pieces pass several bodies, a costlier step and table).
+BODY_KINDS = ("wing", "aircraft")
 
 
 def _wing_panels(wing) -> int:
@@ -131,61 +150,153 @@ def _panels_of(spec) -> int:
         return int(MAX_PANELS)
 
 
+def body_kind(spec) -> str:
+    """``"aircraft"`` for an :class:`~icecore.specs.AircraftSpec` or a study of one,
+    ``"wing"`` otherwise (:data:`BODY_KINDS`)."""
+    from icecore.specs import AircraftSpec
+
+    if isinstance(spec, AircraftSpec) or getattr(spec, "aircraft", None) is not None:
+        return "aircraft"
+    return "wing"
+
+
+@dataclass
+class Pace:
+    """The measured paces of one kind of body (:data:`BODY_KINDS`).
+
+    ``fast_step_s``: seconds per piece-step with the fast (tabulated) field, all cores, its
+    fills apart; ``exact_step_panel_s``: seconds per piece-step per body panel with the
+    exact panel sum; ``flight_ratio``: a piece's mean time of flight over its transit
+    time (the shed point to the plane at the free-stream speed); ``field_s_per_panel``: a
+    new geometry's fast-field set-up, per body panel; ``fill_s_per_panel``: the fills of
+    a flow's first flights on a new fast field (the cells its pieces reach first), per
+    body panel."""
+
+    fast_step_s: float
+    exact_step_panel_s: float
+    flight_ratio: float
+    field_s_per_panel: float
+    fill_s_per_panel: float
+
+
+# The priors, measured on the shared 2-core machine at probe scales 0.41-0.46 (busy: a
+# fresh server errs on the slow side): the default wing (1,008 panels) set up its field
+# in 1.5 s and filled 4.4 s during 500 first flights of 13 us a step, flights of 0.69
+# transits; aft_engine_jet() (9,310 panels) set up in 40 s, filled about 30 s during the
+# first flights along its whole leading edge, and flew 160-220 us a step.
+_PRIORS = {
+    "wing": dict(
+        fast_step_s=1.3e-5,
+        exact_step_panel_s=5.5e-7,
+        flight_ratio=0.7,
+        field_s_per_panel=1.5e-3,
+        fill_s_per_panel=4.4e-3,
+    ),
+    "aircraft": dict(
+        fast_step_s=1.9e-4,
+        exact_step_panel_s=9.0e-7,
+        flight_ratio=0.7,
+        field_s_per_panel=4.5e-3,
+        fill_s_per_panel=3.3e-3,
+    ),
+}
+
+
+def _delegate(name: str):
+    """A CostModel attribute that is the wing's pace ``name`` (the model's first kind)."""
+
+    def get(self) -> float:
+        return getattr(self.paces["wing"], name)
+
+    def put(self, value: float) -> None:
+        setattr(self.paces["wing"], name, float(value))
+
+    return property(get, put, doc=f"The wing's ``{name}`` (:class:`Pace`).")
+
+
 class CostModel:
     """Projected seconds of a run on this server, from measured paces.
 
-    ``fast_step_s``: seconds per piece-step with the fast (tabulated) field, all cores;
-    ``exact_step_panel_s``: seconds per piece-step per body panel with the exact panel sum;
-    ``flight_ratio``: a piece's mean time of flight over the transit time
-    ``(plane_x + offset) / speed`` (steps = flight time / dt, at most t_end / dt);
-    ``assemble_s``/``solve_s`` of a dense panel solve of ``ref_panels`` (scaled by
-    panels^2 / panels^3), ``iter_s_per_n2``: an iterative (GMRES) solve per panel^2,
-    ``field_s_per_panel``: the fast-field table.  It is the one solve-cost model: the
-    wing, sweep, sensitivity and aircraft pages all project with it.
+    Each kind of body (:data:`BODY_KINDS`: a wing alone, an aircraft) has its own
+    :class:`Pace`; the wing's is also read and set as the attributes ``fast_step_s``,
+    ``exact_step_panel_s``, ``flight_ratio``, ``field_s_per_panel`` and
+    ``fill_s_per_panel``.  Steps = flight time / dt, at most t_end / dt.  A panel solve
+    is ``assemble_s``/``solve_s`` of a dense solve of ``ref_panels`` (scaled by panels^2
+    / panels^3) or ``iter_s_per_n2`` an iterative (GMRES) solve per panel^2.  It is the
+    one cost model: the wing, sweep, sensitivity and aircraft pages all project with it.
+
+    A projection counts only what is not cached (:meth:`study`): a solved flow is not
+    solved again, a geometry whose tables are set up is not set up again (a new angle of
+    attack or speed of it fills only its own first cells).
 
     The priors are measured on a small shared 2-core machine (docs/developer/history.md
     lists the measurements), so a fresh server errs on the slow side; :meth:`learn_study`,
     :meth:`learn_flow` and :meth:`learn_solve` replace them with the server's own last
-    measurements."""
+    measurements, for the kind of body measured."""
+
+    fast_step_s = _delegate("fast_step_s")
+    exact_step_panel_s = _delegate("exact_step_panel_s")
+    flight_ratio = _delegate("flight_ratio")
+    field_s_per_panel = _delegate("field_s_per_panel")
+    fill_s_per_panel = _delegate("fill_s_per_panel")
 
     def __init__(
         self,
-        fast_step_s: float = 4.2e-5,
-        exact_step_panel_s: float = 5.5e-7,
-        flight_ratio: float = 1.0,
+        fast_step_s: float | None = None,
+        exact_step_panel_s: float | None = None,
+        flight_ratio: float | None = None,
         ref_panels: int = 896,
         assemble_s: float = 0.25,
         solve_s: float = 0.2,
-        field_s_per_panel: float = 0.026,
+        field_s_per_panel: float | None = None,
         iter_s_per_n2: float = 60.1 / 6072**2,
+        fill_s_per_panel: float | None = None,
+        aircraft: dict | None = None,
     ):
-        self.fast_step_s = float(fast_step_s)
-        self.exact_step_panel_s = float(exact_step_panel_s)
-        self.flight_ratio = float(flight_ratio)
+        wing = dict(_PRIORS["wing"])
+        given = dict(
+            fast_step_s=fast_step_s,
+            exact_step_panel_s=exact_step_panel_s,
+            flight_ratio=flight_ratio,
+            field_s_per_panel=field_s_per_panel,
+            fill_s_per_panel=fill_s_per_panel,
+        )
+        wing.update({k: float(v) for k, v in given.items() if v is not None})
+        self.paces = {
+            "wing": Pace(**wing),
+            "aircraft": Pace(**{**_PRIORS["aircraft"], **(aircraft or {})}),
+        }
         self.ref_panels = int(ref_panels)
         self.assemble_s = float(assemble_s)
         self.solve_s = float(solve_s)
-        self.field_s_per_panel = float(field_s_per_panel)
         self.iter_s_per_n2 = float(iter_s_per_n2)
         self.measured: dict[str, float] = {}
         self._lock = threading.Lock()
 
+    def pace(self, spec) -> Pace:
+        """The :class:`Pace` of the spec's kind of body (:func:`body_kind`)."""
+        return self.paces[body_kind(spec)]
+
     # ------------------------------------------------------------------ pieces
     @staticmethod
     def _transit_s(spec) -> float:
+        """The shed point to the plane at the free-stream speed (s): a wing's pieces
+        leave near x = 0; an aircraft's shed x is the spec's own (:func:`_shed_x`)."""
         speed = float(spec.flow.speed)
         offset = float(getattr(getattr(spec, "shed", None), "offset", 0.0) or 0.0)
         chord = float(getattr(getattr(spec, "wing", None), "root_chord", 1.0) or 1.0)
-        return max(float(spec.plane_x) + offset, chord) / max(speed, 1e-9)
+        x0 = _shed_x(spec) if getattr(spec, "aircraft", None) is not None else 0.0
+        return max(float(spec.plane_x) - x0 + offset, chord) / max(speed, 1e-9)
 
     def steps_per_piece(self, spec) -> float:
-        flight = min(float(spec.t_end), self.flight_ratio * self._transit_s(spec))
+        flight = min(float(spec.t_end), self.pace(spec).flight_ratio * self._transit_s(spec))
         return max(1.0, flight / float(spec.dt))
 
     def step_s(self, spec) -> float:
+        pace = self.pace(spec)
         if getattr(spec, "velocity_model", "fast") == "exact":
-            return self.exact_step_panel_s * _panels_of(spec)
-        return self.fast_step_s
+            return pace.exact_step_panel_s * _panels_of(spec)
+        return pace.fast_step_s
 
     def pieces_s(self, spec, pieces: int | None = None, paths: bool = False) -> float:
         n = int(spec.n_trajectories if pieces is None else pieces)
@@ -215,10 +326,18 @@ class CostModel:
         return self.panel_solve_s(_panels_of(spec), getattr(spec, "flow", None))
 
     def field_s(self, spec) -> float:
-        """The fast-field table of the spec's flow and plane (about linear in panels)."""
+        """A new geometry's fast-field set-up (about linear in panels; 0 for the exact
+        model)."""
         if getattr(spec, "velocity_model", "fast") != "fast":
             return 0.0
-        return self.field_s_per_panel * _panels_of(spec)
+        return self.pace(spec).field_s_per_panel * _panels_of(spec)
+
+    def fill_s(self, spec) -> float:
+        """The fills of a flow's first flights on a new fast field (about linear in
+        panels; 0 for the exact model)."""
+        if getattr(spec, "velocity_model", "fast") != "fast":
+            return 0.0
+        return self.pace(spec).fill_s_per_panel * _panels_of(spec)
 
     # ------------------------------------------------------------------ projections
     def study(
@@ -228,28 +347,62 @@ class CostModel:
         new_field: bool = True,
         pieces: int | None = None,
         paths: bool = False,
+        tabulated: bool = False,
     ) -> Projection:
+        """The projected cost of running ``spec``.
+
+        Parameters
+        ----------
+        spec : StudySpec
+        new_flow : bool, default True
+            The flow needs a panel solve (then its table is new too).
+        new_field : bool, default True
+            The flow's fast field is not built yet: its first flights fill it.
+        pieces : int, optional
+            Pieces to fly (default: the spec's ``n_trajectories``).
+        paths : bool, default False
+            Record paths (the trajectories page's sample: 1.5 x the step).
+        tabulated : bool, default False
+            With ``new_field`` and no ``new_flow``: the geometry's tables are set up
+            already (a new angle of attack or speed of a cached basis), so the field
+            costs its fills alone.
+
+        Returns
+        -------
+        Projection
+        """
         n = int(spec.n_trajectories if pieces is None else pieces)
         traj = self.pieces_s(spec, n, paths)
         fl = self.flow_s(spec) if new_flow else 0.0
-        fi = self.field_s(spec) if (new_field or new_flow) else 0.0
+        fresh = new_flow or new_field
+        fi = self.field_s(spec) if (new_flow or (new_field and not tabulated)) else 0.0
+        fill = self.fill_s(spec) if fresh else 0.0
         return Projection(
-            total_s=traj + fl + fi,
+            total_s=traj + fl + fi + fill,
             pieces=n,
             steps_per_piece=self.steps_per_piece(spec),
             step_s=self.step_s(spec),
             trajectories_s=traj,
-            flows=int(bool(new_flow or fi)),
+            flows=int(bool(new_flow)),
             flow_s=fl,
             field_s=fi,
+            fill_s=fill,
+            tables=int(bool(fi or fill)),
         )
 
-    def many(self, specs: Sequence, is_new_flow: Callable[[Any], bool] | None = None) -> Projection:
-        """All of ``specs`` one after another; each distinct flow (wing, flow, plane, model)
-        is solved and tabulated once, and not at all where ``is_new_flow(spec)`` is False."""
+    def many(
+        self,
+        specs: Sequence,
+        is_new_flow: Callable[[Any], bool] | None = None,
+        is_tabulated: Callable[[Any], bool] | None = None,
+    ) -> Projection:
+        """All of ``specs`` one after another; each distinct flow (body, flow, plane,
+        model) is solved, set up and filled once, and not at all where
+        ``is_new_flow(spec)`` is False; where ``is_tabulated(spec)`` is True its
+        geometry's tables are set up already and it costs its fills alone."""
         seen: set[str] = set()
-        traj = fl = fi = 0.0
-        flows = pieces = 0
+        traj = fl = fi = fill = 0.0
+        flows = pieces = tables = 0
         for s in specs:
             traj += self.pieces_s(s)
             pieces += int(s.n_trajectories)
@@ -263,12 +416,17 @@ class CostModel:
                 continue
             seen.add(k)
             if is_new_flow is None or is_new_flow(s):
-                flows += 1
-                fl += self.flow_s(s)
-                fi += self.field_s(s)
+                if is_tabulated is not None and is_tabulated(s):
+                    fill += self.fill_s(s)
+                else:
+                    flows += 1
+                    fl += self.flow_s(s)
+                    fi += self.field_s(s)
+                    fill += self.fill_s(s)
+                tables += 1
         first = specs[0] if specs else None
         return Projection(
-            total_s=traj + fl + fi,
+            total_s=traj + fl + fi + fill,
             pieces=pieces,
             steps_per_piece=self.steps_per_piece(first) if first is not None else 0.0,
             step_s=self.step_s(first) if first is not None else 0.0,
@@ -276,22 +434,52 @@ class CostModel:
             flows=flows,
             flow_s=fl,
             field_s=fi,
+            fill_s=fill,
+            tables=tables,
         )
 
     # ------------------------------------------------------------------ learning
-    def learn_study(self, spec, trajectories_s: float, steps_total: float, mean_t: float) -> None:
-        """Update the pace from a finished run: ``trajectories_s`` for ``steps_total`` RK4
-        steps over ``spec.n_trajectories`` pieces whose mean flight time was ``mean_t``."""
+    def learn_study(
+        self,
+        spec,
+        trajectories_s: float,
+        steps_total: float,
+        mean_t: float,
+        fill_s: float = 0.0,
+        new_field: bool = False,
+    ) -> None:
+        """Update the pace of the spec's kind of body from a finished run.
+
+        Parameters
+        ----------
+        spec : StudySpec
+        trajectories_s : float
+            The run's flights, s (its fills included).
+        steps_total : float
+            RK4 steps over the ``spec.n_trajectories`` pieces.
+        mean_t : float
+            The pieces' mean flight time, s.
+        fill_s : float, default 0
+            Of ``trajectories_s``, the fast field's fills, s (``FastField.fill_stats``).
+        new_field : bool, default False
+            The run was its flow's first on a new fast field: ``fill_s`` is then the
+            first fills' cost that :meth:`fill_s` projects.
+        """
         if not (steps_total >= 1000 and trajectories_s > 0):
             return  # too small a run to say anything about the pace
+        fill_s = min(max(0.0, float(fill_s)), float(trajectories_s))
         with self._lock:
-            per_step = trajectories_s / steps_total
-            if spec.velocity_model == "exact":
-                self.exact_step_panel_s = per_step / max(1, _panels_of(spec))
-            else:
-                self.fast_step_s = per_step
+            pace = self.pace(spec)
+            per_step = (trajectories_s - fill_s) / steps_total
+            if per_step > 0:
+                if getattr(spec, "velocity_model", "fast") == "exact":
+                    pace.exact_step_panel_s = per_step / max(1, _panels_of(spec))
+                else:
+                    pace.fast_step_s = per_step
+            if new_field and getattr(spec, "velocity_model", "fast") == "fast":
+                pace.fill_s_per_panel = fill_s / max(1, _panels_of(spec))
             if math.isfinite(mean_t) and mean_t > 0:
-                self.flight_ratio = float(mean_t / self._transit_s(spec))
+                pace.flight_ratio = float(mean_t / self._transit_s(spec))
             self.measured["step_s"] = per_step
             self.measured["at"] = time.time()
 
@@ -312,12 +500,36 @@ class CostModel:
                 self.solve_s *= seconds / predicted
 
     def learn_flow(self, spec, flow_s: float | None = None, field_s: float | None = None) -> None:
-        """Update the flow costs from a measured panel solve and/or fast-field table."""
+        """Update the flow costs from a measured panel solve and/or a new geometry's
+        fast-field set-up (``spec``: a study, or the wing or aircraft spec)."""
         if flow_s is not None:
             self.learn_solve(_panels_of(spec), getattr(spec, "flow", None), flow_s)
         with self._lock:
             if field_s is not None and field_s > 0:
-                self.field_s_per_panel = field_s / max(1, _panels_of(spec))
+                self.pace(spec).field_s_per_panel = field_s / max(1, _panels_of(spec))
+
+
+#: id(spec) -> (weak reference to it, its shed x): a page projects the same spec several
+#: times a rerun, and the shed point of a line needs its surface's section.
+_SHED_X: dict[int, tuple[Any, float]] = {}
+
+
+def _shed_x(spec) -> float:
+    """x (m) of an aircraft study's shed point (its line's peak), in the aircraft frame."""
+    import weakref
+
+    hit = _SHED_X.get(id(spec))
+    if hit is not None and hit[0]() is spec:
+        return hit[1]
+    from icecore.montecarlo.sampling import shed_point
+
+    try:
+        x = float(shed_point(spec)[0])
+    except (ValueError, AttributeError):
+        x = 0.0
+    ident = id(spec)
+    _SHED_X[ident] = (weakref.ref(spec, lambda _ref: _SHED_X.pop(ident, None)), x)
+    return x
 
 
 # --------------------------------------------------------------------------- fair sharing
