@@ -374,16 +374,18 @@ def _study_work(key: str) -> Callable[[Flight], object]:
         if not res.complete:
             return None  # cancelled between chunks: nothing is stored
         f = res.footprints
+        fill_s = (field.fill_stats["fill_s"] - filled0) if field is not None else 0.0
         COST.learn_study(
             run_spec,
             res.timings.get("trajectories_s", 0.0),
             float(f["steps"].sum()),
             float(f["t"].mean()) if len(f) else float("nan"),
-            fill_s=(field.fill_stats["fill_s"] - filled0) if field is not None else 0.0,
+            fill_s=fill_s,
             new_field=new_field,
         )
         timings = dict(res.timings)
         timings["field_s"] = t_field
+        timings["fill_s"] = fill_s  # of trajectories_s
         timings["total_s"] = timings.get("total_s", 0.0) + t_field
         res = replace(res, flow=None, timings=timings)
         flight.info["stored"] = STUDIES.put(key, res)

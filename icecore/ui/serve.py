@@ -165,7 +165,9 @@ class Pace:
     """The measured paces of one kind of body (:data:`BODY_KINDS`).
 
     ``fast_step_s``: seconds per piece-step with the fast (tabulated) field, all cores, its
-    fills apart; ``exact_step_panel_s``: seconds per piece-step per body panel with the
+    fills apart, and per body panel where ``fast_per_panel`` (an aircraft: a piece near
+    its bodies sums their clusters, so the step grows with the panels, 18-20 ns a panel
+    on the small test aircraft and on ``aft_engine_jet()`` alike); ``exact_step_panel_s``: seconds per piece-step per body panel with the
     exact panel sum; ``flight_ratio``: a piece's mean time of flight over its transit
     time (the shed point to the plane at the free-stream speed); ``field_s_per_panel``: a
     new geometry's fast-field set-up, per body panel; ``fill_s_per_panel``: the fills of
@@ -177,13 +179,15 @@ class Pace:
     flight_ratio: float
     field_s_per_panel: float
     fill_s_per_panel: float
+    fast_per_panel: bool = False
 
 
 # The priors, measured on the shared 2-core machine at probe scales 0.41-0.46 (busy: a
 # fresh server errs on the slow side): the default wing (1,008 panels) set up its field
 # in 1.5 s and filled 4.4 s during 500 first flights of 13 us a step, flights of 0.69
 # transits; aft_engine_jet() (9,310 panels) set up in 40 s, filled about 30 s during the
-# first flights along its whole leading edge, and flew 160-220 us a step.
+# first flights along its whole leading edge, and flew 160-220 us a step (about 20 ns a
+# step per panel, as the small test aircraft's 12 us at 664 panels).
 _PRIORS = {
     "wing": dict(
         fast_step_s=1.3e-5,
@@ -193,11 +197,12 @@ _PRIORS = {
         fill_s_per_panel=4.4e-3,
     ),
     "aircraft": dict(
-        fast_step_s=1.9e-4,
+        fast_step_s=2.0e-8,
         exact_step_panel_s=9.0e-7,
         flight_ratio=0.7,
         field_s_per_panel=4.5e-3,
         fill_s_per_panel=3.3e-3,
+        fast_per_panel=True,
     ),
 }
 
@@ -296,7 +301,7 @@ class CostModel:
         pace = self.pace(spec)
         if getattr(spec, "velocity_model", "fast") == "exact":
             return pace.exact_step_panel_s * _panels_of(spec)
-        return pace.fast_step_s
+        return pace.fast_step_s * (_panels_of(spec) if pace.fast_per_panel else 1)
 
     def pieces_s(self, spec, pieces: int | None = None, paths: bool = False) -> float:
         n = int(spec.n_trajectories if pieces is None else pieces)
@@ -474,6 +479,8 @@ class CostModel:
             if per_step > 0:
                 if getattr(spec, "velocity_model", "fast") == "exact":
                     pace.exact_step_panel_s = per_step / max(1, _panels_of(spec))
+                elif pace.fast_per_panel:
+                    pace.fast_step_s = per_step / max(1, _panels_of(spec))
                 else:
                     pace.fast_step_s = per_step
             if new_field and getattr(spec, "velocity_model", "fast") == "fast":
