@@ -23,7 +23,8 @@ plots``; ``plots.<builder>(...)`` is the public API):
 * :mod:`icecore.plots.aircraft`: Cp on a whole aircraft, loads per component, impacts;
 * :mod:`icecore.plots.trajectories`: the paths of a batch of plates;
 * :mod:`icecore.plots.footprint`: footprints on the plane and their density;
-* :mod:`icecore.plots.risk`: the risk along a shed line against station;
+* :mod:`icecore.plots.risk`: the risk along a shed line against station, and the line
+  on the aircraft in 3D coloured by it;
 * :mod:`icecore.plots.stats`: fitted PDFs, ECDFs with KS checks, convergence against N;
 * :mod:`icecore.plots.export`: HTML and PNG files (the kaleido exporter and its thread);
 * :mod:`icecore.plots._common`: the colours, the layout and the helpers they share.
@@ -78,6 +79,7 @@ from icecore.plots.flow import section_cp_figure as section_cp_figure
 from icecore.plots.flow import wing_figure as wing_figure
 from icecore.plots.footprint import density_figure as density_figure
 from icecore.plots.footprint import footprint_figure as footprint_figure
+from icecore.plots.risk import leading_edge_risk_figure as leading_edge_risk_figure
 from icecore.plots.risk import risk_map_figure as risk_map_figure
 from icecore.plots.stats import _as_samples as _as_samples
 from icecore.plots.stats import _ks_lines as _ks_lines
@@ -99,6 +101,7 @@ __all__ = [
     "component_loads_figure",
     "impact_figure",
     "risk_map_figure",
+    "leading_edge_risk_figure",
     "trajectories_figure",
     "footprint_figure",
     "density_figure",

@@ -1,13 +1,19 @@
-"""The risk along a shed line: probability against station with its interval."""
+"""The risk along a shed line: probability against station with its interval
+(:func:`risk_map_figure`), and the shed line drawn in 3D on the aircraft, coloured by
+that probability (:func:`leading_edge_risk_figure`)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 
-from icecore.plots._common import OUTCOME_COLORS, _layout, _series_color
+from icecore.plots._common import OUTCOME_COLORS, _equal_scene, _layout, _series_color
 
-__all__ = ["risk_map_figure"]
+__all__ = ["risk_map_figure", "leading_edge_risk_figure"]
+
+#: Points drawn along each station bin of :func:`leading_edge_risk_figure`.
+EDGE_POINTS_PER_BIN = 9
 
 _NEED = ("station_lo", "station_hi", "station_mid", "quantity", "component", "p", "low", "high")
 
@@ -139,5 +145,187 @@ def risk_map_figure(
     fig.update_yaxes(
         title_text=f"probability per piece shed (band: {int(round(100 * level))}% interval)",
         range=[0.0, min(1.0, 1.05 * top) if top > 0.0 else 1.0],
+    )
+    return fig
+
+
+def _bin_points(spec, lo: float, hi: float) -> np.ndarray:
+    """(k, 3) m: the release points of ``spec`` along its shed line from station ``lo``
+    to ``hi`` (the line's own geometry: sweep, dihedral, twist, a fuselage's section)."""
+    from icecore.montecarlo.sampling import release_points
+
+    line = spec.shed.line.replace(start=float(lo), end=float(hi), distribution="uniform")
+    part = spec.model_copy(update={"shed": spec.shed.replace(line=line)})
+    pts = release_points(part)
+    idx = np.linspace(0, len(pts) - 1, EDGE_POINTS_PER_BIN).round().astype(int)
+    return pts[idx]
+
+
+def leading_edge_risk_figure(
+    result,
+    quantity: str = "ingested",
+    component: str | None = None,
+    bins=10,
+    *,
+    flow=None,
+    table: pd.DataFrame | None = None,
+    energy_threshold: float | None = None,
+    colorscale: str = "YlOrRd",
+) -> go.Figure:
+    """The shed line drawn on the aircraft in 3D as a thick line, each station bin
+    coloured by its probability (``result.risk(by="station")``), the aircraft's surface
+    translucent grey around it.
+
+    Parameters
+    ----------
+    result : StudyResult
+        A study shed along a line (``spec.shed.line``: a lifting surface's leading edge or
+        a fuselage line).
+    quantity : str, default "ingested"
+        The table's quantity: ``"ingested"``, ``"struck"`` or ``"energy>X J"`` (with
+        ``energy_threshold``).
+    component : str, optional
+        The engine or component of that quantity (default ``"all"``: any of them).
+    bins : int or sequence of float, default 10
+        The station bins (equal bins over the line, or their edges, m), when ``table``
+        is not given.
+    flow : FlowSolution, optional
+        The flow the pieces flew through; its mesh is drawn (default: ``result.flow``;
+        without either only the line is drawn).
+    table : pandas.DataFrame, optional
+        ``result.risk(by="station", ...)`` already computed (its bins are drawn).
+    energy_threshold : float, optional
+        J: for a quantity ``"energy>X J"`` when ``table`` is not given.
+    colorscale : str, default "YlOrRd"
+        Plotly colour scale of the probability, 0 at its low end.
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+        A grey ``Mesh3d`` of the surface (when a flow is known), one ``Scatter3d`` line
+        along the shed line coloured by each bin's probability per piece shed there (a
+        colour bar titled with the quantity, in probability), and one ``Scatter3d`` of
+        markers at the bins' middles whose hover gives the bin (m), ``k / n``, ``p`` and
+        its 95 % interval.  Equal aspect in x, y, z (m).
+
+    Raises
+    ------
+    ValueError
+        A study without a shed line, or a (quantity, component) not in the table (the
+        message lists those it has).
+    """
+    spec = result.spec
+    if spec.shed.line is None:
+        raise ValueError(
+            "leading_edge_risk_figure needs a study shed along a line (spec.shed.line); "
+            "this one sheds every piece from one station"
+        )
+    if table is None:
+        table = result.risk(by="station", bins=bins, energy_threshold=energy_threshold)
+    comp = "all" if component is None else str(component)
+    t = table[(table["quantity"] == quantity) & (table["component"] == comp)]
+    if t.empty:
+        pairs = list(dict.fromkeys(zip(table["quantity"], table["component"], strict=True)))
+        raise ValueError(
+            f"(quantity, component) = ({quantity!r}, {comp!r}) is not in the risk table; "
+            f"it has {pairs}"
+        )
+    t = t.sort_values("station_mid")
+    p = t["p"].to_numpy(dtype=float)
+    top = float(p.max()) if p.size and p.max() > 0 else 1e-3
+    label = quantity if comp == "all" else f"{quantity}: {comp}"
+
+    xyz, value, mids = [], [], []
+    for (lo, hi), pb in zip(t[["station_lo", "station_hi"]].to_numpy(), p, strict=True):
+        pts = _bin_points(spec, lo, hi)
+        xyz.append(pts)
+        value += [pb] * len(pts)  # a bin's colour is constant along it
+        mids.append(pts[len(pts) // 2])
+    line_pts = np.concatenate(xyz)
+    mids = np.array(mids)
+
+    fig = go.Figure()
+    sol = flow if flow is not None else getattr(result, "flow", None)
+    scene_pts = line_pts
+    if sol is not None:
+        from icecore.plots.aircraft import _panel_triangles
+
+        mesh = sol.mesh
+        v = np.asarray(mesh.vertices, dtype=float)
+        tri, _ = _panel_triangles(np.asarray(mesh.quads, dtype=np.int64))
+        fig.add_trace(
+            go.Mesh3d(
+                x=v[:, 0],
+                y=v[:, 1],
+                z=v[:, 2],
+                i=tri[:, 0],
+                j=tri[:, 1],
+                k=tri[:, 2],
+                name="aircraft",
+                color="#c8c8c8",
+                opacity=0.3,
+                flatshading=True,
+                hoverinfo="skip",
+            )
+        )
+        scene_pts = v
+    colorbar = dict(
+        title=dict(text=f"P({label})<br>per piece shed", side="right"),
+        tickformat=".1%" if top < 0.2 else ".0%",
+        len=0.75,
+    )
+    fig.add_trace(
+        go.Scatter3d(
+            x=line_pts[:, 0],
+            y=line_pts[:, 1],
+            z=line_pts[:, 2],
+            mode="lines",
+            line=dict(
+                color=value,
+                colorscale=colorscale,
+                cmin=0.0,
+                cmax=top,
+                width=14,
+                colorbar=colorbar,
+            ),
+            name=f"shed line, coloured by P({label})",
+            hoverinfo="skip",
+        )
+    )
+    custom = np.column_stack(
+        [
+            t["station_lo"].to_numpy(),
+            t["station_hi"].to_numpy(),
+            t["k"].to_numpy(),
+            t["n"].to_numpy(),
+            t["low"].to_numpy(),
+            t["high"].to_numpy(),
+        ]
+    )
+    fig.add_trace(
+        go.Scatter3d(
+            x=mids[:, 0],
+            y=mids[:, 1],
+            z=mids[:, 2],
+            mode="markers",
+            marker=dict(size=3, color="black"),
+            name="bin middles (hover: p and its 95% interval)",
+            customdata=custom,
+            text=[f"{v:.4f}" for v in p],
+            hovertemplate=(
+                f"{label}<br>station %{{customdata[0]:.3g}} - %{{customdata[1]:.3g}} m"
+                "<br>p = %{text} (%{customdata[2]:.0f}/%{customdata[3]:.0f})"
+                "<br>95% interval %{customdata[4]:.4f} - %{customdata[5]:.4f}<extra></extra>"
+            ),
+        )
+    )
+    n = int(t["n"].sum())
+    _layout(
+        fig,
+        f"Shed line coloured by P({label}): {len(t)} bins, {n:,} pieces",
+        height=620,
+    )
+    fig.update_layout(
+        scene=_equal_scene(scene_pts, min_frac=0.1), margin=dict(l=0, r=0, t=60, b=40)
     )
     return fig
