@@ -1,8 +1,9 @@
-"""An ice study past the whole aircraft (issue 17) in the app: the Aircraft page's form (the
-shed surface, a station or a shed line with its distribution, N, the collection plane),
-its results (outcomes and ingestion per engine with 95 % intervals, impact energies, the
-3D hit map), and the choice between the sidebar's wing study and this one on the
-Footprint and Statistics pages.
+"""An ice study past the whole aircraft in the app: the Aircraft page's form (the shed
+surface, a shed line with its distribution, by default the surface's whole leading edge,
+or one station; N; the collection plane), its results (outcomes and ingestion per
+engine with 95 % intervals, impact energies, along a shed line the risk map against
+station and the leading edge coloured by risk in 3D, the 3D hit map), and the choice
+between the sidebar's wing study and this one on the Footprint and Statistics pages.
 
 The study takes the sidebar's flow, plate, sampling, time step and seed; it runs through
 the same cache, budget and queue as every study (:mod:`pages._run`), and the flow it flies
@@ -15,6 +16,7 @@ import streamlit as st
 
 from icecore import plots
 from icecore.specs import AircraftSpec, ShedLineSpec, ShedSpec, SpecError, StudySpec, loads_toml
+from icecore.specs.study import default_shed_line
 
 from . import _cache as cache
 from . import _display as display
@@ -23,8 +25,16 @@ from . import _display as display
 LAST = "ac_study_toml"
 WING_STUDY, AIRCRAFT_STUDY = "Wing (sidebar)", "Aircraft (Aircraft page)"
 STATION, LINE = "Span station", "Shed line"
-#: Default pieces of an aircraft study (a first look; each piece flies past every body).
-DEFAULT_N = 20
+#: Default pieces of the page's study along the whole leading edge: 100 a tenth of the span
+#: (a risk map of 10 bins reads a probability of 5 % to within about +-5 points), and on
+#: ``aft_engine_jet()`` after Solve about 80 s on a busy shared 2-core machine (set-up,
+#: first fills and flights), under the server's default cap of 120 s.  The library's
+#: default is twice that (``AIRCRAFT_N_TRAJECTORIES``), for intervals half as wide.
+DEFAULT_N = 1000
+#: Default longest flight of the page's study, s (a piece reaches the fan faces in a tenth).
+DEFAULT_T_END = 0.5
+#: Default station bins of the risk map.
+DEFAULT_BINS = 10
 
 
 def shed_names(ac: AircraftSpec) -> list[str]:
@@ -57,7 +67,15 @@ def form(ac: AircraftSpec, base: StudySpec) -> StudySpec | None:
     c = st.columns(4)
     surface = c[0].selectbox("Shed from", names, key="ac_st_surface")
     span = ac.component(surface).wing.span
-    how = c[1].radio("Release", [STATION, LINE], horizontal=True, key="ac_st_how")
+    how = c[1].radio(
+        "Release",
+        [LINE, STATION],
+        horizontal=True,
+        key="ac_st_how",
+        help="Shed line: pieces all along the leading edge, by default the whole of it "
+        "(root, outside the fuselage, to tip), with a risk map against station; span "
+        "station: every piece from one station.",
+    )
     n = c[2].number_input("Pieces N", 1, 10_000, DEFAULT_N, key="ac_st_n")
     plane_x = c[3].number_input(
         "Plane x (m)",
@@ -80,12 +98,17 @@ def form(ac: AircraftSpec, base: StudySpec) -> StudySpec | None:
             )
             shed = ShedSpec(surface=surface, span_y=float(y), offset=base.shed.offset)
         else:
+            lo, hi = whole_edge(ac, surface)
             start = c[0].number_input(
-                "Line from (m)", 0.0, float(span), round(0.2 * span, 3), key="ac_st_y0"
+                "Line from (m)",
+                0.0,
+                float(span),
+                lo,
+                key="ac_st_y0",
+                help="Span station along the surface, root to tip (default: where its "
+                "leading edge leaves the fuselage).",
             )
-            end = c[1].number_input(
-                "Line to (m)", 0.0, float(span), round(0.8 * span, 3), key="ac_st_y1"
-            )
+            end = c[1].number_input("Line to (m)", 0.0, float(span), hi, key="ac_st_y1")
             dist = c[2].selectbox(
                 "Distribution along it",
                 ["uniform", "normal", "triangular"],
@@ -96,7 +119,7 @@ def form(ac: AircraftSpec, base: StudySpec) -> StudySpec | None:
             line = ShedLineSpec(start=float(start), end=float(end), distribution=dist)
             shed = ShedSpec(surface=surface, line=line, offset=base.shed.offset)
             sampling = sampling.replace(span_jitter=0.0)
-        t_end = c[3].number_input("t_end (s)", 0.01, 100.0, 0.5, key="ac_st_tend")
+        t_end = c[3].number_input("t_end (s)", 0.01, 100.0, DEFAULT_T_END, key="ac_st_tend")
         models = ["fast", "exact"]
         model = c[3].selectbox(
             "Velocity field",
@@ -123,6 +146,43 @@ def form(ac: AircraftSpec, base: StudySpec) -> StudySpec | None:
     except SpecError as exc:
         st.error(str(exc), icon=":material/error:")
         return None
+
+
+def whole_edge(ac: AircraftSpec, surface: str) -> tuple[float, float]:
+    """The stations (m) of ``surface``'s whole leading edge outside every fuselage, root
+    to tip (:func:`icecore.specs.study.default_shed_line`; a mirrored surface's halves
+    share their own stations), or 0.2-0.8 of its span when it lies inside a body."""
+    name = surface[:-2] if surface.endswith(("_r", "_l")) else surface
+    line = default_shed_line(ac, surface) or default_shed_line(ac, name)
+    if line is not None:
+        return float(line.start), float(line.end)
+    span = ac.component(surface).wing.span
+    return round(0.2 * span, 3), round(0.8 * span, 3)
+
+
+def page_default(ac: AircraftSpec, base: StudySpec) -> StudySpec:
+    """The study the page's form gives when nothing in it is changed: :data:`DEFAULT_N`
+    pieces along the first lifting surface's whole leading edge (:func:`whole_edge`),
+    uniform, the plane at the aftmost fan face, the fast field, ``t_end`` 0.5 s, and the
+    sidebar's flow, plate, sampling, dt and seed (``base``)."""
+    surface = shed_names(ac)[0]
+    lo, hi = whole_edge(ac, surface)
+    return StudySpec(
+        velocity_model=base.velocity_model,
+        aircraft=ac,
+        flow=base.flow,
+        plate=base.plate,
+        sampling=base.sampling.replace(span_jitter=0.0),
+        shed=ShedSpec(
+            surface=surface, line=ShedLineSpec(start=lo, end=hi), offset=base.shed.offset
+        ),
+        plane_x=default_plane_x(ac),
+        n_trajectories=DEFAULT_N,
+        seed=base.seed,
+        dt=base.dt,
+        t_end=DEFAULT_T_END,
+        contact_distance=base.contact_distance,
+    )
 
 
 def remember(spec: StudySpec) -> None:
@@ -179,6 +239,8 @@ def results(res, sol) -> None:
     if len(risk.energy):
         st.caption("Impact energies (J), ½ m v² at the strike")
         st.dataframe(risk.energy, hide_index=True, key="ac_energy")
+    if res.spec.shed.line is not None:
+        along_line(res, sol)
     st.subheader("Hit map")
     by = st.radio(
         "Colour", ["energy", "count"], horizontal=True, key="ac_hit_colour",
@@ -193,3 +255,80 @@ def results(res, sol) -> None:
         "This study is also on the **Footprint** and **Statistics** pages: pick "
         f"“{AIRCRAFT_STUDY}” there."
     )
+
+
+def _pair_label(pair: tuple[str, str]) -> str:
+    q, c = pair
+    return f"{q}, any component" if c == "all" else f"{q}: {c}"
+
+
+def along_line(res, sol) -> None:
+    """The risk map of a study shed along a line (probability against station with the
+    95 % bands) and the leading edge coloured by risk on the aircraft in 3D."""
+    spec = res.spec
+    st.subheader("Risk along the shed line")
+    c = st.columns([1, 3])
+    bins = int(
+        c[0].number_input(
+            "Station bins",
+            1,
+            50,
+            DEFAULT_BINS,
+            key="ac_risk_bins",
+            help="Equal bins along the shed line; each piece counts in the bin of its "
+            "release station.",
+        )
+    )
+    line = spec.shed.line
+    per_bin = spec.n_trajectories / bins
+    c[1].caption(
+        f"{spec.n_trajectories:,} pieces along {line.start:g}-{line.end:g} m "
+        f"({line.distribution}): about {per_bin:,.0f} a bin. Each bin's probability per "
+        "piece shed there, with its 95 % Wilson interval (the band)."
+    )
+    key = cache.study_key(spec)
+    table = cache.RESULTS.get_or_compute(
+        ("station risk", key, bins), lambda: res.risk(by="station", bins=bins)
+    )
+    surface = spec.shed_surface_name
+    fig = cache.figure_of(
+        res,
+        f"risk map|{bins}",
+        lambda: plots.risk_map_figure(
+            table,
+            title=f"Risk along the leading edge of {surface}",
+            station_label=f"span station on {surface}",
+        ),
+    )
+    display.show_figure(fig, key="fig_ac_risk_map", download_name="aircraft_risk_map")
+    st.download_button(
+        "Risk by station (CSV)",
+        data=table.to_csv(index=False),
+        file_name="risk_by_station.csv",
+        mime="text/csv",
+        on_click="ignore",
+        key="dl_ac_risk",
+        icon=":material/download:",
+    )
+    pairs = list(dict.fromkeys(zip(table["quantity"], table["component"], strict=True)))
+    first = ("ingested", "all") if ("ingested", "all") in pairs else pairs[0]
+    pair = st.selectbox(
+        "Colour the leading edge by",
+        pairs,
+        index=pairs.index(first),
+        format_func=_pair_label,
+        key="ac_edge_pair",
+    )
+    if sol is None:
+        st.info("The flow of this study is no longer cached: press **Solve** to draw it in 3D.")
+        return
+    q, comp = pair
+    with st.spinner("Drawing the leading edge…"):
+        edge = cache.figure_of(
+            res,
+            f"edge risk|{bins}|{q}|{comp}",
+            lambda: plots.leading_edge_risk_figure(
+                res, q, None if comp == "all" else comp, flow=sol, table=table
+            ),
+        )
+    display.show_figure(edge, key="fig_ac_edge_risk", download_name="aircraft_edge_risk")

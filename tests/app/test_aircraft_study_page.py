@@ -88,3 +88,58 @@ def test_caches_and_cost_key_on_the_whole_aircraft():
     assert cache.flow_key_of(ic.StudySpec())[0] == dumps_toml(ic.WingSpec())
     cost = CostModel()
     assert cost.flow_s(a) < cost.flow_s(b) < cost.flow_s(ic.StudySpec(wing=ic.WingSpec(n_span=200)))
+
+
+def test_after_solve_the_default_study_along_the_whole_edge_runs_with_its_risk_map(app):
+    """Nothing changed in the form after **Solve**: the study along the whole leading edge
+    is projected without a panel solve, is under the cap, runs, and shows the risk map
+    against station and the leading edge coloured by risk in 3D."""
+    from icecore.specs import StudySpec, loads_toml
+    from pages import _aircraft_study as ac_study
+
+    ac = small_aircraft()
+    at = app()
+    at.switch_page(PAGE).run()
+    at.radio(key="ac_source").set_value("Spec file (TOML)").run()
+    uploader(at, "ac_spec_upload").upload("small.toml", dumps_toml(ac).encode(), "application/toml")
+    at.run()
+    at.button(key="btn_ac_solve").click().run()
+    ok(at)
+    assert at.radio(key="ac_st_how").value == "Shed line"
+    assert at.number_input(key="ac_st_n").value == ac_study.DEFAULT_N
+    lo, hi = ac_study.whole_edge(ac, "wing")
+    assert 0.0 < lo < 1.0 and hi == ac.component("wing").wing.span  # root outside the body
+    line = next(c.value for c in at.caption if c.value.startswith("Releases 1,000 pieces"))
+    assert "with its new fast-field table" in line and "new flow" not in line, line
+    at.button(key="btn_ac_study").click().run()
+    ok(at)
+    assert not [w.value for w in at.warning if "Not started" in w.value]
+    spec = loads_toml(at.session_state[ac_study.LAST], StudySpec)
+    assert spec == ac_study.page_default(ac, StudySpec())
+    titles = [f["layout"]["title"]["text"] for f in figures(at)]
+    assert any(t.startswith("Risk along the leading edge of wing") for t in titles), titles
+    assert any(t.startswith("Shed line coloured by P(ingested)") for t in titles), titles
+    # another quantity on the 3D edge, and other bins
+    pairs = at.selectbox(key="ac_edge_pair").options
+    struck = next(p for p in pairs if p.startswith("struck: wing"))
+    at.selectbox(key="ac_edge_pair").set_value(struck).run()
+    ok(at)
+    at.number_input(key="ac_risk_bins").set_value(5).run()
+    ok(at)
+    titles = [f["layout"]["title"]["text"] for f in figures(at)]
+    assert any("P(struck: wing): 5 bins, 1,000 pieces" in t for t in titles), titles
+
+
+def test_the_jets_default_study_after_solve_is_projected_under_the_default_cap():
+    """On a fresh server (the priors), the Aircraft page's default study on its default
+    preset, after Solve: no panel solve in it, and under the default run cap."""
+    from icecore.specs import AircraftSpec, StudySpec
+    from icecore.ui.serve import DEFAULT_RUN_BUDGET_S, CostModel
+    from pages import _aircraft_study as ac_study
+
+    spec = ac_study.page_default(AircraftSpec.aft_engine_jet(), StudySpec())
+    proj = CostModel().study(spec, new_flow=False, new_field=True)
+    assert proj.flow_s == 0.0 and proj.field_s > 0 and proj.fill_s > 0
+    assert not proj.over(DEFAULT_RUN_BUDGET_S), proj.describe()
+    # the solve itself is what Solve projected, not part of this
+    assert CostModel().study(spec).total_s > proj.total_s
