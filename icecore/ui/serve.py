@@ -182,6 +182,11 @@ class Pace:
     fast_per_panel: bool = False
 
 
+#: The prior of an iterative panel solve, seconds per panel^2: aft_engine_jet()'s 9,310
+#: panels (its flow basis, every unit free stream) solved in 42 s on the shared 2-core
+#: machine at probe scale 0.41.
+ITER_S_PER_N2 = 45.0 / 9310**2
+
 # The priors, measured on the shared 2-core machine at probe scales 0.41-0.46 (busy: a
 # fresh server errs on the slow side): the default wing (1,008 panels) set up its field
 # in 1.5 s and filled 4.4 s during 500 first flights of 13 us a step, flights of 0.69
@@ -254,7 +259,7 @@ class CostModel:
         assemble_s: float = 0.25,
         solve_s: float = 0.2,
         field_s_per_panel: float | None = None,
-        iter_s_per_n2: float = 60.1 / 6072**2,
+        iter_s_per_n2: float = ITER_S_PER_N2,
         fill_s_per_panel: float | None = None,
         aircraft: dict | None = None,
     ):

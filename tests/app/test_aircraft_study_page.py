@@ -131,13 +131,18 @@ def test_after_solve_the_default_study_along_the_whole_edge_runs_with_its_risk_m
 
 
 def test_the_jets_default_study_after_solve_is_projected_under_the_default_cap():
-    """On a fresh server (the priors), the Aircraft page's default study on its default
-    preset, after Solve: no panel solve in it, and under the default run cap."""
+    """On a fresh server (the priors), the Aircraft page's default preset: its Solve is
+    under the default run cap, and so is its default study after Solve, which has no
+    panel solve in it."""
     from icecore.specs import AircraftSpec, StudySpec
-    from icecore.ui.serve import DEFAULT_RUN_BUDGET_S, CostModel
+    from icecore.ui.serve import DEFAULT_RUN_BUDGET_S, CostModel, aircraft_panels
     from pages import _aircraft_study as ac_study
 
-    spec = ac_study.page_default(AircraftSpec.aft_engine_jet(), StudySpec())
+    jet = AircraftSpec.aft_engine_jet()
+    spec = ac_study.page_default(jet, StudySpec())
+    # Solve itself is under the cap too (its own projection, from the panels)
+    solve = CostModel().panel_solve_s(aircraft_panels(jet), spec.flow)
+    assert solve < DEFAULT_RUN_BUDGET_S
     proj = CostModel().study(spec, new_flow=False, new_field=True)
     assert proj.flow_s == 0.0 and proj.field_s > 0 and proj.fill_s > 0
     assert not proj.over(DEFAULT_RUN_BUDGET_S), proj.describe()
