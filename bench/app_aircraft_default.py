@@ -50,8 +50,16 @@ def main() -> None:
         projected = [c for c in browser.evaluate(CAPTIONS) if c.startswith("Releases")]
         t0 = time.perf_counter()
         browser.click(B.BUTTON.format(label="Run study"))
-        time.sleep(1.0)
-        browser.wait_for(f"!({B.RUNNING})", timeout=900, interval=0.1, what="the study")
+        # the end: the coloured leading edge drawn, or the refusal (the status widget
+        # can be missing for a moment while the run's flight is polled)
+        browser.wait_for(
+            B.PLOT_TITLED.format(prefix="Shed line coloured by")
+            + " || document.body.innerText.includes('Not started')",
+            timeout=900,
+            interval=0.1,
+            what="the study's figures or its refusal",
+        )
+        browser.wait_for(f"!({B.RUNNING})", timeout=900, interval=0.1, what="the page")
         study_s = time.perf_counter() - t0
         time.sleep(2.0)  # let plotly draw the 3D figures before the screenshot
         refused = [w for w in browser.evaluate(WARNINGS) if "Not started" in w]
