@@ -362,6 +362,67 @@ def run_footprint(
     }
 
 
+CAPTIONS = (
+    "[...document.querySelectorAll('[data-testid=\"stCaptionContainer\"]')].map(c => c.innerText)"
+)
+ALERTS = "[...document.querySelectorAll('[data-testid=\"stAlert\"]')].map(a => a.innerText)"
+TITLES = "[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.textContent)"
+
+
+def run_aircraft_default(
+    server: AppServer, browser: Browser, shot: Path | None = None, timeout: float = 900.0
+) -> dict:
+    """Open the app, go to the Aircraft page with a real click, click **Solve** on its
+    default preset, then **Run study** with the form as it opens; returns the click-to-idle
+    times (s), the projection shown before the click, any refusal, the figures' titles
+    and the page's exceptions."""
+    browser.navigate(f"{server.url}/")
+    browser.wait_for("!!" + NAV_LINK.format(path="airplane"), timeout=timeout, what="the nav")
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the first page")
+    browser.click(NAV_LINK.format(path="airplane"))
+    browser.wait_for("!!" + BUTTON.format(label="Solve"), timeout=timeout, what="Solve")
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the mesh")
+    t0 = time.perf_counter()
+    browser.click(BUTTON.format(label="Solve"))
+    browser.wait_for(
+        "!!"
+        + BUTTON.format(label="Run study")
+        + " || document.body.innerText.includes('Not started')",
+        timeout=timeout,
+        what="the study form (or the solve's refusal)",
+    )
+    browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the solve")
+    solve_s = time.perf_counter() - t0
+    projected = [c for c in browser.evaluate(CAPTIONS) if c.startswith("Releases")]
+    study_s = float("nan")
+    if projected:
+        t0 = time.perf_counter()
+        browser.click(BUTTON.format(label="Run study"))
+        # the end: the coloured leading edge drawn, or the refusal (the status widget can
+        # be missing for a moment while the run's flight is polled)
+        browser.wait_for(
+            PLOT_TITLED.format(prefix="Shed line coloured by")
+            + " || document.body.innerText.includes('Not started')",
+            timeout=timeout,
+            interval=0.1,
+            what="the study's figures or its refusal",
+        )
+        browser.wait_for(f"!({RUNNING})", timeout=timeout, interval=0.1, what="the page")
+        study_s = time.perf_counter() - t0
+    time.sleep(2.0)  # let plotly draw the 3D figures before the screenshot
+    out = {
+        "solve_s": solve_s,
+        "study_s": study_s,
+        "projected": projected,
+        "refused": [a for a in browser.evaluate(ALERTS) if "Not started" in a],
+        "titles": browser.evaluate(TITLES),
+        "exceptions": browser.evaluate(EXCEPTIONS),
+    }
+    if shot is not None:
+        browser.screenshot(shot)
+    return out
+
+
 SIDEBAR = "document.querySelector('[data-testid=\"stSidebar\"]')"
 FILE_INPUTS = f"[...{SIDEBAR}.querySelectorAll('input[type=file]')]"
 

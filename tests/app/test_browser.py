@@ -1,6 +1,8 @@
-"""One real-browser run: the app served on 127.0.0.1, Debian's chromium headless, a real
+"""Real-browser runs: the app served on 127.0.0.1, Debian's chromium headless, a real
 click on "Run study" (the default study with N = 100 through the URL's ``?n=``), the
-footprint checked and a screenshot saved as ``artifacts/footprint_page.png``."""
+footprint checked and a screenshot saved as ``artifacts/footprint_page.png``; hostile
+uploads; and (slow) the Aircraft page's own default: Solve on its preset, then its
+default study along the whole leading edge, which must start under the default cap."""
 
 from __future__ import annotations
 
@@ -77,3 +79,25 @@ def test_hostile_uploads_are_messages_in_a_real_browser(kernels, tmp_path):
         assert r["shown"], r
         assert r["exceptions"] == 0 and not r["traceback"], r
     assert shot.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_aircraft_page_runs_its_default_after_solve_in_a_real_browser(kernels):
+    """The default preset (``aft_engine_jet()``, 9,310 panels) on a fresh server: Solve,
+    then Run study as the form opens; neither is refused by the run cap, and the risk
+    map, the coloured leading edge and the hit map are drawn.  A minute or two here."""
+    ARTIFACTS.mkdir(exist_ok=True)
+    with (
+        B.AppServer(log=ARTIFACTS / "streamlit_aircraft_test.log") as server,
+        B.Browser(1400, 3000) as browser,
+    ):
+        r = B.run_aircraft_default(server, browser, shot=ARTIFACTS / "aircraft_default.png")
+    (ARTIFACTS / "aircraft_default.json").write_text(json.dumps(r, indent=1))
+    assert r["exceptions"] == 0 and not r["refused"], r
+    assert r["projected"] and "new flow" not in r["projected"][0], r
+    titles = r["titles"]
+    assert any(t.startswith("Risk along the leading edge of wing") for t in titles), titles
+    assert any(
+        t.startswith("Shed line coloured by P(ingested): 10 bins, 1,000 pieces") for t in titles
+    ), titles
+    assert any(t.endswith("of 1000 pieces") for t in titles), titles  # the hit map
