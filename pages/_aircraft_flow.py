@@ -24,7 +24,7 @@ import hashlib
 import os
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import icecore as ic
@@ -191,10 +191,11 @@ def start_solve(body: Body, flow: FlowSpec, mesh):
             return None
         flight.stage = f"solving {mesh.n_panels:,} panels"
         t0 = time.perf_counter()
-        sol = ic.solve_flow(mesh, flow)
+        # an aircraft spec is solved as a study solves it (its flow basis keyed on the
+        # spec), so that its studies, at this flow or any other angle of attack or speed,
+        # fly the fast field `run_study` of the same spec flies, to the bit
+        sol = ic.solve_flow(mesh if spec is None else spec, flow)
         cache.COST.learn_solve(mesh.n_panels, flow, time.perf_counter() - t0)
-        if spec is not None:
-            sol = replace(sol, aircraft=spec)
         flight.info["stored"] = cache.FLOWS.put(key, sol)
         return sol
 

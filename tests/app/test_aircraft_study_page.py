@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pandas as pd
 from test_aircraft_page import PAGE, figures, ok, uploader
 
 from icecore.specs import dumps_toml
@@ -94,6 +95,7 @@ def test_after_solve_the_default_study_along_the_whole_edge_runs_with_its_risk_m
     """Nothing changed in the form after **Solve**: the study along the whole leading edge
     is projected without a panel solve, is under the cap, runs, and shows the risk map
     against station and the leading edge coloured by risk in 3D."""
+    import icecore as ic
     from icecore.specs import StudySpec, loads_toml
     from pages import _aircraft_study as ac_study
 
@@ -116,6 +118,14 @@ def test_after_solve_the_default_study_along_the_whole_edge_runs_with_its_risk_m
     assert not [w.value for w in at.warning if "Not started" in w.value]
     spec = loads_toml(at.session_state[ac_study.LAST], StudySpec)
     assert spec == ac_study.page_default(ac, StudySpec())
+    # the page's study is the library's: the same footprints, to the bit (its flow is
+    # solved as run_study solves it, so both fly one fast field)
+    from pages import _cache as cache
+
+    page = cache.cached_study(spec).footprints
+    lib = ic.run_study(spec).footprints
+    cols = ["outcome", "component", "y", "z", "t", "impact_energy", "shed_station"]
+    pd.testing.assert_frame_equal(page[cols], lib[cols], check_exact=True)
     titles = [f["layout"]["title"]["text"] for f in figures(at)]
     assert any(t.startswith("Risk along the leading edge of wing") for t in titles), titles
     assert any(t.startswith("Shed line coloured by P(ingested)") for t in titles), titles
