@@ -129,9 +129,11 @@ st.caption(
 
 # ----------------------------------------------------------------------------- the solve
 key = aircraft.flow_key(body, flow)
-proj = cache.COST.panel_solve_s(mesh.n_panels, flow)
 budget = cache.run_budget_s()
 solved = key in cache.FLOWS
+# another angle of attack or speed of a geometry solved here combines from its basis
+combined = not solved and aircraft.has_basis(body, flow)
+proj = 0.0 if combined else cache.COST.panel_solve_s(mesh.n_panels, flow)
 method = "iterative (GMRES)" if cache.COST.iterative(mesh.n_panels, flow) else "dense LU"
 cols = st.columns([1, 3])
 clicked = cols[0].button("Solve", type="primary", key="btn_ac_solve", icon=":material/play_arrow:")
@@ -139,6 +141,8 @@ cols[1].caption(
     (
         "Already solved on this server: it comes back at once"
         if solved
+        else "Solved on this server at another flow: this one combines from it at once"
+        if combined
         else f"Projected {format_duration(proj)} ({method}) at this server's measured pace"
     )
     + (

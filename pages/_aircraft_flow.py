@@ -170,6 +170,15 @@ def flow_key(body: Body, flow: FlowSpec) -> tuple[str, ...]:
     return ("aircraft", body.key, dumps_toml(flow))
 
 
+def has_basis(body: Body, flow: FlowSpec) -> bool:
+    """True when the body's geometry is solved on this server (its flow basis is cached),
+    so that ``flow``, at any angle of attack or speed, combines from it without a solve."""
+    from icecore.flow.basis import basis_key, uses_basis
+
+    spec = body.spec
+    return spec is not None and uses_basis(spec, flow) and basis_key(spec, flow) in cache.BASES
+
+
 def cached_solution(body: Body, flow: FlowSpec):
     """The body's solution at ``flow`` if it is in FLOWS (a use), else None."""
     try:
@@ -191,11 +200,13 @@ def start_solve(body: Body, flow: FlowSpec, mesh):
             return None
         flight.stage = f"solving {mesh.n_panels:,} panels"
         t0 = time.perf_counter()
+        combined = has_basis(body, flow)  # no solve: nothing to learn the pace from
         # an aircraft spec is solved as a study solves it (its flow basis keyed on the
         # spec), so that its studies, at this flow or any other angle of attack or speed,
         # fly the fast field `run_study` of the same spec flies, to the bit
         sol = ic.solve_flow(mesh if spec is None else spec, flow)
-        cache.COST.learn_solve(mesh.n_panels, flow, time.perf_counter() - t0)
+        if not combined:
+            cache.COST.learn_solve(mesh.n_panels, flow, time.perf_counter() - t0)
         flight.info["stored"] = cache.FLOWS.put(key, sol)
         return sol
 

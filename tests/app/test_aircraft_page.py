@@ -124,6 +124,15 @@ def test_small_uploaded_spec_solves(page):
     ok(at)
     cp = figures(at)[0]
     assert [t["name"] for t in cp["data"] if t["type"] == "mesh3d"] == ["wing"]
+    # another angle of attack combines from the geometry's solved basis: no solve
+    at.number_input(key="in_flow_aoa_deg").set_value(8.0).run()
+    ok(at)
+    caps = " ".join(c.value for c in at.caption)
+    assert "Solved on this server at another flow" in caps and "Projected" not in caps
+    at.button(key="btn_ac_solve").click().run()
+    ok(at)
+    at8 = ic.solve_flow(spec, ic.FlowSpec(aoa_deg=8.0))
+    assert at.metric[0].value == f"{at8.cl_kutta_joukowski:.4f}" != f"{sol.cl_kutta_joukowski:.4f}"
 
 
 BAD_MESHES = [
