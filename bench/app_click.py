@@ -13,6 +13,11 @@ Each click's time runs from the click to the script run's end (figures built).  
 probe (``_probe.py``) prints before and after::
 
     python bench/app_click.py [--n 500]
+
+``--browser``: the Footprint page's clicks in a real browser instead (Debian's chromium
+through ``tests/app/browser.py``, a fresh server): the first study, then for each new
+angle of attack typed into the sidebar, click to idle (the run's toast shown, the
+script run over and the figures drawn), and the same study again (cached).
 """
 
 from __future__ import annotations
@@ -36,10 +41,72 @@ def _click(at, key: str) -> float:
     return dt
 
 
+def _browser_clicks(n: int) -> list:
+    """(what, target s, click-to-idle s) of the Footprint page in a real browser."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tests" / "app"))
+    import browser as B
+
+    toast = "[...document.querySelectorAll('[data-testid=\"stToast\"]')].map(t => t.innerText).join('|')"
+    aoa = (
+        f"[...{B.SIDEBAR}.querySelectorAll('input')].find(i => "
+        "(i.getAttribute('aria-label') || '').startsWith('Angle of attack'))"
+    )
+
+    def click_run(browser) -> float:
+        browser.evaluate(
+            "document.querySelectorAll('[data-testid=\"stToast\"]').forEach(t => t.remove())"
+        )
+        t0 = time.perf_counter()
+        browser.click(B.BUTTON.format(label="Run study"))
+        browser.wait_for(toast + ".includes('pieces')", timeout=600, interval=0.02, what="toast")
+        t_toast = time.perf_counter() - t0
+        browser.wait_for(f"!({B.RUNNING})", timeout=600, interval=0.02, what="idle")
+        browser.evaluate("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+        dt = time.perf_counter() - t0
+        print(
+            f"  click -> the run's toast {t_toast:.2f} s, -> idle {dt:.2f} s: {browser.evaluate(toast)}"
+        )
+        return dt
+
+    rows = []
+    with (
+        B.AppServer(log=ROOT / "artifacts" / "streamlit_click.log") as srv,
+        B.Browser(1400, 2200) as br,
+    ):
+        B.run_footprint(srv, br, n=n, timeout=600)  # the first study: solve, tables, flights
+        br.click(
+            f"[...{B.SIDEBAR}.querySelectorAll('summary')].find(s => s.textContent.includes('Flight condition'))"
+        )
+        br.wait_for("!!" + aoa, timeout=60, what="the AOA input")
+        for value in (3.0, 7.0, 9.0):
+            br.evaluate(f"{aoa}.focus(), {aoa}.select()")
+            br.send("Input.insertText", {"text": f"{value:g}"})
+            for kind in ("keyDown", "keyUp"):
+                br.send(
+                    "Input.dispatchKeyEvent",
+                    {"type": kind, "key": "Enter", "code": "Enter", "windowsVirtualKeyCode": 13},
+                )
+            br.wait_for(f"!({B.RUNNING})", timeout=120, what="the rerun")
+            time.sleep(0.3)
+            br.wait_for(f"!({B.RUNNING})", timeout=120, what="the rerun")
+            rows.append((f"browser: AOA -> {value:g} and click Run", 1.5, click_run(br)))
+        rows.append(("browser: click Run again (cached study)", 0.5, click_run(br)))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=500, help="pieces per study")
+    ap.add_argument("--browser", action="store_true", help="in a real browser (chromium)")
     args = ap.parse_args()
+    if args.browser:
+        rows = _browser_clicks(args.n)
+        print(f"\n{args.n} pieces a study; load {os.getloadavg()[0]:.2f}")
+        for name, target, dt in rows:
+            print(f"{name:<52} {dt:8.2f} {target:>17g}")
+        return
 
     from streamlit.testing.v1 import AppTest
 
