@@ -149,9 +149,21 @@ def form(ac: AircraftSpec, base: StudySpec) -> StudySpec | None:
 
 
 def whole_edge(ac: AircraftSpec, surface: str) -> tuple[float, float]:
-    """The stations (m) of ``surface``'s whole leading edge outside every fuselage, root
-    to tip (:func:`icecore.specs.study.default_shed_line`; a mirrored surface's halves
-    share their own stations), or 0.2-0.8 of its span when it lies inside a body."""
+    """The stations of a lifting surface's whole leading edge outside every fuselage.
+
+    Parameters
+    ----------
+    ac : AircraftSpec
+    surface : str
+        A name of :func:`shed_names` (a mirrored surface's halves share their stations).
+
+    Returns
+    -------
+    (float, float)
+        The first and last station, m, root to tip
+        (:func:`icecore.specs.study.default_shed_line`), or 0.2-0.8 of the span when the
+        whole edge lies inside a body.
+    """
     name = surface[:-2] if surface.endswith(("_r", "_l")) else surface
     line = default_shed_line(ac, surface) or default_shed_line(ac, name)
     if line is not None:
@@ -161,10 +173,22 @@ def whole_edge(ac: AircraftSpec, surface: str) -> tuple[float, float]:
 
 
 def page_default(ac: AircraftSpec, base: StudySpec) -> StudySpec:
-    """The study the page's form gives when nothing in it is changed: :data:`DEFAULT_N`
-    pieces along the first lifting surface's whole leading edge (:func:`whole_edge`),
-    uniform, the plane at the aftmost fan face, the fast field, ``t_end`` 0.5 s, and the
-    sidebar's flow, plate, sampling, dt and seed (``base``)."""
+    """The study the page's form gives when nothing in it is changed.
+
+    Parameters
+    ----------
+    ac : AircraftSpec
+    base : StudySpec
+        The sidebar's study: its flow, plate, sampling, velocity model, dt, seed and
+        contact distance.
+
+    Returns
+    -------
+    StudySpec
+        :data:`DEFAULT_N` pieces uniformly along the first lifting surface's whole
+        leading edge (:func:`whole_edge`), the plane at the aftmost fan face
+        (:func:`default_plane_x`), ``t_end`` :data:`DEFAULT_T_END`.
+    """
     surface = shed_names(ac)[0]
     lo, hi = whole_edge(ac, surface)
     return StudySpec(

@@ -151,8 +151,18 @@ def _panels_of(spec) -> int:
 
 
 def body_kind(spec) -> str:
-    """``"aircraft"`` for an :class:`~icecore.specs.AircraftSpec` or a study of one,
-    ``"wing"`` otherwise (:data:`BODY_KINDS`)."""
+    """The kind of body a spec is of, for its :class:`Pace`.
+
+    Parameters
+    ----------
+    spec : StudySpec, AircraftSpec, WingSpec or FlowSpec-carrying spec
+
+    Returns
+    -------
+    str
+        ``"aircraft"`` for an :class:`~icecore.specs.AircraftSpec` or a study of one,
+        ``"wing"`` otherwise (:data:`BODY_KINDS`).
+    """
     from icecore.specs import AircraftSpec
 
     if isinstance(spec, AircraftSpec) or getattr(spec, "aircraft", None) is not None:
@@ -284,7 +294,17 @@ class CostModel:
         self._lock = threading.Lock()
 
     def pace(self, spec) -> Pace:
-        """The :class:`Pace` of the spec's kind of body (:func:`body_kind`)."""
+        """The measured paces of the spec's kind of body.
+
+        Parameters
+        ----------
+        spec : StudySpec, AircraftSpec or WingSpec
+
+        Returns
+        -------
+        Pace
+            This model's pace of :func:`body_kind` of ``spec`` (shared: learning changes it).
+        """
         return self.paces[body_kind(spec)]
 
     # ------------------------------------------------------------------ pieces
@@ -336,15 +356,34 @@ class CostModel:
         return self.panel_solve_s(_panels_of(spec), getattr(spec, "flow", None))
 
     def field_s(self, spec) -> float:
-        """A new geometry's fast-field set-up (about linear in panels; 0 for the exact
-        model)."""
+        """A new geometry's fast-field set-up, s (about linear in panels).
+
+        Parameters
+        ----------
+        spec : StudySpec
+
+        Returns
+        -------
+        float
+            Seconds; 0 for the exact velocity model (no table).
+        """
         if getattr(spec, "velocity_model", "fast") != "fast":
             return 0.0
         return self.pace(spec).field_s_per_panel * _panels_of(spec)
 
     def fill_s(self, spec) -> float:
-        """The fills of a flow's first flights on a new fast field (about linear in
-        panels; 0 for the exact model)."""
+        """The fills of a flow's first flights on a new fast field, s (about linear in
+        panels).
+
+        Parameters
+        ----------
+        spec : StudySpec
+
+        Returns
+        -------
+        float
+            Seconds; 0 for the exact velocity model (no table).
+        """
         if getattr(spec, "velocity_model", "fast") != "fast":
             return 0.0
         return self.pace(spec).fill_s_per_panel * _panels_of(spec)
@@ -406,10 +445,23 @@ class CostModel:
         is_new_flow: Callable[[Any], bool] | None = None,
         is_tabulated: Callable[[Any], bool] | None = None,
     ) -> Projection:
-        """All of ``specs`` one after another; each distinct flow (body, flow, plane,
-        model) is solved, set up and filled once, and not at all where
-        ``is_new_flow(spec)`` is False; where ``is_tabulated(spec)`` is True its
-        geometry's tables are set up already and it costs its fills alone."""
+        """The projected cost of running ``specs`` one after another.
+
+        Parameters
+        ----------
+        specs : sequence of StudySpec
+        is_new_flow : callable, optional
+            ``is_new_flow(spec)`` False: the spec's flow and its field are cached (only
+            its flights count).  Default: every distinct flow is new.
+        is_tabulated : callable, optional
+            ``is_tabulated(spec)`` True: its geometry's tables are set up already, so a
+            new flow of it costs its fills alone (no solve, no set-up).
+
+        Returns
+        -------
+        Projection
+            Each distinct flow (body, flow, plane, model) solved, set up and filled once.
+        """
         seen: set[str] = set()
         traj = fl = fi = fill = 0.0
         flows = pieces = tables = 0
