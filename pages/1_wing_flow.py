@@ -25,7 +25,7 @@ st.caption(session.case_caption(spec))
 
 if cache.is_new_flow(spec) and run.over_budget(
     spec,
-    cache.COST.study(spec, new_flow=True, new_field=False, pieces=0),
+    cache.COST.solve(spec),
     "wing",
     what="this wing's panel solve",
 ):

@@ -439,6 +439,22 @@ class CostModel:
             tables=int(bool(fi or fill)),
         )
 
+    def solve(self, spec) -> Projection:
+        """The projected cost of the spec's panel solve alone (a page that solves a flow
+        without flying pieces through it).
+
+        Parameters
+        ----------
+        spec : StudySpec
+
+        Returns
+        -------
+        Projection
+            One new flow, its panel solve; no table, no pieces.
+        """
+        fl = self.flow_s(spec)
+        return Projection(total_s=fl, flows=1, flow_s=fl)
+
     def many(
         self,
         specs: Sequence,

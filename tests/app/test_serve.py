@@ -89,9 +89,24 @@ def test_projection_of_the_largest_study_is_far_over_the_default_cap():
     # a 10x smaller dt is 10x the steps
     fine = cost.study(ic.StudySpec(dt=2e-5), new_flow=False, new_field=False)
     assert fine.trajectories_s == pytest.approx(10 * small.trajectories_s)
-    # a new flow adds its solve and (fast model) its table
+    # a new flow adds its solve and (fast model) its table's set-up and first fills
     new = cost.study(ic.StudySpec())
-    assert new.total_s > small.total_s + cost.field_s(ic.StudySpec()) * 0.99
+    parts = cost.flow_s(ic.StudySpec()) + cost.field_s(ic.StudySpec()) + cost.fill_s(ic.StudySpec())
+    assert new.total_s == pytest.approx(small.total_s + parts)
+    assert new.flows == 1 and "panel solve" in new.describe()
+    # a cached flow whose field is new: its set-up and fills, no solve; a tabulated
+    # geometry (another AOA of a cached basis): its fills alone
+    field = cost.study(ic.StudySpec(), new_flow=False, new_field=True)
+    assert field.flows == 0 and field.flow_s == 0 and "panel solve" not in field.describe()
+    assert field.total_s == pytest.approx(
+        small.total_s + cost.field_s(ic.StudySpec()) + cost.fill_s(ic.StudySpec())
+    )
+    fills = cost.study(ic.StudySpec(), new_flow=False, new_field=True, tabulated=True)
+    assert fills.total_s == pytest.approx(small.total_s + cost.fill_s(ic.StudySpec()))
+    assert cost.solve(ic.StudySpec()).total_s == pytest.approx(cost.flow_s(ic.StudySpec()))
+    # the exact model has no table
+    exact = ic.StudySpec(velocity_model="exact")
+    assert cost.field_s(exact) == cost.fill_s(exact) == 0.0
 
 
 def test_cost_model_learns_the_servers_pace():
@@ -102,6 +117,18 @@ def test_cost_model_learns_the_servers_pace():
     assert cost.steps_per_piece(spec) == pytest.approx(0.03 / spec.dt, rel=1e-6)
     cost.learn_study(spec, trajectories_s=10.0, steps_total=10, mean_t=0.03)  # too small
     assert cost.fast_step_s == pytest.approx(1e-4)
+    # the fills are not flights: a first run's fills are learned apart, per panel
+    cost.learn_study(spec, 10.0, 100_000, 0.03, fill_s=4.0, new_field=True)
+    assert cost.fast_step_s == pytest.approx(6e-5)
+    assert cost.fill_s(spec) == pytest.approx(4.0)
+    # an aircraft's paces are its own: learning one leaves the wing's as they were
+    ac = ic.StudySpec(aircraft=ic.AircraftSpec.small_wing_body())
+    before = cost.step_s(ac)
+    cost.learn_study(ac, 20.0, 100_000, 0.03)
+    assert cost.fast_step_s == pytest.approx(6e-5)
+    assert cost.step_s(ac) == pytest.approx(2e-4) != before  # per step, per panel inside
+    cost.learn_flow(ac, field_s=7.0)
+    assert cost.field_s(ac) == pytest.approx(7.0) and cost.field_s(spec) != pytest.approx(7.0)
 
 
 def test_offline_commands_name_the_spec_and_the_scheduler():
