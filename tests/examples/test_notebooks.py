@@ -51,7 +51,7 @@ def test_the_examples_are_there():
         "03_sweeps_at_scale.ipynb",
         "04_what_matters.ipynb",
         "05_whole_aircraft.ipynb",
-        "06_risk_along_the_edge.ipynb",
+        "07_risk_along_the_edge.ipynb",
     ]
     assert (EXAMPLES / "naca4415.dat").is_file()
 
