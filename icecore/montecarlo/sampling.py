@@ -192,37 +192,28 @@ def _surface_stations(spec: StudySpec) -> np.ndarray | None:
     return np.linspace(0.0, spec.shed_surface[0].wing.span, LINE_CHECK_POINTS)
 
 
-def _edge_line(spec: StudySpec, stations: np.ndarray, y: float) -> ReleaseLine:
-    """The release line through the release points at ``stations``, with the edge's
-    direction and the chord at span station ``y``."""
+def release_line(spec: StudySpec) -> ReleaseLine | None:
+    """The leading edge the study's pieces leave, for the fast field's release grids: the
+    release points, the edge's direction at the shed station and the chord there; None
+    when they leave a fuselage or a given point."""
+    if spec.aircraft is not None and (spec.shed.point is not None or _on_fuselage(spec)):
+        return None
     wing = spec.wing if spec.aircraft is None else spec.shed_surface[0].wing
+    y = spec.shed.line.peak if spec.shed.line is not None else spec.shed.span_y
     foil = _shed_foil(spec)
     lo, hi = (-wing.span if wing.mirror else 0.0), wing.span
     d = 1e-4 * wing.span
     y0, y1 = max(y - d, lo), min(y + d, hi)
     axis = _station_point(spec, y1, foil) - _station_point(spec, y0, foil)
     chord = wing.root_chord * (1.0 - (1.0 - wing.taper) * min(abs(y) / wing.span, 1.0))
-    if stations.size:
-        points = np.array([_station_point(spec, float(s), foil) for s in stations])
-    else:
-        points = shed_point(spec)[None, :]
-    return ReleaseLine.of(points, axis, chord)
-
-
-def release_line(spec: StudySpec) -> ReleaseLine | None:
-    """The leading edge the study's pieces leave, for the fast field's release grids: the
-    release points (:func:`release_points`), the edge's direction at the shed station and
-    the chord there; None when they leave a fuselage or a given point."""
-    if spec.aircraft is not None and (spec.shed.point is not None or _on_fuselage(spec)):
-        return None
-    y = spec.shed.line.peak if spec.shed.line is not None else spec.shed.span_y
-    return _edge_line(spec, release_stations(spec), y)
+    return ReleaseLine.of(release_points(spec), axis, chord)
 
 
 def field_region(spec: StudySpec) -> dict:
     """Where the study's pieces start, as :meth:`FlowSolution.fast_field` plans its grids
     around it: the release span stations of a wing (``y_range``), the release points on an
-    aircraft (``release``), and the leading edge they leave (``release_line``).
+    aircraft (``release``), and the leading edge they leave (``release_line``, its release
+    grids).
 
     On an aircraft whose pieces leave a lifting surface, the region is that surface's
     whole leading edge, root to tip, whatever the station or shed line: every study on
@@ -231,9 +222,13 @@ def field_region(spec: StudySpec) -> dict:
     alone, so every chunk, worker and resumed run builds the same field."""
     stations = _surface_stations(spec)
     if stations is not None:
-        wing = spec.shed_surface[0].wing
-        line = _edge_line(spec, stations, 0.5 * wing.span)
-        return {"release": np.array(line.points), "release_line": line}
+        # no release grids along the whole edge: on aft_engine_jet() they cost about what
+        # the rest of the set-up does and serve 0.2 % of the flights' points (next to the
+        # edges of the spanwise strips of constant strength 93 % of their cells fail the
+        # check); the cluster tier serves those points
+        foil = _shed_foil(spec)
+        points = np.array([_station_point(spec, float(s), foil) for s in stations])
+        return {"release": points, "release_line": None}
     line = {"release_line": release_line(spec)}
     if spec.aircraft is None:
         return {"y_range": spec.release_y_range, **line}
