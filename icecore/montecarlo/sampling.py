@@ -17,7 +17,7 @@ from scipy import stats
 from icecore.flow.fastfield import ReleaseLine
 from icecore.geometry.components import fuselage_surface_point, surface_leading_edge
 from icecore.geometry.wing import leading_edge, section_airfoil
-from icecore.specs import FuselageSpec, ShedLineSpec, StudySpec
+from icecore.specs import FuselageSpec, ShedLineSpec, SizeSpec, StudySpec
 
 __all__ = [
     "InitialConditions",
@@ -25,6 +25,7 @@ __all__ = [
     "release_points",
     "sample",
     "line_stations",
+    "size_scale",
     "source_name",
 ]
 
@@ -46,9 +47,10 @@ class InitialConditions:
     omega : (n, 3) float64
         Body rates, rad/s.
     sizes : (n, 3) float64
-        Plate length, width, thickness, m.
+        The piece's length, width, thickness, m (:attr:`PlateSpec.dims` and the other
+        shapes' ``dims``).
     masses : (n,) float64
-        Plate mass, kg (scaled with the volume when the size is jittered).
+        The piece's mass, kg (scaled with the volume when the size is drawn).
     source : str
         What the pieces are shed from (:func:`source_name`).
     station : (n,) float64
@@ -123,6 +125,22 @@ def line_stations(line: ShedLineSpec, u: np.ndarray) -> np.ndarray:
         m, s = line.peak, line.scale
         y = stats.truncnorm.ppf(u, (a - m) / s, (b - m) / s, loc=m, scale=s)
     return np.clip(y, a, b)
+
+
+def size_scale(size: SizeSpec, u: np.ndarray) -> np.ndarray:
+    """Size scales of pieces at the uniform draws ``u`` ((n,) in [0, 1)): the quantile
+    function of the study's size distribution (``scipy.stats``), elementwise, so a piece's
+    size depends on its own draw only.  A lognormal is truncated to [low, high] by drawing
+    its quantile between the CDF's values there."""
+    u = np.asarray(u, dtype=float)
+    lo, hi = size.low, size.high
+    if size.distribution == "uniform":
+        x = lo + u * (hi - lo)
+    else:
+        dist = stats.lognorm(size.sigma, scale=size.median)
+        c_lo, c_hi = dist.cdf(lo), dist.cdf(hi)
+        x = dist.ppf(c_lo + u * (c_hi - c_lo))
+    return np.clip(x, lo, hi)
 
 
 def source_name(spec: StudySpec) -> str:
@@ -256,8 +274,12 @@ def sample(spec: StudySpec, start: int, stop: int) -> InitialConditions:
         else:
             station = np.full(n, float(shed.span_y))
     plate = spec.plate
-    scale = 1.0 + (2.0 * u[:, 7] - 1.0) * s.size_jitter
-    sizes = np.column_stack([plate.length * scale, plate.width * scale, plate.thickness * scale])
+    if s.size is not None:
+        scale = size_scale(s.size, u[:, 7])
+    else:
+        scale = 1.0 + (2.0 * u[:, 7] - 1.0) * s.size_jitter
+    a, b, c = plate.dims
+    sizes = np.column_stack([a * scale, b * scale, c * scale])
     omega = (2.0 * u[:, 8:11] - 1.0) * s.spin_max
     masses = plate.mass_kg * scale**3
     return InitialConditions(

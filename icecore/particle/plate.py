@@ -252,6 +252,8 @@ def plate_params(
     p[:, aero.P_CP_LAW] = _CP_CODES[plate.cp_law]
     p[:, aero.P_CN_SCALE] = plate.cn_scale
     p[:, aero.P_CP_OFFSET] = plate.cp_offset
+    p[:, aero.P_SHAPE :] = 0.0
+    p[:, aero.P_SHAPE] = aero.SHAPE_PLATE
     return np.ascontiguousarray(p)
 
 

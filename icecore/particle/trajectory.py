@@ -51,8 +51,8 @@ from icecore.particle.kernels.integrator import (
     OUTCOME_PENDING,
     integrate_batch,
 )
-from icecore.particle.plate import cn_table_arrays, plate_params
-from icecore.specs import FlowSpec, PlateSpec
+from icecore.particle.shapes import piece_params, piece_tables
+from icecore.specs import ChunkSpec, DiscSpec, FlowSpec, PlateSpec, RodSpec
 
 __all__ = [
     "DEFAULT_DT",
@@ -444,8 +444,10 @@ def _run(
     release=None,
     release_line=None,
 ):
-    if not isinstance(plate, PlateSpec):
-        raise TypeError(f"plate must be a PlateSpec, not {type(plate).__name__}")
+    if not isinstance(plate, (PlateSpec, ChunkSpec, RodSpec, DiscSpec)):
+        raise TypeError(
+            f"plate must be a PlateSpec, ChunkSpec, RodSpec or DiscSpec, not {type(plate).__name__}"
+        )
     n_steps = _check_settings(dt, t_end, plane_x, contact_distance, record_every)
     fl = _pack_flow(flow, velocity_model, float(plane_x), y_range, release, release_line)
     pos = _as_rows("positions", positions, None, 3)
@@ -453,8 +455,8 @@ def _run(
     vel = _as_rows("velocities", velocities, n, 3)
     eul = _as_rows("euler_deg", euler_deg, n, 3)
     om = np.zeros((n, 3)) if omegas is None else _as_rows("omegas", omegas, n, 3)
-    params = plate_params(plate, fl.spec, n, sizes=sizes, masses=masses)
-    ta, tb, tcn = cn_table_arrays(plate)
+    params = piece_params(plate, fl.spec, n, sizes=sizes, masses=masses)
+    ta, tb, tcn = piece_tables(plate)
     states = np.empty((n, N_STATE))
     states[:, 0:3] = pos
     states[:, 3:6] = vel
@@ -549,7 +551,7 @@ def _impacts(flow, fl: _Flow, events: np.ndarray, outcome: np.ndarray):
 # --------------------------------------------------------------------------- API
 def simulate_trajectory(
     flow,
-    plate: PlateSpec,
+    plate: PlateSpec | ChunkSpec | RodSpec | DiscSpec,
     position,
     velocity,
     euler_deg,
@@ -654,7 +656,7 @@ def simulate_trajectory(
 
 def simulate_batch(
     flow,
-    plate: PlateSpec,
+    plate: PlateSpec | ChunkSpec | RodSpec | DiscSpec,
     positions,
     velocities,
     euler_deg,

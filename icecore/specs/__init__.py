@@ -48,9 +48,18 @@ from icecore.specs.io import (
     loads_toml,
     save_toml,
 )
-from icecore.specs.piece import PlateSpec
+from icecore.specs.piece import (
+    ICE_DENSITY,
+    ICE_DENSITY_RANGE,
+    PIECE_SPECS,
+    ChunkSpec,
+    DiscSpec,
+    PieceSpec,
+    PlateSpec,
+    RodSpec,
+)
 from icecore.specs.shed import SPAN_DISTRIBUTIONS, ShedLineSpec, ShedSpec
-from icecore.specs.study import InletSpec, SamplingSpec, StudySpec
+from icecore.specs.study import InletSpec, SamplingSpec, SizeSpec, StudySpec
 from icecore.specs.wing import THESIS_MESH, WingSpec
 
 __all__ = [
@@ -58,6 +67,14 @@ __all__ = [
     "WingSpec",
     "FlowSpec",
     "PlateSpec",
+    "ChunkSpec",
+    "RodSpec",
+    "DiscSpec",
+    "PieceSpec",
+    "PIECE_SPECS",
+    "ICE_DENSITY",
+    "ICE_DENSITY_RANGE",
+    "SizeSpec",
     "ShedSpec",
     "ShedLineSpec",
     "SamplingSpec",

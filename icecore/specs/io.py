@@ -13,9 +13,9 @@ from icecore.specs.aircraft import AircraftSpec
 from icecore.specs.base import SpecError, _Spec
 from icecore.specs.components import FuselageSpec, NacelleSpec, SurfaceSpec
 from icecore.specs.flow import FlowSpec
-from icecore.specs.piece import PlateSpec
+from icecore.specs.piece import ChunkSpec, DiscSpec, PlateSpec, RodSpec
 from icecore.specs.shed import ShedLineSpec, ShedSpec
-from icecore.specs.study import InletSpec, SamplingSpec, StudySpec
+from icecore.specs.study import InletSpec, SamplingSpec, SizeSpec, StudySpec
 from icecore.specs.wing import WingSpec
 
 
@@ -110,6 +110,10 @@ def loads_toml(text: str, kind: type[_Spec] | None = None) -> _Spec:
             WingSpec,
             FlowSpec,
             PlateSpec,
+            ChunkSpec,
+            RodSpec,
+            DiscSpec,
+            SizeSpec,
             ShedSpec,
             ShedLineSpec,
             SamplingSpec,

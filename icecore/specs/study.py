@@ -13,9 +13,52 @@ from icecore.specs.aircraft import AircraftSpec
 from icecore.specs.base import MAX_TRAJECTORIES, SpecError, _fail, _Spec
 from icecore.specs.components import FuselageSpec, SurfaceSpec, surface_point
 from icecore.specs.flow import FlowSpec
-from icecore.specs.piece import PlateSpec
+from icecore.specs.piece import PieceSpec, PlateSpec
 from icecore.specs.shed import ShedSpec
 from icecore.specs.wing import WingSpec
+
+
+class SizeSpec(_Spec):
+    """A distribution of the pieces' size scale: every length of a piece (a plate's length,
+    width and thickness; a sphere's diameter; ...) is multiplied by the piece's draw, and its
+    mass by the draw cubed (same density).
+
+    ``distribution``: ``"uniform"`` in [``low``, ``high``], or ``"lognormal"`` with
+    ``median`` and ``sigma`` (of the log), truncated to [``low``, ``high``] (scipy.stats).
+    Each piece's draw is the distribution's quantile at its own uniform draw, so it depends
+    on the piece's own random stream only.
+    """
+
+    distribution: Literal["uniform", "lognormal"] = Field(
+        "lognormal",
+        description="'uniform' in [low, high] or 'lognormal' (median, sigma) truncated to [low, high]",
+    )
+    low: float = Field(0.5, gt=0.0, le=10.0, description="smallest size scale, dimensionless")
+    high: float = Field(
+        2.0, gt=0.0, le=10.0, description="largest size scale, dimensionless (> low)"
+    )
+    median: float = Field(
+        1.0, gt=0.0, le=10.0, description="median size scale of the 'lognormal', dimensionless"
+    )
+    sigma: float = Field(
+        0.3,
+        gt=0.0,
+        le=3.0,
+        description="standard deviation of the log of the size scale ('lognormal'), dimensionless",
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> SizeSpec:
+        if not self.high > self.low:
+            _fail("SizeSpec", "high", self.high, f"must be > low ({self.low})")
+        if self.distribution == "lognormal" and not self.low <= self.median <= self.high:
+            _fail(
+                "SizeSpec",
+                "median",
+                self.median,
+                f"must lie in [low, high] = [{self.low}, {self.high}]",
+            )
+        return self
 
 
 class SamplingSpec(_Spec):
@@ -62,6 +105,16 @@ class SamplingSpec(_Spec):
         le=5000.0,
         description="each initial body rate uniform in +-spin_max, rad/s",
     )
+    size: SizeSpec | None = Field(
+        None,
+        description="a distribution of the size scale of the pieces (None: size_jitter, or every piece at the spec's size)",
+    )
+
+    @model_validator(mode="after")
+    def _check_size(self) -> SamplingSpec:
+        if self.size is not None and self.size_jitter > 0:
+            _fail("SamplingSpec", "size_jitter", self.size_jitter, "must be 0 when size is given")
+        return self
 
 
 class InletSpec(_Spec):
@@ -120,9 +173,9 @@ class StudySpec(_Spec):
         FlowSpec(),
         description="free stream and panel-method settings",
     )
-    plate: PlateSpec = Field(
+    plate: PieceSpec = Field(
         PlateSpec(),
-        description="the ice piece (flat plate) and its aerodynamic laws",
+        description="the ice piece and its aerodynamic laws: a PlateSpec (the flat plate), ChunkSpec, RodSpec or DiscSpec",
     )
     shed: ShedSpec = Field(
         ShedSpec(),

@@ -19,12 +19,19 @@ Plate parameters ``p`` (N_PARAMS,) : one float64 vector per piece, laid out by t
 ``P_*`` indices below (sizes m, mass kg, inertias kg m², law codes stored as floats).
 
 Aerodynamic tables ``ta`` (na,) rad, ``tb`` (nb,) rad, ``tcn`` (na, nb) : the tabulated
-C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws).
+C_N(|alpha|, beta) of the ``table`` law (any small dummy arrays for the other laws); for a
+chunk, the sphere's C_D against log10(Re): ``ta`` (na,) log10 Re, ``tb`` (1,) zero,
+``tcn`` (na, 1) C_D.
+
+Shapes other than the plate (``p[P_SHAPE]``) are flown by :func:`piece_loads`, which
+returns the full body-axis force; the plate keeps :func:`aero_loads` and its normal force.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from icecore._jit import jit
 
@@ -46,7 +53,20 @@ P_P0_FACTOR = 11  # (0.516 - 1.25 e/l) of P0 = 2 (0.516 - 1.25 e/l) |V_r| / l, >
 P_CP_LAW = 12  # CP_* code
 P_CN_SCALE = 13  # multiplies C_N of every law (PlateSpec.cn_scale, 1 = the law as published)
 P_CP_OFFSET = 14  # centre-of-pressure offset at alpha = 0, fraction of the wind chord (0.25)
-N_PARAMS = 15
+# Slots of the other shapes, after the plate's so that its layout stays as it was (a plate
+# carries SHAPE_PLATE and zeros there).  Chunk: P_LENGTH = P_WIDTH = P_THICKNESS = d.  Rod:
+# P_LENGTH = L (the axis, body x), P_WIDTH = P_THICKNESS = d.  Disc: P_LENGTH = P_WIDTH = d,
+# P_THICKNESS = e; it uses P_CN_LAW, P_CN90, P_CN_SCALE, P_CP_OFFSET, P_MOMENT_LAW, P_K.
+P_SHAPE = 15  # SHAPE_* code
+P_CD_CROSS = 16  # rod: cross-flow C_D of the strips, finite-length factor included
+P_CD_AXIAL = 17  # rod: axial C_D on the end area
+P_VISCOSITY = 18  # chunk: air dynamic viscosity, Pa s
+N_PARAMS = 19
+
+SHAPE_PLATE = 0
+SHAPE_CHUNK = 1
+SHAPE_ROD = 2
+SHAPE_DISC = 3
 
 CN_LINDENBURG = 0
 CN_SIN = 1
@@ -320,3 +340,128 @@ def aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
             mx -= cx * px
             my -= cy * qy
     return fz, mx, my, 0.0, alpha, beta
+
+
+# --------------------------------------------------------------------------- other shapes
+# Gauss-Legendre nodes and weights on [-1/2, 1/2] (8 points) for the rod's strips.
+_GL_X = tuple(float(x) for x in 0.5 * np.polynomial.legendre.leggauss(8)[0])
+_GL_W = tuple(float(w) for w in 0.5 * np.polynomial.legendre.leggauss(8)[1])
+#: Below this Reynolds number a sphere's drag is Stokes's, C_D = 24 / Re (the tabulated
+#: correlations all tend to it there).
+RE_STOKES = 1e-2
+
+
+@jit(refcount=False)
+def sphere_cd(re, ta, tcn):
+    """A sphere's drag coefficient at Reynolds number ``re``: linear in log10(Re) between
+    the tabulated points ``ta`` (na,) log10 Re, ``tcn`` (na, 1) C_D, clamped at the
+    table's top; Stokes's 24 / Re below :data:`RE_STOKES`."""
+    if re < RE_STOKES:
+        return 24.0 / re
+    i, w = _locate(math.log10(re), ta)
+    return (1.0 - w) * tcn[i, 0] + w * tcn[i + 1, 0]
+
+
+@jit(refcount=False)
+def chunk_loads(ub, vb, wb, p, ta, tcn, rho):
+    """Drag (fx, fy, fz) N, body axes, of a sphere of diameter ``p[P_LENGTH]`` in the
+    relative wind (ub, vb, wb) m/s: ``0.5 rho |V_r| V_r (pi d² / 4) C_D(Re)`` along the
+    wind, ``Re = rho |V_r| d / mu`` (:func:`sphere_cd`).  Written as ``(3 pi mu d / 24)
+    Re C_D V_r`` it stays finite, and Stokes's ``3 pi mu d V_r``, as ``|V_r| -> 0``."""
+    vv = math.sqrt(ub * ub + vb * vb + wb * wb)
+    d = p[P_LENGTH]
+    mu = p[P_VISCOSITY]
+    re = rho * vv * d / mu
+    if not re > 0.0:
+        return 0.0, 0.0, 0.0
+    k = 0.125 * math.pi * mu * d * re * sphere_cd(re, ta, tcn)
+    return k * ub, k * vb, k * wb
+
+
+@jit(refcount=False)
+def rod_loads(ub, vb, wb, P, Q, R, p, rho):
+    """Force (fx, fy, fz) N and moment (mx, my, mz) N m, body axes, on a rod (a cylinder
+    along body x, length ``p[P_LENGTH]``, diameter ``p[P_WIDTH]``) by the cross-flow
+    principle applied strip by strip: a strip at ``s`` along the axis feels the wind normal
+    to the axis there, ``(vb - R s, wb + Q s)``, and the drag ``0.5 rho |v_n| v_n d
+    p[P_CD_CROSS] ds`` along it (8-point Gauss-Legendre over the length); along the axis,
+    ``0.5 rho |u| u (pi d² / 4) p[P_CD_AXIAL]``.  No moment about the axis."""
+    L = p[P_LENGTH]
+    d = p[P_WIDTH]
+    k = 0.5 * rho * d * p[P_CD_CROSS] * L
+    fy = 0.0
+    fz = 0.0
+    my = 0.0
+    mz = 0.0
+    for j in range(8):
+        s = _GL_X[j] * L
+        vy = vb - R * s
+        vz = wb + Q * s
+        q = k * _GL_W[j] * math.sqrt(vy * vy + vz * vz)
+        fy += q * vy
+        fz += q * vz
+        my -= s * q * vz
+        mz += s * q * vy
+    fx = 0.5 * rho * abs(ub) * ub * 0.25 * math.pi * d * d * p[P_CD_AXIAL]
+    return fx, fy, fz, 0.0, my, mz
+
+
+@jit(refcount=False)
+def disc_loads(ub, vb, wb, P, Q, p, rho):
+    """Normal force fz (N, body z) and moment (mx, my) N m on a thin disc of diameter
+    ``d = p[P_LENGTH]``: ``0.5 rho |V_r|² (pi d² / 4) C_N sign(w_r)`` with C_N the
+    ``lindenburg`` law at the aspect ratio 4/pi or ``cn90 |sin alpha|`` (times
+    ``p[P_CN_SCALE]``); centre of pressure ``p[P_CP_OFFSET] d (1 - |alpha| / 90 deg)``
+    upwind of the centre in the disc's plane; with ``MOMENT_DAMPING``, ``-k 0.5 rho |V_r|
+    d⁴ omega / 0.8`` about each in-plane axis (the plate's damping law, rate scale
+    ``0.8 |V_r| / d``)."""
+    v2 = ub * ub + vb * vb + wb * wb
+    vv = math.sqrt(v2)
+    if not vv > VR_EPS:
+        return 0.0, 0.0, 0.0
+    d = p[P_LENGTH]
+    sa = min(1.0, abs(wb) / vv)
+    if int(p[P_CN_LAW]) == CN_SIN:
+        cn = p[P_CN90] * sa
+    else:
+        cn = lindenburg_cn(sa, 4.0 / math.pi)
+    fz = 0.5 * rho * v2 * 0.25 * math.pi * d * d * p[P_CN_SCALE] * cn * _sign(wb)
+    mx = 0.0
+    my = 0.0
+    s = math.sqrt(ub * ub + vb * vb)
+    if s > 0.0:
+        off = p[P_CP_OFFSET] * d * (1.0 - math.asin(sa) / HALF_PI)
+        xcp = -off * ub / s
+        ycp = -off * vb / s
+        mx = ycp * fz
+        my = -xcp * fz
+    if int(p[P_MOMENT_LAW]) == MOMENT_DAMPING:
+        c = 0.5 * rho * p[P_K] * vv * d * d * d * d / Q0_FACTOR
+        mx -= c * P
+        my -= c * Q
+    return fz, mx, my
+
+
+@jit(refcount=False)
+def piece_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho):
+    """Aerodynamic force and moment on any piece, body axes (see :func:`aero_loads` for
+    the arguments; ``ta, tcn`` hold a chunk's C_D table).
+
+    Returns
+    -------
+    fx, fy, fz, mx, my, mz, alpha, beta : float
+        Force (N), moment (N m) and the local angles (rad) of the relative wind.
+    """
+    shape = int(p[P_SHAPE])
+    if shape == SHAPE_PLATE:
+        fz, mx, my, mz, alpha, beta = aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho)
+        return 0.0, 0.0, fz, mx, my, mz, alpha, beta
+    alpha, beta = relative_angles(ub, vb, wb)
+    if shape == SHAPE_CHUNK:
+        fx, fy, fz = chunk_loads(ub, vb, wb, p, ta, tcn, rho)
+        return fx, fy, fz, 0.0, 0.0, 0.0, alpha, beta
+    if shape == SHAPE_ROD:
+        fx, fy, fz, mx, my, mz = rod_loads(ub, vb, wb, P, Q, R, p, rho)
+        return fx, fy, fz, mx, my, mz, alpha, beta
+    fz, mx, my = disc_loads(ub, vb, wb, P, Q, p, rho)
+    return 0.0, 0.0, fz, mx, my, 0.0, alpha, beta

@@ -35,8 +35,11 @@ from icecore.particle.kernels.aero import (
     P_IY,
     P_IZ,
     P_MASS,
+    P_SHAPE,
+    SHAPE_PLATE,
     _normalise_quaternion,
     aero_loads,
+    piece_loads,
     rotation_matrix,
 )
 from icecore.particle.kernels.events import (
@@ -118,17 +121,25 @@ def plate_dynamics(y, dy, ua, va, wa, p, ta, tb, tcn, rho, g):
     ub = r00 * rx + r10 * ry + r20 * rz
     vb = r01 * rx + r11 * ry + r21 * rz
     wb = r02 * rx + r12 * ry + r22 * rz
-    fz, mx, my, mz, alpha, beta = aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho)
-    fm = fz / p[P_MASS]
+    if int(p[P_SHAPE]) == SHAPE_PLATE:
+        # the plate's one normal force, as it always was (its footprints stay bitwise)
+        fz, mx, my, mz, alpha, beta = aero_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho)
+        fm = fz / p[P_MASS]
+        dy[3] = r02 * fm
+        dy[4] = r12 * fm
+        dy[5] = r22 * fm - g
+    else:
+        fx, fy, fz, mx, my, mz, alpha, beta = piece_loads(ub, vb, wb, P, Q, R, p, ta, tb, tcn, rho)
+        inv = 1.0 / p[P_MASS]
+        dy[3] = (r00 * fx + r01 * fy + r02 * fz) * inv
+        dy[4] = (r10 * fx + r11 * fy + r12 * fz) * inv
+        dy[5] = (r20 * fx + r21 * fy + r22 * fz) * inv - g
     ix = p[P_IX]
     iy = p[P_IY]
     iz = p[P_IZ]
     dy[0] = y[3]
     dy[1] = y[4]
     dy[2] = y[5]
-    dy[3] = r02 * fm
-    dy[4] = r12 * fm
-    dy[5] = r22 * fm - g
     dy[6] = 0.5 * (-qx * P - qy * Q - qz * R)
     dy[7] = 0.5 * (qw * P + qy * R - qz * Q)
     dy[8] = 0.5 * (qw * Q + qz * P - qx * R)
