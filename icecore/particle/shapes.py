@@ -39,7 +39,7 @@ __all__ = [
 
 #: Points a decade of the tabulated sphere C_D (linear interpolation in log10 Re between
 #: them is within 1e-4 of the correlation: tests/unit/test_particle_shapes.py).
-CD_TABLE_PER_DECADE = 200
+CD_TABLE_PER_DECADE = 500
 RE_TABLE_MAX = 1e6
 
 # White, Fluid Mechanics (7th ed., 2011), Table 7.3 (after Hoerner): drag of a finite
