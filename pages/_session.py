@@ -16,8 +16,20 @@ import streamlit as st
 import icecore as ic
 from icecore.geometry import airfoil as af
 from icecore.specs import SpecError, StudySpec, dumps_toml, loads_toml
+from icecore.ui.display import piece_line
 
-from ._spec_form import DEFAULT, FIELDS, SOURCE_DAT, SOURCE_NACA, USER_ERRORS, _base_value, key_of
+from ._spec_form import (
+    DEFAULT,
+    FIELDS,
+    PIECE_FIELDS,
+    SHAPE_KEY,
+    SOURCE_DAT,
+    SOURCE_NACA,
+    USER_ERRORS,
+    _base_value,
+    key_of,
+    piece_section,
+)
 
 MAX_TOML_UPLOAD = 100_000  # bytes; a study spec is < 2 kB (far more with inline coordinates)
 
@@ -30,6 +42,10 @@ def apply_spec(spec: StudySpec) -> None:
     for section, rows in FIELDS.items():
         for field, *_ in rows:
             ss[key_of(section, field)] = _base_value(spec, section, field)
+    ss[SHAPE_KEY] = spec.plate.shape
+    for shape, rows in PIECE_FIELDS.items():
+        for field, *_ in rows:
+            ss[key_of(piece_section(shape), field)] = _base_value(spec, piece_section(shape), field)
     ss["in_inlet_on"] = spec.inlet is not None
     ss[key_of("study", "velocity_model")] = spec.velocity_model
     w = spec.wing
@@ -157,6 +173,18 @@ def _on_spec_upload() -> None:
     ss["spec_upload_ok"] = f"Loaded {f.name}."
 
 
+def _on_shape_change() -> None:
+    """Seed the widgets of the newly picked shape (Streamlit drops the values of widgets
+    that were not drawn): the base spec's piece if it is that shape, else its defaults."""
+    ss = st.session_state
+    shape = ss.get(SHAPE_KEY, "plate")
+    base = loads_toml(ss["spec_base"], StudySpec)
+    section = piece_section(shape)
+    rows = FIELDS["plate"] if shape == "plate" else PIECE_FIELDS[shape]
+    for field, *_ in rows:
+        ss[key_of(section, field)] = _base_value(base, section, field)
+
+
 def _on_reset() -> None:
     apply_spec(DEFAULT)
     st.session_state["spec_upload_ok"] = "Back to the thesis's Table 3.2 case."
@@ -182,6 +210,6 @@ def case_caption(spec: StudySpec) -> str:
     return (
         f"{w.airfoil}, span {w.span:g} m, chord {w.root_chord:g} m, taper {w.taper:g}, sweep {w.sweep_deg:g}°, "
         f"{w.n_chord} × {w.n_span} panels · {f.speed:g} m/s, AOA {f.aoa_deg:g}°, ρ {f.density:g} kg/m³ · "
-        f"plate {p.length:g} × {p.width:g} × {p.thickness:g} m, {1000 * p.mass_kg:.3g} g · shed at y = {spec.shed.span_y:g} m, "
+        f"{piece_line(p)} · shed at y = {spec.shed.span_y:g} m, "
         f"{spec.shed.offset:g} m ahead · plane x = {spec.plane_x:g} m · N = {spec.n_trajectories:,}, dt = {spec.dt:g} s"
     )

@@ -12,16 +12,20 @@ from icecore import __version__
 from icecore.geometry import airfoil as af
 from icecore.specs import StudySpec, dumps_toml
 
-from ._session import _on_dat_upload, _on_reset, _on_spec_upload, init_state
+from ._session import _on_dat_upload, _on_reset, _on_shape_change, _on_spec_upload, init_state
 from ._spec_form import (
     FIELDS,
+    PIECE_FIELDS,
     SECTION_TITLES,
+    SHAPE_KEY,
+    SHAPES,
     SOURCE_DAT,
     SOURCE_NACA,
     VELOCITY_MODELS,
     _slot,
     build_spec,
     key_of,
+    piece_section,
 )
 
 
@@ -38,7 +42,8 @@ def _number(
 
 
 def _section(section: str, errors, title: str | None = None, skip=()) -> None:
-    for field, label, step, fmt, help in FIELDS[section]:
+    rows = FIELDS[section] if section in FIELDS else PIECE_FIELDS[section[len("piece_") :]]
+    for field, label, step, fmt, help in rows:
         if field not in skip:
             _number(section, field, label, step, fmt, help, errors)
     _show_errors(errors, _slot(section, ""))
@@ -89,8 +94,24 @@ def sidebar() -> StudySpec | None:
             _section("wing", errors)
         with st.expander("Flight condition", expanded="flow" in sections_with_errors):
             _section("flow", errors)
-        with st.expander("Ice piece", expanded="plate" in sections_with_errors):
-            _section("plate", errors)
+        piece_errors = bool(
+            {"plate", *(piece_section(s) for s in PIECE_FIELDS)} & sections_with_errors
+        )
+        with st.expander("Ice piece", expanded=piece_errors):
+            st.selectbox(
+                "Shape",
+                list(SHAPES),
+                key=SHAPE_KEY,
+                on_change=_on_shape_change,
+                format_func=lambda s: SHAPES.get(s, s),
+                help="The flat plate flies by the thesis's laws; a chunk, rod or disc by published "
+                "drag data (docs: Pieces that are not plates). A curved shell is not offered: no "
+                "force and moment data for it could be found.",
+            )
+            shape = ss.get(SHAPE_KEY, "plate")
+            _section(piece_section(shape), errors)
+            if shape != "plate":
+                _show_errors(errors, _slot("plate", ""))
         with st.expander(
             "Shed point and plane",
             expanded=bool({"shed", "sampling"} & sections_with_errors)

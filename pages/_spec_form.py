@@ -108,6 +108,67 @@ FIELDS: dict[str, list[tuple[str, str, float, str | None, str]]] = {
         ("radius", "Inlet radius (m)", 0.05, "%.3f", "Disc radius."),
     ],
 }
+# the ice piece's shape (a choice) and each shape's numbers other than the plate's
+SHAPES = {
+    "plate": "Flat plate (the thesis's)",
+    "chunk": "Compact chunk (sphere)",
+    "rod": "Rod (short cylinder)",
+    "disc": "Disc",
+}
+SHAPE_KEY = "in_plate_shape"
+PIECE_FIELDS: dict[str, list[tuple[str, str, float, str | None, str]]] = {
+    "chunk": [
+        (
+            "diameter",
+            "Diameter (m)",
+            0.005,
+            "%.4f",
+            "Sphere diameter; drag from the fluids package's sphere correlation.",
+        ),
+        (
+            "mass",
+            "Mass (kg)",
+            0.001,
+            "%.4f",
+            "Default: the volume times glaze ice's 900 kg/m³ (ISO 12494).",
+        ),
+    ],
+    "rod": [
+        ("length", "Length (m)", 0.01, "%.4f", "Along the rod's axis."),
+        (
+            "diameter",
+            "Diameter (m)",
+            0.002,
+            "%.4f",
+            "At most the length, at least a fiftieth of it.",
+        ),
+        (
+            "mass",
+            "Mass (kg)",
+            0.001,
+            "%.4f",
+            "Default: the volume times glaze ice's 900 kg/m³ (ISO 12494).",
+        ),
+    ],
+    "disc": [
+        ("diameter", "Diameter (m)", 0.01, "%.4f", "Disc diameter."),
+        ("thickness", "Thickness (m)", 0.0005, "%.4f", "At most a quarter of the diameter."),
+        (
+            "mass",
+            "Mass (kg)",
+            0.001,
+            "%.4f",
+            "Default: the volume times glaze ice's 900 kg/m³ (ISO 12494).",
+        ),
+    ],
+}
+
+
+def piece_section(shape: str) -> str:
+    """The widget section of a shape's numbers (``"plate"`` for the flat plate)."""
+    return "plate" if shape == "plate" else f"piece_{shape}"
+
+
 # velocity model of the trajectories (a choice, not a number)
 VELOCITY_MODELS = {"fast": "fast: tabulated flow field", "exact": "exact: full panel sum"}
 
@@ -115,6 +176,9 @@ SECTION_OF_MODEL = {
     "WingSpec": "wing",
     "FlowSpec": "flow",
     "PlateSpec": "plate",
+    "ChunkSpec": "piece_chunk",
+    "RodSpec": "piece_rod",
+    "DiscSpec": "piece_disc",
     "ShedSpec": "shed",
     "InletSpec": "inlet",
     "SamplingSpec": "sampling",
@@ -124,6 +188,9 @@ SECTION_TITLES = {
     "wing": "Wing",
     "flow": "Flight condition",
     "plate": "Ice piece",
+    "piece_chunk": "Ice piece",
+    "piece_rod": "Ice piece",
+    "piece_disc": "Ice piece",
     "shed": "Shed point and plane",
     "inlet": "Engine inlet",
     "study": "Run settings",
@@ -142,6 +209,13 @@ def _base_value(spec: StudySpec, section: str, field: str) -> Any:
         return getattr(spec, field)
     if section == "inlet":
         return getattr(spec.inlet or ic.InletSpec(), field)
+    if section.startswith("piece_"):
+        shape = section[len("piece_") :]
+        piece = spec.plate if spec.plate.shape == shape else ic.specs.PIECE_SPECS[shape]()
+        return float(piece.mass_kg) if field == "mass" else getattr(piece, field)
+    if section == "plate" and spec.plate.shape != "plate":
+        piece = ic.PlateSpec()
+        return float(piece.mass_kg) if field == "mass" else getattr(piece, field)
     if section == "plate" and field == "mass":
         return float(spec.plate.mass_kg)
     return getattr(getattr(spec, section), field)
@@ -183,10 +257,17 @@ def build_spec(values: Any) -> tuple[StudySpec | None, dict[str, list[str]]]:
     base = loads_toml(values["spec_base"], StudySpec)
     data = base.model_dump()
     errors: dict[str, list[str]] = {}
-    for section, rows in FIELDS.items():
-        if section == "inlet":
+    shape = values.get(SHAPE_KEY) or base.plate.shape
+    if shape != base.plate.shape:
+        data["plate"] = {} if shape == "plate" else {"shape": shape}
+    for section, rows in [*FIELDS.items(), (piece_section(shape), PIECE_FIELDS.get(shape, []))]:
+        if section == "inlet" or (section == "plate" and shape != "plate"):
             continue
-        target = data if section == "study" else data[section]
+        target = (
+            data
+            if section == "study"
+            else data["plate" if section.startswith("piece_") else section]
+        )
         for field, *_ in rows:
             v = values.get(key_of(section, field))
             if v is None:
@@ -196,7 +277,7 @@ def build_spec(values: Any) -> tuple[StudySpec | None, dict[str, list[str]]]:
                 continue
             if v != _base_value(base, section, field):
                 target[field] = v
-                if section == "plate" and field == "mass":
+                if field == "mass" and (section == "plate" or section.startswith("piece_")):
                     target["density"] = None
     v = values.get(key_of("study", "velocity_model"))
     if v is not None and v != base.velocity_model:
@@ -230,7 +311,7 @@ def build_spec(values: Any) -> tuple[StudySpec | None, dict[str, list[str]]]:
     models = {
         "wing": ic.WingSpec,
         "flow": ic.FlowSpec,
-        "plate": ic.PlateSpec,
+        "plate": ic.specs.PIECE_SPECS[shape],
         "shed": ic.ShedSpec,
         "sampling": ic.SamplingSpec,
     }

@@ -56,6 +56,12 @@ def _study_from_args(args: argparse.Namespace):
         changes["seed"] = args.seed
     if args.dt is not None:
         changes["dt"] = args.dt
+    shape = getattr(args, "shape", None)
+    if shape is not None and shape != spec.plate.shape:
+        from icecore.specs import PIECE_SPECS
+
+        # the shape's own defaults (the TOML's piece is another shape's)
+        changes["plate"] = PIECE_SPECS[shape]()
     if args.aoa is not None or args.sweep is not None:
         data = spec.model_dump(exclude_none=True)
         if args.aoa is not None:
@@ -432,6 +438,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="random seed: the same seed gives the same pieces (default: the spec's, 1)",
     )
     r.add_argument("--dt", type=float, help="time step, s")
+    r.add_argument(
+        "--shape",
+        choices=["plate", "chunk", "rod", "disc"],
+        help="the ice piece: plate (the thesis's), chunk (a sphere), rod or disc, at the shape's "
+        "defaults unless the spec's piece is that shape (set sizes in the TOML's [StudySpec.plate])",
+    )
     r.add_argument("--threads", type=int, help="kernel threads (default: all cores)")
     r.add_argument(
         "--resume", action="store_true", help="finish a run that was interrupted in --out"

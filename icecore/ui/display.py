@@ -219,12 +219,36 @@ def case_line(spec) -> str:
         [
             body,
             flow_line(spec.flow),
-            f"plate {1000 * p.length:g} × {1000 * p.width:g} × {1000 * p.thickness:g} mm, {1000 * p.mass_kg:.3g} g",
+            piece_line(p),
             shed,
             f"plane x = {spec.plane_x:g} m",
             f"N = {spec.n_trajectories:,}, seed {spec.seed}",
         ]
     )
+
+
+def piece_line(piece) -> str:
+    """One line for an ice piece: its shape, sizes (mm) and mass (g).
+
+    Parameters
+    ----------
+    piece : PlateSpec, ChunkSpec, RodSpec or DiscSpec
+        The piece.
+
+    Returns
+    -------
+    str
+        E.g. ``"plate 212.2 × 106.1 × 2 mm, 7.6 g"`` or ``"sphere d 30 mm, 12.7 g"``.
+    """
+    g = f"{1000 * piece.mass_kg:.3g} g"
+    shape = piece.shape
+    if shape == "chunk":
+        return f"sphere d {1000 * piece.diameter:g} mm, {g}"
+    if shape == "rod":
+        return f"rod {1000 * piece.length:g} mm × d {1000 * piece.diameter:g} mm, {g}"
+    if shape == "disc":
+        return f"disc d {1000 * piece.diameter:g} × {1000 * piece.thickness:g} mm, {g}"
+    return f"plate {1000 * piece.length:g} × {1000 * piece.width:g} × {1000 * piece.thickness:g} mm, {g}"
 
 
 # ------------------------------------------------------------------ specs

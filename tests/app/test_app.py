@@ -357,3 +357,30 @@ def test_query_parameter_sets_the_number_of_trajectories(app):
     ok(bad)
     assert bad.session_state["spec"].n_trajectories == StudySpec().n_trajectories
     assert any("Ignored the URL parameter n = 'lots'" in w.value for w in bad.sidebar.warning)
+
+
+def test_ice_piece_shape_picker(app):
+    # the Ice piece section picks the shape; each shape shows its own numbers, a bad one
+    # is a message next to its widget, and the spec (and its TOML) carries the shape
+    at = app()
+    assert at.selectbox(key="in_plate_shape").value == "plate"
+    at.selectbox(key="in_plate_shape").set_value("chunk").run()
+    ok(at)
+    spec = at.session_state["spec"]
+    assert isinstance(spec.plate, ic.ChunkSpec) and spec.plate == ic.ChunkSpec()
+    at.number_input(key="in_piece_chunk_diameter").set_value(0.05).run()
+    assert at.session_state["spec"].plate.diameter == 0.05
+    at.selectbox(key="in_plate_shape").set_value("rod").run()
+    at.number_input(key="in_piece_rod_diameter").set_value(0.5).run()
+    assert at.session_state["spec"] is None
+    assert any(
+        m.startswith("RodSpec.diameter = 0.5: must be <= length") for m in sidebar_errors(at)
+    )
+    at.number_input(key="in_piece_rod_diameter").set_value(0.01).run()
+    at.selectbox(key="in_plate_shape").set_value("disc").run()
+    at.number_input(key="in_piece_disc_mass").set_value(0.02).run()
+    spec = at.session_state["spec"]
+    assert isinstance(spec.plate, ic.DiscSpec) and spec.plate.mass == 0.02
+    assert 'shape = "disc"' in ic.specs.dumps_toml(spec)
+    at.selectbox(key="in_plate_shape").set_value("plate").run()
+    assert at.session_state["spec"] == ic.StudySpec()  # back to the thesis's plate exactly
