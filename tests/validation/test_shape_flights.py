@@ -83,8 +83,8 @@ def test_sphere_approach_to_terminal_speed_follows_the_correlation():
     )
     vt = fluids.drag.v_terminal(d, piece.density_kg_m3 + RHO, RHO, mu, Method=law)
     assert np.max(np.abs(-tr.velocity[:, 2] - ref.y[0])) < 1e-5 * vt
-    # half the terminal speed is reached after about 0.55 v_t / g (pure quadratic drag:
-    # atanh(1/2) v_t / g); Re-dependent C_D shifts it a little
+    # half the terminal speed is reached after atanh(1/2) v_t / g with a constant C_D
+    # (pure quadratic drag); C_D's variation with Re (0.45 to 0.48 here) shifts it a little
     half = np.interp(0.5 * vt, -tr.velocity[:, 2], tr.t)
     assert half == pytest.approx(math.atanh(0.5) * vt / G, rel=0.05)
 
@@ -127,7 +127,7 @@ LIN_TOL = 0.15
     reason="the thesis's quasi-steady plate (one normal force, C_N <= 1.18) accelerates "
     "too slowly: fitted C = 0.54 against 0.9 (VAWS's sheet constant for Lin et al.'s fit); "
     "the model has no rotational (Magnus) lift or drag of a tumbling plate, which Holmes, "
-    "Letchford & Lin (2006, Part II) found significant and Smith (1971) measured (mean C_D "
+    "Letchford & Lin (2006, Part II) found significant and Smith (1970) measured (mean C_D "
     "1.6 on an autorotating plate); docs/validation.md",
 )
 def test_sheet_in_uniform_wind_against_lin_letchford_holmes():
