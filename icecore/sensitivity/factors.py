@@ -102,6 +102,21 @@ def _field_annotation(model: type[BaseModel], name: str):
     return ann
 
 
+def _models_of(ann) -> list[type[BaseModel]]:
+    """The spec classes of an annotation that is a union of specs (possibly Annotated)."""
+    while typing.get_origin(ann) is typing.Annotated:
+        ann = typing.get_args(ann)[0]
+    if typing.get_origin(ann) not in (typing.Union, types.UnionType):
+        return []
+    out = []
+    for a in typing.get_args(ann):
+        while typing.get_origin(a) is typing.Annotated:
+            a = typing.get_args(a)[0]
+        if isinstance(a, type) and issubclass(a, BaseModel):
+            out.append(a)
+    return out
+
+
 def _resolve(path: str, factor: str) -> tuple[list[str], bool]:
     """Split ``path`` into field names and check each exists; returns (parts, integer)."""
     parts = path.split(".")
@@ -116,6 +131,11 @@ def _resolve(path: str, factor: str) -> tuple[list[str], bool]:
             )
         ann = _field_annotation(model, part)
         last = k == len(parts) - 1
+        models = _models_of(ann)
+        if models and not last:
+            # a union of specs (StudySpec.plate: any piece shape): the one that has the
+            # next field; the base spec's own shape is checked by FactorSet.check
+            ann = next((m for m in models if parts[k + 1] in m.model_fields), models[0])
         if isinstance(ann, type) and issubclass(ann, BaseModel):
             if last:
                 raise FactorError(

@@ -273,3 +273,27 @@ def test_size_draws_follow_scipy_and_each_pieces_own_stream():
         ic.SamplingSpec(size=logn, size_jitter=0.1)
     with pytest.raises(SpecError, match=r"SizeSpec.high = 0.5: must be > low"):
         ic.SizeSpec(low=0.5, high=0.5)
+
+
+def test_sensitivity_varies_a_shapes_fields():
+    from icecore.sensitivity.factors import FactorError, loads_factors
+
+    text = """
+[factors.d]
+path = "plate.diameter"
+low = 0.02
+high = 0.05
+
+[factors.m]
+path = "plate.mass"
+low = 0.005
+high = 0.05
+"""
+    spec = ic.StudySpec(plate=ic.ChunkSpec())
+    fs = loads_factors(text, spec)
+    assert fs.base_values(spec) == {"d": 0.03, "m": pytest.approx(ic.ChunkSpec().mass_kg)}
+    moved = fs.apply(spec, [0.04, 0.02])
+    assert moved.plate == ic.ChunkSpec(diameter=0.04, mass=0.02)
+    # a plate has no diameter: the factor names the field the base spec's piece lacks
+    with pytest.raises(FactorError, match=r"PlateSpec.diameter .* is not a known field"):
+        loads_factors(text, ic.StudySpec())
