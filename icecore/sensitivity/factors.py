@@ -132,7 +132,13 @@ def _resolve(path: str, factor: str) -> tuple[list[str], bool]:
         ann = _field_annotation(model, part)
         last = k == len(parts) - 1
         models = _models_of(ann)
-        if models and not last:
+        if models and last:
+            names = sorted({f for m in models for f in m.model_fields})
+            raise FactorError(
+                f"factor {factor!r}: path {path!r} is a section, not a number; name one of its fields "
+                f"({', '.join(names)})"
+            )
+        if models:
             # a union of specs (StudySpec.plate: any piece shape): the one that has the
             # next field; the base spec's own shape is checked by FactorSet.check
             ann = next((m for m in models if parts[k + 1] in m.model_fields), models[0])
