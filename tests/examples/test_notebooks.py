@@ -51,6 +51,7 @@ def test_the_examples_are_there():
         "03_sweeps_at_scale.ipynb",
         "04_what_matters.ipynb",
         "05_whole_aircraft.ipynb",
+        "06_ice_shapes.ipynb",
     ]
     assert (EXAMPLES / "naca4415.dat").is_file()
 
