@@ -297,3 +297,36 @@ high = 0.05
     # a plate has no diameter: the factor names the field the base spec's piece lacks
     with pytest.raises(FactorError, match=r"PlateSpec.diameter .* is not a known field"):
         loads_factors(text, ic.StudySpec())
+
+
+def test_reproduce_stays_on_the_thesis_plate():
+    from icecore import reproduce
+
+    for aoa, sweep, mesh in ((5.0, 0.0, False), (13.0, 30.0, True)):
+        assert reproduce._spec(aoa, sweep, 100, thesis_mesh=mesh).plate == ic.PlateSpec()
+
+
+def test_cli_run_takes_the_shape(tmp_path):
+    from icecore.ui.cli import _study_from_args, build_parser
+
+    parser = build_parser()
+    spec = _study_from_args(parser.parse_args(["run", "--shape", "rod", "-n", "10"]))
+    assert spec.plate == ic.RodSpec() and spec.n_trajectories == 10
+    # a TOML's piece of that shape is kept; another shape's defaults replace it
+    path = tmp_path / "s.toml"
+    ic.save_toml(ic.StudySpec(plate=ic.DiscSpec(diameter=0.2)), path)
+    assert (
+        _study_from_args(parser.parse_args(["run", str(path), "--shape", "disc"])).plate.diameter
+        == 0.2
+    )
+    assert (
+        _study_from_args(
+            parser.parse_args(["run", str(path), "--aoa", "8", "--shape", "plate"])
+        ).plate
+        == ic.PlateSpec()
+    )
+    assert _study_from_args(parser.parse_args(["run", str(path)])).plate == ic.DiscSpec(
+        diameter=0.2
+    )
+    with pytest.raises(SystemExit):
+        parser.parse_args(["run", "--shape", "shell"])
