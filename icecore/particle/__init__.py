@@ -1,4 +1,5 @@
-"""Ice pieces as 6-DOF flat plates flown through the panel flow (docs/physics.md sections 3-4)."""
+"""Ice pieces (flat plates, chunks, rods, discs) flown as 6-DOF rigid bodies through the panel
+flow (docs/physics.md sections 3-4)."""
 
 from icecore.particle.plate import (
     THICKNESS_RATIO_LIMIT,
@@ -8,6 +9,7 @@ from icecore.particle.plate import (
     parse_cn_table,
     plate_params,
 )
+from icecore.particle.shapes import piece_dims, piece_params, piece_tables
 from icecore.particle.trajectory import (
     DEFAULT_DT,
     OUTCOME_CODES,
@@ -35,6 +37,9 @@ __all__ = [
     "euler_to_quaternion",
     "normal_force_coefficient",
     "parse_cn_table",
+    "piece_dims",
+    "piece_params",
+    "piece_tables",
     "plate_params",
     "quaternion_to_euler",
     "simulate_batch",

@@ -570,8 +570,8 @@ def simulate_trajectory(
     flow : FlowSolution or FlowSpec
         Panel flow about the wing, or a bare free stream (no body, nothing to strike).
         Density and gravity come from its FlowSpec.
-    plate : PlateSpec
-        Size, mass and aerodynamic laws.
+    plate : PlateSpec, ChunkSpec, RodSpec or DiscSpec
+        The piece: its shape, size, mass and aerodynamic laws.
     position : (3,) m
         Initial centroid position.
     velocity : (3,) m/s
@@ -682,8 +682,9 @@ def simulate_batch(
     ----------
     flow : FlowSolution or FlowSpec
         As for :func:`simulate_trajectory`.
-    plate : PlateSpec
-        Aerodynamic laws and (unless ``sizes``/``masses`` are given) size and mass.
+    plate : PlateSpec, ChunkSpec, RodSpec or DiscSpec
+        The piece: its shape, aerodynamic laws and (unless ``sizes``/``masses`` are given)
+        size and mass (``sizes`` as :func:`icecore.particle.shapes.piece_dims` orders them).
     positions, velocities, euler_deg : (n, 3)
         Initial centroid (m), velocity (m/s) and roll, pitch, yaw (deg) per piece.
     omegas : (n, 3), optional
