@@ -128,10 +128,23 @@ def line_stations(line: ShedLineSpec, u: np.ndarray) -> np.ndarray:
 
 
 def size_scale(size: SizeSpec, u: np.ndarray) -> np.ndarray:
-    """Size scales of pieces at the uniform draws ``u`` ((n,) in [0, 1)): the quantile
-    function of the study's size distribution (``scipy.stats``), elementwise, so a piece's
-    size depends on its own draw only.  A lognormal is truncated to [low, high] by drawing
-    its quantile between the CDF's values there."""
+    """Size scales of pieces at their uniform draws: the quantile function of the study's
+    size distribution (``scipy.stats``), elementwise, so a piece's size depends on its own
+    draw only.  A lognormal is truncated to [low, high] by drawing its quantile between
+    the CDF's values there.
+
+    Parameters
+    ----------
+    size : SizeSpec
+        The distribution.
+    u : (n,) array
+        Uniform draws in [0, 1), one a piece.
+
+    Returns
+    -------
+    (n,) float64
+        The scale each piece's lengths are multiplied by, dimensionless, in [low, high].
+    """
     u = np.asarray(u, dtype=float)
     lo, hi = size.low, size.high
     if size.distribution == "uniform":

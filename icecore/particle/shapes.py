@@ -123,14 +123,36 @@ def axial_cylinder_cd(l_over_d) -> np.ndarray:
 
 
 def piece_dims(piece) -> tuple[float, float, float]:
-    """A piece's (length, width, thickness), m, as the kernels and footprints carry it."""
+    """A piece's (length, width, thickness) as the kernels and footprints carry it.
+
+    Parameters
+    ----------
+    piece : PlateSpec, ChunkSpec, RodSpec or DiscSpec
+        The piece.
+
+    Returns
+    -------
+    tuple of float
+        m: a plate's (L, l, e), a sphere's (d, d, d), a rod's (L, d, d), a disc's (d, d, e).
+    """
     return piece.dims
 
 
 def piece_tables(piece) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The kernel's table arguments ``(ta, tb, tcn)`` of a piece: the plate's C_N table
-    (:func:`icecore.particle.plate.cn_table_arrays`), a chunk's C_D table (``ta`` log10 Re
-    (na,), ``tb`` (1,) zero, ``tcn`` (na, 1)), a 1 x 1 dummy otherwise."""
+    """The kernel's table arguments of a piece.
+
+    Parameters
+    ----------
+    piece : PlateSpec, ChunkSpec, RodSpec or DiscSpec
+        The piece.
+
+    Returns
+    -------
+    ta, tb, tcn : ndarray
+        A plate's C_N table (:func:`icecore.particle.plate.cn_table_arrays`); a chunk's
+        C_D table (``ta`` (na,) log10 Re, ``tb`` (1,) zero, ``tcn`` (na, 1) C_D); a 1 x 1
+        dummy for a rod or a disc.
+    """
     if isinstance(piece, PlateSpec):
         return cn_table_arrays(piece)
     if isinstance(piece, ChunkSpec):
