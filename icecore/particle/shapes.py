@@ -35,6 +35,7 @@ __all__ = [
     "piece_params",
     "piece_tables",
     "piece_dims",
+    "spheroid_inertia_coefficients",
 ]
 
 #: Points a decade of the tabulated sphere C_D (linear interpolation in log10 Re between
@@ -120,6 +121,28 @@ def axial_cylinder_cd(l_over_d) -> np.ndarray:
         C_D, dimensionless (0.90 at L/d = 1, 0.87 at 4).
     """
     return np.interp(np.asarray(l_over_d, dtype=float), _AXIAL_L_OVER_D, _AXIAL_CD)
+
+
+def spheroid_inertia_coefficients(fineness) -> tuple[np.ndarray, np.ndarray]:
+    """Lamb's added-mass coefficients of a prolate spheroid (Lamb, *Hydrodynamics*, 6th ed.,
+    1932, section 373): k1 along the axis, k2 across it.
+
+    Parameters
+    ----------
+    fineness : float or array
+        Length over diameter, > 1.
+
+    Returns
+    -------
+    k1, k2 : ndarray
+        Dimensionless (0.045 and 0.918 at a fineness of 6).
+    """
+    f = np.asarray(fineness, dtype=float)
+    e = np.sqrt(1.0 - 1.0 / (f * f))
+    lg = np.log((1.0 + e) / (1.0 - e))
+    a0 = 2.0 * (1.0 - e * e) / e**3 * (0.5 * lg - e)
+    b0 = 1.0 / (e * e) - (1.0 - e * e) / (2.0 * e**3) * lg
+    return a0 / (2.0 - a0), b0 / (2.0 - b0)
 
 
 def piece_dims(piece) -> tuple[float, float, float]:
@@ -245,6 +268,9 @@ def piece_params(piece, flow: FlowSpec, n: int = 1, sizes=None, masses=None) -> 
         p[:, aero.P_SHAPE] = aero.SHAPE_ROD
         p[:, aero.P_CD_CROSS] = piece.cd_cross * finite_cylinder_factor(L / d)
         p[:, aero.P_CD_AXIAL] = axial_cylinder_cd(L / d)
+        if piece.munk_moment:
+            k1, k2 = spheroid_inertia_coefficients(L / d)
+            p[:, aero.P_MUNK] = k2 - k1
         p[:, aero.P_IX] = m * d * d / 8.0
         p[:, aero.P_IY] = p[:, aero.P_IZ] = m * (0.75 * d * d + L * L) / 12.0
     else:

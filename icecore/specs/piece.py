@@ -285,6 +285,11 @@ class RodSpec(_SolidPiece):
         description="drag coefficient of the infinite circular cylinder in cross flow on d x L, dimensionless (1.2: subcritical, Hoerner)",
     )
 
+    munk_moment: bool = Field(
+        False,
+        description="add Munk's potential-flow moment, which turns a yawed rod broadside (k2 - k1 of the prolate spheroid of the same L/d; Munk 1924), or not",
+    )
+
     @model_validator(mode="after")
     def _check(self) -> RodSpec:
         if self.diameter > self.length:

@@ -330,3 +330,45 @@ def test_cli_run_takes_the_shape(tmp_path):
     )
     with pytest.raises(SystemExit):
         parser.parse_args(["run", "--shape", "shell"])
+
+
+def test_lambs_spheroid_coefficients():
+    # Lamb, Hydrodynamics (1932) section 373: k1 = a0 / (2 - a0), k2 = b0 / (2 - b0) with
+    # a0 + 2 b0 = 2 for every spheroid; a sphere has k1 = k2 = 1/2, a slender body k1 -> 0,
+    # k2 -> 1; and k2 - k1 grows with the fineness
+    from icecore.particle.shapes import spheroid_inertia_coefficients
+
+    f = np.array([1.0001, 1.5, 2.0, 4.0, 6.0, 10.0, 1e4])
+    k1, k2 = spheroid_inertia_coefficients(f)
+    a0, b0 = 2 * k1 / (1 + k1), 2 * k2 / (1 + k2)
+    assert np.allclose(a0 + 2 * b0, 2.0, atol=1e-9)
+    assert k1[0] == pytest.approx(0.5, abs=1e-4) and k2[0] == pytest.approx(0.5, abs=1e-4)
+    assert k1[-1] == pytest.approx(0.0, abs=1e-6) and k2[-1] == pytest.approx(1.0, abs=1e-6)
+    assert np.all(np.diff(k2 - k1) > 0)
+
+
+def test_rod_munk_moment_turns_it_broadside():
+    # Munk (NACA Report 184, 1924): M = 0.5 rho V² Vol (k2 - k1) sin 2 alpha, turning a
+    # yawed body of revolution broadside; off by default
+    rod = ic.RodSpec(length=0.06, diameter=0.01, munk_moment=True)
+    p = piece_params(rod, AIR)[0]
+    z = np.zeros(1)
+    a, v = math.radians(25.0), 12.0
+    # wind from -x and from below (w > 0): the x axis turns away from it, to -z (M_y > 0)
+    out = aero.piece_loads(v * math.cos(a), 0.0, v * math.sin(a), 0, 0, 0, p, z, z, z[None], RHO)
+    vol = math.pi * 0.01**2 / 4 * 0.06
+    from icecore.particle.shapes import spheroid_inertia_coefficients
+
+    k1, k2 = spheroid_inertia_coefficients(6.0)
+    assert out[4] == pytest.approx(
+        0.5 * RHO * v * v * vol * float(k2 - k1) * math.sin(2 * a), rel=1e-12
+    )
+    assert out[4] > 0 and out[5] == 0.0
+    out = aero.piece_loads(v * math.cos(a), v * math.sin(a), 0.0, 0, 0, 0, p, z, z, z[None], RHO)
+    assert out[5] < 0 and out[4] == 0.0  # a wind toward +y turns x to -y
+    plain = piece_params(rod.replace(munk_moment=False), AIR)[0]
+    assert plain[aero.P_MUNK] == 0.0
+    out = aero.piece_loads(
+        v * math.cos(a), 0.0, v * math.sin(a), 0, 0, 0, plain, z, z, z[None], RHO
+    )
+    assert abs(out[4]) < 1e-15  # the strips' moment cancels to rounding

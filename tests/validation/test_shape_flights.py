@@ -139,7 +139,7 @@ def test_sheet_in_uniform_wind_against_lin_letchford_holmes():
     strict=True,
     reason="a cylinder has no static moment about its centre in the cross-flow model, so a "
     "rod released from rest keeps its attitude and never tumbles: fitted C = 0.44 against "
-    "VAWS's 0.8 for rods; docs/validation.md",
+    "VAWS's 0.8 for rods (0.68 with the optional Munk moment, pinned below); docs/validation.md",
 )
 def test_rod_in_uniform_wind_against_lin_holmes_letchford():
     _, c = _lin_fit_c(ROD, 0.3 * 0.03, 40.0)
@@ -157,6 +157,14 @@ def test_uniform_wind_fits_pinned():
     assert c_rod == pytest.approx(0.44452, rel=1e-3)
     _, c30 = _lin_fit_c(SHEET, 0.04, 30.0)
     assert c30 == pytest.approx(c, rel=0.10)
+    # the rod with Munk's moment (off by default) turns broadside and tumbles: most of the
+    # gap to VAWS's 0.8 closes (docs/validation.md)
+    _, c_munk = _lin_fit_c(ROD.replace(munk_moment=True), 0.3 * 0.03, 40.0)
+    assert c_munk == pytest.approx(0.67935, rel=1e-3)
+    thin = ic.RodSpec(length=0.2, diameter=0.01)
+    _, c_thin = _lin_fit_c(thin, 0.2 * 0.01, 30.0)
+    _, c_thin_munk = _lin_fit_c(thin.replace(munk_moment=True), 0.2 * 0.01, 30.0)
+    assert (c_thin, c_thin_munk) == pytest.approx((0.43334, 0.71028), rel=1e-3)
 
 
 def _dimensionless_path(piece, speed, dt, t_end, euler, omega):

@@ -61,7 +61,8 @@ P_SHAPE = 15  # SHAPE_* code
 P_CD_CROSS = 16  # rod: cross-flow C_D of the strips, finite-length factor included
 P_CD_AXIAL = 17  # rod: axial C_D on the end area
 P_VISCOSITY = 18  # chunk: air dynamic viscosity, Pa s
-N_PARAMS = 19
+P_MUNK = 19  # rod: k2 - k1 of the Munk moment (0: none)
+N_PARAMS = 20
 
 SHAPE_PLATE = 0
 SHAPE_CHUNK = 1
@@ -385,7 +386,9 @@ def rod_loads(ub, vb, wb, P, Q, R, p, rho):
     principle applied strip by strip: a strip at ``s`` along the axis feels the wind normal
     to the axis there, ``(vb - R s, wb + Q s)``, and the drag ``0.5 rho |v_n| v_n d
     p[P_CD_CROSS] ds`` along it (8-point Gauss-Legendre over the length); along the axis,
-    ``0.5 rho |u| u (pi d² / 4) p[P_CD_AXIAL]``.  No moment about the axis."""
+    ``0.5 rho |u| u (pi d² / 4) p[P_CD_AXIAL]``.  No moment about the axis.  With
+    ``p[P_MUNK] = k2 - k1`` > 0, Munk's potential-flow moment ``(k2 - k1) rho Vol u (0, w,
+    -v)`` (``0.5 rho |V_r|² Vol (k2 - k1) sin 2 alpha``, turning the axis broadside)."""
     L = p[P_LENGTH]
     d = p[P_WIDTH]
     k = 0.5 * rho * d * p[P_CD_CROSS] * L
@@ -403,6 +406,12 @@ def rod_loads(ub, vb, wb, P, Q, R, p, rho):
         my -= s * q * vz
         mz += s * q * vy
     fx = 0.5 * rho * abs(ub) * ub * 0.25 * math.pi * d * d * p[P_CD_AXIAL]
+    km = p[P_MUNK]
+    if km != 0.0:
+        # Munk's moment, (k2 - k1) rho Vol u (0, w, -v): it turns the axis broadside
+        km *= rho * 0.25 * math.pi * d * d * L
+        my += km * ub * wb
+        mz -= km * ub * vb
     return fx, fy, fz, 0.0, my, mz
 
 
