@@ -40,6 +40,17 @@ from icecore.specs import SpecError, StudySpec
 from icecore.specs.shed import ShedLineSpec
 from icecore.stats.risk import proportion_interval
 
+__all__ = [
+    "run_sweep",
+    "sweep_summary",
+    "case_name",
+    "run_envelope",
+    "envelope_specs",
+    "envelope_summary",
+    "run_cases",
+    "ENVELOPE_KEYS",
+]
+
 
 def run_cases(
     specs: dict,
