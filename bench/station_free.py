@@ -40,7 +40,9 @@ def main() -> None:
             aircraft=ac, plane_x=plane_x, n_trajectories=n, seed=1, shed=ic.ShedSpec(span_y=y)
         )
 
-    print("| step | wall, s | probe scale | wall x scale, s | fills | points evaluated | ingested |")
+    print(
+        "| step | wall, s | probe scale | wall x scale, s | fills | points evaluated | ingested |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|")
     p = probe()["scale"]
     t = time.perf_counter()
