@@ -40,6 +40,17 @@ from icecore.specs import SpecError, StudySpec
 from icecore.specs.shed import ShedLineSpec
 from icecore.stats.risk import proportion_interval
 
+__all__ = [
+    "run_sweep",
+    "sweep_summary",
+    "case_name",
+    "run_envelope",
+    "envelope_specs",
+    "envelope_summary",
+    "run_cases",
+    "ENVELOPE_KEYS",
+]
+
 
 def run_cases(
     specs: dict,
@@ -299,17 +310,23 @@ def sweep_summary(results: dict[tuple[float, float, int], StudyResult]) -> pd.Da
 ENVELOPE_KEYS = ("aoa_deg", "speed", "line_start", "line_end", "size")
 
 
+#: The length fields of the piece specs that an envelope's size factor scales.
+_LENGTHS = ("length", "width", "thickness", "diameter")
+
+
 def _sized(spec: StudySpec, k: float) -> StudySpec:
-    """``spec`` with its plate scaled by ``k`` in every dimension at the same density (the
-    mass by k³)."""
+    """``spec`` with every length of its piece scaled by ``k`` at the same density (a given
+    mass, or the plate's default, by k³)."""
     if k == 1.0:
         return spec
     p = spec.plate
-    mass = None if p.mass is None else p.mass * k**3
-    if p.mass is None and p.density is None:
-        mass = p.mass_kg * k**3
-    plate = p.replace(length=p.length * k, width=p.width * k, thickness=p.thickness * k, mass=mass)
-    return spec.replace(plate=plate)
+    fields = type(p).model_fields
+    changes = {n: getattr(p, n) * k for n in _LENGTHS if n in fields}
+    if getattr(p, "mass", None) is not None or (
+        "mass" in fields and getattr(p, "density", None) is None and getattr(p, "ice", None) is None
+    ):
+        changes["mass"] = p.mass_kg * k**3
+    return spec.replace(plate=p.replace(**changes))
 
 
 def envelope_specs(base: StudySpec, aoa_deg=None, speed=None, lines=None, size=None) -> dict:
