@@ -27,9 +27,10 @@ WING_STUDY, AIRCRAFT_STUDY = "Wing (sidebar)", "Aircraft (Aircraft page)"
 STATION, LINE = "Span station", "Shed line"
 #: Default pieces of the page's study along the whole leading edge: 100 a tenth of the span
 #: (a risk map of 10 bins reads a probability of 5 % to within about +-5 points), and on
-#: ``aft_engine_jet()`` after Solve about 80 s on a busy shared 2-core machine (set-up,
-#: first fills and flights), under the server's default cap of 120 s.  The library's
-#: default is twice that (``AIRCRAFT_N_TRAJECTORIES``), for intervals half as wide.
+#: ``aft_engine_jet()`` after Solve 39 s on a busy shared 2-core machine (set-up, first
+#: fills and flights; 46-82 s click to idle in a real browser there), under the server's
+#: default cap of 120 s.  The library's default is twice that (``AIRCRAFT_N_TRAJECTORIES``),
+#: for intervals about 1.4 times narrower.
 DEFAULT_N = 1000
 #: Default longest flight of the page's study, s (a piece reaches the fan faces in a tenth).
 DEFAULT_T_END = 0.5

@@ -176,8 +176,8 @@ class Pace:
 
     ``fast_step_s``: seconds per piece-step with the fast (tabulated) field, all cores, its
     fills apart, and per body panel where ``fast_per_panel`` (an aircraft: a piece near
-    its bodies sums their clusters, so the step grows with the panels, 18-20 ns a panel
-    on the small test aircraft and on ``aft_engine_jet()`` alike); ``exact_step_panel_s``: seconds per piece-step per body panel with the
+    its bodies sums their clusters, so the step grows with the panels: 10-20 ns a panel
+    on the small test aircraft and on ``aft_engine_jet()``); ``exact_step_panel_s``: seconds per piece-step per body panel with the
     exact panel sum; ``flight_ratio``: a piece's mean time of flight over its transit
     time (the shed point to the plane at the free-stream speed); ``field_s_per_panel``: a
     new geometry's fast-field set-up, per body panel; ``fill_s_per_panel``: the fills of
@@ -197,12 +197,13 @@ class Pace:
 #: machine at probe scale 0.41.
 ITER_S_PER_N2 = 45.0 / 9310**2
 
-# The priors, measured on the shared 2-core machine at probe scales 0.41-0.46 (busy: a
-# fresh server errs on the slow side): the default wing (1,008 panels) set up its field
-# in 1.5 s and filled 4.4 s during 500 first flights of 13 us a step, flights of 0.69
-# transits; aft_engine_jet() (9,310 panels) set up in 40 s, filled about 30 s during the
-# first flights along its whole leading edge, and flew 160-220 us a step (about 20 ns a
-# step per panel, as the small test aircraft's 12 us at 664 panels).
+# The priors, measured on the shared 2-core machine (busy: a fresh server errs on the slow
+# side): the default wing (1,008 panels, probe 0.46) set up its field in 1.5 s and filled
+# 4.4 s during 500 first flights of 13 us a step, flights of 0.69 transits;
+# aft_engine_jet() (9,310 panels, probe 0.64) set up in 9.0 s and filled 17.4 s during
+# 1,000 first flights along its whole leading edge, and then flew 92 us a step (about
+# 10 ns a step per panel; the small test aircraft 12 us at 664 panels, 18 ns); the
+# aircraft's priors are these times 1.5.
 _PRIORS = {
     "wing": dict(
         fast_step_s=1.3e-5,
@@ -212,11 +213,11 @@ _PRIORS = {
         fill_s_per_panel=4.4e-3,
     ),
     "aircraft": dict(
-        fast_step_s=2.0e-8,
+        fast_step_s=1.5e-8,
         exact_step_panel_s=9.0e-7,
         flight_ratio=0.7,
-        field_s_per_panel=4.5e-3,
-        fill_s_per_panel=3.3e-3,
+        field_s_per_panel=1.5e-3,
+        fill_s_per_panel=2.8e-3,
         fast_per_panel=True,
     ),
 }
