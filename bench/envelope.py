@@ -8,7 +8,10 @@ worker, and from them the projected time of 10^7 pieces here and on 64 workers: 
 set-up of the same cases plus 10^7 / (pieces per second per worker x workers).  The
 machine probe (``_probe.py``) runs at the start and the end.
 
-    python bench/envelope.py [N per case=2084] [aircraft]
+    python bench/envelope.py [N per case=2084] [aircraft|wing] [process]
+
+With ``process`` the same envelope runs in this process (``in_process=True``), for
+comparison: there every case's tables stay in the one process.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from icecore.montecarlo.sweep import run_envelope
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 2084
     aircraft = len(sys.argv) > 2 and sys.argv[2] == "aircraft"
+    here = len(sys.argv) > 3 and sys.argv[3] == "process"
     if aircraft:
         ac = ic.AircraftSpec.aft_engine_jet()
         base = ic.StudySpec(aircraft=ac, n_trajectories=n, seed=1)
@@ -41,21 +45,26 @@ def main() -> None:
         )
     p0 = probe()["scale"]
     t = time.perf_counter()
-    res, summary = run_envelope(base, **grid, n_workers=2, progress=False)
+    res, summary = run_envelope(base, **grid, n_workers=2, progress=False, in_process=here)
     wall = time.perf_counter() - t
     p1 = probe()["scale"]
     any_res = next(iter(res.values()))
-    flights = any_res.timings["trajectories_s"]
-    setup = sum(r.timings["flow_s"] for r in res.values())
     total = int(summary["n"].sum())
-    workers = any_res.timings["workers"]
+    if here:  # one process on both cores: solves and field set-ups apart from the flights
+        setup = sum(r.timings["flow_s"] + r.timings["field_s"] for r in res.values())
+        flights, workers = sum(r.timings["trajectories_s"] for r in res.values()), 1
+    else:
+        flights = any_res.timings["trajectories_s"]
+        setup = sum(r.timings["flow_s"] for r in res.values())
+        workers = any_res.timings["workers"]
     rate = total / flights / workers
     print(
         f"{'aft_engine_jet()' if aircraft else 'default wing'}: {len(res)} cases, {total:,} pieces"
     )
     print(
-        f"wall {wall:.1f} s: set-up of the cases {setup:.1f} s (client), flights {flights:.1f} s on "
-        f"{workers} workers x 1 thread: {rate:.0f} pieces/s per worker"
+        f"wall {wall:.1f} s: set-up of the cases {setup:.1f} s, flights {flights:.1f} s on "
+        f"{'this process (2 threads)' if here else f'{workers} workers x 1 thread'}: "
+        f"{rate:.0f} pieces/s per {'process' if here else 'worker'}"
     )
     print(f"probe scale {p0:.2f} at the start, {p1:.2f} at the end")
     for w in (workers, 64):
