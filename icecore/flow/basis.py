@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+import uuid
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
@@ -146,6 +147,9 @@ class FlowBasis:
         ``mesh_s``, ``assemble_s``, ``solve_s`` of building the basis.
     solver_info : dict
         :func:`icecore.flow.linear.solve_doublets_many`'s ``info`` (``rhs``: basis size).
+    token : str
+        This basis's identity, kept by its pickled copies: the solutions a Dask worker
+        receives from one basis share one copy there (:class:`~icecore.flow.caches.FlowCaches`).
     cache : FlowCaches
         The unit solutions' fast-field tabulations and node store, under its lock
         (:class:`~icecore.flow.caches.FlowCaches`); not an argument.
@@ -160,6 +164,7 @@ class FlowBasis:
     mu: dict
     timings: dict = field(default_factory=dict)
     solver_info: dict = field(default_factory=dict)
+    token: str = field(default_factory=lambda: uuid.uuid4().hex, repr=False, compare=False)
     cache: FlowCaches = field(default_factory=FlowCaches, init=False, repr=False, compare=False)
 
     # ------------------------------------------------------------------ building

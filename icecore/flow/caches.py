@@ -13,6 +13,11 @@ from typing import Any
 __all__ = ["FlowCaches"]
 
 
+#: The flow bases that solutions unpickled in this process came with, by their
+#: :attr:`~icecore.flow.basis.FlowBasis.token` (held while a solution holds them).
+_RECEIVED: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+
+
 @dataclass(eq=False)
 class FlowCaches:
     """The caches of one solution or basis (each filled by the module named).
@@ -42,7 +47,8 @@ class FlowCaches:
 
     held : FlowBasis or None
         A solution unpickled in another process: the basis it came with, held strongly
-        (no cache of that process holds it), which ``basis`` refers to.
+        (no cache of that process holds it), which ``basis`` refers to; the solutions of
+        one basis unpickled there share one copy of it (by its ``token``).
 
     Pickled (a solution sent to a Dask worker) without ``fast`` (tables that fill as
     pieces read them, under a lock) and with the basis ``basis`` refers to, if alive: the
@@ -69,6 +75,10 @@ class FlowCaches:
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
+        if self.held is not None and getattr(self.held, "token", None) is not None:
+            # every solution of one basis received here shares one copy of it, so its node
+            # store and unit tables serve them all, as in the process they came from
+            self.held = _RECEIVED.setdefault(self.held.token, self.held)
         self.basis = weakref.ref(self.held) if self.held is not None else None
         self.fast = {}
         self.lock = threading.Lock()

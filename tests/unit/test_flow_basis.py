@@ -205,3 +205,19 @@ def test_study_runner_solves_once_per_geometry(monkeypatch):
     other = flow_for(base.replace(flow=base.flow.replace(aoa_deg=9.0, speed=80.0)))
     assert first.timings["solve_s"] > 0.0 and other.timings["solve_s"] == 0.0
     assert other.mesh is first.mesh and other.flow.aoa_deg == 9.0
+
+
+def test_solutions_of_one_basis_unpickled_apart_share_one_copy_of_it(wing_basis):
+    """As on a Dask worker, which receives each case's flow on its own: the solutions of
+    one basis come back holding one copy of it (its node store and unit tables serve them
+    all), and a solution of another basis keeps its own."""
+    import pickle
+
+    a = wing_basis.solution(ic.FlowSpec(aoa_deg=2.0))
+    b = wing_basis.solution(ic.FlowSpec(aoa_deg=7.0, speed=90.0))
+    ra, rb = pickle.loads(pickle.dumps(a)), pickle.loads(pickle.dumps(b))
+    assert ra.cache.held is not None and ra.cache.held is rb.cache.held
+    assert ra.cache.held is not wing_basis and ra.cache.held.token == wing_basis.token
+    other = fb.FlowBasis.build(ic.WingSpec(n_chord=12, n_span=3))
+    rc = pickle.loads(pickle.dumps(other.solution(ic.FlowSpec())))
+    assert rc.cache.held is not ra.cache.held and rc.cache.held.token == other.token
