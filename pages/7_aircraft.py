@@ -1,7 +1,7 @@
 """Aircraft: the panel flow about a whole aircraft (a preset, an uploaded AircraftSpec TOML or
 an uploaded surface mesh) at the sidebar's flow, its Cp on every component in 3D and the
-loads per component (issue "The whole aircraft in one flow"); then an ice study past it
-(issue 17): outcomes and ingestion per engine with 95 % intervals, and the 3D hit map."""
+loads per component; then an ice study past it: outcomes and ingestion per engine with 95 %
+intervals, the 3D hit map, and along a shed line the spanwise risk map."""
 
 from __future__ import annotations
 

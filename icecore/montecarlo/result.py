@@ -39,7 +39,7 @@ IMPACT_DEFAULTS = {
     "impact_energy": 0.0,
 }
 
-#: Where each piece was shed (issue 17): ``source``, what it left (the lifting surface's
+#: Where each piece was shed: ``source``, what it left (the lifting surface's
 #: or the fuselage's name, ``"point"`` for ``shed.point``; ``"wing"`` on a wing-alone
 #: study) and ``shed_station`` (m), where along it: the span station on a lifting surface
 #: (its own frame, root to tip: ``span_y``, or the piece's own draw along a span jitter or
