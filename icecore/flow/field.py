@@ -1,10 +1,24 @@
 """Edge and vertex tables of a solved flow, for the fast exact field-velocity kernel.
 
-A constant-strength doublet panel is a vortex ring on its edges, and the source's in-plane
-velocity is a sum of log terms along its edges; both depend only on the edge's end points.
-Summing the strengths of the panels that share an edge (including the Kutta wake, whose
-trailing-edge segment cancels the body's there) leaves one log and one Biot-Savart segment
-per unique edge, plus one solid angle per source panel.
+The body's doublet strength is taken as linear on each panel: its value at the panel's
+centroid and the surface gradient there (:mod:`icecore.flow.gradient`).  A linear doublet
+panel is a vortex sheet of constant strength grad(mu) x n on the panel and a vortex
+filament along its edges whose strength is mu there.  The sheet's velocity is the
+strength crossed into the velocity of a unit source panel, which the source's own terms
+already give: log terms along the edges and the panel's solid angle.  On an edge that two
+panels share smoothly each side's filament takes its mu at the edge's midpoint, so the two
+nearly cancel; across a cut (the Kutta trailing edge, a body's wake line) or an open edge
+a panel keeps its centroid value, so the Kutta wake's trailing-edge segment cancels the
+body's there as for constant panels.
+
+Why not constant doublets: their edges are vortex filaments of strength delta mu, which a
+point nearer the surface than a panel's width sees one by one, so the field there does
+not converge as the panels shrink.  A centimetre ahead of a swept wing's nose it ripples
+along the span with the strips, by 0.7 % U even with 48 strips a side; with linear
+doublets by 0.03 % U (``docs/physics.md``, "The field next to the surface").
+
+Summing the strengths of the panels that share an edge (the wake's included) leaves one
+log and one Biot-Savart segment per unique edge, plus one solid angle per body panel.
 """
 
 from __future__ import annotations
@@ -13,9 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from icecore.flow.gradient import SurfaceGradient
 from icecore.flow.kernels.influence import EDGE_EPS
 from icecore.flow.kernels.velocity import edge_field_velocity
-from icecore.geometry.mesh import panel_geometry
+from icecore.geometry.mesh import PanelMesh, panel_geometry
 
 __all__ = ["FieldTables", "FieldTopology", "edge_widths"]
 
@@ -71,10 +86,26 @@ class FieldTopology:
     elen: np.ndarray  # (E,) m
     ecore: np.ndarray  # (E,) m
     vcore: np.ndarray  # (V,) m
+    # (K, 3) m: a panel-edge's midpoint less its panel's centroid where the panel's doublet
+    # is continued linearly to it (a body edge shared smoothly), else 0
+    reach: np.ndarray
+    gradient: SurfaceGradient | None  # the body's; None: constant doublets
 
     @classmethod
-    def build(cls, corners: np.ndarray, n_body: int, core_ratio: float) -> FieldTopology:
+    def build(
+        cls,
+        corners: np.ndarray,
+        n_body: int,
+        core_ratio: float,
+        mesh: PanelMesh | None = None,
+        gradient: SurfaceGradient | None = None,
+    ) -> FieldTopology:
         """Merge panels (N, 4, 3) m, body panels first (``n_body``), then wake panels.
+
+        With the body's ``mesh`` (its first ``n_body`` panels are ``corners``' first) the
+        body's doublets are linear on each panel (the module docstring), by ``gradient``
+        (default: the mesh's :class:`~icecore.flow.gradient.SurfaceGradient`); without
+        it every panel's doublet is constant.
 
         ``core_ratio`` sets the regularisation core as a fraction of the local mesh spacing
         *across* each edge (see :func:`edge_widths`): an edge's vortex segment gets
@@ -125,7 +156,30 @@ class FieldTopology:
             / np.maximum(np.linalg.norm(evec, axis=1), 1e-300)[:, None]
         )
         elen = np.linalg.norm(verts[pair[:, 1]] - verts[pair[:, 0]], axis=1)
-        return cls(verts, quads, pair, ea, eb, panel, eidx, nu, normals, elen, ecore, vcore)
+        reach = np.zeros((len(panel), 3))
+        if mesh is not None:
+            gradient = SurfaceGradient.of(mesh) if gradient is None else gradient
+            side = np.tile(np.arange(4), n)[nondeg]
+            body = panel < n_body
+            smooth = np.zeros(len(panel), dtype=bool)
+            smooth[body] = mesh.neighbours[panel[body], side[body]] >= 0
+            mid = 0.5 * (verts[ea] + verts[eb])
+            reach[smooth] = mid[smooth] - mesh.centroids[panel[smooth]]
+        else:
+            gradient = None
+        return cls(
+            verts, quads, pair, ea, eb, panel, eidx, nu, normals, elen, ecore, vcore, reach,
+            gradient,
+        )
+
+    def mu_gradient(self, mu: np.ndarray) -> np.ndarray:
+        """Surface gradient (N, 3) of the doublet strengths ``mu`` (N,) m²/s over body and
+        wake (0 on the wake, and everywhere for constant doublets), m/s."""
+        grad = np.zeros((len(mu), 3))
+        if self.gradient is not None:
+            nb = self.gradient.j.shape[0]
+            grad[:nb] = self.gradient(mu[:nb])
+        return grad
 
     def tables(
         self,
@@ -143,20 +197,28 @@ class FieldTopology:
         ``structural``: keep every edge and source panel of ``include`` whatever its
         strength (not only those that carry something), so that the tables of several
         strength sets on the same panels have the same rows."""
+        # the gradient of every panel's strength, before the subset is taken: a subset's
+        # panels keep their doublet distribution of the whole
+        grad = self.mu_gradient(mu)
         if include is not None:
             keep_p = np.asarray(include, dtype=bool)
             sigma = np.where(keep_p, sigma, 0.0)
             mu = np.where(keep_p, mu, 0.0)
+            grad = np.where(keep_p[:, None], grad, 0.0)
         else:
             keep_p = np.ones(len(sigma), dtype=bool)
+        sheet = np.cross(grad, self.normals)  # the vortex sheet's strength, m/s
         sel = keep_p[self.panel]
         ea, panel, eidx = self.ea[sel], self.panel[sel], self.eidx[sel]
         sign = np.where(ea == self.pair[eidx, 0], 1.0, -1.0)
         ne = len(self.pair)
         gamma = np.zeros(ne)
-        np.add.at(gamma, eidx, sign * mu[panel])
+        np.add.at(
+            gamma, eidx, sign * (mu[panel] + np.einsum("kc,kc->k", grad[panel], self.reach[sel]))
+        )
         esrc = np.zeros((ne, 3))
-        np.add.at(esrc, eidx, sigma[panel][:, None] * self.nu[sel])
+        nu = self.nu[sel]
+        np.add.at(esrc, eidx, sigma[panel][:, None] * nu + np.cross(sheet[panel], nu))
         # drop edges that carry nothing (the Kutta edge's circulation cancels with the wake's)
         scale = max(float(np.abs(mu).max(initial=0.0)), 1e-300)
         if structural:
@@ -165,7 +227,7 @@ class FieldTopology:
             src = np.flatnonzero(keep_p)
         else:
             live = (np.abs(gamma) > 1e-14 * scale) | np.any(esrc != 0.0, axis=1)
-            src = np.flatnonzero(sigma != 0.0)
+            src = np.flatnonzero((sigma != 0.0) | np.any(sheet != 0.0, axis=1))
         live &= self.elen >= EDGE_EPS
         used = (
             np.unique(np.concatenate([self.pair[live].ravel(), self.quads[src].ravel()]))
@@ -183,7 +245,9 @@ class FieldTopology:
             gamma=np.ascontiguousarray(gamma[live]),
             esrc=np.ascontiguousarray(esrc[live]),
             squads=np.ascontiguousarray(renum[self.quads[src]].astype(np.int64)),
-            ssrc=np.ascontiguousarray(sigma[src][:, None] * self.normals[src]),
+            ssrc=np.ascontiguousarray(
+                sigma[src][:, None] * self.normals[src] + np.cross(sheet[src], self.normals[src])
+            ),
             qinf=np.ascontiguousarray(qinf, dtype=np.float64),
         )
 

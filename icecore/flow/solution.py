@@ -12,6 +12,7 @@ from icecore import _hooks
 from icecore.cache import deep_nbytes
 from icecore.flow.caches import FlowCaches
 from icecore.flow.field import FieldTables, FieldTopology
+from icecore.flow.gradient import SurfaceGradient
 from icecore.flow.kernels.velocity import solid_angle_sum
 from icecore.geometry.mesh import PanelMesh, panel_geometry
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
@@ -136,6 +137,12 @@ class FlowSolution:
         return PanelSet.concat(PanelSet.from_mesh(self.mesh), self.wake)
 
     @cached_property
+    def gradient(self) -> SurfaceGradient:
+        """The body's surface gradient operator (the surface velocity's, and the linear
+        doublets' of the field, :mod:`icecore.flow.field`)."""
+        return SurfaceGradient.of(self.mesh)
+
+    @cached_property
     def strengths(self) -> tuple[np.ndarray, np.ndarray]:
         """(sigma, mu) over :attr:`panels` (the wake has no source)."""
         sigma = np.concatenate([self.sigma, np.zeros(self.wake.n)])
@@ -166,7 +173,9 @@ class FlowSolution:
         core = float(self.flow.core_ratio if core_ratio is None else core_ratio)
         cache = self.cache.topology
         if core not in cache:
-            cache[core] = FieldTopology.build(self.panels.corners, self.mesh.n_panels, core)
+            cache[core] = FieldTopology.build(
+                self.panels.corners, self.mesh.n_panels, core, self.mesh, self.gradient
+            )
         return cache[core]
 
     def field_tables(self, core_ratio: float | None = None) -> FieldTables:
@@ -413,7 +422,7 @@ class FlowSolution:
             eq = self.equivalent
             return map_velocity(eq.surface_velocity, eq.qinf, self.flow)
         m = self.mesh
-        grad = surface_gradient(m, self.mu)
+        grad = self.gradient(self.mu)
         q = self.qinf
         qt = q[None, :] - (m.normals @ q)[:, None] * m.normals
         # through-flow faces (nacelle inlet and exhaust) also carry their normal velocity
@@ -623,101 +632,3 @@ class FlowSolution:
 
     def _repr_html_(self) -> str | None:
         return _hooks.render("flow_html", self, lambda _: None)
-
-
-def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
-    """Surface gradient (n, 3) of a per-panel quantity by least squares over each panel's
-    edge neighbours (:attr:`PanelMesh.neighbours`), rows weighted by 1 / distance.
-
-    Each neighbour's centroid is unfolded about the shared edge into the panel's plane
-    (rotated about the edge line, keeping its distance from the edge and its position
-    along it), so the offsets follow the surface round a curved leading edge or onto a
-    closed tip.  On a structured grid this is a central difference, one-sided at its
-    edges.  The neighbour graph never crosses the Kutta trailing edge (a cut, where mu
-    jumps) or a degenerate edge.
-
-    A triangle (a quad with a collapsed edge: sphere poles, the corners of a closed wing
-    tip) has only three edge neighbours, all but one on the same side, too few at a pole
-    where the flow stagnates: there the stencil is every panel sharing a vertex
-    (:func:`vertex_gradient`), which keeps the sphere's pole error at its old value
-    (max |Cp - exact| 0.0026 at 2048 panels instead of 0.0042).
-
-    Why edges elsewhere, not every panel sharing a vertex: on an 18-panel section the
-    diagonal neighbours round the nose bias the chordwise gradient, and the pressure CL of
-    the Katz & Plotkin program 14 wing came out 0.486 against the circulation CL 0.459;
-    with edge neighbours it is 0.465 (tests/validation/test_wing_flow.py).
-    """
-    grad = _edge_gradient(mesh, values)
-    q = mesh.quads
-    tri = np.any(q == np.roll(q, -1, axis=1), axis=1)
-    if np.any(tri):
-        grad[tri] = vertex_gradient(mesh, values)[tri]
-    return grad
-
-
-def _edge_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
-    nb = mesh.neighbours
-    has = nb >= 0
-    j = np.where(has, nb, 0)
-    a = mesh.corners  # edge k runs from corner k to corner k + 1
-    e = np.roll(mesh.corners, -1, axis=1) - a
-    elen = np.linalg.norm(e, axis=2)
-    has &= elen > 0
-    e = e / np.where(elen > 0, elen, 1.0)[..., None]
-    c = mesh.centroids
-    rq = c[j] - a
-    along = np.einsum("ikc,ikc->ik", rq, e)
-    off = np.linalg.norm(
-        rq - along[..., None] * e, axis=2
-    )  # neighbour's distance from the edge line
-    # the direction in this panel's plane, perpendicular to the edge, away from this panel
-    t = np.cross(e, mesh.normals[:, None, :])
-    side = np.einsum("ikc,ikc->ik", c[:, None, :] - a, t)
-    t = np.where((side > 0)[..., None], -t, t)
-    tlen = np.linalg.norm(t, axis=2)
-    t = t / np.where(tlen > 0, tlen, 1.0)[..., None]
-    d = a + along[..., None] * e + off[..., None] * t - c[:, None, :]
-    l = mesh.frames[:, 0]
-    mvec = mesh.frames[:, 1]
-    dl = np.einsum("ikc,ic->ik", d, l)
-    dm = np.einsum("ikc,ic->ik", d, mvec)
-    dist = np.hypot(dl, dm)
-    wgt = np.where(has & (dist > 0), 1.0 / np.where(dist > 0, dist, 1.0), 0.0)
-    return _weighted_lsq(dl * wgt, dm * wgt, (values[j] - values[:, None]) * wgt, l, mvec)
-
-
-def vertex_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
-    """Surface gradient (n, 3) by least squares (rows weighted by 1 / distance) over the
-    panels sharing a vertex with each panel (:attr:`PanelMesh.stencil`: never across the
-    Kutta cut or onto a panel facing the other way), offsets projected into the panel's
-    tangent plane and stretched back to their full length."""
-    nb = mesh.stencil
-    has = nb >= 0
-    j = np.where(has, nb, 0)
-    d = mesh.centroids[j] - mesh.centroids[:, None, :]
-    l = mesh.frames[:, 0]
-    mvec = mesh.frames[:, 1]
-    dl = np.einsum("ikc,ic->ik", d, l)
-    dm = np.einsum("ikc,ic->ik", d, mvec)
-    dist = np.linalg.norm(d, axis=2)
-    tang = np.hypot(dl, dm)
-    scale = np.where(tang > 0, dist / np.where(tang > 0, tang, 1.0), 0.0)
-    wgt = np.where(has & (dist > 0), 1.0 / np.where(dist > 0, dist, 1.0), 0.0)
-    return _weighted_lsq(
-        dl * scale * wgt, dm * scale * wgt, (values[j] - values[:, None]) * wgt, l, mvec
-    )
-
-
-def _weighted_lsq(dl, dm, dv, l, mvec):
-    """Tangential gradient from weighted offset rows (n, K): dl, dm (in the frame l, m)
-    and value differences dv; a tiny ridge keeps a one-direction stencil finite."""
-    a11 = (dl * dl).sum(1)
-    a12 = (dl * dm).sum(1)
-    a22 = (dm * dm).sum(1)
-    b1 = (dl * dv).sum(1)
-    b2 = (dm * dv).sum(1)
-    reg = 1e-12 * (a11 + a22 + 1e-300)
-    det = (a11 + reg) * (a22 + reg) - a12 * a12
-    gl = ((a22 + reg) * b1 - a12 * b2) / det
-    gm = ((a11 + reg) * b2 - a12 * b1) / det
-    return gl[:, None] * l + gm[:, None] * mvec

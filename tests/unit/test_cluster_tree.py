@@ -246,3 +246,33 @@ def test_a_tree_sum_aided_by_the_tier_keeps_to_the_exact_sum_and_each_set_to_its
     for k, unit in enumerate(units):
         tree1, aid1 = aided([unit])
         np.testing.assert_array_equal(tree1.velocity(pts, aid=aid1)[:, 0], got[:, k])
+
+
+def test_expansion_of_linear_doublets_on_a_closed_body():
+    # the field tables take each panel's doublet as linear (icecore.flow.field): the
+    # expansion's dipole and second moment must count the linear part.  A sphere in a
+    # uniform stream, one cluster: measured relative error 1.0e-3, 9e-5, 1.4e-4, 1.9e-4 at
+    # 4, 8, 16, 32 radii (the floor: the edge filaments are constant along each edge, so
+    # the discrete vorticity is solenoidal to a part in 1e4); with constant moments 1.7e-3
+    # at every distance, the linear part's dipole left out
+    from icecore.geometry import bodies
+
+    sphere = bodies.sphere(1.0, n_theta=12, n_phi=24)
+    sol = solve_flow(sphere, FlowSpec(aoa_deg=0.0))
+    nb = sphere.n_panels
+    sigma, mu = sol.strengths
+    body = _tables(sol, np.arange(sol.panels.n) < nb)
+    grad = sol.field_topology().mu_gradient(mu)[:nb]
+    centre = np.array([0.05, -0.02, 0.03])
+    args = (sphere.corners, sigma[:nb], mu[:nb], centre)
+    linear = multipole_coefficients(*args, grad, sphere.centroids)
+    constant = multipole_coefficients(*args)
+    for r in (8.0, 16.0, 32.0):
+        p = centre + r * np.array([0.48, -0.6, 0.64])
+        exact = body.velocity(p[None])[0]
+        err = [
+            np.linalg.norm(np.array(cluster_multipole_velocity(*p, centre, c)) - exact)
+            / np.linalg.norm(exact)
+            for c in (linear, constant)
+        ]
+        assert err[0] < 3e-4 and err[1] > 5.0 * err[0], err

@@ -38,12 +38,12 @@ def duct_radius(spec: NacelleSpec, x: float) -> float:
 
 def test_nacelle_draws_the_specified_flux():
     """The volume flux across the duct 0.1 m ahead of the fan face, integrated from the
-    field velocity, is Q = MFR * A_highlight * U within 1 % (measured: +3.1, +1.7, +1.1,
-    +0.5 % at 384, 864, 1536 and 2880 panels: first order in the panel size, from the
-    field next to the duct wall; :func:`icecore.validation.nacelle_flux_case`)."""
+    field velocity, is Q = MFR * A_highlight * U within 1 % (measured: +2.8, +1.2, +0.60,
+    +0.28 % at 384, 864, 1536 and 2880 panels: first order and better in the panel size,
+    from the field next to the duct wall; :func:`icecore.validation.nacelle_flux_case`)."""
     (row,) = validation.nacelle_flux_case(72, 40, 0.7)
     assert row.icecore == pytest.approx(row.reference, rel=0.01)
-    assert row.icecore == pytest.approx(1.0051125, rel=1e-5)  # regression pin
+    assert row.icecore == pytest.approx(1.0027618, rel=1e-5)  # regression pin
 
 
 def test_nacelle_captures_its_stream_tube(nacelle_flow):

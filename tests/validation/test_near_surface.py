@@ -5,7 +5,9 @@ velocity")."""
 import numpy as np
 import pytest
 
+from icecore.flow.field import FieldTopology
 from icecore.flow.kernels.velocity import point_velocity
+from icecore.geometry import bodies
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import flow_for
 from icecore.specs import FlowSpec, StudySpec, WingSpec
@@ -57,7 +59,8 @@ def test_bare_kernel_finite_on_vertices_and_edges(table32):
 
 
 def test_edge_kernel_equals_panel_sum():
-    # the edge/vertex tables regroup the same terms: equal to round-off with no core
+    # the edge/vertex tables of constant doublets regroup the panel sum's terms: equal to
+    # round-off with no core
     sol = solve_flow(WingSpec.thesis_mesh(), FlowSpec())
     rng = np.random.default_rng(0)
     pts = np.column_stack(
@@ -83,7 +86,43 @@ def test_edge_kernel_equals_panel_sum():
             for x in pts
         ]
     )
-    np.testing.assert_allclose(sol.velocity(pts, core_ratio=0.0), ref, atol=1e-9)
+    constant = FieldTopology.build(p.corners, sol.mesh.n_panels, 0.0).tables(sigma, mu, sol.qinf)
+    np.testing.assert_allclose(constant.velocity(pts), ref, atol=1e-9)
+
+
+def _sphere_velocity(points, radius=1.0):
+    """Potential flow of U along +x past a sphere at the origin, outside it (Lamb, Sec. 92)."""
+    r = np.linalg.norm(points, axis=1)[:, None]
+    x = points[:, :1]
+    return U * (
+        np.array([1.0, 0.0, 0.0]) * (1.0 + radius**3 / (2.0 * r**3))
+        - 1.5 * radius**3 * x * points / r**5
+    )
+
+
+def test_linear_doublets_converge_next_to_a_sphere():
+    # a hundredth of the radius off a sphere, nearer than a panel's width (h = 0.05-0.2 R):
+    # the field of the solved mesh against the closed form, with the linear doublets of
+    # the field tables and with constant ones on the same solution.  Measured RMS error
+    # 0.053, 0.020, 0.0062 U (linear) against 0.23, 0.19, 0.13 U (constant)
+    rng = np.random.default_rng(1)
+    dirs = rng.normal(size=(400, 3))
+    pts = 1.01 * dirs / np.linalg.norm(dirs, axis=1)[:, None]
+    exact = _sphere_velocity(pts)
+    lin, const = [], []
+    for n_theta in (12, 24, 48):
+        sphere = bodies.sphere(1.0, n_theta=n_theta, n_phi=2 * n_theta)
+        sol = solve_flow(sphere, FlowSpec(aoa_deg=0.0))
+        sigma, mu = sol.strengths
+        constant = FieldTopology.build(sol.panels.corners, sphere.n_panels, sol.flow.core_ratio)
+        err = lambda v: np.sqrt(np.mean(np.sum((v - exact) ** 2, axis=1))) / U  # noqa: E731
+        lin.append(err(sol.velocity(pts)))
+        const.append(err(constant.tables(sigma, mu, sol.qinf).velocity(pts)))
+    order = np.log2(np.array(lin[:-1]) / np.array(lin[1:]))
+    # observed order in the panel size (measured 1.39 and 1.69): converging, where the
+    # constant doublets' error falls at order 0.3 and 0.6 (their edges are seen one by one)
+    assert order.min() > 1.2, order
+    assert all(v < c for c, v in zip(const, lin)), (const, lin)
 
 
 @pytest.fixture(scope="module")

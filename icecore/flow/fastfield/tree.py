@@ -188,31 +188,46 @@ def tier_aid(groups: list, limit: float) -> TierAid:
 
 
 def multipole_coefficients(
-    corners: np.ndarray, sigma: np.ndarray, mu: np.ndarray, centre: np.ndarray
+    corners: np.ndarray,
+    sigma: np.ndarray,
+    mu: np.ndarray,
+    centre: np.ndarray,
+    grad: np.ndarray | None = None,
+    centroids: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(10,) expansion of constant source (``sigma``) and doublet (``mu``) quads (N, 4, 3)
+    """(10,) expansion of constant source (``sigma``) and linear doublet quads (N, 4, 3)
     about ``centre``, as :func:`icecore.flow.kernels.tree.cluster_multipole_velocity` takes it.
 
-    Each quad is the two triangles (c0, c1, c2), (c0, c2, c3) the kernels use.  Sources give
-    the monopole q = sum sigma A, the dipole sum sigma int s dS and the second moment
-    Q = sum sigma int s s^T dS (s = Q - centre); doublets the dipole m = sum mu A n and
-    M = sum mu A n (g - centre)^T.  Then d = p + m and T = Q / 2 + sym(M)."""
+    A quad's doublet strength is ``mu`` at its ``centroids`` (N, 3) m and varies by ``grad``
+    (N, 3) m/s (None: constant, as :mod:`icecore.flow.field` has it).  Each quad is the two
+    triangles (c0, c1, c2), (c0, c2, c3) the kernels use.  Sources give the monopole
+    q = sum sigma A, the dipole sum sigma int s dS and the second moment
+    Q = sum sigma int s s^T dS (s = Q - centre); doublets the dipole m = int mu n dS and
+    M = int mu n s^T dS, exact for a linear mu: with g a triangle's centroid, mu_g its
+    strength there and C its central second moment, int mu dS = mu_g A and
+    int mu s dS = mu_g A g + C grad.  Then d = p + m and T = Q / 2 + sym(M)."""
     q = 0.0
     d = np.zeros(3)
     T = np.zeros((3, 3))
+    linear = grad is not None
     for tri in ((0, 1, 2), (0, 2, 3)):
         w = corners[:, tri, :] - centre  # (N, 3 vertices, 3)
         av = 0.5 * np.cross(w[:, 1] - w[:, 0], w[:, 2] - w[:, 0])
         area = np.linalg.norm(av, axis=1)
         g = w.mean(axis=1)
-        q += float(np.sum(sigma * area))
-        d += (sigma * area) @ g + mu @ av
         ssum = w.sum(axis=1)
         second = (area / 12.0)[:, None, None] * (
             np.einsum("nki,nkj->nij", w, w) + ssum[:, :, None] * ssum[:, None, :]
         )
+        mu_g = mu + np.einsum("nc,nc->n", grad, g + centre - centroids) if linear else mu
+        q += float(np.sum(sigma * area))
+        d += (sigma * area) @ g + mu_g @ av
         T += 0.5 * np.einsum("n,nij->ij", sigma, second)
-        M = np.einsum("n,ni,nj->ij", mu, av, g)
+        M = np.einsum("n,ni,nj->ij", mu_g, av, g)
+        if linear:
+            central = second - area[:, None, None] * g[:, :, None] * g[:, None, :]
+            arm = np.einsum("nij,nj->ni", central, grad) / np.maximum(area, 1e-300)[:, None]
+            M += np.einsum("ni,nj->ij", av, arm)
         T += 0.5 * (M + M.T)
     return np.array([q, *d, T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]])
 
@@ -245,6 +260,8 @@ def cluster_tree(
     nb = sol.mesh.n_panels
     corners = sol.mesh.corners
     strengths = [s.strengths for s in sols]
+    topology = sol.field_topology()
+    grads = [topology.mu_gradient(mu)[:nb] for _, mu in strengths]
     v_list, v_off = group_vertices(tables, e_off, s_off)
     centres, radius2, coef = [], [], []
     for c in range(len(e_off) - 1):
@@ -255,8 +272,15 @@ def cluster_tree(
         radius2.append(float(np.max(np.sum((corners[sel].reshape(-1, 3) - centre) ** 2, axis=1))))
         coef.append(
             [
-                multipole_coefficients(corners[sel], sigma[:nb][sel], mu[:nb][sel], centre)
-                for sigma, mu in strengths
+                multipole_coefficients(
+                    corners[sel],
+                    sigma[:nb][sel],
+                    mu[:nb][sel],
+                    centre,
+                    grad[sel],
+                    sol.mesh.centroids[sel],
+                )
+                for (sigma, mu), grad in zip(strengths, grads)
             ]
         )
 

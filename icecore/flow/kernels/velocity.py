@@ -309,10 +309,12 @@ def edge_point_velocity(
     gamma : (E,) float64
         Net vortex-ring circulation on each edge, a -> b, m²/s.
     esrc : (E, 3) float64
-        Net source in-plane vector on each edge: sum over its panels of
-        sigma (e x n) / |e| (m/s per unit length).
+        Net vector of each edge's log term: sum over its panels of (sigma + s x) nu,
+        with nu = (e x n) / |e| the panel's in-plane edge normal and s its vortex sheet
+        (m/s per unit length; :mod:`icecore.flow.field`).
     squads : (S, 4) int64; ssrc : (S, 3) float64
-        Corner vertices of each source panel and sigma × normal (m/s).
+        Corner vertices of each panel with a source or a vortex sheet, and the vector of
+        its solid angle, (sigma + s x) n (m/s).
     qinf : (3,) float64
         Free stream, m/s.
     scratch : (V, 5) float64
