@@ -168,7 +168,19 @@ class FieldTopology:
         else:
             gradient = None
         return cls(
-            verts, quads, pair, ea, eb, panel, eidx, nu, normals, elen, ecore, vcore, reach,
+            verts,
+            quads,
+            pair,
+            ea,
+            eb,
+            panel,
+            eidx,
+            nu,
+            normals,
+            elen,
+            ecore,
+            vcore,
+            reach,
             gradient,
         )
 

@@ -7,8 +7,8 @@ import pytest
 
 from icecore.flow.field import FieldTopology
 from icecore.flow.kernels.velocity import point_velocity
-from icecore.geometry import bodies
 from icecore.flow.solver import solve_flow
+from icecore.geometry import bodies
 from icecore.montecarlo.runner import flow_for
 from icecore.specs import FlowSpec, StudySpec, WingSpec
 from icecore.validation import nose_probe_points
