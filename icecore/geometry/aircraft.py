@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from icecore.geometry.bodywake import attach_wakes
-from icecore.geometry.clean import flip_edges
+from icecore.geometry.clean import flip_edges, merge_slivers
 from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
@@ -157,16 +157,12 @@ def unite(
     if mirror_of is None:
         verts, tris, face = _arrays(united)
         quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
-        quads, origin, _ = flip_edges(
-            verts, quads, origin, comp_of_quad[origin], cleanable_quad[origin]
-        )
+        quads, origin = _clean(verts, quads, origin, comp_of_quad, cleanable_quad)
     else:
         # cleaned on the half y >= 0, then mirrored: exactly symmetric
         verts, tris, face, on = _half(united, tol * extent)
         quads, origin = _merge_back(verts, tris, face, all_corners, tol * extent)
-        quads, origin, _ = flip_edges(
-            verts, quads, origin, comp_of_quad[origin], cleanable_quad[origin]
-        )
+        quads, origin = _clean(verts, quads, origin, comp_of_quad, cleanable_quad)
         verts, quads, origin = _mirror_half(verts, quads, origin, on, mirror_of, all_corners)
     te, cuts = _trailing_edges(named, quad_offset, verts, quads, origin, tol * extent)
     body = np.where(lifting[comp_of_quad[origin]], -1, comp_of_quad[origin])
@@ -200,6 +196,16 @@ def unite(
     # mean of four corners with one repeated (a third of the way to that corner; a fin
     # root strip's wake strength came out 9x its neighbours' with it)
     return dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
+
+
+def _clean(verts, quads, origin, comp_of_quad, cleanable_quad):
+    """The bodies' small panels made good (:mod:`icecore.geometry.clean`): edge flips, then
+    what they leave below a hundredth of its neighbours' area merged into quads."""
+    comp, clean = comp_of_quad[origin], cleanable_quad[origin]
+    quads, origin, _ = flip_edges(verts, quads, origin, comp, clean)
+    comp, clean = comp_of_quad[origin], cleanable_quad[origin]
+    quads, origin, _ = merge_slivers(verts, quads, origin, comp, clean)
+    return quads, origin
 
 
 def _arrays(solid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -243,8 +249,9 @@ def _half(united, tol: float):
 def _mirror_half(verts, quads, origin, on, mirror_of, orig_corners):
     """The half's panels and their images in y -> -y, joined on the plane y = 0: a
     triangle's image reversed (``[c', b', a', a']``), a whole quad's image in the corner
-    order of its original (the mirrored component's own quad); panels ordered by origin,
-    as :func:`_merge_back` orders them."""
+    order of its original (the mirrored component's own quad), a quad the cleaning made
+    of two triangles reversed; panels ordered by origin, as :func:`_merge_back` orders
+    them."""
     n = verts.shape[0]
     image = np.where(on, np.arange(n), n + np.cumsum(~on) - 1)
     verts = np.concatenate([verts, verts[~on] * (1.0, -1.0, 1.0)])
@@ -257,7 +264,10 @@ def _mirror_half(verts, quads, origin, on, mirror_of, orig_corners):
         q4 = img[~tri]
         oc = orig_corners[mo[~tri]]  # (N, 4, 3)
         d = np.linalg.norm(verts[q4][:, None, :, :] - oc[:, :, None, :], axis=3)
-        mq[~tri] = np.take_along_axis(q4, np.argmin(d, axis=2), axis=1)
+        whole = d.min(axis=2).max(axis=1) <= 1e-9 * max(float(np.abs(oc).max()), 1.0)
+        mq[~tri] = np.where(
+            whole[:, None], np.take_along_axis(q4, np.argmin(d, axis=2), axis=1), q4[:, ::-1]
+        )
     quads = np.concatenate([quads, mq])
     origin = np.concatenate([origin, mo])
     order = np.argsort(origin, kind="stable")

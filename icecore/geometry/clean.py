@@ -1,4 +1,5 @@
-"""Small panels made good: edge flips in the triangles a mesh boolean left.
+"""Small panels made good: edge flips in the triangles a mesh boolean left, then the
+slivers the flips cannot mend merged into quads (:func:`merge_slivers`).
 
 Where the union (:func:`icecore.geometry.aircraft.unite`) cuts a coarse fuselage panel
 along a dense intersection curve, manifold3d triangulates what is left of the panel with
@@ -28,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["flip_edges", "min_angles"]
+__all__ = ["flip_edges", "merge_slivers", "min_angles"]
 
 
 def _tri_normal(p: np.ndarray) -> np.ndarray:
@@ -176,3 +177,121 @@ def flip_edges(
         if not flipped:
             break
     return quads, origin, n_flips
+
+
+def merge_slivers(
+    verts: np.ndarray,
+    quads: np.ndarray,
+    origin: np.ndarray,
+    component: np.ndarray,
+    cleanable: np.ndarray,
+    *,
+    min_ratio: float = 0.01,
+    max_turn_deg: float = 5.0,
+    max_gap: float = 5e-3,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Merge each triangle smaller than ``min_ratio`` of its edge neighbours' mean area
+    with a neighbouring triangle into one quad.
+
+    What the flips (:func:`flip_edges`) leave small has a short edge on the intersection
+    curve, whose vertices stay: a flip there cannot make it larger.  Its partner is a
+    triangle across one of its other edges, of the same component and ``cleanable``; of
+    the candidates the largest (not another sliver), provided the quad is convex in its
+    plane and passes the flips' planarity tests
+    (``max_turn_deg``, ``max_gap``; module docstring).  No vertex moves, so the surface
+    stays watertight and consistently oriented.
+
+    Parameters
+    ----------
+    verts, quads, origin, component, cleanable
+        As :func:`flip_edges` takes them.
+    min_ratio : float
+        A triangle is a sliver below this fraction of its edge neighbours' mean area.
+
+    Returns
+    -------
+    quads, origin, n_merged
+        New arrays, without the merged triangles' slots (the quad takes the partner's).
+    """
+    quads = np.array(quads, dtype=np.int64, copy=True)
+    origin = np.array(origin, dtype=np.int64, copy=True)
+    P = verts
+    is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
+    owner: dict[tuple[int, int], int] = {}
+    for p, q in enumerate(quads.tolist()):
+        for k in range(4):
+            i, j = q[k], q[(k + 1) % 4]
+            if i != j:
+                owner[(i, j)] = p
+
+    def area(p: int) -> float:
+        c = P[quads[p]]
+        return 0.5 * float(np.linalg.norm(np.cross(c[2] - c[0], c[3] - c[1])))
+
+    def neighbours(p: int) -> list[int]:
+        q = quads[p].tolist()
+        out = []
+        for k in range(4):
+            i, j = q[k], q[(k + 1) % 4]
+            o = owner.get((j, i)) if i != j else None
+            if o is not None:
+                out.append(o)
+        return out
+
+    def convex(q: list[int], normal: np.ndarray) -> bool:
+        for k in range(4):
+            a, b, c = P[q[k - 1]], P[q[k]], P[q[(k + 1) % 4]]
+            if np.cross(c - b, a - b) @ normal <= 0.0:
+                return False
+        return True
+
+    removed = np.zeros(len(quads), dtype=bool)
+    n_merged = 0
+    for p1 in np.flatnonzero(is_tri).tolist():
+        if removed[p1] or not is_tri[p1]:
+            continue
+        nbs = neighbours(p1)
+        if not nbs or area(p1) >= min_ratio * np.mean([area(o) for o in nbs]):
+            continue
+        t1 = quads[p1, :3].tolist()
+        best = None
+        for k in range(3):
+            a, b = t1[k], t1[(k + 1) % 3]
+            c = t1[(k + 2) % 3]
+            p2 = owner.get((b, a))
+            if p2 is None or removed[p2] or not is_tri[p2] or component[p2] != component[p1]:
+                continue
+            t2 = quads[p2, :3].tolist()
+            d = t2[(t2.index(b) + 2) % 3]
+            if d == c:
+                continue
+            n1 = _tri_normal(P[[a, b, c]])
+            n2 = _tri_normal(P[[b, a, d]])
+            normal = n1 + n2
+            if _angle(n1, n2) > max_turn_deg:
+                continue
+            a12 = 0.5 * (np.linalg.norm(n1) + np.linalg.norm(n2))
+            vol = abs(float(np.linalg.det(np.array([P[b] - P[a], P[c] - P[a], P[d] - P[a]]))))
+            if vol / 6.0 / a12 > max_gap * np.sqrt(a12):
+                continue
+            quad = [a, d, b, c]
+            if convex(quad, normal) and (best is None or area(p2) > best[0]):
+                best = (area(p2), p2, quad)
+        if best is None:
+            continue
+        _, p2, quad = best
+        for q in (quads[p1].tolist(), quads[p2].tolist()):
+            for k in range(4):
+                i, j = q[k], q[(k + 1) % 4]
+                if i != j:
+                    del owner[(i, j)]
+        big = p2 if area(p2) >= area(p1) else p1
+        quads[p2] = quad
+        origin[p2] = origin[big]
+        for k in range(4):
+            owner[(quad[k], quad[(k + 1) % 4])] = p2
+        removed[p1] = True
+        is_tri[p2] = False
+        n_merged += 1
+    keep = ~removed
+    return quads[keep], origin[keep], n_merged

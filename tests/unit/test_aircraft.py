@@ -165,14 +165,10 @@ def test_cleaned_union_is_watertight_and_mirror_symmetric():
 
     mesh, ratio, on_body = _area_ratio_on_bodies(AircraftSpec.aft_engine_jet())
     assert mesh.closed and mesh.volume > 0
-    # what the flips cannot mend has two corners on the intersection curve (whose vertices
-    # the cleaning does not move): every body panel below 1/200 of its neighbours' mean
-    # area is such a panel, and there are few
-    on_curve = np.zeros(mesh.vertices.shape[0], dtype=bool)
-    on_curve[mesh.quads[~on_body].ravel()] = True
-    small = np.flatnonzero(on_body & (ratio < 0.005))
-    assert all(len(set(mesh.quads[p][on_curve[mesh.quads[p]]].tolist())) >= 2 for p in small)
-    assert small.size == 8  # regression pin (16 below 1/100; 210 before the cleaning)
+    # what the flips cannot mend (a short edge on the intersection curve, whose vertices
+    # stay) is merged into a quad: no body panel is below 1/200 of its neighbours' mean
+    # area (measured 0.0093; 210 below 1/100 before the flips, 8 below 1/200 after them)
+    assert ratio[on_body].min() >= 0.005
     # cleaned on the half, then mirrored: each panel's mirrored centroid is another
     # panel's, but for 32 fuselage panels under the tail (x > 12) that have no image,
     # cleaned or not (the same 32 before the cleaning: not the cleaning's doing)
@@ -191,6 +187,28 @@ def test_cleaned_union_is_watertight_and_mirror_symmetric():
     assert np.array_equal(
         np.array([names.index(mirrored[k]) for k in mesh.component[image]]), mesh.component[off]
     )
+
+
+def test_a_sliver_merges_into_a_convex_quad_and_a_dart_does_not():
+    from icecore.geometry.clean import merge_slivers
+
+    # a sliver (area 0.0025) on a short edge A-B beside a triangle of area 0.485: one
+    # quad, its corners in the surface's order, the area kept
+    verts = np.array([[0.0, 0, 0], [0.005, 0, 0], [0.5, 1, 0], [1.0, 0.05, 0]])
+    tris = np.array([[0, 1, 2, 2], [1, 3, 2, 2]])
+    ones = np.ones(2, dtype=bool)
+    quads, origin, n = merge_slivers(verts, tris, np.array([0, 1]), np.zeros(2, int), ones)
+    assert n == 1 and quads.tolist() == [[1, 3, 2, 0]] and origin.tolist() == [1]
+    corners = verts[quads[0]]
+    area = 0.5 * np.linalg.norm(np.cross(corners[2] - corners[0], corners[3] - corners[1]))
+    assert area == pytest.approx(0.0025 + 0.485125)
+    # a sliver whose apex lies next to its long edge would make a quad with a reflex
+    # corner with either neighbour: left as it is
+    verts = np.array([[0.0, 0, 0], [1.0, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.001, 0]])
+    fan = np.array([[0, 1, 4, 4], [1, 2, 4, 4], [2, 3, 4, 4], [3, 0, 4, 4]])
+    four = np.ones(4, dtype=bool)
+    quads, _, n = merge_slivers(verts, fan, np.arange(4), np.zeros(4, int), four)
+    assert n == 0 and np.array_equal(quads, fan)
 
 
 def test_solve_flow_takes_a_list_of_bodies():
