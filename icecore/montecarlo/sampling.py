@@ -254,9 +254,9 @@ def field_region(spec: StudySpec) -> dict:
     stations = _surface_stations(spec)
     if stations is not None:
         # no release grids along the whole edge: on aft_engine_jet() they cost about what
-        # the rest of the set-up does and serve 0.2 % of the flights' points (next to the
-        # edges of the spanwise strips of constant strength 93 % of their cells fail the
-        # check); the cluster tier serves those points
+        # the rest of the set-up does and serve few of the flights' points (41-94 % of
+        # their cells fail the check, where the vortex sheet's strength steps from strip
+        # to strip); the cluster tier serves those points
         foil = _shed_foil(spec)
         points = np.array([_station_point(spec, float(s), foil) for s in stations])
         return {"release": points, "release_line": None}
