@@ -60,6 +60,17 @@ def min_angles(verts: np.ndarray, quads: np.ndarray) -> np.ndarray:
     return out
 
 
+def _edges(q: list[int]) -> list[tuple[int, int]]:
+    """The directed edges (i, j) of a panel's corners ``q`` (4), a collapsed one left out."""
+    return [(q[k], q[(k + 1) % 4]) for k in range(4) if q[k] != q[(k + 1) % 4]]
+
+
+def _owners(quads: np.ndarray) -> dict[tuple[int, int], int]:
+    """Directed edge -> panel, over every panel (quads included, to see which edges exist
+    and which panel lies across)."""
+    return {e: p for p, q in enumerate(quads.tolist()) for e in _edges(q)}
+
+
 def _angle(n1: np.ndarray, n2: np.ndarray) -> float:
     c = float(n1 @ n2) / (np.linalg.norm(n1) * np.linalg.norm(n2))
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
@@ -101,14 +112,7 @@ def flip_edges(
     quads = np.array(quads, dtype=np.int64, copy=True)
     origin = np.array(origin, dtype=np.int64, copy=True)
     is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
-    # directed edge (i, j) -> panel, over every panel (quads included, to see which edges
-    # exist and which panel lies across)
-    owner: dict[tuple[int, int], int] = {}
-    for p, q in enumerate(quads.tolist()):
-        for k in range(4):
-            i, j = q[k], q[(k + 1) % 4]
-            if i != j:
-                owner[(i, j)] = p
+    owner = _owners(quads)
 
     def tri(p):
         return quads[p, :3].tolist()
@@ -217,26 +221,14 @@ def merge_slivers(
     origin = np.array(origin, dtype=np.int64, copy=True)
     P = verts
     is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
-    owner: dict[tuple[int, int], int] = {}
-    for p, q in enumerate(quads.tolist()):
-        for k in range(4):
-            i, j = q[k], q[(k + 1) % 4]
-            if i != j:
-                owner[(i, j)] = p
+    owner = _owners(quads)
 
     def area(p: int) -> float:
         c = P[quads[p]]
         return 0.5 * float(np.linalg.norm(np.cross(c[2] - c[0], c[3] - c[1])))
 
     def neighbours(p: int) -> list[int]:
-        q = quads[p].tolist()
-        out = []
-        for k in range(4):
-            i, j = q[k], q[(k + 1) % 4]
-            o = owner.get((j, i)) if i != j else None
-            if o is not None:
-                out.append(o)
-        return out
+        return [owner[(j, i)] for i, j in _edges(quads[p].tolist()) if (j, i) in owner]
 
     def convex(q: list[int], normal: np.ndarray) -> bool:
         for k in range(4):
@@ -281,15 +273,13 @@ def merge_slivers(
             continue
         _, p2, quad = best
         for q in (quads[p1].tolist(), quads[p2].tolist()):
-            for k in range(4):
-                i, j = q[k], q[(k + 1) % 4]
-                if i != j:
-                    del owner[(i, j)]
+            for e in _edges(q):
+                del owner[e]
         big = p2 if area(p2) >= area(p1) else p1
         quads[p2] = quad
         origin[p2] = origin[big]
-        for k in range(4):
-            owner[(quad[k], quad[(k + 1) % 4])] = p2
+        for e in _edges(quad):
+            owner[e] = p2
         removed[p1] = True
         is_tri[p2] = False
         n_merged += 1
