@@ -582,7 +582,7 @@ def reproduce(
 DIFFERENCES = """\
 * **Panel mesh.** The thesis says its 18 x 5 mesh does not change the trajectories (3.2).
   Next to the nose, where the pieces start (1 cm ahead of a 1.6 cm nose radius), it does:
-  the 18 x 5 field there is off by up to 35 % of U, and the footprint moves (the column
+  the 18 x 5 field there is off by up to 16 % of U, and the footprint moves (the column
   "thesis mesh" above; README "Near-leading-edge flow").  icecore's default mesh is
   converged there (within 0.5 % U).
 * **Normal-force law.** The thesis takes C_N from Richards et al. (2008) without printing
