@@ -101,13 +101,20 @@ if crossed >= 3:
                 download_name="density_heatmap",
             )
         with right:
-            display.show_figure(
-                cache.figure_of(
-                    res, "density_surface", lambda: plots.density_figure(y, z, "surface")
-                ),
-                key="fig_density_surface",
-                download_name="density_surface",
-            )
+            # a 3D surface takes the browser about as long to draw as the rest of the page
+            # together, so it is drawn when asked for
+            if st.toggle(
+                "P(Y, Z) as a 3D surface",
+                key="tog_density_surface",
+                help="The same density as the heat map, drawn as a surface you can turn.",
+            ):
+                display.show_figure(
+                    cache.figure_of(
+                        res, "density_surface", lambda: plots.density_figure(y, z, "surface")
+                    ),
+                    key="fig_density_surface",
+                    download_name="density_surface",
+                )
     except ValueError as exc:
         display.user_error(exc)
 else:

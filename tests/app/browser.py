@@ -335,11 +335,11 @@ def run_footprint(
     )
     t_footprint = time.perf_counter() - t1
     browser.wait_for(
-        f"!({RUNNING}) && document.querySelectorAll('.js-plotly-plot').length >= 3",
+        f"!({RUNNING}) && document.querySelectorAll('.js-plotly-plot').length >= 2",
         timeout=timeout,
         what="all figures",
     )
-    time.sleep(1.0)  # let plotly finish drawing (the WebGL surface) before the screenshot
+    time.sleep(1.0)  # let plotly finish drawing before the screenshot
     titles = browser.evaluate(
         "[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.textContent)"
     )

@@ -167,7 +167,12 @@ def test_run_a_small_study_footprint_then_statistics(app):
     assert spec.n_trajectories == 40 and spec.inlet == ic.InletSpec()
     t = titles(at)
     assert t[0].startswith("Footprint at x = 6.5 m:") and "of 40 pieces crossed" in t[0]
-    assert t[1].startswith("Density P(Y, Z) of ") and len(t) == 3
+    assert t[1].startswith("Density P(Y, Z) of ") and len(t) == 2
+    # the 3D surface is drawn when asked for
+    at.toggle(key="tog_density_surface").set_value(True).run()
+    ok(at)
+    surface = figures(at)[2]
+    assert len(figures(at)) == 3 and surface["data"][0]["type"] == "surface"
     fp = figures(at)[0]
     assert any(tr.get("name", "").startswith("inlet (r = 0.5 m): P = ") for tr in fp["data"])
     assert fp["layout"]["yaxis"]["scaleanchor"] == "x"
