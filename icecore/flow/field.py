@@ -1,7 +1,7 @@
 """Edge and vertex tables of a solved flow, for the fast exact field-velocity kernel.
 
 The body's doublet strength is taken as linear on each panel: its value at the panel's
-centroid and the surface gradient there (:mod:`icecore.flow.gradient`).  A linear doublet
+centroid and the surface gradient there (:mod:`icecore.geometry.gradient`).  A linear doublet
 panel is a vortex sheet of constant strength grad(mu) x n on the panel and a vortex
 filament along its edges whose strength is mu there.  The sheet's velocity is the
 strength crossed into the velocity of a unit source panel, which the source's own terms
@@ -23,13 +23,14 @@ log and one Biot-Savart segment per unique edge, plus one solid angle per body p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from icecore.flow.gradient import SurfaceGradient
 from icecore.flow.kernels.influence import EDGE_EPS
 from icecore.flow.kernels.velocity import edge_field_velocity
+from icecore.geometry.gradient import SurfaceGradient
 from icecore.geometry.mesh import PanelMesh, panel_geometry
 
 __all__ = ["FieldTables", "FieldTopology", "edge_widths"]
@@ -90,6 +91,9 @@ class FieldTopology:
     # is continued linearly to it (a body edge shared smoothly), else 0
     reach: np.ndarray
     gradient: SurfaceGradient | None  # the body's; None: constant doublets
+    # the linear part of the last few strength sets: the tables of a flow's every cluster
+    # read the same strengths (not pickled)
+    _linear: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def build(
@@ -104,7 +108,7 @@ class FieldTopology:
 
         With the body's ``mesh`` (its first ``n_body`` panels are ``corners``' first) the
         body's doublets are linear on each panel (the module docstring), by ``gradient``
-        (default: the mesh's :class:`~icecore.flow.gradient.SurfaceGradient`); without
+        (default: the mesh's :meth:`~icecore.geometry.gradient.SurfaceGradient.of`); without
         it every panel's doublet is constant.
 
         ``core_ratio`` sets the regularisation core as a fraction of the local mesh spacing
@@ -187,11 +191,30 @@ class FieldTopology:
     def mu_gradient(self, mu: np.ndarray) -> np.ndarray:
         """Surface gradient (N, 3) of the doublet strengths ``mu`` (N,) m²/s over body and
         wake (0 on the wake, and everywhere for constant doublets), m/s."""
-        grad = np.zeros((len(mu), 3))
-        if self.gradient is not None:
-            nb = self.gradient.j.shape[0]
-            grad[:nb] = self.gradient(mu[:nb])
-        return grad
+        return self._linear_part(mu)[0]
+
+    def _linear_part(self, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(gradient, vortex sheet grad x n) (N, 3) of ``mu``, remembered for the last few
+        strength sets."""
+        mu = np.ascontiguousarray(mu, dtype=np.float64)
+        key = hashlib.blake2b(mu.tobytes(), digest_size=16).digest()
+        hit = self._linear.get(key)
+        if hit is None:
+            grad = np.zeros((len(mu), 3))
+            if self.gradient is not None:
+                nb = self.gradient.j.shape[0]
+                grad[:nb] = self.gradient(mu[:nb])
+            hit = (grad, np.cross(grad, self.normals))
+            if len(self._linear) >= 8:
+                self._linear.pop(next(iter(self._linear)))
+            self._linear[key] = hit
+        return hit
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_linear"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _linear={})
 
     def tables(
         self,
@@ -211,15 +234,15 @@ class FieldTopology:
         strength sets on the same panels have the same rows."""
         # the gradient of every panel's strength, before the subset is taken: a subset's
         # panels keep their doublet distribution of the whole
-        grad = self.mu_gradient(mu)
+        grad, sheet = self._linear_part(mu)  # sheet: the vortex sheet's strength, m/s
         if include is not None:
             keep_p = np.asarray(include, dtype=bool)
             sigma = np.where(keep_p, sigma, 0.0)
             mu = np.where(keep_p, mu, 0.0)
             grad = np.where(keep_p[:, None], grad, 0.0)
+            sheet = np.where(keep_p[:, None], sheet, 0.0)
         else:
             keep_p = np.ones(len(sigma), dtype=bool)
-        sheet = np.cross(grad, self.normals)  # the vortex sheet's strength, m/s
         sel = keep_p[self.panel]
         ea, panel, eidx = self.ea[sel], self.panel[sel], self.eidx[sel]
         sign = np.where(ea == self.pair[eidx, 0], 1.0, -1.0)

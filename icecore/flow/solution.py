@@ -12,8 +12,8 @@ from icecore import _hooks
 from icecore.cache import deep_nbytes
 from icecore.flow.caches import FlowCaches
 from icecore.flow.field import FieldTables, FieldTopology
-from icecore.flow.gradient import SurfaceGradient
 from icecore.flow.kernels.velocity import solid_angle_sum
+from icecore.geometry.gradient import SurfaceGradient
 from icecore.geometry.mesh import PanelMesh, panel_geometry
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
 
@@ -137,12 +137,6 @@ class FlowSolution:
         return PanelSet.concat(PanelSet.from_mesh(self.mesh), self.wake)
 
     @cached_property
-    def gradient(self) -> SurfaceGradient:
-        """The body's surface gradient operator (the surface velocity's, and the linear
-        doublets' of the field, :mod:`icecore.flow.field`)."""
-        return SurfaceGradient.of(self.mesh)
-
-    @cached_property
     def strengths(self) -> tuple[np.ndarray, np.ndarray]:
         """(sigma, mu) over :attr:`panels` (the wake has no source)."""
         sigma = np.concatenate([self.sigma, np.zeros(self.wake.n)])
@@ -174,7 +168,7 @@ class FlowSolution:
         cache = self.cache.topology
         if core not in cache:
             cache[core] = FieldTopology.build(
-                self.panels.corners, self.mesh.n_panels, core, self.mesh, self.gradient
+                self.panels.corners, self.mesh.n_panels, core, self.mesh
             )
         return cache[core]
 
@@ -422,7 +416,7 @@ class FlowSolution:
             eq = self.equivalent
             return map_velocity(eq.surface_velocity, eq.qinf, self.flow)
         m = self.mesh
-        grad = self.gradient(self.mu)
+        grad = SurfaceGradient.of(m)(self.mu)
         q = self.qinf
         qt = q[None, :] - (m.normals @ q)[:, None] * m.normals
         # through-flow faces (nacelle inlet and exhaust) also carry their normal velocity

@@ -1,5 +1,6 @@
-"""Surface gradients of per-panel values: the surface velocity (the gradient of the doublet
-strength) and the linear doublet distribution of the field (:mod:`icecore.flow.field`).
+"""Surface gradients of per-panel values on a panel mesh: the flow's surface velocity (the
+gradient of the doublet strength) and the linear doublets of its field
+(:mod:`icecore.flow.field`) read them.
 
 The least-squares gradient is linear in the values, so it is kept as an operator,
 :class:`SurfaceGradient`: each panel's gradient is a weighted sum of the differences to
@@ -8,6 +9,7 @@ its stencil's panels, ``grad[i] = sum_k coef[i, k] * (values[j[i, k]] - values[i
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +37,15 @@ class SurfaceGradient:
     @classmethod
     def of(cls, mesh: PanelMesh) -> SurfaceGradient:
         """The gradient of :func:`surface_gradient` on ``mesh``: edge neighbours, and every
-        panel sharing a vertex for a triangle."""
+        panel sharing a vertex for a triangle (built once per mesh: the flows of one
+        geometry share it)."""
+        hit = _OF_MESH.get(mesh)
+        if hit is None:
+            hit = _OF_MESH[mesh] = cls._build(mesh)
+        return hit
+
+    @classmethod
+    def _build(cls, mesh: PanelMesh) -> SurfaceGradient:
         j, coef = _edge_stencil(mesh)
         q = mesh.quads
         tri = np.any(q == np.roll(q, -1, axis=1), axis=1)
@@ -53,6 +63,9 @@ class SurfaceGradient:
         """The gradient (N, 3) of per-panel ``values`` (N,)."""
         values = np.asarray(values, dtype=np.float64)
         return np.einsum("ikc,ik->ic", self.coef, values[self.j] - values[:, None])
+
+
+_OF_MESH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def surface_gradient(mesh: PanelMesh, values: np.ndarray) -> np.ndarray:
