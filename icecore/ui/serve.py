@@ -368,9 +368,7 @@ class CostModel:
         float
             Seconds; 0 for the exact velocity model (no table).
         """
-        if getattr(spec, "velocity_model", "fast") != "fast":
-            return 0.0
-        return self.pace(spec).field_s_per_panel * _panels_of(spec)
+        return self._per_panel_s(spec, "field_s_per_panel")
 
     def fill_s(self, spec) -> float:
         """The fills of a flow's first flights on a new fast field, s (about linear in
@@ -385,9 +383,14 @@ class CostModel:
         float
             Seconds; 0 for the exact velocity model (no table).
         """
+        return self._per_panel_s(spec, "fill_s_per_panel")
+
+    def _per_panel_s(self, spec, rate: str) -> float:
+        """The fast field's ``rate`` (a :class:`Pace` field, s a panel) times the spec's
+        panels; 0 for the exact velocity model (no table)."""
         if getattr(spec, "velocity_model", "fast") != "fast":
             return 0.0
-        return self.pace(spec).fill_s_per_panel * _panels_of(spec)
+        return getattr(self.pace(spec), rate) * _panels_of(spec)
 
     # ------------------------------------------------------------------ projections
     def study(
