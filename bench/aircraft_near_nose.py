@@ -4,8 +4,9 @@ The pieces start 1 cm ahead of the wing's nose.  On the wing alone the default 1
 mesh is within 0.5 % U of the converged panel solution there (README / docs, "Near-leading-
 edge flow").  This script checks the same on the wing-body: the reference is the same
 aircraft with the wing on the near-nose reference mesh (256 x 21 cosine a side, bare
-kernel); the error of the default aircraft at the same 44 probe points is reported, and
-beside it the wing alone's, and how much the body changes the velocity there.
+kernel); the error of the default aircraft (112 x 12 a side) at the same 44 probe points
+is reported, with 6 and 24 strips a side, beside it the wing alone's, and how much the
+body changes the velocity there.
 
     python bench/aircraft_near_nose.py
 """
@@ -41,19 +42,19 @@ def main() -> None:
     print(f"reference aircraft: {ref_ac.mesh.n_panels} panels, {time.perf_counter() - t:.0f} s")
     v_ref_ac = ref_ac.velocity(pts, core_ratio=0.0)
     v_ac = ic.solve_flow(ac, flow).velocity(pts)
-    finer = {
+    other = {
         f"wing-body, 112 x {n} a side vs its reference": ic.solve_flow(
             with_wing(ac, n_span=n), flow
         ).velocity(pts)
-        for n in (12,)
+        for n in (6, 24)
     }
     ref_w = ic.solve_flow(ic.WingSpec(**NOSE_REFERENCE_MESH, mirror=True), bare)
     v_ref_w = ref_w.velocity(pts, core_ratio=0.0)
     v_w = ic.solve_flow(ic.WingSpec(mirror=True), flow).velocity(pts)
     rows = [
-        ("wing-body, default 112 x 6 a side vs its reference", v_ac, v_ref_ac),
+        ("wing-body, default 112 x 12 a side vs its reference", v_ac, v_ref_ac),
         ("wing alone (mirrored), 112 x 6 a side vs its reference", v_w, v_ref_w),
-        *((label, v, v_ref_ac) for label, v in finer.items()),
+        *((label, v, v_ref_ac) for label, v in other.items()),
         ("body effect: wing-body reference - wing reference", v_ref_ac, v_ref_w),
     ]
     stations = np.unique(pts[:, 1])

@@ -20,7 +20,13 @@ import numpy as np
 
 from icecore.geometry.bodywake import attach_wakes
 from icecore.geometry.clean import flip_edges, merge_slivers
-from icecore.geometry.components import fuselage_mesh, mirror_mesh, nacelle_mesh, surface_mesh
+from icecore.geometry.components import (
+    _rotation,
+    fuselage_mesh,
+    mirror_mesh,
+    nacelle_mesh,
+    surface_mesh,
+)
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
 from icecore.specs import AircraftSpec, FuselageSpec, NacelleSpec, SurfaceSpec
@@ -31,7 +37,7 @@ __all__ = ["component_meshes", "aircraft_mesh", "unite"]
 def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
     """Every component's closed mesh in the aircraft frame, mirrored images included,
     named as :attr:`AircraftSpec.component_names`."""
-    out = []
+    meshes = []
     for c in spec.components:
         if isinstance(c, SurfaceSpec):
             mesh = surface_mesh(c)
@@ -41,12 +47,88 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
             mesh = nacelle_mesh(c)
         else:  # pragma: no cover - the spec's discriminated union admits no other kind
             raise TypeError(f"unknown component {type(c).__name__}")
+        meshes.append(mesh)
+    out = []
+    for i, (c, mesh) in enumerate(zip(spec.components, meshes)):
+        if isinstance(c, SurfaceSpec):
+            others = [m for k, m in enumerate(meshes) if k != i]
+            junction = root_junction(c, mesh, others)
+            if junction is not None:
+                mesh = surface_mesh(c, junction)
         if getattr(c, "mirror", False):
             out.append((f"{c.name}_r", mesh))
             out.append((f"{c.name}_l", mirror_mesh(mesh, f"{c.name}_l")))
         else:
             out.append((c.name, mesh))
     return out
+
+
+def root_junction(
+    spec: SurfaceSpec, mesh: PanelMesh, others: Sequence[PanelMesh]
+) -> np.ndarray | None:
+    """Where a lifting surface leaves the bodies its root is buried in: for each chordwise
+    node, the largest |y| (m, in the surface's own span coordinate) at which its spanwise
+    line of panel edges pierces another component within the inner half of the span.
+    None where some node's line pierces none (the root is not buried along its whole chord).
+
+    ``mesh`` is the surface's :func:`surface_mesh` (its strip panels first, strip by
+    strip, in :func:`icecore.geometry.wing.wing_mesh`'s order)."""
+    w = spec.wing
+    n_strip = (2 if w.mirror else 1) * w.n_span * w.n_chord
+    # a strip panel's first edge runs spanwise from its chordwise node's section to the next
+    a = mesh.corners[:n_strip, 0]
+    b = mesh.corners[:n_strip, 1]
+    chord_node = np.arange(n_strip) % w.n_chord
+    rot = _rotation(spec.incidence_deg, spec.roll_deg)
+    side = np.full(w.n_chord, -np.inf)
+    for other in others:
+        tris, _ = _triangles(other.quads)
+        t = other.vertices[tris]  # (T, 3, 3)
+        lo, hi = t.min(axis=(0, 1)), t.max(axis=(0, 1))
+        near = np.flatnonzero(np.all((np.minimum(a, b) <= hi) & (np.maximum(a, b) >= lo), axis=1))
+        if near.size == 0:
+            continue
+        seg, pts = _pierce(a[near], b[near], t)
+        rel = pts - np.asarray(spec.position, dtype=float)
+        # the span coordinate, (rel @ rot)[:, 1] written out (see _pierce)
+        y = np.abs(rel[:, 0] * rot[0, 1] + rel[:, 1] * rot[1, 1] + rel[:, 2] * rot[2, 1])
+        inner = y < 0.5 * w.span
+        np.maximum.at(side, chord_node[near[seg[inner]]], y[inner])
+    return side if np.all(np.isfinite(side)) else None
+
+
+def _pierce(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where the segments a -> b (S, 3) cross the triangles (T, 3, 3) (Moller-Trumbore,
+    every pair): each crossing's segment (n,) and point (n, 3).  Dot products are written
+    out, not left to ``einsum`` or BLAS, whose rounding may depend on the arrays' memory
+    alignment: the mesh, and every footprint after it, must have the same bits in every
+    process."""
+
+    def dot(x, y):
+        return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
+
+    d = b - a
+    e1 = tris[:, 1] - tris[:, 0]
+    e2 = tris[:, 2] - tris[:, 0]
+    segs, pts = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 3))]
+    for lo in range(0, len(a), 256):
+        dd = d[lo : lo + 256, None, :]
+        pv = np.cross(dd, e2[None])
+        det = dot(pv, e1[None])
+        ok = np.abs(det) > 1e-14
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        tv = a[lo : lo + 256, None, :] - tris[None, :, 0]
+        u = dot(tv, pv) * inv
+        qv = np.cross(tv, e1[None])
+        v = dot(dd, qv) * inv
+        r = dot(qv, e2[None]) * inv
+        # a little slack: a line along a body's own panel edge hits both triangles' sides
+        eps = 1e-9
+        hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps) & (r >= 0) & (r <= 1)
+        si, _ = np.nonzero(hit)
+        segs.append(lo + si)
+        pts.append(a[lo + si] + r[hit][:, None] * d[lo + si])
+    return np.concatenate(segs), np.concatenate(pts)
 
 
 def _reference(spec: AircraftSpec) -> dict:
@@ -295,10 +377,36 @@ def _merge_back(verts, tris, face, orig_corners, tol):
                     quads.append(ids[hit])
                     origin.append(f)
                     continue
+        pair = _pair_quad(t, verts) if len(group) == 2 else None
+        if pair is not None:
+            quads.append(pair)
+            origin.append(f)
+            continue
         for tri in t:
             quads.append(np.array([tri[0], tri[1], tri[2], tri[2]]))
             origin.append(f)
     return np.asarray(quads, dtype=np.int64), np.asarray(origin, dtype=np.int64)
+
+
+def _pair_quad(t: np.ndarray, verts: np.ndarray) -> np.ndarray | None:
+    """The two triangles (2, 3) of one trimmed quad as one convex quad, in the first's
+    orientation, or None.  A quad that an intersection line crosses from one side to the
+    opposite one is still a quad, and the triangles a boolean splits it into are as long as
+    the strip is wide but only as wide as the quad is short: next to a wing root the
+    field's linear doublets read such a fan badly (the near-nose velocity of the
+    ``aft_engine_jet`` root strip moved by 2 % U between meshes)."""
+    a, b = t
+    shared = np.intersect1d(a, b)
+    if shared.size != 2 or np.unique(t).size != 4:
+        return None
+    k = int(np.flatnonzero(~np.isin(a, shared))[0])
+    a = np.roll(a, -k)  # a[0]: the first's own corner; a[1] -> a[2] the shared edge
+    d = int(b[~np.isin(b, shared)][0])
+    quad = np.array([a[0], a[1], d, a[2]])
+    p = verts[quad]
+    turn = np.cross(np.roll(p, -1, axis=0) - p, np.roll(p, -2, axis=0) - np.roll(p, -1, axis=0))
+    normal = np.cross(p[1] - p[0], p[3] - p[0])
+    return quad if np.all(turn @ normal > 0.0) else None
 
 
 def _trailing_edges(named, quad_offset, verts, quads, origin, tol):

@@ -54,15 +54,44 @@ def _named_airfoil(name: str, n_half: int, spacing: str) -> af.Airfoil:
     return af.from_name(name, n_half, spacing)
 
 
-def span_stations(spec: WingSpec) -> np.ndarray:
-    """Section stations y (m), root to tip, or tip to tip with ``mirror``."""
-    s = np.linspace(0.0, 1.0, spec.n_span + 1)
-    if spec.span_spacing == "cosine":
-        s = 0.5 * (1.0 - np.cos(np.pi * s))
-    y = spec.span * s
+#: How far outboard of a body's side the wing's first whole strip starts, as a fraction of
+#: that strip's width.
+JUNCTION_MARGIN = 0.05
+
+
+def span_stations(spec: WingSpec, junction: np.ndarray | None = None) -> np.ndarray:
+    """Section stations y (m), root to tip, or tip to tip with ``mirror``.
+
+    ``junction`` (n_chord,) m: for each chordwise node, the |y| at which its spanwise line
+    leaves a body the root is buried in.  A station then runs along the body's side,
+    :data:`JUNCTION_MARGIN` of a strip's width outboard of it (its nominal y here is the
+    largest; :func:`wing_mesh` places each node on its own), in place of the stations
+    within a quarter of a strip's width of the body: the body trims only the narrow strip
+    inboard of it, from the root, and the strips outboard keep their stations.  Where a
+    body cuts a whole strip instead, the boolean's triangles are as long as the strip is
+    wide and as narrow as a nose panel, which the field's linear doublets read badly
+    (``docs/aircraft.md``, "The wing root")."""
+    y = spec.span * _distribution(spec, spec.n_span)
+    if junction is not None:
+        side = _side(spec, junction)
+        quarter = 0.25 * spec.span / spec.n_span
+        if side.max() + quarter < spec.span:
+            y = np.concatenate([[0.0], [float(side.max())], y[y > side.max() + quarter]])
     if spec.mirror:
         y = np.concatenate([-y[:0:-1], y])
     return y
+
+
+def _distribution(spec: WingSpec, n: int) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, n + 1)
+    if spec.span_spacing == "cosine":
+        s = 0.5 * (1.0 - np.cos(np.pi * s))
+    return s
+
+
+def _side(spec: WingSpec, junction: np.ndarray) -> np.ndarray:
+    """Where each node of the station along a body's side goes, |y| m (:func:`span_stations`)."""
+    return np.asarray(junction, dtype=float) + JUNCTION_MARGIN * spec.span / spec.n_span
 
 
 def _section(spec: WingSpec, foil, y: float) -> np.ndarray:
@@ -91,14 +120,20 @@ def leading_edge(spec: WingSpec, y: float, foil=None) -> np.ndarray:
     return sec[int(np.argmin(sec[:, 0]))]
 
 
-def wing_mesh(spec: WingSpec) -> PanelMesh:
-    """Panel the wing described by ``spec``; see the module docstring for conventions."""
+def wing_mesh(spec: WingSpec, junction: np.ndarray | None = None) -> PanelMesh:
+    """Panel the wing described by ``spec``; see the module docstring for conventions.
+    ``junction`` (n_chord,) m: a body's side at the root (:func:`span_stations`)."""
     foil = section_airfoil(spec)
     nc = spec.n_chord
     half = nc // 2
-    ys = span_stations(spec)
+    ys = span_stations(spec, junction)
     ns = ys.size - 1
     verts = [_section(spec, foil, y) for y in ys]
+    if junction is not None:
+        side = _side(spec, junction)
+        for j in np.flatnonzero(np.isclose(np.abs(ys), side.max(), rtol=0.0, atol=1e-12)):
+            sign = math.copysign(1.0, ys[j])
+            verts[j] = np.array([_section(spec, foil, sign * side[k])[k] for k in range(nc)])
     vertices = np.concatenate(verts)
 
     def node(k, j):

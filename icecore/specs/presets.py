@@ -107,7 +107,9 @@ def thesis_wing_body() -> dict[str, Any]:
     :meth:`AircraftSpec.thesis_wing_body`."""
     tail = {"airfoil": "NACA0012", "n_chord": 32}
     components = [
-        SurfaceSpec(name="wing", wing=WingSpec(mirror=True)),
+        # 12 strips a side, not the wing alone's 6: next to the body the near-nose flow
+        # is within 1 % U of 24 strips only then (docs: aircraft.md)
+        SurfaceSpec(name="wing", wing=WingSpec(n_span=12, mirror=True)),
         FuselageSpec(
             position=(-4.0, 0.0, 0.0),
             length=14.0,

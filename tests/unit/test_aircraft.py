@@ -136,6 +136,30 @@ def test_untouched_panels_keep_their_quads():
     assert np.sum(~tri) > 0.8 * original_quads
 
 
+def test_wing_root_starts_whole_at_the_body_side():
+    from icecore.geometry.wing import JUNCTION_MARGIN, span_stations
+
+    spec = AircraftSpec.aft_engine_jet()
+    wing = next(c for c in spec.components if c.name == "wing")
+    mesh = aircraft_mesh(spec)
+    on_wing = mesh.component == mesh.component_names.index("wing")
+    tri = mesh.quads[:, 2] == mesh.quads[:, 3]
+    longest = np.linalg.norm(np.roll(mesh.corners, -1, axis=1) - mesh.corners, axis=2).max(axis=1)
+    # the fuselage trims only the narrow strip inboard of the station along its side: the
+    # wing's cut triangles are no longer than that strip is wide (a strip's 5 %, 3 cm,
+    # where the side's height changes along the chord; 0.47 m before, a whole strip)
+    margin = JUNCTION_MARGIN * wing.wing.span / wing.wing.n_span
+    assert longest[on_wing & tri].max() < 3 * margin
+    # the side's station takes the place of those within a quarter strip of it; the
+    # others stay where they were
+    half = wing.wing.replace(mirror=False)
+    nominal = span_stations(half)
+    for side, dropped in ((0.7, 1), (0.3, 0)):
+        y = span_stations(half, np.array([side - 0.1, side]))
+        assert y[1] == pytest.approx(side + margin)
+        assert np.array_equal(y[2:], nominal[1 + dropped :])
+
+
 def _area_ratio_on_bodies(spec):
     """The union's mesh, each panel's area over its edge neighbours' mean area, and which
     panels are a body's (no lifting surface, no nacelle face): those the cleaning treats."""

@@ -90,13 +90,13 @@ def test_wing_body_lift_interference(tau):
     runs along the body behind the junction (icecore.geometry.bodywake); with the root
     vortex left free beside the body instead, K_B(W) came out 19 % and 27 % low.
 
-    Measured (K_W(B), K_B(W)): 1.139, 0.261 at 24 x 6 panels a side and 1.151, 0.268 at
-    32 x 10 (a/s = 0.2); 1.290, 0.469 and 1.289, 0.477 (a/s = 1/3).
+    Measured (K_W(B), K_B(W)): 1.140, 0.260 at 24 x 6 panels a side and 1.150, 0.268 at
+    32 x 10 (a/s = 0.2); 1.289, 0.467 and 1.293, 0.477 (a/s = 1/3).
     """
     kw, kb = validation.wing_body_case(tau, 32, 10)
     assert kw.icecore == pytest.approx(kw.reference, rel=0.05)
     assert kb.icecore == pytest.approx(kb.reference, rel=0.05)
-    pins = {0.2: (1.1507, 0.2683), 1 / 3: (1.2893, 0.4772)}[tau]  # regression pins
+    pins = {0.2: (1.1503, 0.2681), 1 / 3: (1.2933, 0.4766)}[tau]  # regression pins
     assert (kw.icecore, kb.icecore) == pytest.approx(pins, abs=2e-3)
 
 
