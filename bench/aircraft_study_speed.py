@@ -2,7 +2,7 @@
 check of issue 17.
 
 One process, on ``AircraftSpec.aft_engine_jet()`` (6,072 panels, iterative solver) and its
-default study: the default shed station (the wing's leading edge at ``span_y = 3`` m),
+default study: shed along the wing's whole leading edge (the default line),
 the collection plane at the fan faces (x = 12.3 m, as the Aircraft page sets it), seed 1.
 In this order it times
 
@@ -126,8 +126,13 @@ def main() -> None:
     ic.warmup()
     print(f"warm-up (JIT compile or cache load, not counted): {time.perf_counter() - t:.1f} s")
     big = default_study(n_big)
+    where = (
+        f"along y = {big.shed.line.start:g}-{big.shed.line.end:g} m"
+        if big.shed.line is not None
+        else f"span_y = {big.shed.span_y} m"
+    )
     print(
-        f"study: aft_engine_jet, shed {big.shed.surface or 'wing'} span_y = {big.shed.span_y} m, "
+        f"study: aft_engine_jet, shed {big.shed.surface or 'wing'} {where}, "
         f"plane_x = {big.plane_x} m, dt = {big.dt:g} s, t_end = {big.t_end:g} s, seed {big.seed}, "
         f"{os.cpu_count()} CPUs",
         flush=True,

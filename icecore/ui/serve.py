@@ -101,8 +101,9 @@ class Projection:
 
 
 #: The united aircraft mesh over its components' panels (the union's cut triangles, the
-#: body panels split along the wakes, less what the bodies trim away): 9,310 / 7,856 on
-#: ``aft_engine_jet()``, 4,197 / 3,584 on ``thesis_wing_body()``.
+#: body panels split along the wakes, less what the bodies trim away): 9,364 / 7,856 on
+#: ``aft_engine_jet()``, 5,068 / 4,928 on ``thesis_wing_body()`` (whose 10 m wing loses
+#: more of its panels to the body).
 UNION_PANEL_FACTOR = 1.2
 
 #: The kinds of body a :class:`CostModel` keeps its own paces for: a wing alone, and an
