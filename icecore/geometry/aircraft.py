@@ -392,9 +392,8 @@ def _pair_quad(t: np.ndarray, verts: np.ndarray) -> np.ndarray | None:
     """The two triangles (2, 3) of one trimmed quad as one convex quad, in the first's
     orientation, or None.  A quad that an intersection line crosses from one side to the
     opposite one is still a quad, and the triangles a boolean splits it into are as long as
-    the strip is wide but only as wide as the quad is short: next to a wing root the
-    field's linear doublets read such a fan badly (the near-nose velocity of the
-    ``aft_engine_jet`` root strip moved by 2 % U between meshes)."""
+    the strip is wide but only as wide as the quad is short: the field's linear doublets
+    read such a fan badly (``docs/aircraft.md``, "The wing root")."""
     a, b = t
     shared = np.intersect1d(a, b)
     if shared.size != 2 or np.unique(t).size != 4:

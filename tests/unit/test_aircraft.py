@@ -160,6 +160,21 @@ def test_wing_root_starts_whole_at_the_body_side():
         assert np.array_equal(y[2:], nominal[1 + dropped :])
 
 
+def test_a_trimmed_quads_two_triangles_merge_back_when_convex():
+    from icecore.geometry.aircraft import _pair_quad
+
+    # a unit quad cut short at x = 0.3 on one side and 0.6 on the other: the boolean's two
+    # triangles (counter-clockwise about +z) share the diagonal 1-3
+    verts = np.array([[0.0, 0, 0], [0.3, 0, 0], [0.6, 1, 0], [0.0, 1, 0]])
+    quad = _pair_quad(np.array([[0, 1, 3], [1, 2, 3]]), verts)
+    corners = verts[quad]
+    turn = np.cross(np.roll(corners, -1, axis=0) - corners, np.roll(corners, -2, axis=0) - corners)
+    assert sorted(quad.tolist()) == [0, 1, 2, 3] and np.all(turn[:, 2] > 0)
+    # two triangles whose union has a reflex corner stay triangles
+    dart = np.array([[0.0, 0, 0], [1.0, 0, 0], [0.2, 0.2, 0], [0.0, 1, 0]])
+    assert _pair_quad(np.array([[0, 1, 2], [0, 2, 3]]), dart) is None
+
+
 def _area_ratio_on_bodies(spec):
     """The union's mesh, each panel's area over its edge neighbours' mean area, and which
     panels are a body's (no lifting surface, no nacelle face): those the cleaning treats."""
