@@ -21,11 +21,11 @@ import numpy as np
 from icecore.geometry.bodywake import attach_wakes
 from icecore.geometry.clean import flip_edges, merge_slivers
 from icecore.geometry.components import (
-    _rotation,
     fuselage_mesh,
     mirror_mesh,
     nacelle_mesh,
     surface_mesh,
+    surface_span_coordinate,
 )
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
@@ -79,7 +79,6 @@ def root_junction(
     a = mesh.corners[:n_strip, 0]
     b = mesh.corners[:n_strip, 1]
     chord_node = np.arange(n_strip) % w.n_chord
-    rot = _rotation(spec.incidence_deg, spec.roll_deg)
     side = np.full(w.n_chord, -np.inf)
     for other in others:
         tris, _ = _triangles(other.quads)
@@ -89,9 +88,7 @@ def root_junction(
         if near.size == 0:
             continue
         seg, pts = _pierce(a[near], b[near], t)
-        rel = pts - np.asarray(spec.position, dtype=float)
-        # the span coordinate, (rel @ rot)[:, 1] written out (see _pierce)
-        y = np.abs(rel[:, 0] * rot[0, 1] + rel[:, 1] * rot[1, 1] + rel[:, 2] * rot[2, 1])
+        y = surface_span_coordinate(spec, pts)
         inner = y < 0.5 * w.span
         np.maximum.at(side, chord_node[near[seg[inner]]], y[inner])
     return side if np.all(np.isfinite(side)) else None

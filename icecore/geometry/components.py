@@ -27,6 +27,7 @@ from icecore.specs import FuselageSpec, NacelleSpec, SurfaceSpec
 __all__ = [
     "surface_mesh",
     "surface_leading_edge",
+    "surface_span_coordinate",
     "fuselage_surface_point",
     "fuselage_mesh",
     "fuselage_sections",
@@ -76,6 +77,16 @@ def surface_mesh(spec: SurfaceSpec, junction: np.ndarray | None = None) -> Panel
         cut_edges=cuts if te is not None else (),
         info=info,
     )
+
+
+def surface_span_coordinate(spec: SurfaceSpec, points: np.ndarray) -> np.ndarray:
+    """|y| (n,) m of aircraft-frame ``points`` (n, 3) in a placed lifting surface's own
+    frame: its span coordinate, root at 0 (:func:`surface_mesh`'s placement undone).  The
+    product is written out, not left to BLAS, whose rounding may follow the arrays' memory
+    alignment: a mesh built from it has the same bits in every process."""
+    rot = _rotation(spec.incidence_deg, spec.roll_deg)
+    rel = np.asarray(points, dtype=float) - np.asarray(spec.position, dtype=float)
+    return np.abs(rel[:, 0] * rot[0, 1] + rel[:, 1] * rot[1, 1] + rel[:, 2] * rot[2, 1])
 
 
 def surface_leading_edge(spec: SurfaceSpec, y: float, image: bool = False, foil=None) -> np.ndarray:
