@@ -68,7 +68,6 @@ def build_fast_field(
     y_range: tuple[float, float] | None = None,
     theta: float = 6.0,
     release=None,
-    body_h: float = 0.1,
     release_line: ReleaseLine | None = None,
     release_grids=RELEASE_LEVELS,
 ) -> FastField:
@@ -117,12 +116,6 @@ def build_fast_field(
         aircraft) the grids are planned around the surface they leave and the corridor
         they fly through (:func:`_plan_bodies`; default: every component's centre, that
         is everywhere, slow to set up).  Ignored for a single wing.
-    body_h : float
-        On several bodies, the fine spacing next to each component but the shed surface,
-        in units of its size (the middle level twice that).  Measured on
-        ``thesis_wing_body``: 0.1 against 0.05 halves the nodes (442,000 to 210,000) and
-        the set-up CPU time (145 to 89 s on a loaded machine) for the same outcomes; the
-        pieces that pass close to a body take more exact sums there.
     release_line : ReleaseLine, optional
         The leading edge the pieces leave.  Release grids, on lattices that follow it
         (:func:`release_levels`, levels ``release_grids``), then serve the points next to
@@ -140,7 +133,7 @@ def build_fast_field(
                 for k in range(int(mesh.component.max()) + 1)
             ]
             release = np.array(lo_c)
-        plan = _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h)
+        plan = _plan_bodies(sol, plane_x, panels_per_cluster, release)
     else:
         plan = _plan_wing(
             sol, plane_x, h_fine, h_coarse, panels_per_cluster, near_level, y_range, release_line
@@ -162,7 +155,6 @@ def build_fast_field(
         panels_per_cluster,
         near_level,
         theta,
-        body_h,
         release_line,
         release_grids,
         safety * tol,

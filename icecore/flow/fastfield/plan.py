@@ -177,14 +177,23 @@ def _plan_wing(
     return _Plan(boxes, spacings, labels, own, tier_box, h1, info)
 
 
-def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
+#: The whole-body levels next to each component of an aircraft, finest first: (spacing,
+#: margin about the component's bounding box), both in units of its size; the wing plan's
+#: three levels.  Two coarser levels next to the components the pieces do not leave
+#: (0.1 and 0.2 within 0.3 and 1.2) failed the check at half a diameter from a nacelle:
+#: the pieces shed at y = 1.5 m on ``aft_engine_jet()`` that pass it took exact sums there
+#: at 25 % of their steps, and 4 % with these (docs/developer/history.md).
+BODY_LEVELS = ((0.025, 0.15), (0.05, 0.3), (0.1, 1.2))
+
+
+def _plan_bodies(sol, plane_x, panels_per_cluster, release):
     """The plan for several bodies (an aircraft), around where the pieces go.
 
-    The surface the pieces leave (the component nearest the release points) gets the
-    wing plan's three levels next to it, cut to the release stations along its span, and
-    the cluster tier; every other component gets a fine and a middle level scaled on its
-    own size (the median of its bounding-box extents: a tail's chord, a fuselage's or
-    nacelle's diameter).  All levels are cut to the flight corridor, the coarse level:
+    Every component gets the three levels of :data:`BODY_LEVELS`, scaled on its own size
+    (the median of its bounding-box extents: a tail's chord, a fuselage's or nacelle's
+    diameter; for the surface the pieces leave, the component nearest the release points,
+    its chord at the stations).  The shed surface's are cut to the release stations along
+    its span, and it gets the cluster tier.  All levels are cut to the flight corridor, the coarse level:
     from just upstream of the release points to past the collection plane, the
     footprint's spread across and above.  What lies outside every grid takes the exact
     sum, so this only decides speed."""
@@ -224,9 +233,8 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release, body_h):
     hi2[0] = max(r_hi[0], plane_x) + 0.5 * chord
     levels = []
     for k in range(n_comp):
-        h = (0.05 if k == s else body_h) * float(scale[k])
-        spec = [(0.5 * h, 0.15), (h, 0.3), (2.0 * h, 1.2)] if k == s else [(h, 0.3), (2.0 * h, 1.2)]
-        for hh, frac in spec:
+        for h, frac in BODY_LEVELS:
+            hh = h * float(scale[k])
             m = frac * float(scale[k])
             a, b = lo_k[k] - m, hi_k[k] + m
             if k == s:

@@ -82,7 +82,7 @@ from icecore.flow.kernels.field_layout import (
     WAKE_VERTS,
 )
 from icecore.flow.kernels.influence import FOUR_PI
-from icecore.flow.kernels.tree import tree_point_velocities
+from icecore.flow.kernels.tree import cluster_multipole_velocity, tree_point_velocities
 from icecore.flow.kernels.velocity import (
     edge_point_velocity,
     edge_sum,
@@ -274,13 +274,32 @@ def complement_set(px, py, pz, field):
     return cset[(i * (ny - 1) + j) * (nz - 1) + k], fx, fy, fz, i, j, k
 
 
+@jit(inline="always")
+def _beyond_acceptance(px, py, pz, field, c):
+    """Whether group c is one of the tree's own clusters (on several bodies the groups
+    before the rest of the body are tree clusters 0 .. own-1) and P lies beyond its
+    acceptance radius, where its expansion stands in for its exact sum as in the tree's
+    own sums (a point next to a nacelle, off the cluster tier's grids, would otherwise sum
+    every panel of the wing root)."""
+    rest = field[REST_GROUP]
+    if rest[0] < 0 or c >= rest[1]:
+        return False
+    dx = px - field[REST_CENTRES][c, 0]
+    dy = py - field[REST_CENTRES][c, 1]
+    dz = pz - field[REST_CENTRES][c, 2]
+    return dx * dx + dy * dy + dz * dz > field[REST_THETA2][0] * field[REST_RADIUS2][c]
+
+
 @jit(refcount=False)
 def group_exact(px, py, pz, field, scratch, c):
     """The part (m/s) at P of cluster-tier group c, summed without its grid: the tree sum
     for the rest-of-the-body group ``field[REST_GROUP][0]``, else its exact edge and source sums
     over its own vertices."""
-    if c == field[REST_GROUP][0]:
+    rest = field[REST_GROUP]
+    if c == rest[0]:
         return rest_velocity(px, py, pz, field, scratch)
+    if _beyond_acceptance(px, py, pz, field, c):
+        return cluster_multipole_velocity(px, py, pz, field[REST_CENTRES][c], field[REST_COEF][c, 0])
     e_off = field[BODY_E_OFF]
     s_off = field[BODY_S_OFF]
     v_list = field[V_LIST]
@@ -563,6 +582,8 @@ def _group_edges(px, py, pz, field, c):
     """The panel edges :func:`group_exact` visits for group c at P."""
     rest = field[REST_GROUP]
     if c != rest[0]:
+        if _beyond_acceptance(px, py, pz, field, c):
+            return 0
         return field[BODY_E_OFF][c + 1] - field[BODY_E_OFF][c]
     n = 0
     for t in range(rest[1], rest[2]):
