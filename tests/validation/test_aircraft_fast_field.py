@@ -98,3 +98,34 @@ def test_every_station_of_the_surface_reads_one_field(sol, fast):
         assert np.array_equal(f.outcome, e.outcome)
         d = np.linalg.norm(f.final_position - e.final_position, axis=1)
         assert np.median(d) < 1e-3, f"y = {y}: median end-point difference {np.median(d):.2e} m"
+
+
+def test_off_the_tier_a_near_cluster_acts_by_its_expansion(sol, fast):
+    """Next to the nacelle, off the cluster tier's grids, a group of the tier (one of the
+    tree's clusters, by the wing) that lies beyond 6 of its radii acts by its expansion,
+    as the rest of the aircraft's clusters do: the exact sums at a point there visit just
+    the edges of the tree's clusters within their acceptance radius (the contract holds:
+    the first test)."""
+    mesh = sol.mesh
+    k = mesh.component_names.index("nacelle")
+    rng = np.random.default_rng(5)
+    pts = off_panel_points(mesh, rng, 400, h_max=0.1, sel=mesh.component == k)
+    pts = pts[~sol.inside(pts)]
+    tree, (group, c0, _) = fast.rest, fast.rest_group
+    assert group == c0  # the tier's groups are the tree's clusters 0 .. c0 - 1
+    d2 = np.sum((pts[:, None, :] - tree.centres[None]) ** 2, axis=2)
+    near = d2 <= tree.theta**2 * tree.radius2[None]
+    # off the tier's box every group's grid misses, so the exact sums visit the clusters
+    # within their acceptance radius, of the tier's groups and of the rest alike
+    tier = fast.cluster_grids
+    lo, hi = tier.origin[0], tier.origin[0] + tier.h[0] * (tier.shape[0] - 1)
+    off_tier = np.any((pts < lo) | (pts > hi), axis=1)
+    some_own_far = ~near[:, :c0].all(axis=1)
+    edges = np.diff(tree.e_off)
+    checked = 0
+    for p, nr in zip(pts[off_tier & some_own_far], near[off_tier & some_own_far]):
+        t = fast.tiers(p[None])
+        if t["exact"] == 1.0:
+            assert t["exact_edges_per_point"] == edges[nr].sum()
+            checked += 1
+    assert checked > 50, checked

@@ -23,7 +23,9 @@ How it is met:
   sum when it is next to that cluster's own panels - so only the few nearby clusters are
   summed exactly.  On several bodies the group holding the rest of the aircraft is, off
   its grid, a tree sum (multipole beyond ``theta`` radii, as the tabulation), not the
-  exact sum of every far component.
+  exact sum of every far component; and each of the other groups, one of the tree's
+  clusters, acts by its expansion beyond ``theta`` radii too (a point next to a nacelle
+  lies off their grids).
 * Release grids, next to the leading edge the pieces leave (:func:`release_levels`): two
   levels on lattices along the edge, fine across it and coarse along it, holding the body's
   and the wake's parts together.  A point they hold in a clean cell takes their value
