@@ -299,7 +299,9 @@ def group_exact(px, py, pz, field, scratch, c):
     if c == rest[0]:
         return rest_velocity(px, py, pz, field, scratch)
     if _beyond_acceptance(px, py, pz, field, c):
-        return cluster_multipole_velocity(px, py, pz, field[REST_CENTRES][c], field[REST_COEF][c, 0])
+        return cluster_multipole_velocity(
+            px, py, pz, field[REST_CENTRES][c], field[REST_COEF][c, 0]
+        )
     e_off = field[BODY_E_OFF]
     s_off = field[BODY_S_OFF]
     v_list = field[V_LIST]
