@@ -276,3 +276,39 @@ def test_expansion_of_linear_doublets_on_a_closed_body():
             for c in (linear, constant)
         ]
         assert err[0] < 3e-4 and err[1] > 5.0 * err[0], err
+
+
+def test_a_cells_set_is_the_fewest_groups_the_budget_cannot_hold():
+    """:func:`complements` on made-up errors: in a cell where one group's error is the
+    whole budget and nine others have 0.15 of it each, the others' sum fits the budget
+    only without the largest of them, so the set is that group and three of the nine
+    (six times 0.15 fits, seven do not); an equal share (0.1 each) would flag all ten.
+    A cell whose groups' errors all sit far below the budget sums none; a neighbour's
+    error counts as the cell's own; the tables' values are every group's summed."""
+    from icecore.flow.fastfield import Grids, complements
+
+    g, shape = 10, np.array([4, 4, 4])
+    nn, nc = 64, 27
+    rng = np.random.default_rng(0)
+    values = rng.normal(size=(g * nn, 3))
+    grids = Grids(
+        np.zeros((g, 3)), np.ones(g), np.tile(shape, (g, 1)),
+        np.arange(g) * nn, np.arange(g) * nc, values, np.zeros(g * nc, np.uint8),
+    )  # fmt: skip
+    limit = 1.0
+    err = np.full((g, nc, 3), 1e-6)
+    hot = np.ravel_multi_index((1, 1, 1), (3, 3, 3))
+    err[0, hot, 2] = -1.0
+    err[1:, hot, 0] = 0.15 + 1e-4 * np.arange(9)  # 0.15 each, in a strict order
+    comp = complements(grids, err.reshape(-1, 3), limit)
+
+    def members(cell):
+        s = comp.cell_set[cell]
+        return set(comp.members[comp.mem_off[s] : comp.mem_off[s + 1]].tolist())
+
+    assert members(hot) == {0, 9, 8, 7}
+    # (1, 1, 1)'s neighbours see its errors; the far corner (0, 0, 0) sees none of them
+    assert members(np.ravel_multi_index((1, 1, 2), (3, 3, 3))) == {0, 9, 8, 7}
+    far = np.ravel_multi_index((2, 2, 0), (3, 3, 3))
+    assert members(far) == set()
+    assert np.array_equal(comp.values, values.reshape(g, nn, 3).sum(axis=0))

@@ -6,6 +6,8 @@ A small aircraft (a 24 x 5 wing, a slim fuselage, a nacelle behind the shed stat
 the set-up to seconds; the reference is the exact panel sum (:meth:`FlowSolution.velocity`).
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from panel_points import near_wake_points, off_panel_points, served_flags
@@ -129,3 +131,21 @@ def test_off_the_tier_a_near_cluster_acts_by_its_expansion(sol, fast):
             assert t["exact_edges_per_point"] == edges[nr].sum()
             checked += 1
     assert checked > 50, checked
+
+
+def test_next_to_the_shed_station_the_sets_meet_the_contract(sol, fast):
+    """On an aircraft the cluster tier has a group for every cluster that reaches its box
+    (the wing's and the fuselage's by the root); next to the shed station a cell's set
+    never sums more groups exactly than every group's grid at its equal share of the
+    budget would, and the velocity there meets the contract."""
+    mesh = sol.mesh
+    y = SPEC.shed.span_y
+    rng = np.random.default_rng(13)
+    pts = off_panel_points(mesh, rng, 3000, h_max=0.1, sel=mesh.component == 0)
+    pts = pts[(np.abs(pts[:, 1] - y) < 0.3) & ~sol.inside(pts)]
+    per_group = dataclasses.replace(fast, comp=None)
+    sets, each = fast.tiers(pts), per_group.tiers(pts)
+    assert each["exact"] > 0.5
+    assert sets["exact_edges_per_point"] <= each["exact_edges_per_point"], (sets, each)
+    err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
+    assert err.max() <= TOL, f"max error {err.max():.2e} U"

@@ -206,26 +206,29 @@ def test_a_swept_wings_near_levels_cover_its_release_station():
     assert err.max() <= TOL, f"max error {err.max():.2e} U"
 
 
-def test_complement_tables_are_the_other_groups_sum():
-    """Next to the wing a point reads one complement grid (the sum of the cluster groups
-    that are clean in its cell) and sums the flagged groups exactly; reading every group's
-    grid instead gives the same velocity, to round-off, and both meet the contract."""
+def test_complement_tables_sum_fewer_groups_and_meet_the_contract():
+    """Next to the wing a point reads the sum of every cluster group's grid and swaps the
+    grids of its cell's set for their exact sums; the set is the fewest groups whose
+    errors leave the others' sum within the budget.  That never sums more groups exactly
+    than reading every group's grid at its share of the budget (on an aircraft, with many
+    groups, it sums fewer: ``test_aircraft_fast_field.py``), and both meet the
+    contract."""
 
     spec = StudySpec(wing=WingSpec(n_chord=16, n_span=4, chord_spacing="cosine"))
     sol = flow_for(spec)
     fast = sol.fast_field(plane_x=6.5, tol=TOL, y_range=spec.release_y_range)
-    assert fast.info["complement_sets"] > 0
     rng = np.random.default_rng(3)
     near = sol.mesh.centroids[:, 1] < 3.3
     pts = off_panel_points(sol.mesh, rng, 4000, sel=near & (sol.mesh.centroids[:, 1] > 2.7))
     pts = pts[~sol.inside(pts)]
     per_group = dataclasses.replace(fast, comp=None)
-    served = fast.tiers(pts)["exact"]
-    assert served > 0.2  # these points do reach the cluster tier
-    a, b = fast.velocity(pts), per_group.velocity(pts)
-    assert np.abs(a - b).max() <= 1e-12 * spec.flow.speed
-    err = np.abs(a - sol.velocity(pts)).max(axis=1) / spec.flow.speed
-    assert err.max() <= TOL
+    sets, each = fast.tiers(pts), per_group.tiers(pts)
+    assert each["exact"] > 0.2  # these points do reach the cluster tier
+    assert sets["exact_edges_per_point"] <= each["exact_edges_per_point"], (sets, each)
+    exact = sol.velocity(pts)
+    for field in (fast, per_group):
+        err = np.abs(field.velocity(pts) - exact).max(axis=1) / spec.flow.speed
+        assert err.max() <= TOL, f"max error {err.max():.2e} U"
 
 
 def test_tables_filled_where_the_pieces_read_them_fly_as_the_whole_tables():

@@ -258,7 +258,7 @@ def build_fast_field(
         theta=theta,
         cluster_flagged_fraction=float(cluster_grids.flags.mean()),
         complement_sets=len(comp.mem_off) - 1,
-        complement_cells=float(np.mean(comp.cell_set >= 0)) if comp.cell_set.size else 0.0,
+        complement_exact_groups=comp.exact_groups,
     )
     return FastField(
         grid,

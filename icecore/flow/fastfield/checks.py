@@ -4,7 +4,6 @@ cluster tier's complement tables (:class:`Complements`), flagged on their own er
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,12 +89,11 @@ def _near_lines(grids: Grids, wake: FieldTables, reach: float = 1.5) -> np.ndarr
 
 @dataclass(frozen=True, eq=False)
 class Complements:
-    """The cluster tier's complement tables: where a cell of the groups' shared level has
-    the flagged groups ``members[mem_off[s]:mem_off[s+1]]`` (set s), the sum of every other
-    group's grid is tabulated once, as grid s of ``values`` (each the shared level's
-    node count), and flagged on its own error at the full budget.  A point in a cell of
-    set s (``cell_set``, -1 where none serves) then reads one grid and sums its flagged
-    groups exactly, instead of reading every group's grid."""
+    """The cluster tier's complement tables.  ``values`` holds the sum of every group's
+    grid, on the groups' shared level.  A cell of set s (``cell_set``, -1 where none
+    serves) sums the groups ``members[mem_off[s]:mem_off[s+1]]`` exactly: a point there
+    reads ``values``, and for each of those groups takes away its grid's part and adds its
+    exact sum, instead of reading every group's grid."""
 
     cell_set: np.ndarray
     values: np.ndarray
@@ -112,54 +110,51 @@ class Complements:
 
     @property
     def nbytes(self) -> int:
-        return self.values.nbytes + self.cell_set.nbytes
+        return self.values.nbytes + self.cell_set.nbytes + self.members.nbytes
+
+    @property
+    def exact_groups(self) -> float:
+        """The groups a cell sums exactly, on average over the cells."""
+        if not self.cell_set.size:
+            return 0.0
+        return float(np.mean(np.diff(self.mem_off)[self.cell_set]))
 
 
-def complements(grids: Grids, err: np.ndarray, limit: float, max_sets: int = 64) -> Complements:
+def complements(grids: Grids, err: np.ndarray, limit: float) -> Complements:
     """The complement tables of cluster-tier grids (one level per group, all on the same
-    nodes) from their values, flags and signed centre errors ``err`` (cells, 3): for the
-    ``max_sets`` sets of flagged groups that most cells have (between one group and all
-    but one), the other groups' sum and its flags (its centre error is the sum of theirs,
-    as the values are)."""
+    nodes) from their values and centre errors ``err`` (cells, 3).
+
+    In each cell the groups are taken from their grids smallest error first, as long as
+    the sum of their errors stays within ``limit`` (m/s), and the rest are summed exactly.
+    A group's error in a cell is the largest component of its centre error there and in
+    the six neighbours (the largest errors of a clean cell sit next to a flagged one, as
+    :func:`_flags` has it).  Adding the errors' sizes leaves no room for their signs to
+    cancel at the centres and not between them.  A group flagged at its equal share of
+    the budget has an error above ``limit / groups``, so a cell never sums more groups
+    exactly than those flags would have it; next to the wing, where a few nearby
+    clusters carry most of the error, it sums far fewer."""
     g = len(grids.h)
-    if g < 2 or not all(np.array_equal(grids.shape[c], grids.shape[0]) for c in range(g)):
+    if g < 1 or not all(np.array_equal(grids.shape[c], grids.shape[0]) for c in range(g)):
         return Complements.empty()
     nn = int(np.prod(grids.shape[0]))
-    nc = int(np.prod(grids.shape[0] - 1))
-    vals = grids.values.reshape(g, nn, 3)
-    errs = err.reshape(g, nc, 3)
-    flags = grids.flags.reshape(g, nc).astype(bool)
-    count = flags.sum(axis=0)
-    keys = np.packbits(flags, axis=0, bitorder="little").T  # (cells, bytes): the set
-    use = (count >= 1) & (count < g)
-    cell_set = np.full(nc, -1, dtype=np.int64)
-    if not use.any():
-        return Complements.empty()
-    uniq, inv, n_cells = np.unique(keys[use], axis=0, return_inverse=True, return_counts=True)
-    order = np.argsort(-n_cells, kind="stable")[:max_sets]
-    total_v, total_e = vals.sum(axis=0), errs.sum(axis=0)
-    level = dataclasses.replace(
-        grids,
-        origin=grids.origin[:1],
-        h=grids.h[:1],
-        shape=grids.shape[:1],
-        node_off=grids.node_off[:1] * 0,
-        cell_off=grids.cell_off[:1] * 0,
-    )
-    values, members, mem_off = [], [], [0]
-    cells = np.flatnonzero(use)
-    for s, u in enumerate(order):
-        member = np.flatnonzero(np.unpackbits(uniq[u], bitorder="little")[:g])
-        w_err = total_e - errs[member].sum(axis=0)
-        clean = _flags(level, w_err, limit) == 0
-        mine = cells[inv.ravel() == u]
-        cell_set[mine[clean[mine]]] = s
-        values.append(total_v - vals[member].sum(axis=0))
-        members.append(member)
-        mem_off.append(mem_off[-1] + len(member))
+    cells = tuple(int(n) for n in grids.shape[0] - 1)
+    size = np.abs(err).max(axis=1).reshape(g, *cells)
+    grown = size.copy()
+    for axis in (1, 2, 3):
+        grown = np.maximum(
+            grown, np.maximum(np.roll(size, 1, axis=axis), np.roll(size, -1, axis=axis))
+        )
+    grown = grown.reshape(g, -1)
+    order = np.argsort(grown, axis=0, kind="stable")
+    kept = np.cumsum(np.take_along_axis(grown, order, axis=0), axis=0) <= limit
+    exact = np.zeros_like(kept)
+    np.put_along_axis(exact, order, ~kept, axis=0)
+    keys = np.packbits(exact, axis=0, bitorder="little").T  # (cells, bytes): the set
+    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    members = [np.flatnonzero(np.unpackbits(u, bitorder="little")[:g]) for u in uniq]
     return Complements(
-        cell_set,
-        np.ascontiguousarray(np.concatenate(values)),
-        np.array(mem_off, dtype=np.int64),
+        np.ascontiguousarray(inv.reshape(-1).astype(np.int64)),
+        np.ascontiguousarray(grids.values.reshape(g, nn, 3).sum(axis=0)),
+        np.cumsum([0] + [len(m) for m in members]).astype(np.int64),
         np.ascontiguousarray(np.concatenate(members)).astype(np.int64),
     )

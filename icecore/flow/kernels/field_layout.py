@@ -84,8 +84,8 @@ The slots::
     The cluster tier's complement tables (:class:`~icecore.flow.fastfield.Complements`)
     --------------------------------------------------------------------------------------------
     COMP_CELL_SET     51   (cells,) int64       the set serving a cell, -1 none
-    COMP_VALUES       52   (sets nodes, 3)      the other groups' sum [m/s]
-    COMP_MEM_OFF      53   (sets + 1,) int64    set s's flagged groups
+    COMP_VALUES       52   (nodes, 3)           every group's grid summed [m/s]
+    COMP_MEM_OFF      53   (sets + 1,) int64    set s's groups, summed exactly
     COMP_MEMBERS      54   (n,) int64           ``members[mem_off[s]:mem_off[s+1]]``
     The wake's part alone at the whole-body grid's nodes
     --------------------------------------------------------------------------------------------

@@ -328,20 +328,23 @@ def group_exact(px, py, pz, field, scratch, c):
 def near_velocity(px, py, pz, field, scratch):
     """The body panels' perturbation velocity (m/s) at P where the whole-body grid does not
     serve (:func:`fast_point_velocity`): where the cluster tier's cell has a complement
-    set, its grid plus the exact sums of its flagged groups; else each panel cluster from
-    its own grid or, next to its own panels, by its exact sum."""
-    # one complement grid and the flagged groups' own sums, where the cell has a set
+    set, the sum of every group's grid with the set's groups' grids swapped for their
+    exact sums; else each panel cluster from its own grid or, next to its own panels, by
+    its exact sum."""
+    # the groups' summed grid and the set's groups' own sums, where the cell has a set
     sid, fx, fy, fz, i, j, k = complement_set(px, py, pz, field)
     if sid >= 0:
         ny = field[CLUSTER_SHAPE][0, 1]
         nz = field[CLUSTER_SHAPE][0, 2]
-        nn = field[CLUSTER_SHAPE][0, 0] * ny * nz
-        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, sid * nn, field[COMP_VALUES])
+        u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, 0, field[COMP_VALUES])
         for q in range(field[COMP_MEM_OFF][sid], field[COMP_MEM_OFF][sid + 1]):
-            uc, vc, wc = group_exact(px, py, pz, field, scratch, field[COMP_MEMBERS][q])
-            u += uc
-            v += vc
-            w += wc
+            c = field[COMP_MEMBERS][q]
+            base = field[CLUSTER_NODE_OFF][c * field[CLUSTER_LEVELS][0]]
+            ug, vg, wg = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[CLUSTER_VALUES])
+            uc, vc, wc = group_exact(px, py, pz, field, scratch, c)
+            u += uc - ug
+            v += vc - vg
+            w += wc - wg
         return u, v, w
     clevels = field[CLUSTER_LEVELS][0]
     e_off = field[BODY_E_OFF]
