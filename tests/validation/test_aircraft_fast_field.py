@@ -137,7 +137,9 @@ def test_next_to_the_shed_station_the_sets_meet_the_contract(sol, fast):
     """On an aircraft the cluster tier has a group for every cluster that reaches its box
     (the wing's and the fuselage's by the root); next to the shed station a cell's set
     never sums more groups exactly than every group's grid at its equal share of the
-    budget would, and the velocity there meets the contract."""
+    budget would; most of these points, metres ahead of the wake's trailing lines, take
+    the wake's part from its grid (``WAKE_GRID``) and not its exact sum; and the velocity
+    there meets the contract."""
     mesh = sol.mesh
     y = SPEC.shed.span_y
     rng = np.random.default_rng(13)
@@ -147,5 +149,6 @@ def test_next_to_the_shed_station_the_sets_meet_the_contract(sol, fast):
     sets, each = fast.tiers(pts), per_group.tiers(pts)
     assert each["exact"] > 0.5
     assert sets["exact_edges_per_point"] <= each["exact_edges_per_point"], (sets, each)
+    assert sets["wake_exact"] < 0.5 * sets["exact"], sets
     err = np.abs(fast.velocity(pts) - sol.velocity(pts)).max(axis=1) / sol.flow.speed
     assert err.max() <= TOL, f"max error {err.max():.2e} U"

@@ -11,7 +11,7 @@ import numpy as np
 from icecore.flow.fastfield.grids import Grids
 from icecore.flow.fastfield.store import _NodeStore, _unique_in
 from icecore.flow.fastfield.tabulation import _needs_check
-from icecore.flow.kernels.tables import PENDING, WAKE_EXACT
+from icecore.flow.kernels.tables import PENDING, WAKE_EXACT, WAKE_GRID, WAKE_GRID_SHARE
 from icecore.flow.kernels.tabulate import cell_centre_values, mark_stencils
 
 #: Cells filled together along each axis when a point asks for one (a block of BLOCK^3):
@@ -132,8 +132,11 @@ class _LazyField:
     error passes (:func:`_flags`: the cell's and its six neighbours' errors within
     ``limit`` m/s) away from the wake's lines (``near_wake``, :func:`_near_lines`),
     :data:`~icecore.flow.kernels.tables.WAKE_EXACT` where it does not but the body's
-    alone does (the wake is then summed exactly), 1 where both fail; one not filled yet
-    is :data:`~icecore.flow.kernels.tables.PENDING`."""
+    alone does (the wake is then summed exactly),
+    :data:`~icecore.flow.kernels.tables.WAKE_GRID` where the body's fails but the wake's
+    alone passes at :data:`~icecore.flow.kernels.tables.WAKE_GRID_SHARE` of ``limit``
+    away from its lines (the body then from the near tiers, the wake from its table), 1
+    where both fail; one not filled yet is :data:`~icecore.flow.kernels.tables.PENDING`."""
 
     def __init__(self, grid: Grids, wake: np.ndarray, parts: list, limit: float, near_wake):
         self.grid, self.wake, self.parts = grid, wake, parts
@@ -219,15 +222,21 @@ class _LazyField:
             # error, or by the body's alone (the wake then summed exactly)
             bad_total = np.zeros(len(flags), dtype=bool)
             bad_body = np.zeros(len(flags), dtype=bool)
+            bad_wake = np.zeros(len(flags), dtype=bool)
             bad_total[near] = np.abs(self.err[near]).max(axis=1) > self.limit
             bad_body[near] = np.abs(self.err[near] - self.wake_err[near]).max(axis=1) > self.limit
+            bad_wake[near] = np.abs(self.wake_err[near]).max(axis=1) > WAKE_GRID_SHARE * self.limit
             total = np.zeros(len(block), dtype=bool)
             body = np.zeros(len(block), dtype=bool)
+            wake = np.zeros(len(block), dtype=bool)
             for lv, pos, ijk in _cells_of(g.shape, g.cell_off, block):
                 for idx in [block[pos]] + _neighbours(g.shape, g.cell_off, lv, ijk):
                     total[pos] |= bad_total[idx]
                     body[pos] |= bad_body[idx]
-            out = np.where(~total & ~self.near_wake[block], 0, np.where(~body, WAKE_EXACT, 1))
+                    wake[pos] |= bad_wake[idx]
+            line = self.near_wake[block]
+            near_tiers = np.where(~wake & ~line, WAKE_GRID, 1)
+            out = np.where(~total & ~line, 0, np.where(~body, WAKE_EXACT, near_tiers))
             flags[block] = out.astype(np.uint8)
             self.fills += 1
             self.fill_s += time.perf_counter() - t0

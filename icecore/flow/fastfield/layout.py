@@ -17,6 +17,7 @@ from icecore.flow.kernels import field_layout as slot
 from icecore.flow.kernels.tables import (
     PENDING,
     WAKE_EXACT,
+    WAKE_GRID,
     fast_field_tiers,
     fast_field_velocity,
     pending_cells,
@@ -190,8 +191,9 @@ class FastField:
 
     def coverage(self) -> list[dict]:
         """Per whole-body level: the fraction of its readable cells (those with a whole
-        stencil) tabulated so far, and of those the fractions flagged 1 (the near tiers)
-        and :data:`~icecore.flow.kernels.tables.WAKE_EXACT`."""
+        stencil) tabulated so far, and of those the fractions the near tiers serve (flagged
+        1 or :data:`~icecore.flow.kernels.tables.WAKE_GRID`) and those flagged
+        :data:`~icecore.flow.kernels.tables.WAKE_EXACT`."""
         g = self.grid
         out = []
         for lev in range(len(g.h)):
@@ -204,7 +206,7 @@ class FastField:
                 {
                     "h": float(g.h[lev]),
                     "filled": float(filled.size / max(f.size, 1)),
-                    "flagged": float(np.sum(filled == 1) / m),
+                    "flagged": float(np.sum((filled == 1) | (filled == WAKE_GRID)) / m),
                     "wake_exact": float(np.sum(filled == WAKE_EXACT) / m),
                 }
             )

@@ -26,7 +26,8 @@ The slots::
     GRID_NODE_OFF     3    (L,) int64           first node of each level
     GRID_CELL_OFF     4    (L,) int64           first cell of each level
     GRID_VALUES       5    (nodes, 3)           perturbation velocity at the nodes [m/s]
-    GRID_FLAGS        6    (cells,) uint8       0 clean, 1 flagged, ``WAKE_EXACT``, ``PENDING``
+    GRID_FLAGS        6    (cells,) uint8       0 clean, 1 flagged, ``WAKE_EXACT``,
+                                                ``WAKE_GRID``, ``PENDING``
     Cluster tier (``CLUSTER_LEVELS`` consecutive levels a group; the body's part of the group)
     --------------------------------------------------------------------------------------------
     CLUSTER_ORIGIN    7    (C L, 3)             as ``GRID_ORIGIN`` [m]
@@ -89,7 +90,8 @@ The slots::
     COMP_MEMBERS      54   (n,) int64           ``members[mem_off[s]:mem_off[s+1]]``
     The wake's part alone at the whole-body grid's nodes
     --------------------------------------------------------------------------------------------
-    GRID_WAKE         55   (nodes, 3)           [m/s] (read in ``WAKE_EXACT`` cells)
+    GRID_WAKE         55   (nodes, 3)           [m/s] (read in ``WAKE_EXACT`` and ``WAKE_GRID``
+                                                cells)
     Release grids on sheared lattices along the leading edge (in index coordinates)
     --------------------------------------------------------------------------------------------
     FRAMES            56   (Lr, 4, 3)           origin [m] and inverse axes [1/m] of each level

@@ -97,8 +97,15 @@ from icecore.flow.kernels.velocity import (
 # --------------------------------------------------------------------------------------
 
 # a whole-body cell's flag: 0 clean, 1 the body's part fails there (the near tiers), and
-# this one: the body's part is clean but the wake's, next to a trailing line, is not
+# these two: the body's part is clean but the wake's, next to a trailing line, is not
 WAKE_EXACT = 2
+# and the body's part fails but the wake's is clean to a tenth of the budget, away from
+# its trailing lines (next to the leading edge, metres ahead of the wake): the body from
+# the near tiers, the wake from its grid, not its exact sum
+WAKE_GRID = 3
+#: The share of the budget the wake's grid may take where the near tiers serve the body
+#: (:data:`WAKE_GRID`): they take the whole budget themselves.
+WAKE_GRID_SHARE = 0.1
 #: A whole-body cell not tabulated yet (lazy tables, :class:`icecore.flow.fastfield.FastField`):
 #: a point there is served as if it were flagged, and the cell is asked for
 #: (:data:`PENDING_ROW`), so that its caller can fill it and evaluate again.
@@ -477,7 +484,8 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
     flagged 0 answers alone; one flagged :data:`WAKE_EXACT` (clean for the body, not for
     the wake next to its trailing lines) swaps the wake's table for its exact sum; a cell
     flagged 1, or a point off the grid, takes the body from :func:`near_velocity` and the
-    wake's exact sum.
+    wake's exact sum; one flagged :data:`WAKE_GRID` the body from :func:`near_velocity`
+    and the wake from its table.
     """
     q = field[QINF]
     if field[FRAMES].shape[0] > 0:
@@ -510,6 +518,9 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
         w -= wt
     else:
         u, v, w = near_velocity(px, py, pz, field, body_scratch)
+        if flag == WAKE_GRID:
+            uw, vw, ww = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[GRID_WAKE])
+            return q[0] + u + uw, q[1] + v + vw, q[2] + w + ww
     uw, vw, ww = edge_point_velocity(
         px,
         py,
@@ -618,8 +629,8 @@ def fast_field_tiers(points, field):
             out[i, 0] = 3
             continue
         flag = whole_body_cell(px, py, pz, field)[0]
-        out[i, 2] = flag != 0
-        if flag != 1:
+        out[i, 2] = flag != 0 and flag != WAKE_GRID
+        if flag != 1 and flag != WAKE_GRID:
             continue
         out[i, 0] = 1
         sid = complement_set(px, py, pz, field)[0]
