@@ -15,28 +15,30 @@ __all__ = ["panel_boxes", "nearest_panels", "inlet_faces", "intake_panels"]
 
 
 def panel_boxes(body: np.ndarray) -> np.ndarray:
-    """(Nb + G, 6) float64: each panel's axis-aligned bounding box ``(xmin, ymin, zmin,
-    xmax, ymax, zmax)`` m of ``body`` (Nb, 4, 3) m, then the box of each group of
-    :data:`~icecore.particle.kernels.events.PANEL_GROUP` consecutive panels, all grown by
-    a rounding margin (1e-9 of the body's size), so that a triangle distance computed in
-    floating point is never below its box's
-    (:func:`~icecore.particle.kernels.events.nearest_panel` skips by them)."""
+    """(Nb + G + S, 6) float64: each panel's axis-aligned bounding box ``(xmin, ymin,
+    zmin, xmax, ymax, zmax)`` m of ``body`` (Nb, 4, 3) m, then the box of each group of
+    :data:`~icecore.particle.kernels.events.PANEL_GROUP` consecutive panels, then the box
+    of each group of as many consecutive groups, all grown by a rounding margin (1e-9 of
+    the body's size), so that a triangle distance computed in floating point is never
+    below its box's (:func:`~icecore.particle.kernels.events.nearest_panel` skips by
+    them)."""
     body = np.asarray(body, dtype=np.float64)
     if body.shape[0] == 0:
         return np.zeros((0, 6))
     pad = 1e-9 * max(float(np.ptp(body.reshape(-1, 3), axis=0).max()), 1.0)
     lo, hi = body.min(axis=1) - pad, body.max(axis=1) + pad
-    starts = np.arange(0, len(body), PANEL_GROUP)
-    groups = np.concatenate(
-        [np.minimum.reduceat(lo, starts, axis=0), np.maximum.reduceat(hi, starts, axis=0)], axis=1
-    )
-    return np.ascontiguousarray(np.vstack([np.concatenate([lo, hi], axis=1), groups]))
+    boxes = [np.concatenate([lo, hi], axis=1)]
+    for _ in range(2):
+        starts = np.arange(0, len(lo), PANEL_GROUP)
+        lo, hi = np.minimum.reduceat(lo, starts, axis=0), np.maximum.reduceat(hi, starts, axis=0)
+        boxes.append(np.concatenate([lo, hi], axis=1))
+    return np.ascontiguousarray(np.vstack(boxes))
 
 
 def nearest_panels(points, body: np.ndarray, pbox: np.ndarray) -> np.ndarray:
     """The panel of ``body`` (Nb, 4, 3) m nearest each point (n, 3) m, by the strike test's
     own distance (:func:`~icecore.particle.kernels.events.nearest_panel`; ties go to the
-    lower index); ``pbox`` (Nb + G, 6) m: the panels' and their groups' bounding boxes
+    lower index); ``pbox`` (Nb + G + S, 6) m: the panels' and their groups' bounding boxes
     (:func:`panel_boxes`).
     Returns (n,) int64 (-1 for no panels)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)

@@ -302,7 +302,7 @@ class _Flow:
     spec: FlowSpec
     field: tuple  # the field kernel's arguments (FastField.flat_args())
     body: np.ndarray  # (Nb, 4, 3) strike surface, m
-    pbox: np.ndarray  # (Nb + G, 6) bounding boxes of its panels and groups, m (panel_boxes)
+    pbox: np.ndarray  # (Nb + G + S, 6) bounding boxes of its panels and groups, m (panel_boxes)
     lo: np.ndarray  # (3,) its bounding box, m
     hi: np.ndarray
     fast: object = None  # the FastField behind ``field``, which fills the cells pieces ask for

@@ -11,6 +11,7 @@ from icecore.particle import simulate_batch, simulate_trajectory
 from icecore.particle.kernels.aero import P_IX, P_IY, P_IZ
 from icecore.particle.kernels.events import (
     OUTCOME_TIMEOUT,
+    _quad_distance2,
     _triangle_side,
     inside_body,
     nearest_panel,
@@ -20,7 +21,7 @@ from icecore.particle.kernels.events import (
 from icecore.particle.kernels.integrator import N_PATH, integrate_batch
 from icecore.particle.plate import plate_params
 from icecore.particle.trajectory import _empty_field, panel_boxes
-from icecore.specs import FlowSpec, PlateSpec, WingSpec
+from icecore.specs import AircraftSpec, FlowSpec, PlateSpec, WingSpec
 
 
 @pytest.fixture(scope="session")
@@ -177,6 +178,24 @@ def test_strike_inside_test_agrees_with_the_solid_angle_sum(sweep, taper):
             assert (side < 0) == inside_body(*p, body)
     # the face decides nearly everywhere next to the surface (the sum is the rare fallback)
     assert decided > 0.5 * len(pts)
+
+
+def test_nearest_panel_is_the_nearest_of_all_on_an_aircraft():
+    """The strike test's nearest panel, found through two levels of group boxes, is the
+    nearest of every panel's own distance (the lower index on a tie), at points next to
+    an aircraft's components and all over its bounding box."""
+    mesh = solve_flow(AircraftSpec.small_wing_body(), FlowSpec()).mesh
+    body = np.ascontiguousarray(mesh.corners)
+    pbox = panel_boxes(body)
+    assert len(pbox) > len(body) + 16 + 1  # more than one top box
+    rng = np.random.default_rng(9)
+    k = rng.integers(0, mesh.n_panels, 300)
+    near = mesh.centroids[k] + mesh.normals[k] * rng.uniform(-0.02, 0.05, (300, 1))
+    lo, hi = body.reshape(-1, 3).min(axis=0) - 0.5, body.reshape(-1, 3).max(axis=0) + 0.5
+    for p in np.concatenate([near, rng.uniform(lo, hi, (100, 3))]):
+        d2, j = nearest_panel(*p, body, pbox)
+        every = np.array([_quad_distance2(*p, q) for q in body])
+        assert j == int(np.flatnonzero(every == every.min())[0]) and d2 == every.min()
 
 
 @pytest.mark.parametrize("dt", [1e-3, 1e-4])

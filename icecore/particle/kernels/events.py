@@ -5,9 +5,10 @@ from the states and derivatives at both ends of the step).  The outcome codes of
 finished piece are here too.  State layout: :mod:`icecore.particle.kernels.aero`.
 
 Body ``body`` (Nb, 4, 3) m : the closed wing surface used by the strike test (no wake),
-``pbox`` (Nb + G, 6) m : each panel's bounding box ``(xmin, ymin, zmin, xmax, ymax,
-zmax)``, then each group of :data:`PANEL_GROUP` consecutive panels', grown by a rounding
-margin (``trajectory.panel_boxes``), and
+``pbox`` (Nb + G + S, 6) m : each panel's bounding box ``(xmin, ymin, zmin, xmax, ymax,
+zmax)``, then each group of :data:`PANEL_GROUP` consecutive panels', then each group of
+:data:`PANEL_GROUP` consecutive groups', grown by a rounding margin
+(``trajectory.panel_boxes``), and
 ``box`` (6,) m : its axis-aligned bounding box ``(xmin, ymin, zmin, xmax, ymax, zmax)``
 already grown by the contact distance (an empty box, min > max, disables strikes).
 """
@@ -211,8 +212,29 @@ def _box_distance2(px, py, pz, pbox, j):
     return dx * dx + dy * dy + dz * dz
 
 
-#: panels per group box in ``pbox`` (consecutive indices, neighbours on a structured mesh)
+#: panels per group box in ``pbox`` (consecutive indices, neighbours on a structured mesh),
+#: and groups per box of the level above
 PANEL_GROUP = 16
+
+
+@jit(refcount=False)
+def n_groups(n):
+    """The group boxes in ``pbox`` above ``n`` panels' boxes."""
+    return (n + PANEL_GROUP - 1) // PANEL_GROUP
+
+
+@jit(refcount=False)
+def _nearest_box(px, py, pz, pbox, start, lo, hi):
+    """The index in lo .. hi-1 of the box ``pbox[start + k]`` nearest P (the first of
+    equals)."""
+    near2 = np.inf
+    best = lo
+    for k in range(lo, hi):
+        b2 = _box_distance2(px, py, pz, pbox, start + k)
+        if b2 < near2:
+            near2 = b2
+            best = k
+    return best
 
 
 @jit(refcount=False)
@@ -221,42 +243,38 @@ def nearest_panel(px, py, pz, body, pbox):
     quad split into the triangles (c0, c1, c2), (c0, c2, c3) as the doublet kernel splits
     it; ties go to the lower index; (inf, -1) for no panels.
 
-    ``pbox`` (Nb + G, 6) m: the panels' bounding boxes, then those of each group of
-    :data:`PANEL_GROUP` consecutive panels (``trajectory.panel_boxes``).  A group or a
-    panel whose box is farther than the best so far is skipped, and the scan starts from
-    the nearest box of the nearest group, so that about two panels a call take the
-    triangle test.  (Spheres scanned in index order left most of the default wing's long
-    spanwise panels to it: 35 us a call next to the wing.)"""
+    ``pbox`` (Nb + G + S, 6) m: the panels' bounding boxes, then those of each group of
+    :data:`PANEL_GROUP` consecutive panels, then those of each :data:`PANEL_GROUP`
+    consecutive groups (``trajectory.panel_boxes``).  A box farther than the best panel so
+    far is skipped with all it holds, and the scan starts from the nearest panel box of
+    the nearest group of the nearest of the top boxes, so that about two panels a call
+    take the triangle test.  (Spheres scanned in index order left most of the default
+    wing's long spanwise panels to it: 35 us a call next to the wing; one level of group
+    boxes left an aircraft's 585 of them to scan twice a call.)"""
     n = body.shape[0]
     if n == 0:
         return np.inf, -1
-    near2 = np.inf
-    g0 = 0
-    for g in range(pbox.shape[0] - n):
-        b2 = _box_distance2(px, py, pz, pbox, n + g)
-        if b2 < near2:
-            near2 = b2
-            g0 = g
-    near2 = np.inf
-    first = g0 * PANEL_GROUP
-    for j in range(g0 * PANEL_GROUP, min(n, (g0 + 1) * PANEL_GROUP)):
-        b2 = _box_distance2(px, py, pz, pbox, j)
-        if b2 < near2:
-            near2 = b2
-            first = j
+    ng = n_groups(n)
+    top = n + ng
+    s0 = _nearest_box(px, py, pz, pbox, top, 0, pbox.shape[0] - top)
+    g0 = _nearest_box(px, py, pz, pbox, n, s0 * PANEL_GROUP, min(ng, (s0 + 1) * PANEL_GROUP))
+    first = _nearest_box(px, py, pz, pbox, 0, g0 * PANEL_GROUP, min(n, (g0 + 1) * PANEL_GROUP))
     best = _quad_distance2(px, py, pz, body[first])
     nearest = first
-    for g in range(pbox.shape[0] - n):
+    for t in range(pbox.shape[0] - top):
         # strictly beyond: a panel that may tie is tested, for the lower index
-        if _box_distance2(px, py, pz, pbox, n + g) > best:
+        if _box_distance2(px, py, pz, pbox, top + t) > best:
             continue
-        for j in range(g * PANEL_GROUP, min(n, (g + 1) * PANEL_GROUP)):
-            if j == first or _box_distance2(px, py, pz, pbox, j) > best:
+        for g in range(t * PANEL_GROUP, min(ng, (t + 1) * PANEL_GROUP)):
+            if _box_distance2(px, py, pz, pbox, n + g) > best:
                 continue
-            d = _quad_distance2(px, py, pz, body[j])
-            if d < best or (d == best and j < nearest):
-                best = d
-                nearest = j
+            for j in range(g * PANEL_GROUP, min(n, (g + 1) * PANEL_GROUP)):
+                if j == first or _box_distance2(px, py, pz, pbox, j) > best:
+                    continue
+                d = _quad_distance2(px, py, pz, body[j])
+                if d < best or (d == best and j < nearest):
+                    best = d
+                    nearest = j
     return best, nearest
 
 

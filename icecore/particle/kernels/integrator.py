@@ -247,7 +247,7 @@ def integrate_piece(
         As for :func:`plate_rhs`.
     body : (Nb, 4, 3) float64
         Closed wing surface for the strike test, m.
-    pbox : (Nb + G, 6) float64
+    pbox : (Nb + G + S, 6) float64
         Its panels' and their groups' bounding boxes, m (:func:`icecore.particle.trajectory.panel_boxes`).
     box : (6,) float64
         Its bounding box grown by ``contact``, m.
