@@ -177,23 +177,28 @@ def _plan_wing(
     return _Plan(boxes, spacings, labels, own, tier_box, h1, info)
 
 
-#: The whole-body levels next to each component of an aircraft, finest first: (spacing,
-#: margin about the component's bounding box), both in units of its size; the wing plan's
-#: three levels.  Two coarser levels next to the components the pieces do not leave
-#: (0.1 and 0.2 within 0.3 and 1.2) failed the check at half a diameter from a nacelle:
-#: the pieces shed at y = 1.5 m on ``aft_engine_jet()`` that pass it took exact sums there
-#: at 25 % of their steps, and 4 % with these (docs/developer/history.md).
-BODY_LEVELS = ((0.025, 0.15), (0.05, 0.3), (0.1, 1.2))
+#: The whole-body levels next to the shed surface of an aircraft, finest first: (spacing,
+#: margin about its bounding box), both in units of its chord at the stations (the wing
+#: plan's three levels); and next to each other component, in units of its size.  Two
+#: coarser levels next to the others (0.1 and 0.2 within 0.3 and 1.2) failed the check at
+#: half a diameter from a nacelle: the pieces shed at y = 1.5 m on ``aft_engine_jet()``
+#: that pass it took exact sums there at 25 % of their steps, 4 % with these.  The shed
+#: surface's finest level on every component as well cut the exact sums by a further 13 %
+#: but held five times the nodes (2.8 million on the jet, a 1.6 GB flow, over the app's
+#: flow cache), the levels' arrays being whole though filled where read
+#: (docs/developer/history.md).
+SHED_LEVELS = ((0.025, 0.15), (0.05, 0.3), (0.1, 1.2))
+BODY_LEVELS = ((0.05, 0.3), (0.1, 1.2))
 
 
 def _plan_bodies(sol, plane_x, panels_per_cluster, release):
     """The plan for several bodies (an aircraft), around where the pieces go.
 
-    Every component gets the three levels of :data:`BODY_LEVELS`, scaled on its own size
-    (the median of its bounding-box extents: a tail's chord, a fuselage's or nacelle's
-    diameter; for the surface the pieces leave, the component nearest the release points,
-    its chord at the stations).  The shed surface's are cut to the release stations along
-    its span, and it gets the cluster tier.  All levels are cut to the flight corridor, the coarse level:
+    The surface the pieces leave (the component nearest the release points) gets the
+    levels of :data:`SHED_LEVELS`, on its chord at the stations and cut to the release
+    stations along its span, and the cluster tier; every other component those of
+    :data:`BODY_LEVELS`, on its own size (the median of its bounding-box extents: a tail's
+    chord, a fuselage's or nacelle's diameter).  All levels are cut to the flight corridor, the coarse level:
     from just upstream of the release points to past the collection plane, the
     footprint's spread across and above.  What lies outside every grid takes the exact
     sum, so this only decides speed."""
@@ -233,7 +238,7 @@ def _plan_bodies(sol, plane_x, panels_per_cluster, release):
     hi2[0] = max(r_hi[0], plane_x) + 0.5 * chord
     levels = []
     for k in range(n_comp):
-        for h, frac in BODY_LEVELS:
+        for h, frac in SHED_LEVELS if k == s else BODY_LEVELS:
             hh = h * float(scale[k])
             m = frac * float(scale[k])
             a, b = lo_k[k] - m, hi_k[k] + m
