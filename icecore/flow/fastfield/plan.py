@@ -179,14 +179,12 @@ def _plan_wing(
 
 #: The whole-body levels next to the shed surface of an aircraft, finest first: (spacing,
 #: margin about its bounding box), both in units of its chord at the stations (the wing
-#: plan's three levels); and next to each other component, in units of its size.  Two
-#: coarser levels next to the others (0.1 and 0.2 within 0.3 and 1.2) failed the check at
-#: half a diameter from a nacelle: the pieces shed at y = 1.5 m on ``aft_engine_jet()``
-#: that pass it took exact sums there at 25 % of their steps, 4 % with these.  The shed
-#: surface's finest level on every component as well cut the exact sums by a further 13 %
-#: but held five times the nodes (2.8 million on the jet, a 1.6 GB flow, over the app's
-#: flow cache), the levels' arrays being whole though filled where read
-#: (docs/developer/history.md).
+#: plan's three levels); and next to each other component, in units of its size.  A
+#: spacing of 0.2 of a size fails the check half a diameter from a nacelle, so the
+#: pieces passing it would take exact sums; the shed surface's finest level on every
+#: component would hold 2.5 times the nodes (the levels' arrays are whole though filled
+#: where read: 2.8 million on the jet, a 1.6 GB flow, over the app's flow cache).
+#: Measurements: docs/developer/history.md.
 SHED_LEVELS = ((0.025, 0.15), (0.05, 0.3), (0.1, 1.2))
 BODY_LEVELS = ((0.05, 0.3), (0.1, 1.2))
 
