@@ -23,12 +23,15 @@ where ``P_C mu`` is the point-doublet potential of *every* other panel, summed o
 ``C - P_C`` is non-zero only on the near pairs (within ``far_factor`` sizes of panel j, and
 the panel itself), stored as a scipy sparse matrix.  The sum reproduces each dense entry
 to round-off: the iterative solution differs from the direct one only by the GMRES
-tolerance, never by an approximation of the operator.  The right-hand side goes through
-the same split once.  The wake's W is stored dense (N × S, S is a few hundred at most).
+tolerance, never by an approximation of the operator.  The right-hand sides go through
+the same split, all in the one pass that builds the correction.  The wake's W is stored
+dense (N × S, S is a few hundred at most).
 
 GMRES is preconditioned by block-Jacobi: the panels are grouped by k-means on the
 centroids (as :mod:`icecore.flow.fastfield` groups its clusters) and each cluster's block
-of the exact near-field C_eff is LU-factorised.
+of the exact near-field C_eff is LU-factorised.  Several right-hand sides are solved by
+one GMRES on their block-diagonal system, each product applying the operator to all of
+them at once.
 
 ``method="auto"`` takes the direct solve up to ``max_dense`` panels and the iterative one
 beyond (see ``bench/bench_solver.py`` and ``docs/solver.md`` for the measurements behind
@@ -52,6 +55,7 @@ from icecore.flow.kernels.influence import (
     near_pattern,
     near_potential_entries,
     point_potential_sum,
+    sparse_columns_product,
 )
 
 __all__ = [
@@ -62,7 +66,6 @@ __all__ = [
     "near_field",
     "solve_doublets",
     "solve_doublets_many",
-    "system_operator",
 ]
 
 #: Above this many body panels ``method="auto"`` solves iteratively (bench/bench_solver.py).
@@ -124,8 +127,8 @@ class NearField:
     ----------
     dc : scipy.sparse.csc_matrix (N, N)
         ``C - P_C`` on the near pairs (dimensionless), P_C the point-doublet potentials.
-    b_sigma : (N,) float64
-        ``(B - P_B) sigma`` on the near pairs, m²/s.
+    b_sigma : (N, K) float64
+        ``(B - P_B) sigma`` on the near pairs for each of the K source distributions, m²/s.
     wake : (N, S) float64
         Doublet potential influence of the wake panels at the collocation points.
     """
@@ -139,11 +142,10 @@ class NearField:
         self.normals = np.ascontiguousarray(mesh.normals)
         self.te_upper = np.asarray(te_upper, dtype=np.int64)
         self.te_lower = np.asarray(te_lower, dtype=np.int64)
-        self.sigma = np.ascontiguousarray(sigma, dtype=np.float64)
-        # kept (views, not counted in nbytes) for the right-hand side of another sigma
-        self.corners = mesh.corners
-        self.sizes = mesh.sizes
-        self.far_factor = float(far_factor)
+        sigma = np.asarray(sigma, dtype=np.float64)
+        self._rhs_shape = sigma.shape
+        # every source distribution rides on the one pass over the near pairs
+        self.sigma = np.ascontiguousarray(sigma.reshape(n, -1))
         indptr, indices = _near_pattern(self.centroids, mesh.sizes, far_factor)
         # column ranges of about equal work, several per thread (the columns' lengths vary)
         parts = 64
@@ -166,6 +168,12 @@ class NearField:
         if indptr[-1] < 2**31:
             indptr = indptr.astype(np.int32)
         self.dc = scipy.sparse.csc_matrix((dc, indices, indptr), shape=(n, n))
+        # the product's column ranges: a fixed number, so its sums are the same on any
+        # number of threads
+        self._col_bounds = np.maximum.accumulate(
+            np.searchsorted(self.dc.indptr, np.linspace(0, self.dc.nnz, 17)).astype(np.int64)
+        )
+        self._col_bounds[0], self._col_bounds[-1] = 0, n
         if wake.n:
             # the wake panels are long (many spans): exact everywhere, as in the dense solve
             self.wake, _ = influence_matrices(
@@ -188,52 +196,30 @@ class NearField:
         return int(self.wake.nbytes + m.data.nbytes + m.indices.nbytes + m.indptr.nbytes)
 
     def point_part(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Point-panel potentials of every other panel at each collocation point, m²/s."""
+        """Point-panel potentials of every other panel at each collocation point, (K, N)
+        m²/s, for K sets of point sources ``q`` (K, N) and doublets ``a`` (K, N, 3)."""
         return point_potential_sum(self.centroids, self.self_index, self.centroids, q, a)
 
     def matvec(self, mu: np.ndarray) -> np.ndarray:
-        """``C_eff mu`` (N,), the wake folded in."""
-        mu = np.ascontiguousarray(mu, dtype=np.float64).reshape(-1)
-        a = np.ascontiguousarray((mu * self.areas)[:, None] * self.normals)
-        y = self.point_part(np.zeros(self.n), a)
-        y += self.dc @ mu
+        """``C_eff mu``, the wake folded in: ``mu`` (N,) or K columns (N, K)."""
+        mu = np.asarray(mu, dtype=np.float64)
+        cols = np.ascontiguousarray(mu.reshape(self.n, -1))
+        k = cols.shape[1]
+        a = np.ascontiguousarray(
+            (cols.T * self.areas)[:, :, None] * self.normals[None, :, :]
+        )
+        y = np.ascontiguousarray(self.point_part(np.zeros((k, self.n)), a).T)
+        d = self.dc
+        y += sparse_columns_product(d.indptr, d.indices, d.data, self.n, cols, self._col_bounds)
         if self.wake.shape[1]:
-            y += self.wake @ (mu[self.te_upper] - mu[self.te_lower])
-        return y
+            y += self.wake @ (cols[self.te_upper] - cols[self.te_lower])
+        return y.reshape(mu.shape)
 
     def rhs(self) -> np.ndarray:
-        """``-B sigma`` (N,)."""
-        return -(self.point_part(self.sigma * self.areas, np.zeros((self.n, 3))) + self.b_sigma)
-
-    def source_rhs(self, sigma: np.ndarray) -> np.ndarray:
-        """``-B sigma`` (N,) for another source distribution ``sigma`` (N,) m/s: one more
-        pass of the near-field kernel, over the columns (panels) where ``sigma`` is not
-        zero only (a through-flow face's few panels cost next to nothing)."""
-        sigma = np.ascontiguousarray(sigma, dtype=np.float64)
-        indptr = np.asarray(self.dc.indptr, dtype=np.int64)
-        indices = np.asarray(self.dc.indices, dtype=np.int32)
-        used = sigma != 0.0
-        if not used.all():
-            counts = np.diff(indptr) * used
-            indices = np.ascontiguousarray(indices[np.repeat(used, np.diff(indptr))])
-            indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        col_bounds = np.searchsorted(indptr, np.linspace(0, indptr[-1], 65)).astype(np.int64)
-        col_bounds[0], col_bounds[-1] = 0, self.n
-        _, b_sigma = near_potential_entries(
-            self.centroids,
-            self.self_index,
-            indptr,
-            indices,
-            self.corners,
-            self.centroids,
-            self.normals,
-            self.areas,
-            self.sizes,
-            self.far_factor,
-            sigma,
-            np.maximum.accumulate(col_bounds),
-        )
-        return -(self.point_part(sigma * self.areas, np.zeros((self.n, 3))) + b_sigma)
+        """``-B sigma``, in the shape ``sigma`` was given: (N,) or (N, K)."""
+        q = np.ascontiguousarray(self.sigma.T * self.areas)
+        point = self.point_part(q, np.zeros((q.shape[0], self.n, 3))).T
+        return -(point + self.b_sigma).reshape(self._rhs_shape)
 
     def block(self, rows: np.ndarray) -> np.ndarray:
         """The exact ``C_eff[rows][:, rows]`` (dense), wake folded in."""
@@ -250,43 +236,35 @@ class NearField:
                     np.add.at(block.T, pos[keep], sign * self.wake[rows][:, keep].T)
         return block
 
-    def block_jacobi(
-        self, block_panels: int = BLOCK_PANELS
-    ) -> tuple[scipy.sparse.linalg.LinearOperator, int]:
+    def block_jacobi(self, block_panels: int = BLOCK_PANELS):
         """Block-Jacobi preconditioner: LU of C_eff's diagonal blocks over k-means clusters
         of the centroids (as :mod:`icecore.flow.fastfield` groups its clusters).
 
-        Returns the operator and the number of blocks.
+        Returns the preconditioner, a function of residuals (N, K), and the number of
+        blocks.
         """
-        n = self.n
         labels = cluster_labels(self.centroids, block_panels)
         order = np.argsort(labels, kind="stable")
         bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
-        factors = []
+        inverses = []
         for b in range(len(bounds) - 1):
             rows = np.sort(order[bounds[b] : bounds[b + 1]])
-            factors.append((rows, scipy.linalg.lu_factor(self.block(rows), check_finite=False)))
+            # the blocks are small and well conditioned (1/2 on the diagonal): their
+            # inverses apply in one product, where a LU solve per block costs its overhead
+            inverses.append((rows, scipy.linalg.inv(self.block(rows), check_finite=False)))
 
         def apply(r):
-            r = np.asarray(r).reshape(-1)
             out = np.empty_like(r)
-            for rows, lu in factors:
-                out[rows] = scipy.linalg.lu_solve(lu, r[rows], check_finite=False)
+            for rows, inv in inverses:
+                out[rows] = inv @ r[rows]
             return out
 
-        return scipy.sparse.linalg.LinearOperator((n, n), matvec=apply, dtype=np.float64), len(
-            factors
-        )
+        return apply, len(inverses)
 
 
 def near_field(mesh, wake, te_upper, te_lower, sigma, far_factor: float) -> NearField:
     """The matrix-free operator of :func:`solve_doublets`'s iterative method (for tests)."""
     return NearField(mesh, wake, te_upper, te_lower, sigma, far_factor)
-
-
-def system_operator(nf: NearField) -> scipy.sparse.linalg.LinearOperator:
-    """``C_eff`` as a scipy LinearOperator."""
-    return scipy.sparse.linalg.LinearOperator((nf.n, nf.n), matvec=nf.matvec, dtype=np.float64)
 
 
 def dense_matrices(mesh, wake, te_upper, te_lower, far_factor):
@@ -340,34 +318,58 @@ def _direct(mesh, wake, te_upper, te_lower, sigma, far_factor):
     return mu, info
 
 
-def _gmres(op, precond, rhs, tol, restart, maxiter) -> tuple[np.ndarray, int, float]:
-    """One preconditioned GMRES solve: (mu, inner iterations, relative residual)."""
+def _gmres(nf: NearField, precond, rhs, tol, restart, maxiter) -> tuple[np.ndarray, int, float]:
+    """One preconditioned GMRES for every right-hand side (the columns of ``rhs``, (N, K)):
+    ``(mu (N, K), inner iterations, largest relative residual)``.
+
+    The K systems share the operator, so they are solved as one block-diagonal system of
+    size N K: each iteration applies the operator to K columns at once, which costs little
+    more than one (:func:`~icecore.flow.kernels.influence.point_potential_sum` takes a
+    pair's geometry once for all), and the Krylov space converges about as fast as the
+    slowest column alone.  Each column is scaled to unit norm and the block's tolerance is
+    ``tol / sqrt(K)``, so every column meets ``tol`` on its own.
+    """
+    n, k = rhs.shape
+    scale = np.linalg.norm(rhs, axis=0)
+    scale[scale == 0.0] = 1.0  # a zero right-hand side: its column stays 0
+
+    def stacked(apply):
+        def f(x):
+            cols = np.ascontiguousarray(x.reshape(k, n).T)
+            return np.ascontiguousarray(apply(cols).T).reshape(-1)
+
+        return scipy.sparse.linalg.LinearOperator((n * k, n * k), matvec=f, dtype=np.float64)
+
+    op, pre = stacked(nf.matvec), stacked(precond)
+    b = np.ascontiguousarray((rhs / scale).T).reshape(-1)
     count = [0]
 
     def callback(_):
         count[0] += 1
 
     # start from the block-Jacobi solution: it already holds most of the answer
-    x0 = precond.matvec(rhs)
-    mu, status = scipy.sparse.linalg.gmres(
+    x, status = scipy.sparse.linalg.gmres(
         op,
-        rhs,
-        x0=x0,
-        rtol=tol,
+        b,
+        x0=pre.matvec(b),
+        rtol=tol / np.sqrt(k),
         atol=0.0,
         restart=restart,
         maxiter=maxiter,
-        M=precond,
+        M=pre,
         callback=callback,
         callback_type="pr_norm",
     )
-    residual = float(np.linalg.norm(op.matvec(mu) - rhs) / max(np.linalg.norm(rhs), 1e-300))
+    mu = x.reshape(k, n).T * scale
+    norms = np.linalg.norm(rhs, axis=0)
+    misfit = np.linalg.norm(nf.matvec(mu) - rhs, axis=0)
+    residual = float(np.max(misfit / np.maximum(norms, 1e-300)))
     if status != 0:
         raise RuntimeError(
             f"GMRES did not converge to rtol {tol:g} in {count[0]} iterations "
             f"(relative residual {residual:.3g}); try method='direct'"
         )
-    return mu, count[0], residual
+    return np.ascontiguousarray(mu), count[0], residual
 
 
 def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, maxiter):
@@ -377,29 +379,26 @@ def _iterative(mesh, wake, te_upper, te_lower, sigma, far_factor, tol, restart, 
             "the iterative solver needs far_factor > 0 (far_factor = 0 asks for the exact "
             "quad influence of every pair: a dense operator); use method='direct'"
         )
-    columns = sigma.reshape(sigma.shape[0], -1)
     t0 = time.perf_counter()
-    nf = NearField(mesh, wake, te_upper, te_lower, columns[:, 0], far_factor)
-    rhs = [nf.rhs()] + [nf.source_rhs(columns[:, k]) for k in range(1, columns.shape[1])]
+    nf = NearField(mesh, wake, te_upper, te_lower, sigma, far_factor)
+    rhs = nf.rhs().reshape(mesh.n_panels, -1)
     nbytes = nf.nbytes
     precond, n_blocks = nf.block_jacobi()
     t_assemble = time.perf_counter() - t0
     t1 = time.perf_counter()
-    op = system_operator(nf)
-    solved = [_gmres(op, precond, r, tol, restart, maxiter) for r in rhs]
+    mu, iterations, residual = _gmres(nf, precond, rhs, tol, restart, maxiter)
     t_solve = time.perf_counter() - t1
-    mu = np.stack([m for m, _, _ in solved], axis=1).reshape(sigma.shape)
     info = {
         "method": "iterative",
-        "iterations": int(sum(it for _, it, _ in solved)),
-        "residual": float(max(res for _, _, res in solved)),
+        "iterations": int(iterations),
+        "residual": residual,
         "assemble_s": t_assemble,
         "solve_s": t_solve,
         "matrix_bytes": int(nbytes),
         "near_nnz": int(nf.dc.nnz),
         "blocks": n_blocks,
     }
-    return mu, info
+    return mu.reshape(sigma.shape), info
 
 
 def solve_doublets_many(
@@ -420,11 +419,11 @@ def solve_doublets_many(
     ``sigmas``, (N, k) m/s): :func:`solve_doublets` with k right-hand sides.
 
     The direct method assembles and LU-factorises once and back-substitutes every column;
-    the iterative one builds the near field and the block-Jacobi preconditioner once, adds
-    one near-field pass per further right-hand side (over the panels where that column is
-    not zero) and runs one GMRES per column.  Returns ``mu`` (N, k) m²/s and
-    :func:`solve_doublets`'s ``info`` (``iterations``: summed over the columns,
-    ``residual``: the largest), with ``rhs`` = k.
+    the iterative one builds the near field (every column's right-hand side in the same
+    pass over the near pairs) and the block-Jacobi preconditioner once, and runs one GMRES
+    on the k systems together (:func:`_gmres`).  Returns ``mu`` (N, k) m²/s and
+    :func:`solve_doublets`'s ``info`` (``iterations``: of that one GMRES, ``residual``:
+    the largest column's), with ``rhs`` = k.
     """
     sigmas = np.ascontiguousarray(sigmas, dtype=np.float64)
     if sigmas.ndim != 2 or sigmas.shape[0] != mesh.n_panels or sigmas.shape[1] < 1:

@@ -32,9 +32,17 @@ import numpy as np
 __all__ = ["flip_edges", "merge_slivers", "min_angles"]
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, written out: the same products and differences (so
+    the same bits) without its general-case overhead, which made up most of the flips'
+    time."""
+    return np.array(
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    )
+
+
 def _tri_normal(p: np.ndarray) -> np.ndarray:
-    n = np.cross(p[1] - p[0], p[2] - p[0])
-    return n
+    return _cross(p[1] - p[0], p[2] - p[0])
 
 
 def _min_angle(p: np.ndarray) -> float:
@@ -151,8 +159,8 @@ def flip_edges(
             return False
         # the parent covering more of the new pair: the one whose apex lies farther from ab
         ab = P[b] - P[a]
-        hc = np.linalg.norm(np.cross(P[c] - P[a], ab))
-        hd = np.linalg.norm(np.cross(P[d] - P[a], ab))
+        hc = np.linalg.norm(_cross(P[c] - P[a], ab))
+        hd = np.linalg.norm(_cross(P[d] - P[a], ab))
         o = origin[p1] if hc >= hd else origin[p2]
         for e in ((a, b), (b, c), (c, a)):
             del owner[e]
@@ -225,7 +233,7 @@ def merge_slivers(
 
     def area(p: int) -> float:
         c = P[quads[p]]
-        return 0.5 * float(np.linalg.norm(np.cross(c[2] - c[0], c[3] - c[1])))
+        return 0.5 * float(np.linalg.norm(_cross(c[2] - c[0], c[3] - c[1])))
 
     def neighbours(p: int) -> list[int]:
         return [owner[(j, i)] for i, j in _edges(quads[p].tolist()) if (j, i) in owner]
@@ -233,7 +241,7 @@ def merge_slivers(
     def convex(q: list[int], normal: np.ndarray) -> bool:
         for k in range(4):
             a, b, c = P[q[k - 1]], P[q[k]], P[q[(k + 1) % 4]]
-            if np.cross(c - b, a - b) @ normal <= 0.0:
+            if _cross(c - b, a - b) @ normal <= 0.0:
                 return False
         return True
 

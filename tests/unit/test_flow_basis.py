@@ -118,18 +118,25 @@ def test_iterative_basis_equals_direct():
         b.coefficients(flow.replace(solver="direct"))
 
 
-def test_source_rhs_is_near_field_rhs():
+def test_several_source_distributions_in_one_pass_are_each_ones_own():
+    """The near field takes every column's right-hand side in its one pass, and the
+    operator takes K columns at once: each column is what it is alone."""
     mesh = body_mesh(AIRCRAFT)
     flow = FlowSpec(aoa_deg=4.0)
     wake = PanelSet.from_corners(wake_panels(mesh, flow))
     te = mesh.trailing_edge
     vn = np.asarray(mesh.info["vn_per_speed"])
-    sig_x, sig_face = -mesh.normals[:, 0], vn.copy()
-    nf = linear.near_field(mesh, wake, te.upper, te.lower, sig_x, flow.far_factor)
-    other = linear.near_field(mesh, wake, te.upper, te.lower, sig_face, flow.far_factor)
-    np.testing.assert_allclose(nf.source_rhs(sig_x), nf.rhs(), rtol=0, atol=1e-13)
-    # a sparse sigma (the faces only) goes over its own columns only, same result
-    np.testing.assert_allclose(nf.source_rhs(sig_face), other.rhs(), rtol=0, atol=1e-13)
+    sigmas = np.stack([-mesh.normals[:, 0], -mesh.normals[:, 2], vn], axis=1)
+    both = linear.near_field(mesh, wake, te.wake_upper, te.wake_lower, sigmas, flow.far_factor)
+    mus = np.random.default_rng(1).normal(size=(mesh.n_panels, 3))
+    products = both.matvec(mus)
+    for k in range(3):
+        alone = linear.near_field(mesh, wake, te.wake_upper, te.wake_lower, sigmas[:, k], flow.far_factor)
+        scale = np.abs(alone.rhs()).max()
+        np.testing.assert_allclose(both.rhs()[:, k], alone.rhs(), rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(
+            products[:, k], alone.matvec(mus[:, k]), rtol=0, atol=1e-13 * np.abs(products).max()
+        )
 
 
 def test_solve_flow_uses_the_cached_basis():

@@ -114,6 +114,25 @@ def test_fast_matvec_equals_dense_product():
     assert nf.dc.nnz < 0.8 * n * n
 
 
+def test_several_right_hand_sides_each_meet_the_tolerance():
+    """One GMRES for k columns (their block-diagonal system, each scaled to unit norm):
+    every column equals its own direct solve, however different the columns' sizes."""
+    mesh = wing_beside_body(WingSpec(n_chord=40, n_span=8), a=3.0, b=0.5, n_theta=16, n_phi=20)
+    wake, up, lo, _ = _system(mesh)
+    n = mesh.n_panels
+    sigmas = np.stack(
+        [-mesh.normals[:, 0], -1e-6 * mesh.normals[:, 2], np.zeros(n), mesh.centroids[:, 1]],
+        axis=1,
+    )
+    kw = dict(far_factor=FLOW.far_factor)
+    mu_d, _ = linear.solve_doublets_many(mesh, wake, up, lo, sigmas, method="direct", **kw)
+    mu_i, info = linear.solve_doublets_many(mesh, wake, up, lo, sigmas, method="iterative", **kw)
+    assert info["rhs"] == 4 and info["residual"] < 1e-10
+    assert not mu_i[:, 2].any()
+    for k in (0, 1, 3):
+        assert _rel(mu_i[:, k], mu_d[:, k]) < AGREE, k
+
+
 def test_sphere_cp_as_good_iteratively(sphere, sphere_flows):
     c = sphere.centroids
     cos_t = c[:, 0] / np.linalg.norm(c, axis=1)

@@ -422,8 +422,8 @@ def near_potential_entries(
     far_factor : float
         The dense matrices' switch: a pair beyond ``far_factor`` sizes of panel j is a point
         panel there too, so its correction is 0 (the pattern may hold a few such pairs).
-    sigma : (N,) float64
-        Source strengths, m/s.
+    sigma : (N, K) float64
+        K source distributions, m/s: the geometry of each pair is evaluated once for all.
     col_bounds : (T + 1,) int64
         Column ranges worked on in parallel, each with its own row accumulator.
 
@@ -432,18 +432,19 @@ def near_potential_entries(
     dc : (nnz,) float64
         ``C_ij`` minus the point-doublet potential of :func:`point_potential_sum` (which
         leaves out ``j == self_index[i]`` and coincident points).
-    b_sigma : (M,) float64
-        Sum over each row of (``B_ij`` minus the point-source potential) × ``sigma_j``, m²/s.
+    b_sigma : (M, K) float64
+        Sum over each row of (``B_ij`` minus the point-source potential) × ``sigma_j``, per
+        distribution, m²/s.
     """
     m = colloc.shape[0]
     nnz = indices.shape[0]
+    nk = sigma.shape[1]
     nt = col_bounds.shape[0] - 1
     dc = np.empty(nnz)
-    b_part = np.zeros((nt, m))
+    b_part = np.zeros((nt, m, nk))
     ff2 = far_factor * far_factor
     for t in prange(nt):
         for j in range(col_bounds[t], col_bounds[t + 1]):
-            sj = sigma[j]
             lim = ff2 * sizes[j] * sizes[j]
             for k in range(indptr[j], indptr[j + 1]):
                 i = indices[k]
@@ -467,17 +468,21 @@ def near_potential_entries(
                 if j == self_index[i]:
                     dd = 0.5
                 dc[k] = dd - pd
-                b_part[t, i] += (s - ps) * sj
-    b_sigma = np.zeros(m)
+                ds = s - ps
+                for c in range(nk):
+                    b_part[t, i, c] += ds * sigma[j, c]
+    b_sigma = np.zeros((m, nk))
     for t in range(nt):
         for i in range(m):
-            b_sigma[i] += b_part[t, i]
+            for c in range(nk):
+                b_sigma[i, c] += b_part[t, i, c]
     return dc, b_sigma
 
 
 @jit(parallel=True)
 def point_potential_sum(points, self_index, centroids, q, a):
-    """Potential of point sources and point doublets at many points, every pair summed.
+    """Potential of point sources and point doublets at many points, every pair summed,
+    for K strength sets at once.
 
     ``phi_i = -(1/4 pi) sum_j [q_j / r + (r . a_j) / r^3]`` with ``r = points_i -
     centroids_j``, leaving out ``j == self_index[i]`` and coincident points: with
@@ -492,40 +497,42 @@ def point_potential_sum(points, self_index, centroids, q, a):
         Source left out at each point (-1: none).
     centroids : (N, 3) float64
         Source positions, m.
-    q : (N,) float64
-        Point-source strengths, m³/s.
-    a : (N, 3) float64
-        Point-doublet moments, m⁴/s.
+    q : (K, N) float64
+        Point-source strengths, m³/s, of each set.
+    a : (K, N, 3) float64
+        Point-doublet moments, m⁴/s, of each set.
 
     Returns
     -------
-    phi : (M,) float64
-        Potential, m²/s.
+    phi : (K, M) float64
+        Potential, m²/s, of each set.
     """
     m = points.shape[0]
     n = centroids.shape[0]
-    out = np.empty(m)
+    nk = q.shape[0]
+    out = np.empty((nk, m))
     # Blocks of 32 points against one source at a time, the points innermost: the inner
-    # loop carries no reduction, so LLVM vectorises it (3-4x the point-by-point loop, same
-    # sums in the same order).
+    # loops carry no reduction, so LLVM vectorises them (3-4x the point-by-point loop).
+    # The offsets and 1/r of a pair serve every set: the square root and the division are
+    # most of a pair's cost.
     blk = 32
-    src = np.empty((7, n))
+    src = np.empty((3, n))
     for j in range(n):
         src[0, j] = centroids[j, 0]
         src[1, j] = centroids[j, 1]
         src[2, j] = centroids[j, 2]
-        src[3, j] = q[j]
-        src[4, j] = a[j, 0]
-        src[5, j] = a[j, 1]
-        src[6, j] = a[j, 2]
     for b in prange((m + blk - 1) // blk):
         i0 = b * blk
         cnt = min(m, i0 + blk) - i0
-        acc = np.zeros(blk)
+        acc = np.zeros((nk, blk))
         tx = np.full(blk, np.inf)  # padding points sit at infinity: they add 0
         ty = np.zeros(blk)
         tz = np.zeros(blk)
         skip = np.full(blk, -1)
+        rx = np.empty(blk)
+        ry = np.empty(blk)
+        rz = np.empty(blk)
+        w = np.empty(blk)
         for t in range(cnt):
             tx[t] = points[i0 + t, 0]
             ty[t] = points[i0 + t, 1]
@@ -535,10 +542,6 @@ def point_potential_sum(points, self_index, centroids, q, a):
             cx = src[0, j]
             cy = src[1, j]
             cz = src[2, j]
-            qj = src[3, j]
-            ax = src[4, j]
-            ay = src[5, j]
-            az = src[6, j]
             for t in range(blk):
                 dx = tx[t] - cx
                 dy = ty[t] - cy
@@ -547,7 +550,59 @@ def point_potential_sum(points, self_index, centroids, q, a):
                 ir = 1.0 / math.sqrt(r2)
                 if r2 == 0.0 or skip[t] == j:
                     ir = 0.0
-                acc[t] += (qj + (dx * ax + dy * ay + dz * az) * ir * ir) * ir
-        for t in range(cnt):
-            out[i0 + t] = -acc[t] / FOUR_PI
+                rx[t] = dx
+                ry[t] = dy
+                rz[t] = dz
+                w[t] = ir
+            for c in range(nk):
+                qj = q[c, j]
+                ax = a[c, j, 0]
+                ay = a[c, j, 1]
+                az = a[c, j, 2]
+                for t in range(blk):
+                    ir = w[t]
+                    acc[c, t] += (qj + (rx[t] * ax + ry[t] * ay + rz[t] * az) * ir * ir) * ir
+        for c in range(nk):
+            for t in range(cnt):
+                out[c, i0 + t] = -acc[c, t] / FOUR_PI
+    return out
+
+
+@jit(parallel=True)
+def sparse_columns_product(indptr, indices, data, m, x, col_bounds):
+    """``A @ x`` for a CSC matrix A (m, N) and K columns ``x`` (N, K).
+
+    The column ranges ``col_bounds`` are worked on in parallel, each into its own
+    accumulator, and the accumulators are added in their order: the sums do not depend on
+    the number of threads.
+
+    Parameters
+    ----------
+    indptr : (N + 1,) int; indices : (nnz,) int; data : (nnz,) float64
+        The CSC arrays (rows of column j: ``indices[indptr[j]:indptr[j+1]]``).
+    m : int
+        Number of rows.
+    x : (N, K) float64
+    col_bounds : (T + 1,) int64
+        Column ranges, 0 to N.
+
+    Returns
+    -------
+    (m, K) float64
+    """
+    nk = x.shape[1]
+    nt = col_bounds.shape[0] - 1
+    part = np.zeros((nt, m, nk))
+    for t in prange(nt):
+        for j in range(col_bounds[t], col_bounds[t + 1]):
+            for k in range(indptr[j], indptr[j + 1]):
+                v = data[k]
+                i = indices[k]
+                for c in range(nk):
+                    part[t, i, c] += v * x[j, c]
+    out = np.zeros((m, nk))
+    for t in range(nt):
+        for i in range(m):
+            for c in range(nk):
+                out[i, c] += part[t, i, c]
     return out
