@@ -370,12 +370,16 @@ TITLES = "[...document.querySelectorAll('.js-plotly-plot .gtitle')].map(t => t.t
 
 
 def run_aircraft_default(
-    server: AppServer, browser: Browser, shot: Path | None = None, timeout: float = 900.0
+    server: AppServer, browser: Browser, shot: Path | None = None, timeout: float = 300.0
 ) -> dict:
     """Open the app, go to the Aircraft page with a real click, click **Solve** on its
     default preset, then **Run study** with the form as it opens; returns the click-to-idle
     times (s), the projection shown before the click, any refusal, the figures' titles
-    and the page's exceptions."""
+    and the page's exceptions.
+
+    ``timeout`` bounds each step: the solve and the study each take well under a minute on
+    a quiet machine, so a page that never draws its figures (a flow dropped from the
+    cache, say) fails within minutes, not after a long wait per step."""
     browser.navigate(f"{server.url}/")
     browser.wait_for("!!" + NAV_LINK.format(path="airplane"), timeout=timeout, what="the nav")
     browser.wait_for(f"!({RUNNING})", timeout=timeout, what="the first page")

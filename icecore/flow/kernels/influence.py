@@ -391,6 +391,19 @@ def near_pattern(points, centres, radius, lo, h, dims, cell_start, cell_points):
     return indptr, indices
 
 
+@jit
+def add_parts(part):
+    """The sum over the first axis of ``part`` (T, M, K), in the parts' order: what the
+    column ranges of a parallel sparse sum add up to, the same on any number of threads."""
+    nt, m, nk = part.shape
+    out = np.zeros((m, nk))
+    for t in range(nt):
+        for i in range(m):
+            for c in range(nk):
+                out[i, c] += part[t, i, c]
+    return out
+
+
 @jit(parallel=True)
 def near_potential_entries(
     colloc,
@@ -471,12 +484,7 @@ def near_potential_entries(
                 ds = s - ps
                 for c in range(nk):
                     b_part[t, i, c] += ds * sigma[j, c]
-    b_sigma = np.zeros((m, nk))
-    for t in range(nt):
-        for i in range(m):
-            for c in range(nk):
-                b_sigma[i, c] += b_part[t, i, c]
-    return dc, b_sigma
+    return dc, add_parts(b_part)
 
 
 @jit(parallel=True)
@@ -600,9 +608,4 @@ def sparse_columns_product(indptr, indices, data, m, x, col_bounds):
                 i = indices[k]
                 for c in range(nk):
                     part[t, i, c] += v * x[j, c]
-    out = np.zeros((m, nk))
-    for t in range(nt):
-        for i in range(m):
-            for c in range(nk):
-                out[i, c] += part[t, i, c]
-    return out
+    return add_parts(part)
