@@ -205,9 +205,7 @@ class NearField:
         mu = np.asarray(mu, dtype=np.float64)
         cols = np.ascontiguousarray(mu.reshape(self.n, -1))
         k = cols.shape[1]
-        a = np.ascontiguousarray(
-            (cols.T * self.areas)[:, :, None] * self.normals[None, :, :]
-        )
+        a = np.ascontiguousarray((cols.T * self.areas)[:, :, None] * self.normals[None, :, :])
         y = np.ascontiguousarray(self.point_part(np.zeros((k, self.n)), a).T)
         d = self.dc
         y += sparse_columns_product(d.indptr, d.indices, d.data, self.n, cols, self._col_bounds)

@@ -131,7 +131,9 @@ def test_several_source_distributions_in_one_pass_are_each_ones_own():
     mus = np.random.default_rng(1).normal(size=(mesh.n_panels, 3))
     products = both.matvec(mus)
     for k in range(3):
-        alone = linear.near_field(mesh, wake, te.wake_upper, te.wake_lower, sigmas[:, k], flow.far_factor)
+        alone = linear.near_field(
+            mesh, wake, te.wake_upper, te.wake_lower, sigmas[:, k], flow.far_factor
+        )
         scale = np.abs(alone.rhs()).max()
         np.testing.assert_allclose(both.rhs()[:, k], alone.rhs(), rtol=0, atol=1e-13 * scale)
         np.testing.assert_allclose(
