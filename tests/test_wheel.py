@@ -7,8 +7,10 @@ The venv sees the system site-packages (``--system-site-packages``) so that NumP
 pandas... are not downloaded again; icecore itself comes from the wheel
 (``--no-deps --ignore-installed``), and the test checks that is the copy imported.
 
-It builds and compiles the kernels afresh (a minute or two), so it runs under CI=true (or
-``ICECORE_TEST_WHEEL=1``) and is skipped otherwise.
+It builds and compiles the kernels afresh (two to three minutes on one core), so it runs
+under CI=true (or ``ICECORE_TEST_WHEEL=1``) and is skipped otherwise; in a session that
+collects this module the steps start in the background as soon as the tests are
+collected (:class:`_Outside`, ``tests/conftest.py``).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import tomllib
 import zipfile
 from pathlib import Path
@@ -43,6 +46,15 @@ n_span = 5
 chord_spacing = "cosine"
 span_spacing = "uniform"
 """
+WHERE = "import icecore, sys; print(icecore.__file__); print(icecore.__version__)"
+DATA = (
+    "import icecore; "
+    "from icecore.sensitivity import default_factors, default_factors_path; "
+    "from icecore.sensitivity.calibrate import load_targets, thesis_targets_path; "
+    "assert default_factors_path().is_relative_to(icecore.__path__[0]); "
+    "assert len(default_factors()) > 5; "
+    "assert load_targets(thesis_targets_path()).names"
+)
 
 
 def _run(cmd, **kw) -> subprocess.CompletedProcess:
@@ -60,12 +72,110 @@ def _need(module: str) -> None:
         pytest.skip(f"{module} is not installed")
 
 
+class _Outside:
+    """The wheel built, installed into a fresh virtual environment and run from a folder
+    outside the clone: one subprocess after another, in a thread of its own.
+
+    The session starts it as soon as it has collected this module (``tests/conftest.py``),
+    so that the wheel's kernels, compiled afresh for the installed copy (some two to three
+    minutes on one core), compile beside the session's own first compilation instead of
+    after the rest of the suite.  The tests wait for the steps they check.
+    """
+
+    STEPS = ("build", "venv", "install", "where", "version", "data", "run")
+
+    def __init__(self, base: Path):
+        self.base = base
+        self.dist = base / "dist"
+        self.venv = base / "venv"
+        self.bindir = self.venv / ("Scripts" if os.name == "nt" else "bin")
+        self.work = base / "elsewhere"
+        self.results: dict[str, subprocess.CompletedProcess | BaseException] = {}
+        self.done = {name: threading.Event() for name in self.STEPS}
+        self.thread = threading.Thread(target=self._all, name="wheel-outside", daemon=True)
+
+    def _commands(self):
+        py = str(self.bindir / "python")
+        env = {
+            k: v
+            for k, v in os.environ.items()
+            if k not in {"PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME"}
+        }
+        env.update(
+            PATH=f"{self.bindir}{os.pathsep}{env.get('PATH', '')}",
+            NUMBA_CACHE_DIR=str(self.base / "numba-cache"),
+            PYTHONNOUSERSITE="1",
+        )
+        out = dict(cwd=self.work, env=env)
+        wheel = lambda: str(next(self.dist.glob("*.whl")))  # noqa: E731
+        yield "build", [sys.executable, "-m", "build", "--outdir", str(self.dist), str(ROOT)], {}
+        yield "venv", [sys.executable, "-m", "venv", "--system-site-packages", str(self.venv)], {}
+        yield "install", lambda: [py, "-m", "pip", "install", "-q", "--no-deps", "--no-index",
+                                  "--ignore-installed", wheel()], {}  # fmt: skip
+        yield "where", [py, "-c", WHERE], out
+        yield "version", [str(self.bindir / "icecore"), "--version"], out
+        yield "data", [py, "-c", DATA], out
+        yield "run", [str(self.bindir / "icecore"), "run", "small.toml", "--out", "results"], out
+
+    def _all(self) -> None:
+        failed = None
+        try:
+            self.work.mkdir(parents=True, exist_ok=True)
+            (self.work / "small.toml").write_text(SMALL_SPEC)
+            for name, cmd, kw in self._commands():
+                if failed is None:
+                    try:
+                        cmd = cmd() if callable(cmd) else cmd
+                        self.results[name] = subprocess.run(
+                            cmd, capture_output=True, text=True, timeout=900, **kw
+                        )
+                        if self.results[name].returncode != 0:
+                            failed = name
+                    except BaseException as exc:  # kept for the test that waits for it
+                        self.results[name], failed = exc, name
+                else:
+                    self.results[name] = RuntimeError(f"not run: the {failed} step failed")
+                self.done[name].set()
+        finally:
+            for event in self.done.values():
+                event.set()
+
+    def result(self, name: str) -> subprocess.CompletedProcess:
+        """The step's finished process (waiting for it), asserted successful."""
+        if not self.thread.is_alive() and not self.done[name].is_set():
+            self.thread.start()
+        assert self.done[name].wait(timeout=1800), f"the wheel's {name} step took over 30 min"
+        out = self.results[name]
+        if isinstance(out, BaseException):
+            raise out
+        assert out.returncode == 0, (
+            f"{out.args} failed ({out.returncode}):\n{out.stdout}\n{out.stderr}"
+        )
+        return out
+
+
+_OUTSIDE: _Outside | None = None
+
+
+def start_outside(base: Path) -> _Outside:
+    """Start (once per session) the wheel's build and runs outside the clone in ``base``."""
+    global _OUTSIDE
+    if _OUTSIDE is None:
+        _OUTSIDE = _Outside(base)
+        _OUTSIDE.thread.start()
+    return _OUTSIDE
+
+
 @pytest.fixture(scope="module")
-def dist(tmp_path_factory) -> Path:
+def outside(tmp_path_factory) -> _Outside:
     _need("build")
-    out = tmp_path_factory.mktemp("dist")
-    _run([sys.executable, "-m", "build", "--outdir", str(out), str(ROOT)], timeout=900)
-    return out
+    return _OUTSIDE or start_outside(tmp_path_factory.mktemp("wheel"))
+
+
+@pytest.fixture(scope="module")
+def dist(outside) -> Path:
+    outside.result("build")
+    return outside.dist
 
 
 def _data_files() -> list[str]:
@@ -113,70 +223,21 @@ def test_sdist_holds_the_sources(dist):
         assert f in names, f"{f} missing from the sdist"
 
 
-def test_wheel_installs_and_runs_outside_the_clone(dist, tmp_path):
-    wheel = next(dist.glob("*.whl"))
-    venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], timeout=300)
-    bindir = venv / ("Scripts" if os.name == "nt" else "bin")
-    py = bindir / "python"
-    _run(
-        [
-            str(py),
-            "-m",
-            "pip",
-            "install",
-            "-q",
-            "--no-deps",
-            "--no-index",
-            "--ignore-installed",
-            str(wheel),
-        ],
-        timeout=300,
-    )
-    work = tmp_path / "elsewhere"
-    work.mkdir()
-    env = {
-        k: v for k, v in os.environ.items() if k not in {"PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME"}
-    }
-    env.update(
-        PATH=f"{bindir}{os.pathsep}{env.get('PATH', '')}",
-        NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"),
-        PYTHONNOUSERSITE="1",
-    )
-    kw = dict(cwd=work, env=env)
-
-    where = _run(
-        [str(py), "-c", "import icecore, sys; print(icecore.__file__); print(icecore.__version__)"],
-        **kw,
-    ).stdout.split()
-    assert Path(where[0]).resolve().is_relative_to(venv.resolve()), (
+def test_wheel_installs_and_runs_outside_the_clone(outside):
+    for step in ("venv", "install"):
+        outside.result(step)
+    where = outside.result("where").stdout.split()
+    assert Path(where[0]).resolve().is_relative_to(outside.venv.resolve()), (
         f"imported {where[0]}, not the wheel's copy"
     )
     assert where[1] == VERSION
-
-    assert _run([str(bindir / "icecore"), "--version"], **kw).stdout.strip() == f"icecore {VERSION}"
-
+    assert outside.result("version").stdout.strip() == f"icecore {VERSION}"
     # package data: the sensitivity factor set and the calibration targets load from the wheel
-    _run(
-        [
-            str(py),
-            "-c",
-            "import icecore; "
-            "from icecore.sensitivity import default_factors, default_factors_path; "
-            "from icecore.sensitivity.calibrate import load_targets, thesis_targets_path; "
-            "assert default_factors_path().is_relative_to(icecore.__path__[0]); "
-            "assert len(default_factors()) > 5; "
-            "assert load_targets(thesis_targets_path()).names",
-        ],
-        **kw,
-    )
-
-    (work / "small.toml").write_text(SMALL_SPEC)
-    run = _run(
-        [str(bindir / "icecore"), "run", "small.toml", "--out", "results"], timeout=900, **kw
-    )
+    outside.result("data")
+    run = outside.result("run")
     assert "12 pieces" in run.stdout, run.stdout
-    meta = json.loads((work / "results" / "meta.json").read_text())
+    results = outside.work / "results"
+    meta = json.loads((results / "meta.json").read_text())
     assert meta["icecore_version"] == VERSION
     for name in ("footprints.parquet", "footprints.csv", "footprints.html"):
-        assert (work / "results" / name).is_file(), name
+        assert (results / name).is_file(), name
