@@ -18,6 +18,7 @@ import numba
 import numpy as np
 from _probe import probed
 
+from icecore.flow.basis import clear_basis_cache
 from icecore.flow.fastfield import build_fast_field
 from icecore.flow.solver import solve_flow
 from icecore.montecarlo.runner import _FLOW_CACHE, flow_for, run_study
@@ -45,7 +46,9 @@ def main():
         f"fast field: set-up {setup:.2f} s, {fast.nbytes / 1e6:.1f} MB, {fast.info['nodes']} + {fast.info.get('cluster_nodes', 0)} nodes, "
         f"{fast.info['clusters']} clusters (the whole-body levels fill as the pieces read them)"
     )
-    run_study(spec.replace(n_trajectories=8))
+    # the pieces' first flight fills the whole-body cells they read: fill them before the
+    # rates are timed, so that both thread counts fly on the same tables
+    run_study(spec)
     run_study(spec.replace(n_trajectories=8, velocity_model="exact"))
     print(
         f"\n| threads | model | trajectories/s (dt = {spec.dt:g} s, N = {args.n}) | fast / exact |\n|---:|---|---:|---:|"
@@ -90,7 +93,9 @@ def main():
         f"\n500 pieces on the solved flow (the app after a click, flow cached): {time.perf_counter() - t:.2f} s"
     )
     big = spec.replace(n_trajectories=5000)
-    _FLOW_CACHE.clear()  # a new wing: solve, tabulate and fly
+    # a new wing: solve, tabulate and fly (the flow, its basis and the basis's tables gone)
+    _FLOW_CACHE.clear()
+    clear_basis_cache()
     t = time.perf_counter()
     res = run_study(big)
     print(
