@@ -142,8 +142,6 @@ class _Outside:
 
     def result(self, name: str) -> subprocess.CompletedProcess:
         """The step's finished process (waiting for it), asserted successful."""
-        if not self.thread.is_alive() and not self.done[name].is_set():
-            self.thread.start()
         assert self.done[name].wait(timeout=1800), f"the wheel's {name} step took over 30 min"
         out = self.results[name]
         if isinstance(out, BaseException):
