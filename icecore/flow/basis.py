@@ -101,7 +101,17 @@ def _mesh_digest(mesh: PanelMesh) -> str:
     _digest(h, tuple(mesh.component_names))
     te = mesh.trailing_edge
     if te is not None:
-        _digest(h, (te.upper, te.lower, te.start, te.end, *(b.points for b in te.body_lines)))
+        _digest(
+            h,
+            (
+                te.upper,
+                te.lower,
+                te.start,
+                te.end,
+                *(b.points for b in te.body_lines),
+                *(p for d in te.detours for p in (d.start, d.end)),
+            ),
+        )
     _digest(h, mesh.info)
     return h.hexdigest()
 

@@ -98,6 +98,12 @@ def stretch_mesh(mesh: PanelMesh, factor: float) -> PanelMesh:
                 dataclasses.replace(line, points=stretch_x(line.points, factor))
                 for line in te.body_lines
             ),
+            detours=tuple(
+                dataclasses.replace(
+                    d, start=stretch_x(d.start, factor), end=stretch_x(d.end, factor)
+                )
+                for d in te.detours
+            ),
         )
     return dataclasses.replace(
         mesh,

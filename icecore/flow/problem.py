@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from icecore.geometry.aircraft import aircraft_mesh, unite
+from icecore.geometry.detour import ACROSS, strip_hits
 from icecore.geometry.mesh import PanelMesh
 from icecore.geometry.wing import wing_mesh
 from icecore.specs import AircraftSpec, FlowSpec, WingSpec
@@ -25,7 +26,8 @@ def wake_panels(mesh: PanelMesh, flow: FlowSpec) -> np.ndarray:
 
     Each panel runs from its trailing-edge segment ``wake_length`` spans downstream, along
     +x (``wake_direction="chord"``) or along the free stream (``"freestream"``), ordered so
-    its normal points to the upper side.
+    its normal points to the upper side; a strip with a detour
+    (:mod:`icecore.geometry.detour`) follows its path first, then runs on straight.
     """
     te = mesh.trailing_edge
     if te is None:
@@ -37,15 +39,37 @@ def wake_panels(mesh: PanelMesh, flow: FlowSpec) -> np.ndarray:
     else:
         direction = np.asarray(flow.freestream) / flow.speed
     reach = np.full(te.n_strips, length)
+    detours = {d.strip: d for d in te.detours}
     if len(mesh.component_names) > 1:
-        reach = np.minimum(reach, _reach_before_bodies(mesh, direction))
+        reach = np.minimum(reach, _reach_before_bodies(mesh, direction, detours))
     far_start = te.start + reach[:, None] * direction
     far_end = te.end + reach[:, None] * direction
+    first_start, first_end = far_start.copy(), far_end.copy()
+    for s, d in detours.items():
+        first_start[s], first_end[s] = d.start[1], d.end[1]
     # start -> downstream -> across -> back: counter-clockwise seen from above
-    panels = [np.stack([te.start, far_start, far_end, te.end], axis=1)]
+    panels = [np.stack([te.start, first_start, first_end, te.end], axis=1)]
     for line in te.body_lines:
         panels.append(_body_line_panels(line, te, reach[line.strip], direction))
+    for d in te.detours:
+        # the path's further steps, then on straight to where the strip's wake ends
+        a = np.concatenate(
+            [
+                d.start[1:],
+                (d.start[-1] + _leg(d.start, reach[d.strip], direction) * direction)[None],
+            ]
+        )
+        b = np.concatenate(
+            [d.end[1:], (d.end[-1] + _leg(d.end, reach[d.strip], direction) * direction)[None]]
+        )
+        panels.append(np.stack([a[:-1], a[1:], b[1:], b[:-1]], axis=1))
     return np.ascontiguousarray(np.concatenate(panels))
+
+
+def _leg(path: np.ndarray, reach: float, direction: np.ndarray) -> float:
+    """How far a detour's wake runs on straight beyond its path, so that it ends
+    ``reach`` downstream of its trailing edge."""
+    return max(reach - float((path[-1] - path[0]) @ direction), 0.0)
 
 
 def _body_line_panels(line, te, reach: float, direction: np.ndarray) -> np.ndarray:
@@ -69,50 +93,31 @@ def _body_line_panels(line, te, reach: float, direction: np.ndarray) -> np.ndarr
     return np.stack([a[:-1], a[1:], b[1:], b[:-1]], axis=1)
 
 
-def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray) -> np.ndarray:
+def _reach_before_bodies(mesh: PanelMesh, direction: np.ndarray, detours: dict) -> np.ndarray:
     """How far (m) each wake strip runs before it would enter a body of the surface.
 
-    A flat wake does not bend round the bodies behind it (a wing's wake through a
-    nacelle's lip gave Cp of -240 there), so a strip stops where it meets one: rays from
-    1/10, 1/2 and 9/10 of the way along its trailing-edge segment are cast downstream, and
+    A strip stops where it meets a body it does not bend round
+    (:mod:`icecore.geometry.detour`): rays from 1/10, 1/2 and 9/10 of the way along its
+    trailing-edge segment (a detour's, from the end of its path) are cast downstream, and
     the strip ends a little (1 % of the hit distance, at most 5 cm) before the first
     panel a ray enters through (its outward normal facing the ray), ignoring the
     surface the strip leaves from (hits within 1 mm).
     """
     te = mesh.trailing_edge
-    c = mesh.corners
-    tris = np.concatenate([c[:, [0, 1, 2]], c[:, [0, 2, 3]]])
+
+    def origins_of(s):
+        a, b = (
+            (detours[s].start[-1], detours[s].end[-1]) if s in detours else (te.start[s], te.end[s])
+        )
+        return a + ACROSS[:, None] * (b - a)
+
     out = np.full(te.n_strips, np.inf)
-    across = np.array([0.1, 0.5, 0.9])
-    for s in range(te.n_strips):
-        origins = te.start[s][None, :] + across[:, None] * (te.end[s] - te.start[s])[None, :]
-        hit = _first_entry(origins, direction, tris, skip=1e-3)
+    for s, (hit, _) in enumerate(strip_hits(mesh, direction, origins_of)):
         if np.isfinite(hit):
+            if s in detours:
+                hit += float((detours[s].start[-1] - detours[s].start[0]) @ direction)
             out[s] = hit - min(0.05, 0.01 * hit)
     return out
-
-
-def _first_entry(origins: np.ndarray, d: np.ndarray, tris: np.ndarray, skip: float) -> float:
-    """Smallest distance beyond ``skip`` at which rays from ``origins`` (k, 3) along the
-    unit vector ``d`` enter a closed surface of triangles (T, 3, 3) (Moller-Trumbore)."""
-    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
-    e1, e2 = b - a, c - a
-    entering = np.cross(e1, e2) @ d < 0.0  # the outward normal faces the ray
-    p = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, p)
-    ok = entering & (np.abs(det) > 1e-300)
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    best = np.inf
-    for o in origins:
-        t_vec = o - a
-        u = np.einsum("ij,ij->i", t_vec, p) * inv
-        q = np.cross(t_vec, e1)
-        v = (q @ d) * inv
-        t = np.einsum("ij,ij->i", e2, q) * inv
-        sel = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > skip)
-        if sel.any():
-            best = min(best, float(t[sel].min()))
-    return best
 
 
 def body_mesh(body: WingSpec | AircraftSpec | PanelMesh | Sequence) -> PanelMesh:

@@ -27,6 +27,7 @@ from icecore.geometry.components import (
     surface_mesh,
     surface_span_coordinate,
 )
+from icecore.geometry.detour import detour_wakes
 from icecore.geometry.mesh import MeshError, PanelMesh, TrailingEdge
 from icecore.geometry.meshfile import distinct_corner_mean
 from icecore.specs import AircraftSpec, FuselageSpec, NacelleSpec, SurfaceSpec
@@ -274,7 +275,8 @@ def unite(
     # the union's cut panels are triangles: collocate them at their centroid, not at the
     # mean of four corners with one repeated (a third of the way to that corner; a fin
     # root strip's wake strength came out 9x its neighbours' with it)
-    return dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
+    mesh = dataclasses.replace(mesh, centroids=distinct_corner_mean(mesh.quads, mesh.corners))
+    return detour_wakes(mesh)
 
 
 def _clean(verts, quads, origin, comp_of_quad, cleanable_quad):

@@ -9,7 +9,7 @@ import numpy as np
 
 from icecore.geometry import topology
 
-__all__ = ["BodyLine", "MeshError", "PanelMesh", "TrailingEdge"]
+__all__ = ["BodyLine", "MeshError", "PanelMesh", "TrailingEdge", "WakeDetour"]
 
 
 class MeshError(ValueError):
@@ -38,6 +38,26 @@ class BodyLine:
 
 
 @dataclass(frozen=True, eq=False)
+class WakeDetour:
+    """Where a strip's wake bends to pass a body that lies in its way downstream
+    (:func:`icecore.geometry.bodywake.detour_wakes`): the paths of its two edges.
+
+    Attributes
+    ----------
+    strip : int
+        The trailing-edge strip whose wake this is.
+    start, end : (K, 3) float64
+        The paths of the wake's edges from the strip's ``start`` and ``end`` downstream, m,
+        through the same K stations; beyond the last point the wake runs on straight
+        (:func:`icecore.flow.problem.wake_panels`).
+    """
+
+    strip: int
+    start: np.ndarray
+    end: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class TrailingEdge:
     """The Kutta edge of a lifting surface, one segment per spanwise strip.
 
@@ -51,6 +71,8 @@ class TrailingEdge:
     body_lines : tuple of BodyLine
         Strips whose wake's inboard edge runs along a body (a wing root on a fuselage):
         the wake fills the space between the strip's own wake and the body line.
+    detours : tuple of WakeDetour
+        Strips whose wake bends round a body downstream instead of running straight.
     """
 
     start: np.ndarray
@@ -58,6 +80,7 @@ class TrailingEdge:
     upper: np.ndarray
     lower: np.ndarray
     body_lines: tuple[BodyLine, ...] = ()
+    detours: tuple[WakeDetour, ...] = ()
 
     @property
     def n_strips(self) -> int:
@@ -67,9 +90,12 @@ class TrailingEdge:
     def wake_strip(self) -> np.ndarray:
         """(W,) int64: the strip each wake panel takes its strength from, in the order
         :func:`icecore.flow.problem.wake_panels` builds them (one panel a strip, then each
-        body line's panels: one between consecutive line points, and one downstream)."""
+        body line's panels: one between consecutive line points, and one downstream; then
+        each detour's panels after its strip's first: one per further step of its path,
+        and one downstream)."""
         per_line = [np.full(line.points.shape[0], line.strip) for line in self.body_lines]
-        return np.concatenate([np.arange(self.n_strips), *per_line]).astype(np.int64)
+        per_detour = [np.full(d.start.shape[0] - 1, d.strip) for d in self.detours]
+        return np.concatenate([np.arange(self.n_strips), *per_line, *per_detour]).astype(np.int64)
 
     @property
     def wake_upper(self) -> np.ndarray:
