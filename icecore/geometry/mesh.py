@@ -40,7 +40,7 @@ class BodyLine:
 @dataclass(frozen=True, eq=False)
 class WakeDetour:
     """Where a strip's wake bends to pass a body that lies in its way downstream
-    (:func:`icecore.geometry.bodywake.detour_wakes`): the paths of its two edges.
+    (:func:`icecore.geometry.detour.detour_wakes`): the paths of its two edges.
 
     Attributes
     ----------
