@@ -53,9 +53,9 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
     for i, (c, mesh) in enumerate(zip(spec.components, meshes)):
         if isinstance(c, SurfaceSpec):
             others = [m for k, m in enumerate(meshes) if k != i]
-            junction = root_junction(c, mesh, others)
-            if junction is not None:
-                mesh = surface_mesh(c, junction)
+            root, tip = root_junction(c, mesh, others)
+            if root is not None or tip is not None:
+                mesh = surface_mesh(c, root, tip)
         if getattr(c, "mirror", False):
             out.append((f"{c.name}_r", mesh))
             out.append((f"{c.name}_l", mirror_mesh(mesh, f"{c.name}_l")))
@@ -66,11 +66,13 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
 
 def root_junction(
     spec: SurfaceSpec, mesh: PanelMesh, others: Sequence[PanelMesh]
-) -> np.ndarray | None:
-    """Where a lifting surface leaves the bodies its root is buried in: for each chordwise
-    node, the largest |y| (m, in the surface's own span coordinate) at which its spanwise
-    line of panel edges pierces another component within the inner half of the span.
-    None where some node's line pierces none (the root is not buried along its whole chord).
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Where a lifting surface leaves the bodies its root and its tip are buried in: for
+    each chordwise node, the largest |y| (m, in the surface's own span coordinate) at which
+    its spanwise line of panel edges pierces another component within the inner half of
+    the span, and the smallest within the outer half (a pylon's tip in its nacelle, a
+    fin's in a T-tail).  Either is None where some node's line pierces none (that end is
+    not buried along its whole chord).
 
     ``mesh`` is the surface's :func:`surface_mesh` (its strip panels first, strip by
     strip, in :func:`icecore.geometry.wing.wing_mesh`'s order)."""
@@ -80,7 +82,8 @@ def root_junction(
     a = mesh.corners[:n_strip, 0]
     b = mesh.corners[:n_strip, 1]
     chord_node = np.arange(n_strip) % w.n_chord
-    side = np.full(w.n_chord, -np.inf)
+    root = np.full(w.n_chord, -np.inf)
+    tip = np.full(w.n_chord, np.inf)
     for other in others:
         tris, _ = _triangles(other.quads)
         t = other.vertices[tris]  # (T, 3, 3)
@@ -91,8 +94,13 @@ def root_junction(
         seg, pts = _pierce(a[near], b[near], t)
         y = surface_span_coordinate(spec, pts)
         inner = y < 0.5 * w.span
-        np.maximum.at(side, chord_node[near[seg[inner]]], y[inner])
-    return side if np.all(np.isfinite(side)) else None
+        node = chord_node[near[seg]]
+        np.maximum.at(root, node[inner], y[inner])
+        np.minimum.at(tip, node[~inner], y[~inner])
+    return (
+        root if np.all(np.isfinite(root)) else None,
+        tip if np.all(np.isfinite(tip)) else None,
+    )
 
 
 def _pierce(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -52,12 +52,15 @@ def _rotation(incidence_deg: float, roll_deg: float) -> np.ndarray:
     return roll @ pitch
 
 
-def surface_mesh(spec: SurfaceSpec, junction: np.ndarray | None = None) -> PanelMesh:
+def surface_mesh(
+    spec: SurfaceSpec, junction: np.ndarray | None = None, tip: np.ndarray | None = None
+) -> PanelMesh:
     """The lifting surface's closed mesh, placed on the aircraft (its trailing edge moved
     with it).  ``mirror`` is not applied here (see :func:`mirror_mesh`).  ``junction``
-    (n_chord,) m, in the surface's own span coordinate: where each chordwise node's line
-    leaves the body its root is buried in (:func:`icecore.geometry.wing.span_stations`)."""
-    base = wing_mesh(spec.wing, junction)
+    and ``tip`` (n_chord,) m, in the surface's own span coordinate: where each chordwise
+    node's line leaves the body its root, or enters the body its tip, is buried in
+    (:func:`icecore.geometry.wing.span_stations`)."""
+    base = wing_mesh(spec.wing, junction, tip)
     rot = _rotation(spec.incidence_deg, spec.roll_deg)
     pos = np.asarray(spec.position, dtype=float)
 

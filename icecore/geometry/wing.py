@@ -59,7 +59,9 @@ def _named_airfoil(name: str, n_half: int, spacing: str) -> af.Airfoil:
 JUNCTION_MARGIN = 0.05
 
 
-def span_stations(spec: WingSpec, junction: np.ndarray | None = None) -> np.ndarray:
+def span_stations(
+    spec: WingSpec, junction: np.ndarray | None = None, tip: np.ndarray | None = None
+) -> np.ndarray:
     """Section stations y (m), root to tip, or tip to tip with ``mirror``.
 
     ``junction`` (n_chord,) m: for each chordwise node, the |y| at which its spanwise line
@@ -70,13 +72,20 @@ def span_stations(spec: WingSpec, junction: np.ndarray | None = None) -> np.ndar
     inboard of it, from the root, and the strips outboard keep their stations.  Where a
     body cuts a whole strip instead, the boolean's triangles are as long as the strip is
     wide and as narrow as a nose panel, which the field's linear doublets read badly
-    (``docs/aircraft.md``, "The wing root")."""
+    (``docs/aircraft.md``, "The wing root").  ``tip`` (n_chord,) m: the same where the
+    tip is buried in a body (the |y| at which each node's line enters it), with the
+    station inboard of the body's side and the narrow strip beyond it, to the tip."""
     y = spec.span * _distribution(spec, spec.n_span)
+    quarter = 0.25 * spec.span / spec.n_span
     if junction is not None:
         side = _side(spec, junction)
-        quarter = 0.25 * spec.span / spec.n_span
         if side.max() + quarter < spec.span:
             y = np.concatenate([[0.0], [float(side.max())], y[y > side.max() + quarter]])
+    if tip is not None:
+        side = _side(spec, tip, -1.0)
+        inner = y[y < side.min() - quarter]
+        if inner.size > 1 or (inner.size == 1 and junction is None):
+            y = np.concatenate([inner, [float(side.min())], [spec.span]])
     if spec.mirror:
         y = np.concatenate([-y[:0:-1], y])
     return y
@@ -89,9 +98,11 @@ def _distribution(spec: WingSpec, n: int) -> np.ndarray:
     return s
 
 
-def _side(spec: WingSpec, junction: np.ndarray) -> np.ndarray:
-    """Where each node of the station along a body's side goes, |y| m (:func:`span_stations`)."""
-    return np.asarray(junction, dtype=float) + JUNCTION_MARGIN * spec.span / spec.n_span
+def _side(spec: WingSpec, junction: np.ndarray, outward: float = 1.0) -> np.ndarray:
+    """Where each node of the station along a body's side goes, |y| m (:func:`span_stations`):
+    ``outward`` +1 at the root (the station outboard of the body), -1 at the tip."""
+    margin = JUNCTION_MARGIN * spec.span / spec.n_span
+    return np.asarray(junction, dtype=float) + outward * margin
 
 
 def _section(spec: WingSpec, foil, y: float) -> np.ndarray:
@@ -120,18 +131,23 @@ def leading_edge(spec: WingSpec, y: float, foil=None) -> np.ndarray:
     return sec[int(np.argmin(sec[:, 0]))]
 
 
-def wing_mesh(spec: WingSpec, junction: np.ndarray | None = None) -> PanelMesh:
+def wing_mesh(
+    spec: WingSpec, junction: np.ndarray | None = None, tip: np.ndarray | None = None
+) -> PanelMesh:
     """Panel the wing described by ``spec``; see the module docstring for conventions.
-    ``junction`` (n_chord,) m: a body's side at the root (:func:`span_stations`)."""
+    ``junction`` and ``tip`` (n_chord,) m: a body's side at the root and at the tip
+    (:func:`span_stations`)."""
     foil = section_airfoil(spec)
     nc = spec.n_chord
     half = nc // 2
-    ys = span_stations(spec, junction)
+    ys = span_stations(spec, junction, tip)
     ns = ys.size - 1
     verts = [_section(spec, foil, y) for y in ys]
-    if junction is not None:
-        side = _side(spec, junction)
-        for j in np.flatnonzero(np.isclose(np.abs(ys), side.max(), rtol=0.0, atol=1e-12)):
+    for where, outward, pick in ((junction, 1.0, np.max), (tip, -1.0, np.min)):
+        if where is None:
+            continue
+        side = _side(spec, where, outward)
+        for j in np.flatnonzero(np.isclose(np.abs(ys), pick(side), rtol=0.0, atol=1e-12)):
             sign = math.copysign(1.0, ys[j])
             verts[j] = np.array([_section(spec, foil, sign * side[k])[k] for k in range(nc)])
     vertices = np.concatenate(verts)

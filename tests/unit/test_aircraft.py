@@ -160,6 +160,25 @@ def test_wing_root_starts_whole_at_the_body_side():
         assert np.array_equal(y[2:], nominal[1 + dropped :])
 
 
+def test_a_tip_buried_in_a_nacelle_gets_a_station_beside_it():
+    from icecore.geometry.wing import JUNCTION_MARGIN, span_stations
+
+    # the thesis wing-body's pylon ends inside its nacelle: the nacelle trims only the
+    # narrow strip outboard of the station along its side, and the strip inboard is whole
+    spec = AircraftSpec.thesis_wing_body()
+    pylon = next(c for c in spec.components if c.name == "pylon")
+    mesh = aircraft_mesh(spec)
+    te = mesh.trailing_edge
+    on_pylon = mesh.component[te.upper] == mesh.component_names.index("pylon")
+    width = np.linalg.norm(te.end - te.start, axis=1)[on_pylon]
+    margin = JUNCTION_MARGIN * pylon.wing.span / pylon.wing.n_span
+    assert width[-1] < 2 * margin and width[:-1].min() > 0.5 * pylon.wing.span / pylon.wing.n_span
+    nominal = span_stations(pylon.wing)
+    y = span_stations(pylon.wing, None, np.array([2.4, 2.3]))
+    assert y[-2] == pytest.approx(2.3 - margin) and y[-1] == nominal[-1]
+    assert np.array_equal(y[:-2], nominal[nominal < 2.3 - margin - 0.25 * nominal[1]])
+
+
 def test_a_trimmed_quads_two_triangles_merge_back_when_convex():
     from icecore.geometry.aircraft import _pair_quad
 
