@@ -94,6 +94,7 @@ def attach_wakes(
             if first is None:
                 continue
             lines.append(BodyLine(strip=s, at_start=at_start, points=points[first:].copy()))
+    quads, origin, body = _conform(verts, quads, origin, body, crossing)
     if not lines and not line_edges:
         return verts, quads, origin, te, []
     te = TrailingEdge(te.start, te.end, te.upper, te.lower, body_lines=tuple(lines))
@@ -205,6 +206,33 @@ def _split(verts, quads, origin, body, which, junction, n, tol, crossing):
         origin = np.concatenate([origin, np.asarray(out_origin, dtype=np.int64)])
         body = np.concatenate([body, np.asarray(out_body, dtype=np.int64)])
     return verts, quads, origin, body
+
+
+def _conform(verts, quads, origin, body, crossing):
+    """Split the panels that still hold an edge a plane put a vertex on: where a line
+    stops short of the other half's (a single pylon's reaching y = 0, a plane that cuts a
+    nacelle round to ahead of the junction) the neighbour beyond was not split, and the
+    vertex would leave a hole in the surface there."""
+    quads, origin, body = list(quads), list(origin), list(body)
+    todo = list(range(len(quads)))
+    while todo:
+        p = todo.pop()
+        ring = _ring(quads[p])
+        for k, a in enumerate(ring):
+            b = ring[(k + 1) % len(ring)]
+            c = crossing.get((a, b) if a < b else (b, a))
+            if c is not None and c < verts.shape[0]:
+                # start at the new vertex: the first piece is then a whole quad
+                pieces = _quads_of([c, *ring[k + 1 :], *ring[: k + 1]])
+                quads[p] = np.asarray(pieces[0], dtype=np.int64)
+                todo.append(p)  # another of its edges may hold a vertex too
+                for q in pieces[1:]:
+                    todo.append(len(quads))
+                    quads.append(np.asarray(q, dtype=np.int64))
+                    origin.append(origin[p])
+                    body.append(body[p])
+                break
+    return np.asarray(quads, dtype=np.int64), np.asarray(origin), np.asarray(body)
 
 
 def _walk(verts, quads, body, which, junction, n, tol) -> list[int]:

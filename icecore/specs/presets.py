@@ -133,9 +133,11 @@ def thesis_wing_body() -> dict[str, Any]:
         ),
         SurfaceSpec(
             name="pylon",
-            wing=WingSpec(span=2.8, root_chord=1.5, n_span=4, **tail),
+            # from the fuselage's side, its root buried along the whole chord (the tail
+            # cone's radius is 0.49 m at its trailing edge), up to the nacelle's axis
+            wing=WingSpec(span=2.8, root_chord=1.5, n_span=4, dihedral_deg=6.1, **tail),
             # behind the fan face, so its tip ends inside the engine, clear of the duct
-            position=(6.7, 0.2, 0.5),
+            position=(6.7, 0.2, 0.2),
         ),
     ]
     data = {

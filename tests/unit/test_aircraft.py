@@ -163,8 +163,9 @@ def test_wing_root_starts_whole_at_the_body_side():
 def test_a_tip_buried_in_a_nacelle_gets_a_station_beside_it():
     from icecore.geometry.wing import JUNCTION_MARGIN, span_stations
 
-    # the thesis wing-body's pylon ends inside its nacelle: the nacelle trims only the
-    # narrow strip outboard of the station along its side, and the strip inboard is whole
+    # the thesis wing-body's pylon runs from inside the fuselage to inside its nacelle:
+    # the bodies trim only the narrow strips beyond the stations along their sides, and
+    # the strips between are whole
     spec = AircraftSpec.thesis_wing_body()
     pylon = next(c for c in spec.components if c.name == "pylon")
     mesh = aircraft_mesh(spec)
@@ -172,7 +173,13 @@ def test_a_tip_buried_in_a_nacelle_gets_a_station_beside_it():
     on_pylon = mesh.component[te.upper] == mesh.component_names.index("pylon")
     width = np.linalg.norm(te.end - te.start, axis=1)[on_pylon]
     margin = JUNCTION_MARGIN * pylon.wing.span / pylon.wing.n_span
-    assert width[-1] < 2 * margin and width[:-1].min() > 0.5 * pylon.wing.span / pylon.wing.n_span
+    assert max(width[0], width[-1]) < 2 * margin
+    assert width[1:-1].min() > 0.5 * pylon.wing.span / pylon.wing.n_span
+    # the root's wake runs along the tail cone to y = 0, where no other half's line goes
+    # on: the fuselage panels beyond the line's end are split too, and the surface is closed
+    root = np.flatnonzero(on_pylon)[0]
+    line = next(b for b in te.body_lines if b.strip == root)
+    assert abs(line.points[-1, 1]) < 1e-9 and mesh.closed
     nominal = span_stations(pylon.wing)
     y = span_stations(pylon.wing, None, np.array([2.4, 2.3]))
     assert y[-2] == pytest.approx(2.3 - margin) and y[-1] == nominal[-1]
