@@ -67,12 +67,12 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
 def root_junction(
     spec: SurfaceSpec, mesh: PanelMesh, others: Sequence[PanelMesh]
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Where a lifting surface leaves the bodies its root and its tip are buried in: for
-    each chordwise node, the largest |y| (m, in the surface's own span coordinate) at which
-    its spanwise line of panel edges pierces another component within the inner half of
-    the span, and the smallest within the outer half (a pylon's tip in its nacelle, a
-    fin's in a T-tail).  Either is None where some node's line pierces none (that end is
-    not buried along its whole chord).
+    """Where a lifting surface leaves the body its root is buried in, and enters the body
+    its tip is buried in (a pylon's in its nacelle, a fin's in a T-tail): for each
+    chordwise node, the |y| (m, in the surface's own span coordinate) at which its
+    spanwise line of panel edges first leaves a body it starts inside, and last enters
+    one it ends inside.  Either is None where some node's line does not start (end)
+    inside a body: that end is not buried along its whole chord.
 
     ``mesh`` is the surface's :func:`surface_mesh` (its strip panels first, strip by
     strip, in :func:`icecore.geometry.wing.wing_mesh`'s order)."""
@@ -82,6 +82,7 @@ def root_junction(
     a = mesh.corners[:n_strip, 0]
     b = mesh.corners[:n_strip, 1]
     chord_node = np.arange(n_strip) % w.n_chord
+    inboard = surface_span_coordinate(spec, b) < surface_span_coordinate(spec, a)
     root = np.full(w.n_chord, -np.inf)
     tip = np.full(w.n_chord, np.inf)
     for other in others:
@@ -91,21 +92,30 @@ def root_junction(
         near = np.flatnonzero(np.all((np.minimum(a, b) <= hi) & (np.maximum(a, b) >= lo), axis=1))
         if near.size == 0:
             continue
-        seg, pts = _pierce(a[near], b[near], t)
+        seg, pts, exits = _pierce(a[near], b[near], t)
         y = surface_span_coordinate(spec, pts)
-        inner = y < 0.5 * w.span
+        exits = exits ^ inboard[near[seg]]  # leaving the body, going outward along the span
         node = chord_node[near[seg]]
-        np.maximum.at(root, node[inner], y[inner])
-        np.minimum.at(tip, node[~inner], y[~inner])
+        for k in np.unique(node):
+            on = np.flatnonzero(node == k)
+            first, last = on[np.argmin(y[on])], on[np.argmax(y[on])]
+            if exits[first]:
+                root[k] = max(root[k], y[first])
+            if not exits[last]:
+                tip[k] = min(tip[k], y[last])
     return (
         root if np.all(np.isfinite(root)) else None,
         tip if np.all(np.isfinite(tip)) else None,
     )
 
 
-def _pierce(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _pierce(
+    a: np.ndarray, b: np.ndarray, tris: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the segments a -> b (S, 3) cross the triangles (T, 3, 3) (Moller-Trumbore,
-    every pair): each crossing's segment (n,) and point (n, 3).  Dot products are written
+    every pair): each crossing's segment (n,), point (n, 3) and whether it leaves the
+    surface (n,) (crosses along the outward normal of a triangle wound counter-clockwise
+    seen from outside).  Dot products are written
     out, not left to ``einsum`` or BLAS, whose rounding may depend on the arrays' memory
     alignment: the mesh, and every footprint after it, must have the same bits in every
     process."""
@@ -116,7 +126,7 @@ def _pierce(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray,
     d = b - a
     e1 = tris[:, 1] - tris[:, 0]
     e2 = tris[:, 2] - tris[:, 0]
-    segs, pts = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 3))]
+    segs, pts, exits = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 3))], [np.zeros(0, bool)]
     for lo in range(0, len(a), 256):
         dd = d[lo : lo + 256, None, :]
         pv = np.cross(dd, e2[None])
@@ -134,7 +144,8 @@ def _pierce(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray,
         si, _ = np.nonzero(hit)
         segs.append(lo + si)
         pts.append(a[lo + si] + r[hit][:, None] * d[lo + si])
-    return np.concatenate(segs), np.concatenate(pts)
+        exits.append(det[hit] < 0.0)  # det = -d . (e1 x e2)
+    return np.concatenate(segs), np.concatenate(pts), np.concatenate(exits)
 
 
 def _reference(spec: AircraftSpec) -> dict:

@@ -84,8 +84,9 @@ def aft_engine_jet() -> dict[str, Any]:
         ),
         SurfaceSpec(
             name="pylon",
-            wing=WingSpec(span=1.0, root_chord=1.6, n_span=2, **{**tail, "n_chord": 24}),
-            position=(12.3, 0.5, 0.35),
+            # from inside the fuselage to inside the nacelle, 0.1 m behind its fan face
+            wing=WingSpec(span=1.0, root_chord=1.5, n_span=2, **{**tail, "n_chord": 24}),
+            position=(12.4, 0.5, 0.35),
             mirror=True,
         ),
     ]

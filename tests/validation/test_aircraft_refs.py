@@ -160,9 +160,9 @@ def test_lifting_surfaces_neutral_point_vs_vortex_lattice(surfaces):
     t, r = surfaces["total"], vlm_thick()
     assert t["x_np"] == pytest.approx(r["x_np"], abs=0.06)
     # pins
-    assert t["CL_alpha"] == pytest.approx(5.4764, rel=2e-3)
-    assert t["CM_alpha"] == pytest.approx(-4.0807, rel=2e-3)
-    assert t["tail_share"] == pytest.approx(0.08437, rel=2e-3)
+    assert t["CL_alpha"] == pytest.approx(5.4751, rel=2e-3)
+    assert t["CM_alpha"] == pytest.approx(-4.0825, rel=2e-3)
+    assert t["tail_share"] == pytest.approx(0.08441, rel=2e-3)
 
 
 @pytest.mark.slow
@@ -206,10 +206,10 @@ def test_whole_aircraft_vs_aerobuildup(jet, surfaces):
     # and the body moves the NP forward of the surfaces-only VLM's
     assert t["x_np"] < VLM["x_np"]
     # pins
-    assert t["CL_alpha"] == pytest.approx(5.8616, rel=2e-3)
-    assert t["CM_alpha"] == pytest.approx(-3.6679, rel=2e-3)
-    assert t["tail_share"] == pytest.approx(0.07076, rel=2e-3)
-    assert jet["fuselage"]["CL_alpha"] == pytest.approx(0.6997, rel=2e-3)
+    assert t["CL_alpha"] == pytest.approx(5.8524, rel=2e-3)
+    assert t["CM_alpha"] == pytest.approx(-3.6555, rel=2e-3)
+    assert t["tail_share"] == pytest.approx(0.07116, rel=2e-3)
+    assert jet["fuselage"]["CL_alpha"] == pytest.approx(0.6944, rel=2e-3)
 
 
 @pytest.mark.slow
@@ -219,4 +219,4 @@ def test_static_margin_is_plausible(jet):
     # statically stable over the whole CG range, and within 5-30 % MAC at mid range
     assert min(margins) > 0.05
     assert 0.05 < np_mac - np.mean(CG_RANGE_MAC) < 0.30
-    assert np_mac == pytest.approx(0.4973, abs=2e-3)  # pin (NP 8.852 m)
+    assert np_mac == pytest.approx(0.4963, abs=2e-3)  # pin (NP 8.849 m)
