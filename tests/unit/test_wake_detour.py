@@ -12,23 +12,14 @@ from icecore.geometry import detour
 
 
 def wing_nacelle(r: int) -> ic.AircraftSpec:
-    """A wing with a nacelle behind it whose lip's lower edge lies on the wing's chord
-    plane, as on the thesis wing-body; ``r`` scales every panel count."""
+    """A wing with the thesis wing-body's nacelle behind it, whose lip's lower edge lies on
+    the wing's chord plane; ``r`` scales every panel count."""
+    (nacelle,) = [c for c in ic.AircraftSpec.thesis_wing_body().components if c.kind == "nacelle"]
     return ic.AircraftSpec(
         name="wing and nacelle",
         components=[
             ic.SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=24 * r, n_span=6 * r)),
-            ic.NacelleSpec(
-                position=(6.0, 3.0, 0.5),
-                length=2.5,
-                highlight_radius=0.5,
-                max_radius=0.6,
-                fan_radius=0.43,
-                exit_radius=0.42,
-                fan_depth=0.5,
-                n_meridian=16 * r,
-                n_around=12 * r,
-            ),
+            nacelle.replace(n_meridian=16 * r, n_around=12 * r),
         ],
     )
 
