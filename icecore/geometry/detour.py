@@ -12,8 +12,9 @@ at the lower level.  The bend is a cosine ramp ten times as long as its depth (a
 of 9 degrees at most) that ends one clearance ahead of the body.  The drop is a function
 of the point along the trailing edge alone, so neighbouring strips share their edges and
 no free vortex line appears between them; strips whose edges need no drop keep their
-straight wakes.  Where the bend does not fit between the trailing edge and the body, or
-its path would enter a body, the strip's wake stops before the body instead
+straight wakes.  Where the bend does not fit between the trailing edge and the body, its
+path would enter a body, or a strip it moves also sheds along a body line, the strips'
+wakes stop before the body instead
 (:func:`icecore.flow.problem.wake_panels`).
 """
 
@@ -149,6 +150,8 @@ def _detours_round(mesh, comp, strips, tris, panel) -> dict[int, WakeDetour]:
         return {}
     d_start, d_end = drop[: len(candidates)], drop[len(candidates) :]
     moved = (d_start > 0.0) | (d_end > 0.0)
+    if set(candidates[moved].tolist()) & {line.strip for line in te.body_lines}:
+        return {}  # a body line's wake runs straight along +x beside the strip's own
     x_front = pts[:, 0].min()
     x_b = x_front - clear
     x_a = x_b - RAMP * drop.max()
