@@ -53,7 +53,7 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
     for i, (c, mesh) in enumerate(zip(spec.components, meshes)):
         if isinstance(c, SurfaceSpec):
             others = [m for k, m in enumerate(meshes) if k != i]
-            root, tip = root_junction(c, mesh, others)
+            root, tip = buried_ends(c, mesh, others)
             if root is not None or tip is not None:
                 mesh = surface_mesh(c, root, tip)
         if getattr(c, "mirror", False):
@@ -64,7 +64,7 @@ def component_meshes(spec: AircraftSpec) -> list[tuple[str, PanelMesh]]:
     return out
 
 
-def root_junction(
+def buried_ends(
     spec: SurfaceSpec, mesh: PanelMesh, others: Sequence[PanelMesh]
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Where a lifting surface leaves the body its root is buried in, and enters the body

@@ -187,7 +187,7 @@ def test_a_tip_buried_in_a_nacelle_gets_a_station_beside_it():
 
 
 def test_a_short_pylons_root_is_where_it_leaves_the_fuselage_and_its_tip_the_nacelle():
-    from icecore.geometry.aircraft import root_junction
+    from icecore.geometry.aircraft import buried_ends
     from icecore.geometry.components import fuselage_mesh
 
     # the jet's pylon enters its nacelle within the inner half of its span: the root is
@@ -197,7 +197,7 @@ def test_a_short_pylons_root_is_where_it_leaves_the_fuselage_and_its_tip_the_nac
     fuselage = next(c for c in spec.components if isinstance(c, FuselageSpec))
     nacelle = next(c for c in spec.components if isinstance(c, NacelleSpec))
     others = [fuselage_mesh(fuselage), nacelle_mesh(nacelle)]
-    root, tip = root_junction(pylon, surface_mesh(pylon), others)
+    root, tip = buried_ends(pylon, surface_mesh(pylon), others)
     # the fuselage's side and the nacelle's, from the bodies' own radii along the chord
     gap = nacelle.position[1] - nacelle.max_radius - pylon.position[1]
     assert root.max() < 0.5 * fuselage.width - pylon.position[1] + 0.01
