@@ -1,6 +1,6 @@
 """Where a flight's time goes, by jitted function: the default pieces under Linux ``perf``.
 
-    python bench/perf_flight.py [--n 200] [--repeat 6] [--out /tmp/flight.perf]
+    python bench/perf_flight.py [--n 200] [--repeat 6] [--out /tmp/flight.perf] [--jet Y]
     perf report -i /tmp/flight.perf --no-children --sort sym --stdio
 
 ``perf`` cannot name numba's functions by itself: their code is generated in memory.  This
@@ -8,7 +8,9 @@ script compiles the kernels afresh (a new ``NUMBA_CACHE_DIR``: functions loaded 
 cache carry no LLVM module to take their names from, which costs a few minutes of
 compilation), writes the address of every compiled function to ``/tmp/perf-<pid>.map``
 (the file ``perf report`` reads for code generated at run time), then records the flights
-alone, one thread, with ``perf record -p``.  A function's size in the map is the distance
+alone, one thread, with ``perf record -p``.  ``--jet Y`` flies the pieces of
+``AircraftSpec.aft_engine_jet()`` shed at span station Y (m), plane at the fan faces, in
+place of the default wing's.  A function's size in the map is the distance
 to the next one, so a few per cent of samples can land on the wrong neighbour.  The map
 stays in ``/tmp`` for ``perf report``.
 
@@ -68,9 +70,17 @@ def main():
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=6)
     ap.add_argument("--out", default="/tmp/flight.perf")
+    ap.add_argument("--jet", type=float, default=None)
     args = ap.parse_args()
     numba.set_num_threads(1)
-    spec = ic.StudySpec(n_trajectories=args.n)
+    if args.jet is None:
+        spec = ic.StudySpec(n_trajectories=args.n)
+    else:
+        ac = ic.AircraftSpec.aft_engine_jet()
+        plane_x = round(max(c.position[0] + c.fan_depth for c in ac.nacelles), 3)
+        spec = ic.StudySpec(
+            aircraft=ac, plane_x=plane_x, n_trajectories=args.n, shed=ic.ShedSpec(span_y=args.jet)
+        )
     flow = flow_for(spec)
     flow.fast_field(spec.plane_x, **field_region(spec))
     fly_pieces(spec, 0, args.n, flow)  # compiles every kernel the flight uses

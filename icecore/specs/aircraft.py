@@ -107,8 +107,9 @@ class AircraftSpec(_Spec):
         figures; change them for your aircraft): taper 0.4 (root chord 2.84 m from the
         area and span), dihedral 2.5 deg, washout 2 deg, fuselage 1.75 m across (the cabin
         is 1.55 m wide), nacelle highlight radius 0.42 m and length 2.6 m, fin and
-        tailplane sizes and positions, and the sections (NACA 23012 wing, NACA 0012 tails
-        and pylons: the real sections are not public).  ``fields`` override
+        tailplane sizes and positions (the fin ends inside the tailplane's root section,
+        which sits on it as on the real T-tail), and the sections (NACA 23012 wing,
+        NACA 0012 tails and pylons: the real sections are not public).  ``fields`` override
         :class:`AircraftSpec` fields (e.g. ``components``).
 
         Parameters

@@ -36,6 +36,7 @@ def aft_engine_jet() -> dict[str, Any]:
         mirror=True,
     )
     tail = {"airfoil": "NACA0012", "n_chord": 32}
+    fin_span = 2.645 - 0.3
     components = [
         FuselageSpec(
             length=17.0,
@@ -50,7 +51,18 @@ def aft_engine_jet() -> dict[str, Any]:
         SurfaceSpec(name="wing", wing=wing, position=(6.9, 0.0, -0.55)),
         SurfaceSpec(
             name="fin",
-            wing=WingSpec(span=2.6, root_chord=2.6, taper=0.7, sweep_deg=38.0, n_span=5, **tail),
+            # a T-tail: the fin ends inside the tailplane's root section (15.5-17.0 m at
+            # z = 2.55-2.70 m), its tip chord from x = 15.6 to 16.85 m at z = 2.645 m, so
+            # the tip is buried along its whole chord and gets a station beside the
+            # tailplane's lower surface (docs: aircraft.md, "The fin's tip in the tailplane")
+            wing=WingSpec(
+                span=fin_span,
+                root_chord=2.6,
+                taper=1.25 / 2.6,
+                sweep_deg=math.degrees(math.atan((15.6 - 13.6) / fin_span)),
+                n_span=5,
+                **tail,
+            ),
             position=(13.6, 0.0, 0.3),
             roll_deg=90.0,
         ),

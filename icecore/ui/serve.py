@@ -101,7 +101,7 @@ class Projection:
 
 
 #: The united aircraft mesh over its components' panels (the union's cut triangles, the
-#: body panels split along the wakes, less what the bodies trim away): 9,436 / 7,856 on
+#: body panels split along the wakes, less what the bodies trim away): 9,288 / 7,856 on
 #: ``aft_engine_jet()``, 5,135 / 4,928 on ``thesis_wing_body()`` (whose 10 m wing loses
 #: more of its panels to the body).
 UNION_PANEL_FACTOR = 1.2

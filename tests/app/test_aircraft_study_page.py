@@ -79,7 +79,7 @@ def test_caches_and_cost_key_on_the_whole_aircraft():
     from pages import _cache as cache
 
     jet, body = AircraftSpec.aft_engine_jet(), AircraftSpec.thesis_wing_body()
-    assert abs(aircraft_panels(jet) / 9436 - 1) < 0.05  # the united meshes' counts
+    assert abs(aircraft_panels(jet) / 9288 - 1) < 0.05  # the united meshes' counts
     # the estimate does not know how much of a wing the body swallows: 12 strips a side
     # of the wing-body's 5 m wing, of which the body holds one, 17 % high
     assert abs(aircraft_panels(body) / 5135 - 1) < 0.2

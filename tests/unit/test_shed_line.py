@@ -174,7 +174,7 @@ def test_pieces_start_on_the_leading_edge_of_any_surface(surface, image, flip):
             {"surface": "fin", "line": Line(start=0.3, end=3.0)},
             {},
             r"StudySpec.shed.line.end = 3.0: must keep the shed line on the surface 'fin': "
-            r"0 <= start < end <= span \(2.6\)",
+            r"0 <= start < end <= span \(2.345\)",
         ),
         (
             {"surface": "htail_l", "line": Line(start=0.3, end=2.5)},
@@ -182,10 +182,10 @@ def test_pieces_start_on_the_leading_edge_of_any_surface(surface, image, flip):
             r"shed.line.end = 2.5: must keep the shed line on the surface 'htail_l'",
         ),
         (  # a plane upstream of every shed point (the fin's tip is aft of the fans)
-            {"surface": "fin", "line": Line(start=0.3, end=2.4)},
+            {"surface": "fin", "line": Line(start=0.3, end=2.3)},
             {"plane_x": 12.3},
             r"StudySpec.plane_x = 12.3: must be downstream of the shed point and every point "
-            r"of the shed line \(x > 15.4",
+            r"of the shed line \(x > 15.55",
         ),
         (
             {"surface": "wing", "line": Line(start=1.0, end=6.0)},

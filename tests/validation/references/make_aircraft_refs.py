@@ -104,7 +104,7 @@ def chord_line(s: SurfaceSpec, eta: float) -> tuple[np.ndarray, np.ndarray, floa
 
 def fin_top_eta() -> float:
     """The fin's span fraction at the tail's root leading edge (the T-tail's root lies in
-    the fin's plane, 0.3 m below the fin tip)."""
+    the fin's plane, 4.5 cm below the fin's tip, which ends inside the tailplane)."""
     fin, tail = surface("fin"), surface("htail")
     return (tail.position[2] - fin.position[2]) / fin.wing.span
 
