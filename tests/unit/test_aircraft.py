@@ -204,6 +204,29 @@ def test_a_short_pylons_root_is_where_it_leaves_the_fuselage_and_its_tip_the_nac
     assert tip.min() > gap - 0.01 and tip.max() < pylon.wing.span
 
 
+def test_the_jets_fin_ends_inside_its_tailplane():
+    from icecore.geometry.aircraft import buried_ends
+    from icecore.geometry.components import fuselage_mesh
+
+    # a T-tail: every chordwise node's line of the fin ends inside the tailplane, within
+    # the tailplane's thickness below the fin's tip (2.55-2.70 m above the axis where the
+    # fin meets it); the fin's tip strip is then the narrow one beyond its station
+    spec = AircraftSpec.aft_engine_jet()
+    fin = next(c for c in spec.components if c.name == "fin")
+    htail = next(c for c in spec.components if c.name == "htail")
+    fuselage = next(c for c in spec.components if isinstance(c, FuselageSpec))
+    root, tip = buried_ends(fin, surface_mesh(fin), [fuselage_mesh(fuselage), surface_mesh(htail)])
+    assert root is not None and tip is not None
+    tip_z = fin.position[2] + tip
+    assert tip_z.min() > 2.5 and tip_z.max() < fin.position[2] + fin.wing.span
+    mesh = aircraft_mesh(spec)
+    te = mesh.trailing_edge
+    on_fin = mesh.component[te.upper] == mesh.component_names.index("fin")
+    width = np.linalg.norm(te.end - te.start, axis=1)[on_fin]
+    strip = fin.wing.span / fin.wing.n_span
+    assert width[-1] < 0.1 * strip and width[1:-1].min() > 0.5 * strip
+
+
 def test_a_trimmed_quads_two_triangles_merge_back_when_convex():
     from icecore.geometry.aircraft import _pair_quad
 
