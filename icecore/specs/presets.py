@@ -54,7 +54,7 @@ def aft_engine_jet() -> dict[str, Any]:
             # a T-tail: the fin ends inside the tailplane's root section (15.5-17.0 m at
             # z = 2.55-2.70 m), its tip chord from x = 15.6 to 16.85 m at z = 2.645 m, so
             # the tip is buried along its whole chord and gets a station beside the
-            # tailplane's lower surface (docs: aircraft.md, "The fin's tip in the tailplane")
+            # tailplane's lower surface (docs: aircraft.md, "Presets")
             wing=WingSpec(
                 span=fin_span,
                 root_chord=2.6,
