@@ -155,10 +155,22 @@ def _vertex_stencil(mesh: PanelMesh) -> tuple[np.ndarray, np.ndarray]:
     return j, _lsq_weights(dl * scale * wgt, dm * scale * wgt, wgt, l, mvec)
 
 
+#: A stencil whose offsets all lie within this sine of one direction sees that direction
+#: only (a panel between two cuts, whose neighbours are the two along the strip between
+#: them): its gradient is taken along that direction alone.
+ONE_DIRECTION_SINE = 0.02
+
+
 def _lsq_weights(dl, dm, wgt, l, mvec):
     """Weights (n, K, 3) of the tangential least-squares gradient from weighted offset
     rows (n, K) ``dl``, ``dm`` (in the frame l, m), each row's value difference to be
-    multiplied by ``wgt``; a tiny ridge keeps a one-direction stencil finite."""
+    multiplied by ``wgt``; a tiny ridge keeps a one-direction stencil finite.
+
+    A stencil that sees one direction only (:data:`ONE_DIRECTION_SINE`) gets the
+    least-squares gradient along it and none across it: between two body lines that
+    close on a tail's apex, the two neighbours along the strip are a hair off its axis,
+    and the full solve would read the strip's own change along it as a gradient across
+    it, divided by that hair."""
     a11 = (dl * dl).sum(1)
     a12 = (dl * dm).sum(1)
     a22 = (dm * dm).sum(1)
@@ -166,4 +178,16 @@ def _lsq_weights(dl, dm, wgt, l, mvec):
     det = (a11 + reg) * (a22 + reg) - a12 * a12
     wl = ((a22 + reg)[:, None] * dl - a12[:, None] * dm) * wgt / det[:, None]
     wm = ((a11 + reg)[:, None] * dm - a12[:, None] * dl) * wgt / det[:, None]
+    # the stencil's main direction (u1, u2), the top eigenvector of its normal matrix
+    theta = 0.5 * np.arctan2(2.0 * a12, a11 - a22)
+    u1, u2 = np.cos(theta), np.sin(theta)
+    length = np.hypot(dl, dm)
+    across = np.abs(dl * u2[:, None] - dm * u1[:, None])
+    one = np.all(across <= ONE_DIRECTION_SINE * length, axis=1) & np.any(length > 0, axis=1)
+    if np.any(one):
+        along = dl[one] * u1[one, None] + dm[one] * u2[one, None]
+        lam = (along * along).sum(1)
+        w = along * wgt[one] / np.where(lam > 0, lam, 1.0)[:, None]
+        wl[one] = w * u1[one, None]
+        wm[one] = w * u2[one, None]
     return wl[..., None] * l[:, None, :] + wm[..., None] * mvec[:, None, :]
