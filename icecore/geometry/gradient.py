@@ -169,8 +169,8 @@ def _lsq_weights(dl, dm, wgt, l, mvec):
     A stencil that sees one direction only (:data:`ONE_DIRECTION_SINE`) gets the
     least-squares gradient along it and none across it: between two body lines that
     close on a tail's apex, the two neighbours along the strip are a hair off its axis,
-    and the full solve would read the strip's own change along it as a gradient across
-    it, divided by that hair."""
+    and the two-direction solve would read the strip's own change along it as a
+    gradient across it, divided by that hair."""
     a11 = (dl * dl).sum(1)
     a12 = (dl * dm).sum(1)
     a22 = (dm * dm).sum(1)

@@ -36,7 +36,8 @@ def aft_engine_jet() -> dict[str, Any]:
         mirror=True,
     )
     tail = {"airfoil": "NACA0012", "n_chord": 32}
-    fin_span = 2.645 - 0.3
+    fin_root = (13.6, 0.0, 0.3)  # the root leading edge, m
+    fin_span = 2.645 - fin_root[2]
     components = [
         FuselageSpec(
             length=17.0,
@@ -59,11 +60,11 @@ def aft_engine_jet() -> dict[str, Any]:
                 span=fin_span,
                 root_chord=2.6,
                 taper=1.25 / 2.6,
-                sweep_deg=math.degrees(math.atan((15.6 - 13.6) / fin_span)),
+                sweep_deg=math.degrees(math.atan((15.6 - fin_root[0]) / fin_span)),
                 n_span=5,
                 **tail,
             ),
-            position=(13.6, 0.0, 0.3),
+            position=fin_root,
             roll_deg=90.0,
         ),
         SurfaceSpec(
