@@ -38,7 +38,7 @@ from . import _cache as cache
 #: The presets, by the label the page shows.
 PRESETS = {
     "Aft-engine jet (Learjet 45 size, ~6,000 panels)": AircraftSpec.aft_engine_jet,
-    "Thesis wing-body (Table 3.2 wing, ~4,200 panels)": AircraftSpec.thesis_wing_body,
+    "Thesis wing-body (Table 3.2 wing, ~7,500 panels)": AircraftSpec.thesis_wing_body,
 }
 #: Mesh files the page reads (the suffixes of :data:`icecore.geometry.meshfile.FORMATS`).
 MESH_TYPES = ["stl", "obj", "vtk", "vtu", "msh"]

@@ -74,7 +74,18 @@ def span_stations(
     wide and as narrow as a nose panel, which the field's linear doublets read badly
     (``docs/aircraft.md``, "The wing root").  ``tip`` (n_chord,) m: the same where the
     tip is buried in a body (the |y| at which each node's line enters it), with the
-    station inboard of the body's side and the narrow strip beyond it, to the tip."""
+    station inboard of the body's side and the narrow strip beyond it, to the tip.  A
+    surface buried at both ends (a pylon between a fuselage and a nacelle) has no free
+    tip: its ``n_span`` strips, spaced as ``span_spacing`` says, fill the span between
+    the two bodies' sides, so that every refinement places its stations alike there
+    (kept where they fall, the stations beside a junction would be 0.3 to 1.25 of a
+    strip wide, by where the bodies cut them: docs/aircraft.md, "The wing root")."""
+    if junction is not None and tip is not None:
+        root, end = float(_side(spec, junction).max()), float(_side(spec, tip, -1.0).min())
+        if root < end:
+            y = root + (end - root) * _distribution(spec, spec.n_span)
+            y = np.concatenate([[0.0], y, [spec.span]])
+            return np.concatenate([-y[:0:-1], y]) if spec.mirror else y
     y = spec.span * _distribution(spec, spec.n_span)
     quarter = 0.25 * spec.span / spec.n_span
     if junction is not None:

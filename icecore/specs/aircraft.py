@@ -144,15 +144,17 @@ class AircraftSpec(_Spec):
 
     @classmethod
     def thesis_wing_body(cls, **fields: Any) -> AircraftSpec:
-        """The thesis's Table 3.2 wing on a fuselage, with an engine at today's inlet.
+        """The thesis's Table 3.2 wing on a fuselage, with two engines, one at today's inlet.
 
         The wing is :class:`WingSpec`'s default (NACA 0012, chord 1 m, 5 m from the root)
         with 12 strips a side instead of 6 and its mirror image (``mirror=True``: a 10 m
         wing through the body), root leading edge at the origin as in the wing-alone
         case.  A fuselage 1.6 m across from x = -4 to 10 m on the wing's chord plane (mid
-        wing).  One through-flow nacelle whose fan (inlet) face is at the collection plane
-        x = 6.5 m, centred on today's inlet disc (y = 3, z = 0.5 m) with its highlight
-        radius equal to the disc's 0.5 m, on a pylon from the rear fuselage.  The shed
+        wing).  Two through-flow nacelles, one each side, whose fan (inlet) faces are at the
+        collection plane x = 6.5 m; the starboard one (``nacelle_r``) is centred on today's
+        inlet disc (y = 3, z = 0.5 m) with its highlight radius equal to the disc's 0.5 m.
+        Each hangs on a pylon from the rear fuselage (a single pylon's root vortex would
+        trail free over the closing tail cone: docs/aircraft.md, "Presets").  The shed
         station (y = 3 m) and the pieces are the wing-alone case's, so the two compare
         directly.
 

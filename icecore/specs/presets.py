@@ -61,7 +61,7 @@ def aft_engine_jet() -> dict[str, Any]:
                 root_chord=2.6,
                 taper=1.25 / 2.6,
                 sweep_deg=math.degrees(math.atan((15.6 - fin_root[0]) / fin_span)),
-                n_span=5,
+                n_span=4,
                 **tail,
             ),
             position=fin_root,
@@ -98,7 +98,7 @@ def aft_engine_jet() -> dict[str, Any]:
         SurfaceSpec(
             name="pylon",
             # from inside the fuselage to inside the nacelle, 0.1 m behind its fan face
-            wing=WingSpec(span=1.0, root_chord=1.5, n_span=2, **{**tail, "n_chord": 24}),
+            wing=WingSpec(span=1.0, root_chord=1.5, n_span=4, **{**tail, "n_chord": 24}),
             position=(12.4, 0.5, 0.35),
             mirror=True,
         ),
@@ -142,6 +142,7 @@ def thesis_wing_body() -> dict[str, Any]:
             fan_radius=0.43,
             exit_radius=0.42,
             fan_depth=0.5,
+            mirror=True,
             n_meridian=36,
             n_around=24,
         ),
@@ -149,9 +150,17 @@ def thesis_wing_body() -> dict[str, Any]:
             name="pylon",
             # from the fuselage's side, its root buried along the whole chord (the tail
             # cone's radius is 0.49 m at its trailing edge), up to the nacelle's axis
-            wing=WingSpec(span=2.8, root_chord=1.5, n_span=4, dihedral_deg=6.1, **tail),
+            wing=WingSpec(
+                span=2.8,
+                root_chord=1.5,
+                n_span=8,
+                span_spacing="cosine",
+                dihedral_deg=6.1,
+                **{**tail, "n_chord": 64},
+            ),
             # behind the fan face, so its tip ends inside the engine, clear of the duct
             position=(6.7, 0.2, 0.2),
+            mirror=True,
         ),
     ]
     data = {

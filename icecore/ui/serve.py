@@ -101,8 +101,8 @@ class Projection:
 
 
 #: The united aircraft mesh over its components' panels (the union's cut triangles, the
-#: body panels split along the wakes, less what the bodies trim away): 9,288 / 7,856 on
-#: ``aft_engine_jet()``, 5,135 / 4,928 on ``thesis_wing_body()`` (whose 10 m wing loses
+#: body panels split along the wakes, less what the bodies trim away): 9,432 / 8,080 on
+#: ``aft_engine_jet()``, 7,454 / 6,912 on ``thesis_wing_body()`` (whose 10 m wing loses
 #: more of its panels to the body).
 UNION_PANEL_FACTOR = 1.2
 

@@ -79,10 +79,10 @@ def test_caches_and_cost_key_on_the_whole_aircraft():
     from pages import _cache as cache
 
     jet, body = AircraftSpec.aft_engine_jet(), AircraftSpec.thesis_wing_body()
-    assert abs(aircraft_panels(jet) / 9288 - 1) < 0.05  # the united meshes' counts
+    assert abs(aircraft_panels(jet) / 9432 - 1) < 0.05  # the united meshes' counts
     # the estimate does not know how much of a wing the body swallows: 12 strips a side
-    # of the wing-body's 5 m wing, of which the body holds one, 17 % high
-    assert abs(aircraft_panels(body) / 5135 - 1) < 0.2
+    # of the wing-body's 5 m wing, of which the body holds one, 11 % high
+    assert abs(aircraft_panels(body) / 7454 - 1) < 0.2
     a = ic.StudySpec(aircraft=small_aircraft(), velocity_model="exact")
     b = ic.StudySpec(
         aircraft=jet, velocity_model="exact", plane_x=12.3, shed=ic.ShedSpec(span_y=2.0)

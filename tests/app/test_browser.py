@@ -83,7 +83,7 @@ def test_hostile_uploads_are_messages_in_a_real_browser(kernels, tmp_path):
 
 @pytest.mark.slow
 def test_aircraft_page_runs_its_default_after_solve_in_a_real_browser(kernels):
-    """The default preset (``aft_engine_jet()``, 9,288 panels) on a fresh server: Solve,
+    """The default preset (``aft_engine_jet()``, 9,432 panels) on a fresh server: Solve,
     then Run study as the form opens; neither is refused by the run cap, and the risk
     map, the coloured leading edge and the hit map are drawn.  A minute or two here."""
     ARTIFACTS.mkdir(exist_ok=True)

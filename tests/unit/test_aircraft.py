@@ -164,26 +164,35 @@ def test_a_tip_buried_in_a_nacelle_gets_a_station_beside_it():
     from icecore.geometry.wing import JUNCTION_MARGIN, span_stations
 
     # the thesis wing-body's pylon runs from inside the fuselage to inside its nacelle:
-    # the bodies trim only the narrow strips beyond the stations along their sides, and
-    # the strips between are whole
+    # the bodies trim only the narrow strips beyond the stations along their sides
     spec = AircraftSpec.thesis_wing_body()
     pylon = next(c for c in spec.components if c.name == "pylon")
     mesh = aircraft_mesh(spec)
     te = mesh.trailing_edge
-    on_pylon = mesh.component[te.upper] == mesh.component_names.index("pylon")
+    on_pylon = mesh.component[te.upper] == mesh.component_names.index("pylon_r")
     width = np.linalg.norm(te.end - te.start, axis=1)[on_pylon]
     margin = JUNCTION_MARGIN * pylon.wing.span / pylon.wing.n_span
     assert max(width[0], width[-1]) < 2 * margin
-    assert width[1:-1].min() > 0.5 * pylon.wing.span / pylon.wing.n_span
-    # the root's wake runs along the tail cone to y = 0, where no other half's line goes
-    # on: the fuselage panels beyond the line's end are split too, and the surface is closed
+    assert len(width) == pylon.wing.n_span + 2
+    # the root's wake runs along the tail cone to y = 0, where the other pylon's line
+    # meets it: the fuselage panels along the lines are split, and the surface is closed
     root = np.flatnonzero(on_pylon)[0]
     line = next(b for b in te.body_lines if b.strip == root)
     assert abs(line.points[-1, 1]) < 1e-9 and mesh.closed
-    nominal = span_stations(pylon.wing)
-    y = span_stations(pylon.wing, None, np.array([2.4, 2.3]))
+    # buried at the tip alone, the stations inboard stay where they were
+    wing = pylon.wing.replace(span_spacing="uniform")
+    nominal = span_stations(wing)
+    y = span_stations(wing, None, np.array([2.4, 2.3]))
     assert y[-2] == pytest.approx(2.3 - margin) and y[-1] == nominal[-1]
     assert np.array_equal(y[:-2], nominal[nominal < 2.3 - margin - 0.25 * nominal[1]])
+    # buried at both ends, the strips fill the span between the two bodies' sides, spaced
+    # as the spec says (cosine here), whatever the bodies' positions
+    for root_side in (0.3, 0.45):
+        y = span_stations(pylon.wing, np.array([root_side - 0.1, root_side]), np.array([2.4, 2.3]))
+        lo, hi = root_side + margin, 2.3 - margin
+        s = 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, pylon.wing.n_span + 1)))
+        assert y[0] == 0.0 and y[-1] == pylon.wing.span
+        assert np.allclose(y[1:-1], lo + (hi - lo) * s, rtol=0, atol=1e-12)
 
 
 def test_a_short_pylons_root_is_where_it_leaves_the_fuselage_and_its_tip_the_nacelle():

@@ -19,7 +19,7 @@ def wing_nacelle(r: int) -> ic.AircraftSpec:
         name="wing and nacelle",
         components=[
             ic.SurfaceSpec(name="wing", wing=ic.WingSpec(n_chord=24 * r, n_span=6 * r)),
-            nacelle.replace(n_meridian=16 * r, n_around=12 * r),
+            nacelle.replace(mirror=False, n_meridian=16 * r, n_around=12 * r),
         ],
     )
 

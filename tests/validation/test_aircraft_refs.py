@@ -160,16 +160,17 @@ def test_lifting_surfaces_neutral_point_vs_vortex_lattice(surfaces):
     t, r = surfaces["total"], vlm_thick()
     assert t["x_np"] == pytest.approx(r["x_np"], abs=0.06)
     # pins
-    assert t["CL_alpha"] == pytest.approx(5.4884, rel=2e-3)
-    assert t["CM_alpha"] == pytest.approx(-4.1315, rel=2e-3)
-    assert t["tail_share"] == pytest.approx(0.08913, rel=2e-3)
+    assert t["CL_alpha"] == pytest.approx(5.4776, rel=2e-3)
+    assert t["CM_alpha"] == pytest.approx(-4.1121, rel=2e-3)
+    assert t["tail_share"] == pytest.approx(0.08972, rel=2e-3)
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
     reason="with the wing converged spanwise (12 strips a side) icecore's lift slope is "
-    "2.3 % (surfaces) and 2.55 % (wing) below the VLM's scaled by the 2D thickness factor "
+    "2.50 % (surfaces, at the tolerance) and 2.58 % (wing) below the VLM's scaled by the "
+    "2D thickness factor "
     "(1 + 0.77 t/c = 1.068 for the wing): the panel wing gains 4.1 % over the flat VLM, "
     "not 6.8 %; the 2.5 % tolerance allowed 1.4 % for a coarse spanwise mesh the preset "
     "no longer has, and the 2D factor's accuracy on a tapered, swept AR 7.3 wing is not known",
@@ -200,10 +201,10 @@ def test_whole_aircraft_vs_aerobuildup(jet, surfaces):
     # and the body moves the NP forward of the surfaces-only VLM's
     assert t["x_np"] < VLM["x_np"]
     # pins
-    assert t["CL_alpha"] == pytest.approx(5.8647, rel=2e-3)
-    assert t["CM_alpha"] == pytest.approx(-3.6982, rel=2e-3)
-    assert t["tail_share"] == pytest.approx(0.07504, rel=2e-3)
-    assert jet["fuselage"]["CL_alpha"] == pytest.approx(0.6943, rel=2e-3)
+    assert t["CL_alpha"] == pytest.approx(5.8613, rel=2e-3)
+    assert t["CM_alpha"] == pytest.approx(-3.6910, rel=2e-3)
+    assert t["tail_share"] == pytest.approx(0.07516, rel=2e-3)
+    assert jet["fuselage"]["CL_alpha"] == pytest.approx(0.6929, rel=2e-3)
 
 
 @pytest.mark.slow
@@ -213,4 +214,4 @@ def test_static_margin_is_plausible(jet):
     # statically stable over the whole CG range, and within 5-30 % MAC at mid range
     assert min(margins) > 0.05
     assert 0.05 < np_mac - np.mean(CG_RANGE_MAC) < 0.30
-    assert np_mac == pytest.approx(0.5019, abs=2e-3)  # pin (NP 8.861 m)
+    assert np_mac == pytest.approx(0.5011, abs=2e-3)  # pin (NP 8.860 m)
