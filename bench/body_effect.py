@@ -3,7 +3,7 @@ same station, on the wing alone and on ``thesis_wing_body()``.
 
 Both studies use the same seed, so piece i starts from the same point with the same
 attitude, velocity and size in both.  The wing alone is the Table 3.2 case; the
-wing-body is ``AircraftSpec.thesis_wing_body()`` (its nacelle's fan face is at the
+wing-body is ``AircraftSpec.thesis_wing_body()`` (its starboard nacelle's fan face is at the
 collection plane x = 6.5 m, on the old inlet disc y = 3, z = 0.5, r = 0.5).  Both fly the
 tabulated fast field (the default ``velocity_model``).
 
