@@ -40,7 +40,8 @@ class WingSpec(_Spec):
     n_chord : int
         Panels around the whole section (upper + lower), even.
     n_span : int
-        Panels from root to tip of the modelled surface.
+        Panels from root to tip of the modelled surface; on an aircraft, for a surface
+        buried in a body at both ends (a pylon), the panels between the two bodies.
     chord_spacing, span_spacing : str
         Node distribution around the section (``"nose"``: dense at the leading edge,
         see :func:`icecore.geometry.airfoil.stations`) and along the span.
@@ -114,7 +115,7 @@ class WingSpec(_Spec):
         6,
         ge=1,
         le=200,
-        description="panels from root to tip of the modelled surface",
+        description="panels from root to tip of the modelled surface (between the two bodies for a surface buried at both ends)",
     )
     chord_spacing: Literal["cosine", "nose", "uniform"] = Field(
         "nose",

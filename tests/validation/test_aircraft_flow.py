@@ -124,7 +124,7 @@ def test_aircraft_fuselage_lift_is_linear_in_alpha(jet_loads):
     c2, c1, _ = np.polyfit(a, cl, 2)
     assert c1 > 0.0  # the body carries lift over from the wing
     assert abs(c2 * 10.0**2) < 0.1 * abs(c1 * 10.0)
-    assert cl[2] == pytest.approx(0.0553, abs=2e-3)  # regression pin at 5 degrees
+    assert cl[2] == pytest.approx(0.0548, abs=2e-3)  # regression pin at 5 degrees
 
 
 @pytest.mark.slow
