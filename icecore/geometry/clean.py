@@ -27,34 +27,52 @@ are of the same component.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["flip_edges", "merge_slivers", "min_angles"]
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``np.cross`` of two 3-vectors, written out: the same products and differences (so
-    the same bits) without its general-case overhead, which made up most of the flips'
-    time."""
-    return np.array(
-        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
-    )
+# Small-vector arithmetic on 3-tuples of Python floats: the flips test a few thousand
+# pairs of triangles, and numpy's per-call overhead on 3-vectors made up most of their time.
 
 
-def _tri_normal(p: np.ndarray) -> np.ndarray:
-    return _cross(p[1] - p[0], p[2] - p[0])
+def _sub(u, v) -> tuple[float, float, float]:
+    return (u[0] - v[0], u[1] - v[1], u[2] - v[2])
 
 
-def _min_angle(p: np.ndarray) -> float:
-    """Smallest interior angle (radians) of the triangle with corners p (3, 3)."""
-    best = np.pi
+def _add(u, v) -> tuple[float, float, float]:
+    return (u[0] + v[0], u[1] + v[1], u[2] + v[2])
+
+
+def _cross(u, v) -> tuple[float, float, float]:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def _dot(u, v) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _norm(u) -> float:
+    return math.sqrt(_dot(u, u))
+
+
+def _tri_normal(a, b, c) -> tuple[float, float, float]:
+    return _cross(_sub(b, a), _sub(c, a))
+
+
+def _min_angle(a, b, c) -> float:
+    """Smallest interior angle (radians) of the triangle with corners a, b, c."""
+    best = math.pi
+    p = (a, b, c)
     for k in range(3):
-        u = p[(k + 1) % 3] - p[k]
-        v = p[(k + 2) % 3] - p[k]
-        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+        u = _sub(p[(k + 1) % 3], p[k])
+        v = _sub(p[(k + 2) % 3], p[k])
+        nu, nv = _norm(u), _norm(v)
         if nu == 0.0 or nv == 0.0:
             return 0.0
-        best = min(best, float(np.arccos(np.clip(u @ v / (nu * nv), -1.0, 1.0))))
+        best = min(best, math.acos(min(1.0, max(-1.0, _dot(u, v) / (nu * nv)))))
     return best
 
 
@@ -62,9 +80,10 @@ def min_angles(verts: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Smallest interior angle (degrees) of each triangle (a quad with its last corner
     repeated); NaN for a quad."""
     out = np.full(len(quads), np.nan)
-    for p, q in enumerate(quads):
+    v = np.asarray(verts, dtype=np.float64).tolist()
+    for p, q in enumerate(np.asarray(quads).tolist()):
         if q[2] == q[3]:
-            out[p] = np.degrees(_min_angle(verts[q[:3]]))
+            out[p] = math.degrees(_min_angle(v[q[0]], v[q[1]], v[q[2]]))
     return out
 
 
@@ -79,9 +98,15 @@ def _owners(quads: np.ndarray) -> dict[tuple[int, int], int]:
     return {e: p for p, q in enumerate(quads.tolist()) for e in _edges(q)}
 
 
-def _angle(n1: np.ndarray, n2: np.ndarray) -> float:
-    c = float(n1 @ n2) / (np.linalg.norm(n1) * np.linalg.norm(n2))
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+def _angle(n1, n2) -> float:
+    """The angle (degrees) between two vectors."""
+    c = _dot(n1, n2) / (_norm(n1) * _norm(n2))
+    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+
+
+def _gap(a, b, c, d) -> float:
+    """The volume (m^3) of the tetrahedron abcd."""
+    return abs(_dot(_sub(b, a), _cross(_sub(c, a), _sub(d, a)))) / 6.0
 
 
 def flip_edges(
@@ -121,6 +146,7 @@ def flip_edges(
     origin = np.array(origin, dtype=np.int64, copy=True)
     is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
     owner = _owners(quads)
+    V = np.asarray(verts, dtype=np.float64).tolist()
 
     def tri(p):
         return quads[p, :3].tolist()
@@ -134,33 +160,32 @@ def flip_edges(
         d = t2[(t2.index(b) + 2) % 3]
         if c == d or (c, d) in owner or (d, c) in owner:
             return False
-        P = verts
-        n1 = _tri_normal(P[[a, b, c]])
-        n2 = _tri_normal(P[[b, a, d]])
-        m1 = _tri_normal(P[[a, d, c]])
-        m2 = _tri_normal(P[[d, b, c]])
-        if min(np.linalg.norm(m1), np.linalg.norm(m2)) == 0.0:
+        pa, pb, pc, pd = V[a], V[b], V[c], V[d]
+        n1 = _tri_normal(pa, pb, pc)
+        n2 = _tri_normal(pb, pa, pd)
+        m1 = _tri_normal(pa, pd, pc)
+        m2 = _tri_normal(pd, pb, pc)
+        if min(_norm(m1), _norm(m2)) == 0.0:
             return False
         # the new pair lies in the old one's (area-weighted) plane and is not folded
-        mean = n1 + n2
+        mean = _add(n1, n2)
         if _angle(m1, m2) > max_turn_deg:
             return False
         for m in (m1, m2):
-            if _angle(m, mean) > max_turn_deg or m @ n1 <= 0.0 or m @ n2 <= 0.0:
+            if _angle(m, mean) > max_turn_deg or _dot(m, n1) <= 0.0 or _dot(m, n2) <= 0.0:
                 return False
         # and the surface moves little: the gap (the tetrahedron abcd over the pair's area)
-        area = 0.5 * (np.linalg.norm(n1) + np.linalg.norm(n2))
-        vol = abs(float(np.linalg.det(np.array([P[b] - P[a], P[c] - P[a], P[d] - P[a]])))) / 6.0
-        if vol / area > max_gap * np.sqrt(area):
+        area = 0.5 * (_norm(n1) + _norm(n2))
+        if _gap(pa, pb, pc, pd) / area > max_gap * math.sqrt(area):
             return False
-        old = min(_min_angle(P[[a, b, c]]), _min_angle(P[[b, a, d]]))
-        new = min(_min_angle(P[[a, d, c]]), _min_angle(P[[d, b, c]]))
+        old = min(_min_angle(pa, pb, pc), _min_angle(pb, pa, pd))
+        new = min(_min_angle(pa, pd, pc), _min_angle(pd, pb, pc))
         if new <= old * (1.0 + 1e-6) + 1e-12:
             return False
         # the parent covering more of the new pair: the one whose apex lies farther from ab
-        ab = P[b] - P[a]
-        hc = np.linalg.norm(_cross(P[c] - P[a], ab))
-        hd = np.linalg.norm(_cross(P[d] - P[a], ab))
+        ab = _sub(pb, pa)
+        hc = _norm(_cross(_sub(pc, pa), ab))
+        hd = _norm(_cross(_sub(pd, pa), ab))
         o = origin[p1] if hc >= hd else origin[p2]
         for e in ((a, b), (b, c), (c, a)):
             del owner[e]
@@ -227,21 +252,21 @@ def merge_slivers(
     """
     quads = np.array(quads, dtype=np.int64, copy=True)
     origin = np.array(origin, dtype=np.int64, copy=True)
-    P = verts
+    P = np.asarray(verts, dtype=np.float64).tolist()
     is_tri = (quads[:, 2] == quads[:, 3]) & cleanable
     owner = _owners(quads)
 
     def area(p: int) -> float:
-        c = P[quads[p]]
-        return 0.5 * float(np.linalg.norm(_cross(c[2] - c[0], c[3] - c[1])))
+        c = [P[i] for i in quads[p].tolist()]
+        return 0.5 * _norm(_cross(_sub(c[2], c[0]), _sub(c[3], c[1])))
 
     def neighbours(p: int) -> list[int]:
         return [owner[(j, i)] for i, j in _edges(quads[p].tolist()) if (j, i) in owner]
 
-    def convex(q: list[int], normal: np.ndarray) -> bool:
+    def convex(q: list[int], normal) -> bool:
         for k in range(4):
             a, b, c = P[q[k - 1]], P[q[k]], P[q[(k + 1) % 4]]
-            if _cross(c - b, a - b) @ normal <= 0.0:
+            if _dot(_cross(_sub(c, b), _sub(a, b)), normal) <= 0.0:
                 return False
         return True
 
@@ -265,14 +290,13 @@ def merge_slivers(
             d = t2[(t2.index(b) + 2) % 3]
             if d == c:
                 continue
-            n1 = _tri_normal(P[[a, b, c]])
-            n2 = _tri_normal(P[[b, a, d]])
-            normal = n1 + n2
+            n1 = _tri_normal(P[a], P[b], P[c])
+            n2 = _tri_normal(P[b], P[a], P[d])
+            normal = _add(n1, n2)
             if _angle(n1, n2) > max_turn_deg:
                 continue
-            a12 = 0.5 * (np.linalg.norm(n1) + np.linalg.norm(n2))
-            vol = abs(float(np.linalg.det(np.array([P[b] - P[a], P[c] - P[a], P[d] - P[a]]))))
-            if vol / 6.0 / a12 > max_gap * np.sqrt(a12):
+            a12 = 0.5 * (_norm(n1) + _norm(n2))
+            if _gap(P[a], P[b], P[c], P[d]) / a12 > max_gap * math.sqrt(a12):
                 continue
             quad = [a, d, b, c]
             if convex(quad, normal) and (best is None or area(p2) > best[0]):

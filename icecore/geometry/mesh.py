@@ -414,31 +414,29 @@ def _frames(corners: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return np.stack([l, m, normals], axis=1)
 
 
-def _neighbours(q: np.ndarray, cuts: set) -> tuple[np.ndarray, int, int]:
-    n = q.shape[0]
-    owners: dict[tuple[int, int], list[tuple[int, int, bool]]] = {}
-    for p in range(n):
-        for k in range(4):
-            a, b = int(q[p, k]), int(q[p, (k + 1) % 4])
-            if a == b:
-                continue
-            key = (a, b) if a < b else (b, a)
-            owners.setdefault(key, []).append((p, k, a < b))
-    nb = -np.ones((n, 4), dtype=np.int64)
-    boundary = 0
-    misoriented = 0
-    cut_pairs: set[tuple[int, int]] = set()
-    for key, own in owners.items():
-        if len(own) != 2:
-            boundary += 1 if len(own) == 1 else 0
-            misoriented += 1 if len(own) > 2 else 0
-            continue
-        (p0, k0, f0), (p1, k1, f1) = own
-        if f0 == f1:
-            misoriented += 1
-        if key in cuts:
-            cut_pairs.add((min(p0, p1), max(p0, p1)))
-            continue
-        nb[p0, k0] = p1
-        nb[p1, k1] = p0
+def _neighbours(q: np.ndarray, cuts: set) -> tuple[np.ndarray, int, int, set]:
+    """Each panel's neighbour across each side (-1: none, or a cut edge), the counts of
+    open edges and of edges that are shared by more than two sides or by two sides running
+    the same way, and the panel pairs across the cut edges ``cuts`` (sorted vertex
+    pairs)."""
+    topo = topology.edge_topology(q)
+    nb = -np.ones((q.shape[0], 4), dtype=np.int64)
+    count = topo.count
+    pair = np.flatnonzero(count == 2)
+    s0, s1 = topo.first[pair], topo.first[pair] + 1
+    p0, k0 = topo.side_panel[s0], topo.side_slot[s0]
+    p1, k1 = topo.side_panel[s1], topo.side_slot[s1]
+    boundary = int(np.sum(count == 1))
+    misoriented = int(np.sum(count > 2)) + int(
+        np.sum(topo.side_forward[s0] == topo.side_forward[s1])
+    )
+    cut = np.zeros(len(pair), dtype=bool)
+    if cuts and q.size:
+        nv = int(q.max()) + 1
+        keys = np.array([a * nv + b for a, b in cuts if b < nv], dtype=np.int64)
+        edges = topo.edges[pair]
+        cut = np.isin(edges[:, 0] * nv + edges[:, 1], keys)
+    nb[p0[~cut], k0[~cut]] = p1[~cut]
+    nb[p1[~cut], k1[~cut]] = p0[~cut]
+    cut_pairs = {(int(min(a, b)), int(max(a, b))) for a, b in zip(p0[cut], p1[cut])}
     return nb, boundary, misoriented, cut_pairs
