@@ -117,7 +117,7 @@ def aft_engine_jet() -> dict[str, Any]:
 
 
 def thesis_wing_body() -> dict[str, Any]:
-    """The thesis's Table 3.2 wing on a fuselage with an engine at today's inlet, of
+    """The thesis's Table 3.2 wing on a fuselage with two engines, one at today's inlet, of
     :meth:`AircraftSpec.thesis_wing_body`."""
     tail = {"airfoil": "NACA0012", "n_chord": 32}
     components = [
@@ -149,7 +149,10 @@ def thesis_wing_body() -> dict[str, Any]:
         SurfaceSpec(
             name="pylon",
             # from the fuselage's side, its root buried along the whole chord (the tail
-            # cone's radius is 0.49 m at its trailing edge), up to the nacelle's axis
+            # cone's radius is 0.49 m at its trailing edge), up to the nacelle's axis; 8
+            # cosine strips between the two bodies and 64 nodes round the section: the
+            # moment within 0.5 % of 16 strips, and 32 nodes moved it by 2 % (docs:
+            # aircraft.md, "The wing root")
             wing=WingSpec(
                 span=2.8,
                 root_chord=1.5,
