@@ -114,9 +114,15 @@ def _split(verts, quads, origin, body, which, junction, n, tol, crossing):
     p0 = verts[junction]
     side = _side(verts, junction, tol)
     d = (verts - p0) @ n
-    # vertices a hair off the plane go onto it rather than leave a sliver beside it
+    # vertices a hair off the plane go onto it rather than leave a sliver beside it, but
+    # never by more than a tenth of their own shortest edge: on a pointed tail's last
+    # rings the panels are far smaller than the body's, and a hair there would fold a
+    # vertex onto its neighbour
     body_v = np.unique(quads[is_body].ravel())
-    near = body_v[(np.abs(d[body_v]) < 1e-3 * _edge_scale(verts, quads, is_body))]
+    hair = np.minimum(
+        1e-3 * _edge_scale(verts, quads, is_body), 0.1 * _shortest_edge(verts, quads, is_body)
+    )
+    near = body_v[(np.abs(d[body_v]) < hair[body_v])]
     near = near[(verts[near, 0] > p0[0] + tol) & (side * verts[near, 1] >= -tol)]
     verts[near] -= d[near, None] * n[None, :]
     d[near] = 0.0
@@ -294,6 +300,18 @@ def _quads_of(poly: list[int]) -> list[list[int]]:
 
 def _order(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[2]), abs(float(p[1])))
+
+
+def _shortest_edge(verts, quads, is_body) -> np.ndarray:
+    """The shortest nonzero body-panel edge at each vertex (V,) m (inf off the body)."""
+    q = quads[is_body]
+    a, b = q.ravel(), np.roll(q, -1, axis=1).ravel()
+    e = np.linalg.norm(verts[a] - verts[b], axis=1)
+    out = np.full(len(verts), np.inf)
+    keep = e > 0
+    np.minimum.at(out, a[keep], e[keep])
+    np.minimum.at(out, b[keep], e[keep])
+    return out
 
 
 def _edge_scale(verts, quads, is_body) -> float:

@@ -337,3 +337,23 @@ def test_solve_flow_takes_a_list_of_bodies():
     loads = sol.component_loads()
     assert list(loads.index) == ["wing", "sphere", "total"]
     assert loads.loc["total", "CL"] == pytest.approx(loads["CL"].iloc[:2].sum(), rel=1e-12)
+
+
+def test_a_pointed_tail_keeps_its_last_rings_whole_under_the_wing_line():
+    # the wing's root line runs along the tail cone to its apex; its plane pulls body
+    # vertices a hair off it onto it, but at 160 axial panels the last ring is 0.4 mm
+    # across, and a hair of the body's panel size folded a vertex onto its neighbour: the
+    # panels there had two corners 4 microns apart and their Cp ran to -2.5e7
+    base = AircraftSpec.thesis_wing_body()
+    spec = base.replace(
+        components=[
+            c.replace(n_axial=160) if isinstance(c, FuselageSpec) else c for c in base.components
+        ]
+    )
+    mesh = aircraft_mesh(spec)
+    worst = np.inf
+    for p in mesh.panels_of("fuselage"):
+        pts = mesh.vertices[list(dict.fromkeys(mesh.quads[p].tolist()))]
+        d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+        worst = min(worst, d[np.triu_indices(len(pts), 1)].min() / d.max())
+    assert worst > 0.01
