@@ -119,9 +119,12 @@ def _split(verts, quads, origin, body, which, junction, n, tol, crossing):
     # rings the panels are far smaller than the body's, and a hair there would fold a
     # vertex onto its neighbour
     body_v = np.unique(quads[is_body].ravel())
-    hair = np.minimum(
-        1e-3 * _edge_scale(verts, quads, is_body), 0.1 * _shortest_edge(verts, quads, is_body)
-    )
+    ea, eb, length = _body_edges(verts, quads, is_body)
+    shortest = np.full(len(verts), np.inf)
+    np.minimum.at(shortest, ea, length)
+    np.minimum.at(shortest, eb, length)
+    typical = float(np.median(length)) if length.size else 1.0  # the body's panel size
+    hair = np.minimum(1e-3 * typical, 0.1 * shortest)
     near = body_v[(np.abs(d[body_v]) < hair[body_v])]
     near = near[(verts[near, 0] > p0[0] + tol) & (side * verts[near, 1] >= -tol)]
     verts[near] -= d[near, None] * n[None, :]
@@ -302,21 +305,10 @@ def _order(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[2]), abs(float(p[1])))
 
 
-def _shortest_edge(verts, quads, is_body) -> np.ndarray:
-    """The shortest nonzero body-panel edge at each vertex (V,) m (inf off the body)."""
+def _body_edges(verts, quads, is_body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The nonzero sides of the body's panels: their end vertices and lengths (m)."""
     q = quads[is_body]
     a, b = q.ravel(), np.roll(q, -1, axis=1).ravel()
-    e = np.linalg.norm(verts[a] - verts[b], axis=1)
-    out = np.full(len(verts), np.inf)
-    keep = e > 0
-    np.minimum.at(out, a[keep], e[keep])
-    np.minimum.at(out, b[keep], e[keep])
-    return out
-
-
-def _edge_scale(verts, quads, is_body) -> float:
-    """A typical body panel size, m (the median edge length)."""
-    q = quads[is_body]
-    e = np.linalg.norm(verts[q] - verts[np.roll(q, -1, axis=1)], axis=2)
-    e = e[e > 0]
-    return float(np.median(e)) if e.size else 1.0
+    length = np.linalg.norm(verts[a] - verts[b], axis=1)
+    keep = length > 0
+    return a[keep], b[keep], length[keep]

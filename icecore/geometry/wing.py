@@ -80,23 +80,20 @@ def span_stations(
     the two bodies' sides, so that every refinement places its stations alike there
     (kept where they fall, the stations beside a junction would be 0.3 to 1.25 of a
     strip wide, by where the bodies cut them: docs/aircraft.md, "The wing root")."""
-    if junction is not None and tip is not None:
-        root, end = float(_side(spec, junction).max()), float(_side(spec, tip, -1.0).min())
-        if root < end:
-            y = root + (end - root) * _distribution(spec, spec.n_span)
-            y = np.concatenate([[0.0], y, [spec.span]])
-            return np.concatenate([-y[:0:-1], y]) if spec.mirror else y
-    y = spec.span * _distribution(spec, spec.n_span)
-    quarter = 0.25 * spec.span / spec.n_span
-    if junction is not None:
-        side = _side(spec, junction)
-        if side.max() + quarter < spec.span:
-            y = np.concatenate([[0.0], [float(side.max())], y[y > side.max() + quarter]])
-    if tip is not None:
-        side = _side(spec, tip, -1.0)
-        inner = y[y < side.min() - quarter]
-        if inner.size > 1 or (inner.size == 1 and junction is None):
-            y = np.concatenate([inner, [float(side.min())], [spec.span]])
+    root = None if junction is None else float(_side(spec, junction).max())
+    end = None if tip is None else float(_side(spec, tip, -1.0).min())
+    if root is not None and end is not None and root < end:
+        y = root + (end - root) * _distribution(spec, spec.n_span)
+        y = np.concatenate([[0.0], y, [spec.span]])
+    else:
+        y = spec.span * _distribution(spec, spec.n_span)
+        quarter = 0.25 * spec.span / spec.n_span
+        if root is not None and root + quarter < spec.span:
+            y = np.concatenate([[0.0], [root], y[y > root + quarter]])
+        if end is not None:
+            inner = y[y < end - quarter]
+            if inner.size > 1 or (inner.size == 1 and root is None):
+                y = np.concatenate([inner, [end], [spec.span]])
     if spec.mirror:
         y = np.concatenate([-y[:0:-1], y])
     return y
