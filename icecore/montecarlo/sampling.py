@@ -253,10 +253,13 @@ def field_region(spec: StudySpec) -> dict:
     alone, so every chunk, worker and resumed run builds the same field."""
     stations = _surface_stations(spec)
     if stations is not None:
-        # no release grids along the whole edge: on aft_engine_jet() they cost about what
-        # the rest of the set-up does and serve few of the flights' points (41-94 % of
-        # their cells fail the check, where the vortex sheet's strength steps from strip
-        # to strip); the cluster tier serves those points
+        # no release grids along the whole edge: filled where the pieces go, they pass the
+        # check on aft_engine_jet() only with a millimetre lattice across the edge and a
+        # spacing along it of the order of the distance to the surface (the sheet's
+        # strength steps from strip to strip), and each of their points is a tree sum next
+        # to the edge (about 0.2 ms): a study shed along the whole edge then fills them
+        # everywhere, 4.6 times the first study's time (docs/developer/history.md).  The
+        # cluster tier serves those points
         foil = _shed_foil(spec)
         points = np.array([_station_point(spec, float(s), foil) for s in stations])
         return {"release": points, "release_line": None}

@@ -232,8 +232,8 @@ def test_complement_tables_sum_fewer_groups_and_meet_the_contract():
 
 
 def test_tables_filled_where_the_pieces_read_them_fly_as_the_whole_tables():
-    """Issue 19 item 3: the whole-body levels are tabulated where the pieces read them.  A
-    piece that reads a cell not filled yet stops there, the cells the stopped pieces ask
+    """Issue 19 item 3: the whole-body levels and the release grids are tabulated where the
+    pieces read them.  A piece that reads a cell not filled yet stops there, the cells the stopped pieces ask
     for are filled, and they fly on from the step they stopped at.  Flown so on fresh
     tables, a study equals the same study on the whole tables bit for bit, paths
     included, on one thread and on two; and it fills only part of the tables."""
@@ -254,3 +254,8 @@ def test_tables_filled_where_the_pieces_read_them_fly_as_the_whole_tables():
             assert np.array_equal(getattr(x, name), getattr(c, name), equal_nan=True), name
     filled = np.mean(lazy.grid.flags != PENDING)
     assert 0.0 < filled < 0.5 and np.all(whole.grid.flags != PENDING)
+    # the release grids next to the leading edge too: read by the first steps, filled
+    # where read, and the whole of them when completed
+    assert len(lazy.release.flags) and np.all(whole.release.flags != PENDING)
+    assert 0.0 < np.mean(lazy.release.flags != PENDING) < 1.0
+    assert np.mean(lazy.release.flags == 0) > 0.0

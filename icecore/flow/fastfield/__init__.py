@@ -57,7 +57,9 @@ How it is met:
   filled together (their stencils' nodes, their own and their neighbours' centre checks,
   then their flags), and the pieces fly on from that step
   (:func:`icecore.particle.trajectory._run`); :meth:`FastField.velocity` fills the
-  cells its points read first.  A value does not depend on when or with which others it
+  cells its points read first.  The release grids fill the same way
+  (:class:`_LazyFrames`): a release cell not filled yet is asked for after the
+  whole-body cells (:func:`~icecore.flow.kernels.tables.pending_cells`).  A value does not depend on when or with which others it
   was evaluated, so the tables read, and every footprint, equal those of the whole
   tables to the last bit on any number of threads or workers
   (:meth:`FastField.complete` fills them all).  The pieces of a default study read about
@@ -114,6 +116,7 @@ from icecore.flow.fastfield.fill import _BLOCK_CELLS as _BLOCK_CELLS
 from icecore.flow.fastfield.fill import BLOCK
 from icecore.flow.fastfield.fill import _cells_of as _cells_of
 from icecore.flow.fastfield.fill import _LazyField as _LazyField
+from icecore.flow.fastfield.fill import _LazyFrames as _LazyFrames
 from icecore.flow.fastfield.fill import _LazyLevels as _LazyLevels
 from icecore.flow.fastfield.fill import _neighbours as _neighbours
 from icecore.flow.fastfield.fill import _stencil_nodes as _stencil_nodes
@@ -144,7 +147,6 @@ from icecore.flow.fastfield.store import _NodeStore as _NodeStore
 from icecore.flow.fastfield.store import _unique_in as _unique_in
 from icecore.flow.fastfield.tabulation import _needs_check as _needs_check
 from icecore.flow.fastfield.tabulation import _tabulate as _tabulate
-from icecore.flow.fastfield.tabulation import _tabulate_frames as _tabulate_frames
 from icecore.flow.fastfield.tabulation import _tabulate_lattice as _tabulate_lattice
 from icecore.flow.fastfield.tree import (
     ClusterTree,

@@ -191,12 +191,27 @@ def build_fast_field(
         limit,
         _near_lines(grid, wake),
     )
-    release, frames = Grids.empty(), np.zeros((0, 4, 3))
+    release, frames, release_lazy = Grids.empty(), np.zeros((0, 4, 3)), None
     if plan.release:
-        release, rerr = _combine([(c, r.release, r.release_err) for c, r in parts])
-        rflags = _flags(release, rerr, limit) | _frame_near_lines(plan.release, wake)
-        release = dataclasses.replace(release, flags=np.ascontiguousarray(rflags.astype(np.uint8)))
-        frames = parts[0][1].frames
+        # the release grids, filled where points read them as the whole-body grid is
+        rl = parts[0][1].release
+        release = Grids(
+            rl.origin,
+            rl.h,
+            rl.shape,
+            rl.node_off,
+            rl.cell_off,
+            np.zeros((len(rl.node_done), 3)),
+            np.where(rl.full, PENDING, 1).astype(np.uint8),
+        )
+        release_lazy = _LazyField(
+            release,
+            None,
+            [(c, r.release, r.f, None) for c, r in parts],
+            limit,
+            _frame_near_lines(plan.release, wake),
+        )
+        frames = rl.mats
     t_grid = time.perf_counter() - t0
     info = {
         "grid_s": t_grid,
@@ -205,11 +220,6 @@ def build_fast_field(
         "nodes": int(grid.values.shape[0]),
         "h": plan.spacings,
         "release_nodes": int(release.values.shape[0]),
-        "release_flagged_fraction": [
-            float(np.mean(f != 0)) for f in np.split(release.flags, release.cell_off[1:])
-        ]
-        if plan.release
-        else [],
         "basis": coef,
         **plan.info,
     }
@@ -231,6 +241,7 @@ def build_fast_field(
             release=release,
             frames=frames,
             lazy=lazy,
+            release_lazy=release_lazy,
         )
     # cluster tier over the finest box: groups 0 .. own-1 are single clusters, the last
     # one (if any) the rest of the body; each group's share of the budget is equal, since
@@ -278,4 +289,5 @@ def build_fast_field(
         release,
         frames,
         lazy,
+        release_lazy=release_lazy,
     )

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from icecore.flow.fastfield.grids import Grids
-from icecore.flow.fastfield.store import _index_box
+from icecore.flow.fastfield.store import _frame_points
 from icecore.flow.field import FieldTables
 
 
@@ -25,24 +25,34 @@ def _within(c: np.ndarray, a: np.ndarray, ab: np.ndarray, r: float) -> np.ndarra
     return np.sum((c - a - t[..., None] * ab) ** 2, axis=-1) <= r * r
 
 
-def _frame_near_lines(frames: list, wake: FieldTables, reach: float = 1.5) -> np.ndarray:
-    """(cells,) bool: the release grids' cells whose centre lies within ``reach`` of their
-    level's largest step of a wake edge that carries circulation (see
-    :func:`_near_lines`)."""
+def _frame_near_lines(frames: list, wake: FieldTables, reach: float = 1.5):
+    """A function of the release grids' cells (global indices, levels' cells in order)
+    -> (m,) bool: those whose centre lies within ``reach`` of their level's largest step
+    of a wake edge that carries circulation (see :func:`_near_lines`)."""
     a_all, b_all = _live_lines(wake)
     ab_all = b_all - a_all
-    out = []
-    for o, b, n in frames:
-        c = o + (_index_box(np.zeros(3, np.int64), n - 1) + 0.5) @ b.T
-        r = reach * float(np.linalg.norm(b, axis=0).max())
-        near = np.zeros(len(c), dtype=bool)
-        lo, hi = c.min(axis=0) - r, c.max(axis=0) + r
-        for a, ab in zip(a_all, ab_all):
-            if np.any(np.minimum(a, a + ab) > hi) or np.any(np.maximum(a, a + ab) < lo):
-                continue
-            near |= _within(c, a, ab, r)
-        out.append(near)
-    return np.concatenate(out) if out else np.zeros(0, dtype=bool)
+    shape = np.array([n for _, _, n in frames], dtype=np.int64)
+    cell_off = np.cumsum([0] + [int(np.prod(n - 1)) for n in shape[:-1]]).astype(np.int64)
+
+    def near(cells: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(cells), dtype=bool)
+        lev = np.searchsorted(cell_off, cells, side="right") - 1
+        for lv in np.unique(lev):
+            o, b, n = frames[lv]
+            pos = np.flatnonzero(lev == lv)
+            ijk = np.stack(np.unravel_index(cells[pos] - cell_off[lv], tuple(n - 1)), axis=1)
+            c = _frame_points(o, b, ijk, True)
+            r = reach * float(np.linalg.norm(b, axis=0).max())
+            lo, hi = c.min(axis=0) - r, c.max(axis=0) + r
+            hit = np.zeros(len(c), dtype=bool)
+            for a, ab in zip(a_all, ab_all):
+                if np.any(np.minimum(a, a + ab) > hi) or np.any(np.maximum(a, a + ab) < lo):
+                    continue
+                hit |= _within(c, a, ab, r)
+            out[pos] = hit
+        return out
+
+    return near
 
 
 def _flags(grids: Grids, err: np.ndarray, limit: float) -> np.ndarray:

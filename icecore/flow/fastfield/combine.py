@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from icecore.flow.fastfield.fill import _LazyLevels
+from icecore.flow.fastfield.fill import _LazyFrames, _LazyLevels
 from icecore.flow.fastfield.grids import Grids
 from icecore.flow.fastfield.plan import _Plan
 from icecore.flow.fastfield.store import _lattice, _lattice_points, _NodeStore
-from icecore.flow.fastfield.tabulation import _tabulate_frames, _tabulate_lattice
+from icecore.flow.fastfield.tabulation import _tabulate_lattice
 from icecore.flow.fastfield.tree import ClusterTree, TierAid, _tables, cluster_tree, tier_aid
 
 
@@ -48,16 +48,15 @@ def _group_ranges(plan: _Plan) -> list[tuple[int, int]]:
 class _Raw:
     """One solution's grids with their centre errors, before flagging (per unit free
     stream of a basis, combined by :func:`_combine`); its whole-body levels are fields
-    ``f`` (body and wake) and ``f_wake`` (wake alone) of ``levels``, filled where read."""
+    ``f`` (body and wake) and ``f_wake`` (wake alone) of ``levels``, its release grids
+    (none without a release line) field ``f`` of ``release``, both filled where read."""
 
     levels: _LazyLevels
     f: int
     f_wake: int
     cluster_grids: Grids
     cluster_err: np.ndarray
-    release: Grids
-    release_err: np.ndarray
-    frames: np.ndarray
+    release: _LazyFrames | None
 
 
 def _basis_parts(basis, key, coef: dict, raw_of) -> list[tuple[float, _Raw]]:
@@ -211,14 +210,12 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         store,
         [[(near_tag, *t[1:]) for t in tags] if n else tags for n in near],
     )
-    release, frames = [None] * len(sols), np.zeros((0, 4, 3))
+    release = None
     if plan.release:
         # next to the leading edge the tree visits nearly every panel exactly; these points
-        # are few and their own (off every lattice), so they are not kept in the store
-        release, frames = _tabulate_frames(
-            plan.release,
-            lambda p: body_and_wake(p, aid)[:, : len(sols)],
-            len(sols),
+        # are their own (off every lattice), so they are not kept in the store
+        release = _LazyFrames(
+            plan.release, lambda p: body_and_wake(p, aid)[:, : len(sols)], len(sols)
         )
     out = []
     for k in range(len(sols)):
@@ -249,8 +246,7 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
                 len(sols) + k,
                 cluster_grids,
                 np.concatenate([e for _, e in cgrids]),
-                *(release[k] or (Grids.empty(), np.zeros((0, 3)))),
-                frames,
+                release,
             )
         )
     return out

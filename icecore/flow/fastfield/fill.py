@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from icecore.flow.fastfield.grids import Grids
-from icecore.flow.fastfield.store import _NodeStore, _unique_in
+from icecore.flow.fastfield.store import _frame_points, _NodeStore, _unique_in
 from icecore.flow.fastfield.tabulation import _needs_check
 from icecore.flow.kernels.tables import PENDING, WAKE_EXACT, WAKE_GRID, WAKE_GRID_SHARE
 from icecore.flow.kernels.tabulate import cell_centre_values, mark_stencils
@@ -63,7 +63,7 @@ class _LazyLevels:
     stencils' node values, all through the store, so every number is the one a table
     tabulated whole holds."""
 
-    def __init__(self, levels, hs, evaluate, store: _NodeStore, tags: list):
+    def __init__(self, levels, hs, evaluate, store: _NodeStore, tags: list, nested=True):
         self.origin = np.array([lv[0] for lv in levels])
         self.shape = np.array([lv[1] for lv in levels], dtype=np.int64)
         self.h = np.asarray(hs, dtype=np.float64)
@@ -85,14 +85,28 @@ class _LazyLevels:
             full.append(f.ravel())
         #: the cells with a whole stencil inside their level (the only ones read)
         self.full = np.concatenate(full)
-        todo = [_needs_check(self.origin, self.h, self.shape, lv) for lv in range(len(self.h))]
-        #: the cells :func:`_tabulate` checks (the others' error is 0)
-        self.checked = self.full & np.concatenate(todo).astype(bool)
+        #: the cells :func:`_tabulate` checks (the others' error is 0): with ``nested``, not
+        #: those wholly inside a finer level's served region
+        self.checked = self.full.copy()
+        if nested:
+            todo = [_needs_check(self.origin, self.h, self.shape, lv) for lv in range(len(self.h))]
+            self.checked &= np.concatenate(todo).astype(bool)
         self.check_done = ~self.checked
         #: the cells some flow's pieces have asked for (with their blocks): a new flow on
         #: these levels fills them at once, where the pieces of the last one went
         self.asked = np.zeros(n_cells, dtype=bool)
         self.lock = threading.Lock()
+
+    def _values(self, lv: int, centre: bool, local: np.ndarray) -> list[np.ndarray]:
+        """The fields' values at level ``lv``'s nodes (or cell centres) ``local`` (flat
+        indices in the level), through the store."""
+        n = self.shape[lv] - (1 if centre else 0)
+        box = self.store.box(self.tags[lv], self.h[lv], centre, self.i0[lv], n)
+        box.fill(local, self.evaluate[lv])
+        return [v[local] for v in box.values]
+
+    def _evaluated(self) -> int:
+        return self.store.evaluated
 
     def ensure(self, cells: np.ndarray) -> None:
         """Centre errors of ``cells`` (global indices) and their stencils' node values."""
@@ -102,26 +116,52 @@ class _LazyLevels:
                 nodes = _stencil_nodes(self.shape, self.node_off, lv, ijk)
                 new = nodes[~self.node_done[nodes]]
                 if len(new):
-                    box = self.store.box(
-                        self.tags[lv], self.h[lv], False, self.i0[lv], self.shape[lv]
-                    )
-                    local = new - self.node_off[lv]
-                    box.fill(local, self.evaluate[lv])
-                    for mine, theirs in zip(self.values, box.values):
-                        mine[new] = theirs[local]
+                    got = self._values(lv, False, new - self.node_off[lv])
+                    for mine, theirs in zip(self.values, got):
+                        mine[new] = theirs
                     self.node_done[new] = True
-                loc = cells[pos] - self.cell_off[lv]
-                cbox = self.store.box(
-                    self.tags[lv], self.h[lv], True, self.i0[lv], self.shape[lv] - 1
-                )
-                cbox.fill(loc, self.evaluate[lv])
+                centres = self._values(lv, True, cells[pos] - self.cell_off[lv])
                 ijk = np.ascontiguousarray(ijk)
                 for f, v in enumerate(self.values):
                     interp = cell_centre_values(
                         self.origin, self.h, self.shape, self.node_off, v, lv, ijk
                     )
-                    self.err[f][cells[pos]] = interp - cbox.values[f][loc]
+                    self.err[f][cells[pos]] = interp - centres[f]
             self.check_done[cells] = True
+
+
+class _LazyFrames(_LazyLevels):
+    """The release grids of one tabulation (:func:`release_levels`), filled where they
+    are read, as :class:`_LazyLevels`: on sheared lattices ``frames`` [(o, b, n)], in
+    their index coordinates (origin 0, spacing 1, where the interpolation is the same),
+    every readable cell checked (a flagged one falls through to the next level), the K
+    fields ``evaluate(points (M, 3)) -> (M, K, 3)`` evaluated point by point (the points
+    are their own, off every lattice, so no store keeps them)."""
+
+    def __init__(self, frames: list, evaluate, k: int):
+        zeros = np.zeros(3)
+        levels = [(zeros, np.asarray(n, dtype=np.int64), zeros) for _, _, n in frames]
+        self.frames = frames
+        self.n_evaluated = 0
+        super().__init__(levels, np.ones(len(frames)), evaluate, None, [[None] * k], False)
+
+    def _values(self, lv: int, centre: bool, local: np.ndarray) -> list[np.ndarray]:
+        o, b, _ = self.frames[lv]
+        n = self.shape[lv] - (1 if centre else 0)
+        idx = np.stack(np.unravel_index(local, tuple(n)), axis=1)
+        got = self.evaluate(np.ascontiguousarray(_frame_points(o, b, idx, centre)))
+        self.n_evaluated += len(local)
+        return [got[:, f] for f in range(got.shape[1])]
+
+    def _evaluated(self) -> int:
+        return self.n_evaluated
+
+    @property
+    def mats(self) -> np.ndarray:
+        """The frames (L, 4, 3) that map a point to the lattices' index coordinates
+        (:func:`~icecore.flow.kernels.tables.frame_lookup`)."""
+        m = [np.vstack([o, np.linalg.inv(b)]) for o, b, _ in self.frames]
+        return np.ascontiguousarray(np.array(m).reshape(-1, 4, 3))
 
 
 class _LazyField:
@@ -136,16 +176,20 @@ class _LazyField:
     :data:`~icecore.flow.kernels.tables.WAKE_GRID` where the body's fails but the wake's
     alone passes at :data:`~icecore.flow.kernels.tables.WAKE_GRID_SHARE` of ``limit``
     away from its lines (the body then from the near tiers, the wake from its table), 1
-    where both fail; one not filled yet is :data:`~icecore.flow.kernels.tables.PENDING`."""
+    where both fail; one not filled yet is :data:`~icecore.flow.kernels.tables.PENDING`.
 
-    def __init__(self, grid: Grids, wake: np.ndarray, parts: list, limit: float, near_wake):
+    The release grids' cells fill the same way from their parts' :class:`_LazyFrames`
+    (``wake`` None, ``f_wake`` unused; ``near_wake`` a function of the cells): a filled
+    cell is 0 where the sum's check passes away from the wake's lines, else 1."""
+
+    def __init__(self, grid: Grids, wake, parts: list, limit: float, near_wake):
         self.grid, self.wake, self.parts = grid, wake, parts
         self.limit, self.near_wake = float(limit), near_wake
         lazy = parts[0][1]
         self.checked = lazy.checked
         n_cells = len(grid.flags)
         self.err = np.zeros((n_cells, 3))
-        self.wake_err = np.zeros((n_cells, 3))
+        self.wake_err = np.zeros((n_cells, 3) if wake is not None else (0, 3))
         self.check_done = ~self.checked
         self.node_done = np.zeros(len(grid.values), dtype=bool)
         #: the lattice points this flow's fills evaluated (not those other flows had),
@@ -202,13 +246,14 @@ class _LazyField:
             for _, lazy, _, _ in self.parts:
                 if id(lazy) not in seen:
                     seen.add(id(lazy))
-                    n0 = lazy.store.evaluated
+                    n0 = lazy._evaluated()
                     lazy.ensure(checks)
-                    self.evaluated += lazy.store.evaluated - n0
+                    self.evaluated += lazy._evaluated() - n0
                     lazy.asked[block] = True
             new = checks[~self.check_done[checks]]
             self.err[new] = self._combined("err", new, False)
-            self.wake_err[new] = self._combined("err", new, True)
+            if self.wake is not None:
+                self.wake_err[new] = self._combined("err", new, True)
             self.check_done[new] = True
             # the nodes the block's read cells interpolate from
             read = block[self.checked[block]]
@@ -216,27 +261,33 @@ class _LazyField:
                 nodes = _stencil_nodes(g.shape, g.node_off, lv, ijk)
                 nodes = nodes[~self.node_done[nodes]]
                 g.values[nodes] = self._combined("values", nodes, False)
-                self.wake[nodes] = self._combined("values", nodes, True)
+                if self.wake is not None:
+                    self.wake[nodes] = self._combined("values", nodes, True)
                 self.node_done[nodes] = True
             # flags as in a whole table: bad in the cell or a neighbour, by the sum's
             # error, or by the body's alone (the wake then summed exactly)
-            bad_total = np.zeros(len(flags), dtype=bool)
-            bad_body = np.zeros(len(flags), dtype=bool)
-            bad_wake = np.zeros(len(flags), dtype=bool)
-            bad_total[near] = np.abs(self.err[near]).max(axis=1) > self.limit
-            bad_body[near] = np.abs(self.err[near] - self.wake_err[near]).max(axis=1) > self.limit
-            bad_wake[near] = np.abs(self.wake_err[near]).max(axis=1) > WAKE_GRID_SHARE * self.limit
-            total = np.zeros(len(block), dtype=bool)
-            body = np.zeros(len(block), dtype=bool)
-            wake = np.zeros(len(block), dtype=bool)
+            has_wake = self.wake is not None
+            bad = [np.zeros(len(flags), dtype=bool) for _ in range(3 if has_wake else 1)]
+            bad[0][near] = np.abs(self.err[near]).max(axis=1) > self.limit
+            if has_wake:
+                body_err = self.err[near] - self.wake_err[near]
+                bad[1][near] = np.abs(body_err).max(axis=1) > self.limit
+                bad[2][near] = (
+                    np.abs(self.wake_err[near]).max(axis=1) > WAKE_GRID_SHARE * self.limit
+                )
+            grown = [np.zeros(len(block), dtype=bool) for _ in bad]
             for lv, pos, ijk in _cells_of(g.shape, g.cell_off, block):
                 for idx in [block[pos]] + _neighbours(g.shape, g.cell_off, lv, ijk):
-                    total[pos] |= bad_total[idx]
-                    body[pos] |= bad_body[idx]
-                    wake[pos] |= bad_wake[idx]
-            line = self.near_wake[block]
-            near_tiers = np.where(~wake & ~line, WAKE_GRID, 1)
-            out = np.where(~total & ~line, 0, np.where(~body, WAKE_EXACT, near_tiers))
+                    for mine, b in zip(grown, bad):
+                        mine[pos] |= b[idx]
+            line = self.near_wake(block) if callable(self.near_wake) else self.near_wake[block]
+            total = grown[0]
+            if has_wake:
+                body, wake = grown[1], grown[2]
+                near_tiers = np.where(~wake & ~line, WAKE_GRID, 1)
+                out = np.where(~total & ~line, 0, np.where(~body, WAKE_EXACT, near_tiers))
+            else:
+                out = np.where(~total & ~line, 0, 1)
             flags[block] = out.astype(np.uint8)
             self.fills += 1
             self.fill_s += time.perf_counter() - t0

@@ -67,6 +67,9 @@ class FastField:
         The release grids next to the leading edge the pieces leave, the body's and the
         wake's parts together, in their lattices' index coordinates; ``frames`` (L, 4, 3)
         maps a point there (:func:`~icecore.flow.kernels.tables.frame_lookup`).
+    lazy, release_lazy : _LazyField, optional
+        What fills the whole-body grid's and the release grids' cells where points read
+        them (:meth:`fill`).
     mach : (0,) or (7,) float64
         The compressibility map (:func:`icecore.flow.compressibility.field_map`): empty in
         incompressible flow; else the tables hold the equivalent incompressible flow about
@@ -91,6 +94,7 @@ class FastField:
     release: Grids | None = None
     frames: np.ndarray | None = None
     lazy: _LazyField | None = field(default=None, repr=False)
+    release_lazy: _LazyField | None = field(default=None, repr=False)
     mach: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     v_list: np.ndarray = field(init=False, repr=False)
     v_off: np.ndarray = field(init=False, repr=False)
@@ -212,44 +216,53 @@ class FastField:
             )
         return out
 
+    def _lazies(self) -> list:
+        return [z for z in (self.lazy, self.release_lazy) if z is not None]
+
     @property
     def fill_stats(self) -> dict:
-        """What filling the whole-body levels has cost so far: the fills (each the blocks
-        one round of stopped pieces asked for), their time (s) and the points evaluated
-        (this build's included)."""
-        lazy = self.lazy
+        """What filling the whole-body levels and the release grids has cost so far: the
+        fills (each the blocks one round of stopped pieces asked for), their time (s) and
+        the points evaluated (this build's included)."""
         return {
-            "fills": lazy.fills if lazy else 0,
-            "fill_s": lazy.fill_s if lazy else 0.0,
+            "fills": sum(z.fills for z in self._lazies()),
+            "fill_s": sum(z.fill_s for z in self._lazies()),
             "evaluated": self.evaluated,
         }
 
     @property
     def evaluated(self) -> int:
-        """The lattice points this field's build and its fills so far evaluated (those an
-        earlier plan on the geometry left in the store are not evaluated again)."""
-        return int(self.info.get("evaluated", 0)) + (self.lazy.evaluated if self.lazy else 0)
+        """The points this field's build and its fills so far evaluated (those an earlier
+        plan on the geometry left in the store are not evaluated again)."""
+        return int(self.info.get("evaluated", 0)) + sum(z.evaluated for z in self._lazies())
 
     def fill(self, cells) -> None:
-        """Tabulate the whole-body cells ``cells`` (global indices, the ones a flight's
-        pieces asked for) and the blocks around them; a no-op for tables without
-        pending cells."""
+        """Tabulate the cells ``cells`` (the ones a flight's pieces asked for: whole-body
+        cells by their global index, release cells after them,
+        :func:`~icecore.flow.kernels.tables.pending_cells`) and the blocks around them;
+        a no-op for tables without pending cells."""
+        cells = np.asarray(cells, dtype=np.int64)
+        n_grid = len(self.grid.flags)
         if self.lazy is not None:
-            self.lazy.fill(np.asarray(cells, dtype=np.int64))
+            self.lazy.fill(cells[cells < n_grid])
+        if self.release_lazy is not None:
+            self.release_lazy.fill(cells[cells >= n_grid] - n_grid)
 
     def complete(self) -> FastField:
-        """Tabulate every whole-body cell (the whole table, as a dense build would);
-        returns self."""
-        if self.lazy is not None:
-            self.lazy.complete()
+        """Tabulate every cell (the whole tables, as a dense build would); returns self."""
+        for z in self._lazies():
+            z.complete()
         return self
 
     def _filled_for(self, pts: np.ndarray) -> tuple:
         args = self.flat_args()
-        if self.lazy is not None:
+        # a release cell filled and flagged sends a point on to a coarser one, or to the
+        # whole-body grid: fill until none it reads is pending
+        while self._lazies():
             asked = pending_cells(pts, args)
-            if np.any(asked >= 0):
-                self.lazy.fill(asked[asked >= 0])
+            if not np.any(asked >= 0):
+                break
+            self.fill(asked[asked >= 0])
         return args
 
     def velocity(self, points) -> np.ndarray:
@@ -284,7 +297,7 @@ class FastField:
             + (self.comp.nbytes if self.comp else 0)
             + (self.grid_wake.nbytes if self.grid_wake is not None else 0)
             + (self.release.nbytes if self.release is not None else 0)
-            + (self.lazy.nbytes if self.lazy is not None else 0)
+            + sum(z.nbytes for z in self._lazies())
         )
 
 

@@ -24,6 +24,15 @@ def _lattice_points(anchor: np.ndarray, h: float, idx: np.ndarray, centre: bool)
     return anchor + h * (idx + (0.5 if centre else 0.0))
 
 
+def _frame_points(o: np.ndarray, b: np.ndarray, idx: np.ndarray, centre: bool) -> np.ndarray:
+    """(m, 3) m: the points ``idx`` (m, 3) of the sheared lattice ``o + b @ (i, j, k)``
+    (a release grid's), nodes or cell centres, summed column by column so that a point's
+    bits do not depend on which others are computed with it (a lazily filled cell's
+    stencil equals a whole table's)."""
+    t = idx + (0.5 if centre else 0.0)
+    return o + t[:, :1] * b[:, 0] + t[:, 1:2] * b[:, 1] + t[:, 2:3] * b[:, 2]
+
+
 def _index_box(i0: np.ndarray, n: np.ndarray) -> np.ndarray:
     """(prod n, 3) int64 lattice indices of the box of n nodes from i0, C order (i, j, k)."""
     axes = [i0[d] + np.arange(n[d], dtype=np.int64) for d in range(3)]

@@ -1,6 +1,5 @@
-"""Tabulating fields on grid levels with each cell's centre error (:func:`_tabulate`): on
-lattice levels through the node store (:func:`_tabulate_lattice`) and on the release
-grids' sheared lattices (:func:`_tabulate_frames`)."""
+"""Tabulating fields on grid levels with each cell's centre error (:func:`_tabulate`), on
+lattice levels through the node store (:func:`_tabulate_lattice`)."""
 
 from __future__ import annotations
 
@@ -28,17 +27,14 @@ def _needs_check(origin, h, shape, lev) -> np.ndarray:
     return np.ascontiguousarray((~covered).ravel().astype(np.uint8))
 
 
-def _tabulate(
-    origin, h, shape, values_at, k: int, nested: bool = True
-) -> list[tuple[Grids, np.ndarray]]:
+def _tabulate(origin, h, shape, values_at, k: int) -> list[tuple[Grids, np.ndarray]]:
     """Tabulate k fields on the levels of ``origin`` (L, 3), ``h`` (L,), ``shape`` (L, 3)
     (node (i, j, k) of level l at ``origin[l] + h[l] (i, j, k)``), through ``values_at(l,
     centre, idx)``: the k fields' (M, 3) values at level l's nodes ``idx`` (M, 3), or at
     the centres of the cells they start (``centre``).  Per field, the grids (flags unset)
     and, per cell, the interpolation's error at its centre ((cells, 3), m/s, signed:
-    linear in the strengths like the values; 0 where a cell is not checked).  ``nested``:
-    a cell wholly inside a finer level's served region is not checked (it is never read);
-    levels that fall through to the next one where flagged check every cell."""
+    linear in the strengths like the values; 0 where a cell is not checked: one wholly
+    inside a finer level's served region is never read)."""
     shape = np.asarray(shape, dtype=np.int64)
     values = [
         values_at(lev, False, _index_box(np.zeros(3, np.int64), n)) for lev, n in enumerate(shape)
@@ -50,7 +46,7 @@ def _tabulate(
     errs = [[] for _ in fields]
     for lev, n in enumerate(shape):
         ncell = int(np.prod(n - 1))
-        todo_lev = _needs_check(origin, h, shape, lev) if nested else np.ones(ncell, dtype=np.uint8)
+        todo_lev = _needs_check(origin, h, shape, lev)
         interps = [
             grid_cell_values(origin, h, shape, node_off, v, lev, ncell, todo_lev) for v in fields
         ]
@@ -86,20 +82,3 @@ def _tabulate_lattice(levels, hs, evaluate, store: _NodeStore, tags: list):
         return [v[flat] for v in box.values]
 
     return _tabulate(origin, h, shape, values_at, len(tags))
-
-
-def _tabulate_frames(frames: list, evaluate, k: int):
-    """:func:`_tabulate` on sheared lattices (:func:`release_levels`): the grids in index
-    coordinates (origin 0, spacing 1), where the interpolation is the same, and the
-    frames (L, 4, 3) that map a point to them (:func:`~icecore.flow.kernels.tables.frame_lookup`)."""
-    shape = np.array([n for _, _, n in frames], dtype=np.int64)
-
-    def values_at(lev, centre, idx):
-        o, b, _ = frames[lev]
-        got = evaluate(np.ascontiguousarray(o + (idx + (0.5 if centre else 0.0)) @ b.T))
-        return [got[:, f] for f in range(k)]
-
-    zeros = np.zeros((len(frames), 3))
-    tabulated = _tabulate(zeros, np.ones(len(frames)), shape, values_at, k, nested=False)
-    mats = np.array([np.vstack([o, np.linalg.inv(b)]) for o, b, _ in frames]).reshape(-1, 4, 3)
-    return tabulated, np.ascontiguousarray(mats)

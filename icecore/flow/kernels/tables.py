@@ -118,6 +118,10 @@ TREE_ROWS = 4
 #: The row (after the body's vertices) whose first entry an evaluation that read a
 #: :data:`PENDING` cell sets to that cell's index + 1 (0: none read).
 PENDING_ROW = 3
+#: :func:`frame_lookup`'s answer where a release grid serves the point, and where none
+#: does (any other answer is a release cell to fill).
+FRAME_FOUND = -1
+FRAME_NONE = -2
 
 
 @jit(refcount=False)
@@ -233,8 +237,10 @@ def frame_lookup(px, py, pz, frames, shape, node_off, cell_off, values, flags):
     """Interpolated perturbation velocity at P from grid levels on sheared lattices (the
     release grids next to a leading edge, :func:`icecore.flow.fastfield.release_levels`):
     level l's node (i, j, k) sits where ``frames[l, 1:] @ (P - frames[l, 0]) = (i, j, k)``.
-    The first level whose clean cell holds P with its whole stencil answers:
-    (found, u, v, w), found False where none does."""
+    The first level whose clean cell holds P with its whole stencil answers: (cell, u, v,
+    w), cell :data:`FRAME_FOUND` where one does, :data:`FRAME_NONE` where none does, and
+    the index of the first :data:`PENDING` cell met where one is met before a clean one
+    (its level may be clean there once filled)."""
     for lev in range(frames.shape[0]):
         dx = px - frames[lev, 0, 0]
         dy = py - frames[lev, 0, 1]
@@ -256,11 +262,15 @@ def frame_lookup(px, py, pz, frames, shape, node_off, cell_off, values, flags):
         i = int(fx)
         j = int(fy)
         k = int(fz)
-        if flags[cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k] != 0:
+        cell = cell_off[lev] + (i * (ny - 1) + j) * (nz - 1) + k
+        flag = flags[cell]
+        if flag == PENDING:
+            return cell, 0.0, 0.0, 0.0
+        if flag != 0:
             continue
         u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, node_off[lev], values)
-        return True, u, v, w
-    return False, 0.0, 0.0, 0.0
+        return FRAME_FOUND, u, v, w
+    return FRAME_NONE, 0.0, 0.0, 0.0
 
 
 @jit(refcount=False)
@@ -489,7 +499,7 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
     """
     q = field[QINF]
     if field[FRAMES].shape[0] > 0:
-        ok, u, v, w = frame_lookup(
+        rc, u, v, w = frame_lookup(
             px,
             py,
             pz,
@@ -500,8 +510,13 @@ def incompressible_point_velocity(px, py, pz, field, body_scratch, wake_scratch)
             field[RELEASE_VALUES],
             field[RELEASE_FLAGS],
         )
-        if ok:
+        if rc == FRAME_FOUND:
             return q[0] + u, q[1] + v, q[2] + w
+        if rc >= 0:
+            # a release cell not filled yet: asked for after the whole-body cells (the
+            # tiers below serve this evaluation)
+            row = field[BODY_VERTS].shape[0] + PENDING_ROW
+            body_scratch[row, 0] = field[GRID_FLAGS].shape[0] + rc + 1.0
     flag, fx, fy, fz, i, j, k, ny, nz, base, cell = whole_body_cell(px, py, pz, field)
     if flag == 0:
         u, v, w = interpolate(fx, fy, fz, i, j, k, ny, nz, base, field[GRID_VALUES])
@@ -560,10 +575,10 @@ def fast_field_velocity(points, field):
 
 
 @jit(refcount=False)
-def release_serves(px, py, pz, field):
-    """Whether a release grid holds P in a clean cell (:func:`frame_lookup`)."""
+def release_cell(px, py, pz, field):
+    """:func:`frame_lookup`'s cell answer at P (:data:`FRAME_NONE` without release grids)."""
     if field[FRAMES].shape[0] == 0:
-        return False
+        return FRAME_NONE
     return frame_lookup(
         px,
         py,
@@ -577,15 +592,27 @@ def release_serves(px, py, pz, field):
     )[0]
 
 
+@jit(refcount=False)
+def release_serves(px, py, pz, field):
+    """Whether a release grid holds P in a clean cell (:func:`frame_lookup`)."""
+    return release_cell(px, py, pz, field) == FRAME_FOUND
+
+
 @jit(parallel=True)
 def pending_cells(points, field):
-    """The :data:`PENDING` whole-body cell each point (M, 3) would read in
-    :func:`fast_point_velocity`, (M,) int64, -1 where it reads none."""
+    """The :data:`PENDING` cell each point (M, 3) would read first in
+    :func:`fast_point_velocity`, (M,) int64, -1 where it reads none: a whole-body cell's
+    index, or a release cell's after them (the whole-body cells' count + its index)."""
     m = points.shape[0]
     out = np.full(m, -1, dtype=np.int64)
+    n_grid = field[GRID_FLAGS].shape[0]
     for i in prange(m):
         px, py, pz = mapped_x(points[i, 0], field), points[i, 1], points[i, 2]
-        if release_serves(px, py, pz, field):
+        rc = release_cell(px, py, pz, field)
+        if rc == FRAME_FOUND:
+            continue
+        if rc >= 0:
+            out[i] = n_grid + rc
             continue
         flag, _, _, _, _, _, _, _, _, _, cell = whole_body_cell(px, py, pz, field)
         if flag == PENDING:
