@@ -312,3 +312,22 @@ def test_a_cells_set_is_the_fewest_groups_the_budget_cannot_hold():
     far = np.ravel_multi_index((2, 2, 0), (3, 3, 3))
     assert members(far) == set()
     assert np.array_equal(comp.values, values.reshape(g, nn, 3).sum(axis=0))
+
+
+def test_the_unit_wakes_summed_together_equal_their_own_sums_to_the_bit():
+    """A basis's unit solutions share their wake's geometry (only the strengths differ):
+    the tabulation sums the wakes once for all of them, and each one's velocity is its own
+    exact sum's to the bit; wakes of different geometry are summed one by one."""
+    from icecore.flow.basis import FlowBasis
+    from icecore.flow.fastfield.tree import wake_sums
+
+    basis = FlowBasis.build(WingSpec(n_chord=12, n_span=4), FlowSpec())
+    sols = [basis.unit_solutions[k] for k in basis.keys]
+    wakes = [_tables(s, np.arange(s.panels.n) >= s.mesh.n_panels) for s in sols]
+    assert len(wakes) >= 2 and all(np.count_nonzero(w.gamma) for w in wakes)
+    pts = np.random.default_rng(5).uniform([-0.5, -3.0, -1.0], [8.0, 3.0, 1.0], (500, 3))
+    own = np.stack([w.velocity(pts) for w in wakes], axis=1)
+    assert np.array_equal(wake_sums(wakes)(pts), own)
+    other = solve_flow(WingSpec(n_chord=10, n_span=3), FlowSpec(), basis=False)
+    mixed = [wakes[0], _tables(other, np.arange(other.panels.n) >= other.mesh.n_panels)]
+    assert np.array_equal(wake_sums(mixed)(pts), np.stack([w.velocity(pts) for w in mixed], axis=1))

@@ -16,7 +16,14 @@ from icecore.flow.fastfield.grids import Grids
 from icecore.flow.fastfield.plan import _Plan
 from icecore.flow.fastfield.store import _lattice, _lattice_points, _NodeStore
 from icecore.flow.fastfield.tabulation import _tabulate_lattice
-from icecore.flow.fastfield.tree import ClusterTree, TierAid, _tables, cluster_tree, tier_aid
+from icecore.flow.fastfield.tree import (
+    ClusterTree,
+    TierAid,
+    _tables,
+    cluster_tree,
+    tier_aid,
+    wake_sums,
+)
 
 
 def _basis_of(sol):
@@ -190,8 +197,10 @@ def _raw(names: list, owner, plan: _Plan, theta: float, budget: float) -> list[_
         aid = tier_aid([[g[k] for k in range(len(sols))] for g in groups], limit)
         near_tag = ((whole.tobytes(), float(theta)), "tier", limit, *map(tuple, fine[1:]))
 
+    wake_velocity = wake_sums(wakes)
+
     def body_and_wake(p, aid=None):
-        w = np.stack([wk.velocity(p) for wk in wakes], axis=1)
+        w = wake_velocity(p)
         t = tree_of(whole)
         body = t.velocity(p) if tier is None else tier.velocity(p, t, aid)
         return np.concatenate([body + w, w], axis=1)

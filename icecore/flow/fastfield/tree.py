@@ -13,6 +13,7 @@ import numpy as np
 from icecore.flow.fastfield.checks import _flags
 from icecore.flow.field import FieldTables
 from icecore.flow.kernels.tabulate import tree_field_velocity
+from icecore.flow.kernels.tree import sets_field_velocity
 from icecore.geometry.mesh import panel_geometry
 
 
@@ -39,6 +40,30 @@ def _tables(sol, include, compact=True, structural=False) -> FieldTables:
     sigma, mu = sol.strengths
     return sol.field_topology().tables(
         sigma, mu, np.zeros(3), include=include, compact=compact, structural=structural
+    )
+
+
+def wake_sums(wakes: list):
+    """The exact velocity of the unit solutions' wakes ``wakes`` (K :class:`FieldTables`)
+    at points (M, 3) m -> (M, K, 3) m/s: where they share their geometry (the strengths
+    alone differ), one sum evaluates it once for all K
+    (:func:`~icecore.flow.kernels.tree.sets_field_velocity`, each set's value that of its
+    own sum to the bit); else each wake's own sum."""
+    first = wakes[0]
+    same = all(
+        np.array_equal(getattr(first, a), getattr(w, a))
+        for w in wakes[1:]
+        for a in ("verts", "vcore2", "edges", "elen", "ecore2", "squads")
+    )
+    if not same or len(wakes) == 1:
+        return lambda p: np.stack([w.velocity(p) for w in wakes], axis=1)
+    gamma = np.ascontiguousarray(np.stack([w.gamma for w in wakes], axis=1))
+    esrc = np.ascontiguousarray(np.stack([w.esrc for w in wakes], axis=1))
+    ssrc = np.ascontiguousarray(np.stack([w.ssrc for w in wakes], axis=1))
+    qinf = np.ascontiguousarray(np.stack([w.qinf for w in wakes]))
+    args = (first.verts, first.vcore2, first.edges, first.elen, first.ecore2)
+    return lambda p: sets_field_velocity(
+        np.ascontiguousarray(p, dtype=np.float64), *args, gamma, esrc, first.squads, ssrc, qinf
     )
 
 

@@ -11,9 +11,17 @@ from __future__ import annotations
 
 import math
 
-from icecore._jit import jit
+import numpy as np
+
+from icecore._jit import jit, prange
 from icecore.flow.kernels.influence import FOUR_PI
-from icecore.flow.kernels.velocity import edge_terms, offset_solid_angle, vertex_offset
+from icecore.flow.kernels.velocity import (
+    edge_terms,
+    offset_solid_angle,
+    vertex_offset,
+    vertex_offsets,
+    work_chunk,
+)
 
 
 @jit(refcount=False)
@@ -145,3 +153,34 @@ def tree_point_velocities(
             out[k, 0] += (acc_e[k, 0] + acc_s[k, 0]) / FOUR_PI
             out[k, 1] += (acc_e[k, 1] + acc_s[k, 1]) / FOUR_PI
             out[k, 2] += (acc_e[k, 2] + acc_s[k, 2]) / FOUR_PI
+
+
+@jit(parallel=True)
+def sets_field_velocity(
+    points, verts, vcore2, edges, elen, ecore2, gamma, esrc, squads, ssrc, qinf
+):
+    """Exact velocity (M, K, 3) m/s at ``points`` (M, 3) m of K strength sets on one
+    geometry: :func:`~icecore.flow.kernels.velocity.edge_field_velocity` of each set
+    (``gamma`` (E, K), ``esrc`` (E, K, 3), ``ssrc`` (S, K, 3), free streams ``qinf``
+    (K, 3)), to the bit, with each point's vertex offsets and edge terms evaluated once
+    for all sets (the unit solutions' wakes share their geometry)."""
+    m = points.shape[0]
+    nk = gamma.shape[1]
+    nv = verts.shape[0]
+    out = np.empty((m, nk, 3))
+    chunk = work_chunk(m)
+    for c in prange((m + chunk - 1) // chunk):
+        scratch = np.empty((nv, 5))
+        acc_e = np.empty((nk, 3))
+        acc_s = np.empty((nk, 3))
+        for i in range(c * chunk, min(m, (c + 1) * chunk)):
+            vertex_offsets(points[i, 0], points[i, 1], points[i, 2], verts, vcore2, scratch)
+            acc_e[:, :] = 0.0
+            acc_s[:, :] = 0.0
+            _edge_sums(scratch, edges, elen, ecore2, gamma, esrc, 0, edges.shape[0], acc_e)
+            _source_sums(scratch, squads, ssrc, 0, squads.shape[0], acc_s)
+            for k in range(nk):
+                out[i, k, 0] = qinf[k, 0] + (acc_e[k, 0] + acc_s[k, 0]) / FOUR_PI
+                out[i, k, 1] = qinf[k, 1] + (acc_e[k, 1] + acc_s[k, 1]) / FOUR_PI
+                out[i, k, 2] = qinf[k, 2] + (acc_e[k, 2] + acc_s[k, 2]) / FOUR_PI
+    return out
