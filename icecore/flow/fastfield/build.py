@@ -29,7 +29,6 @@ from icecore.flow.fastfield.plan import (
     release_levels,
 )
 from icecore.flow.fastfield.tree import _cluster_tables, _tables, cluster_tree
-from icecore.flow.kernels.tables import PENDING
 
 # guards the node stores of solutions tabulated on their own (a lock kept on the solution
 # would not pickle when it is sent to a Dask worker; a basis keeps its own)
@@ -172,17 +171,7 @@ def build_fast_field(
         with _OWN_LOCK:
             parts = [(1.0, _raw(["own"], sol, plan, theta, safety * tol)[0])]
     # the whole-body grid, filled where points read it (:class:`_LazyField`)
-    lv = parts[0][1].levels
-    grid = Grids(
-        lv.origin,
-        lv.h,
-        lv.shape,
-        lv.node_off,
-        lv.cell_off,
-        np.zeros((len(lv.node_done), 3)),
-        # a cell without a whole stencil is never read (1); the others wait to be read
-        np.where(lv.full, PENDING, 1).astype(np.uint8),
-    )
+    grid = parts[0][1].levels.pending_grids()
     wake_values = np.zeros_like(grid.values)
     lazy = _LazyField(
         grid,
@@ -195,15 +184,7 @@ def build_fast_field(
     if plan.release:
         # the release grids, filled where points read them as the whole-body grid is
         rl = parts[0][1].release
-        release = Grids(
-            rl.origin,
-            rl.h,
-            rl.shape,
-            rl.node_off,
-            rl.cell_off,
-            np.zeros((len(rl.node_done), 3)),
-            np.where(rl.full, PENDING, 1).astype(np.uint8),
-        )
+        release = rl.pending_grids()
         release_lazy = _LazyField(
             release,
             None,

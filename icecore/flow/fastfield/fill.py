@@ -97,6 +97,19 @@ class _LazyLevels:
         self.asked = np.zeros(n_cells, dtype=bool)
         self.lock = threading.Lock()
 
+    def pending_grids(self) -> Grids:
+        """A flow's grids on these levels before any fill: every value 0, a cell without a
+        whole stencil flagged 1 (never read), the others :data:`PENDING`."""
+        return Grids(
+            self.origin,
+            self.h,
+            self.shape,
+            self.node_off,
+            self.cell_off,
+            np.zeros((len(self.node_done), 3)),
+            np.where(self.full, PENDING, 1).astype(np.uint8),
+        )
+
     def _values(self, lv: int, centre: bool, local: np.ndarray) -> list[np.ndarray]:
         """The fields' values at level ``lv``'s nodes (or cell centres) ``local`` (flat
         indices in the level), through the store."""
