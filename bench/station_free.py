@@ -11,8 +11,9 @@ On ``AircraftSpec.aft_engine_jet()`` (the plane at the fan faces, seed 1), in on
 5. the same again, everything cached;
 6. another new station, y = 5 m.
 
-Every row prints the machine probe's scale beside it (``_probe.py``) and the cells
-filled and points evaluated during the step.
+Every row prints the machine probe's scale just before and just after its step
+(``_probe.py``: the machine's speed can change within a minute), the wall time times
+their mean, and the cells filled and points evaluated during the step.
 
     python bench/station_free.py [N=5000]
 """
@@ -41,14 +42,19 @@ def main() -> None:
         )
 
     print(
-        "| step | wall, s | probe scale | wall x scale, s | fills | points evaluated | ingested |"
+        "| step | wall, s | probe scale before / after | wall x mean scale, s | fills "
+        "| points evaluated | ingested |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|")
     p = probe()["scale"]
     t = time.perf_counter()
     flow = flow_for(spec(3.0))
     dt = time.perf_counter() - t
-    print(f"| flow solve ({flow.mesh.n_panels} panels) | {dt:.1f} | {p:.2f} | {dt * p:.1f} | | | |")
+    q = probe()["scale"]
+    print(
+        f"| flow solve ({flow.mesh.n_panels} panels) | {dt:.1f} | {p:.2f} / {q:.2f} "
+        f"| {dt * (p + q) / 2:.1f} | | | |"
+    )
     field = None
     for label, y in [
         ("y = 3 m, first study", 3.0),
@@ -67,8 +73,10 @@ def main() -> None:
         assert field is None or now is field, "a new station built a new fast field"
         field = now
         after = field.fill_stats
+        q = probe()["scale"]
         print(
-            f"| {label} | {dt:.1f} | {p:.2f} | {dt * p:.1f} | {after['fills'] - before['fills']} | "
+            f"| {label} | {dt:.1f} | {p:.2f} / {q:.2f} | {dt * (p + q) / 2:.1f} "
+            f"| {after['fills'] - before['fills']} | "
             f"{after['evaluated'] - before['evaluated']:,} | {res.outcome_counts()['ingested']} |",
             flush=True,
         )
