@@ -59,8 +59,9 @@ How it is met:
   (:func:`icecore.particle.trajectory._run`); :meth:`FastField.velocity` fills the
   cells its points read first.  The release grids fill the same way
   (:class:`_LazyFrames`): a release cell not filled yet is asked for after the
-  whole-body cells (:func:`~icecore.flow.kernels.tables.pending_cells`).  A value does not depend on when or with which others it
-  was evaluated, so the tables read, and every footprint, equal those of the whole
+  whole-body cells (:func:`~icecore.flow.kernels.tables.pending_cells`).  A value does
+  not depend on when or with which others it was evaluated, so the tables read, and
+  every footprint, equal those of the whole
   tables to the last bit on any number of threads or workers
   (:meth:`FastField.complete` fills them all).  The pieces of a default study read about
   a fifth of the cells; a new flow on the same geometry starts with every cell an
