@@ -13,7 +13,10 @@ On ``AircraftSpec.aft_engine_jet()`` (the plane at the fan faces, seed 1), in on
 
 Every row prints the machine probe's scale just before and just after its step
 (``_probe.py``: the machine's speed can change within a minute), the wall time times
-their mean, and the cells filled and points evaluated during the step.
+their mean, and the cells filled and points evaluated during the step.  A station's first
+row also prints a count that does not depend on the machine: the panel edges summed
+exactly per point of 200 of its pieces' paths, at every step (``FastField.tiers``), which
+is what a cached flight's time follows.
 
     python bench/station_free.py [N=5000]
 """
@@ -23,10 +26,11 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
 from _probe import probe, probed
 
 import icecore as ic
-from icecore.montecarlo.runner import flow_for
+from icecore.montecarlo.runner import flow_for, fly_pieces
 from icecore.montecarlo.sampling import field_region
 
 
@@ -43,9 +47,9 @@ def main() -> None:
 
     print(
         "| step | wall, s | probe scale before / after | wall x mean scale, s | fills "
-        "| points evaluated | ingested |"
+        "| points evaluated | ingested | exact edges / point |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     p = probe()["scale"]
     t = time.perf_counter()
     flow = flow_for(spec(3.0))
@@ -53,7 +57,7 @@ def main() -> None:
     q = probe()["scale"]
     print(
         f"| flow solve ({flow.mesh.n_panels} panels) | {dt:.1f} | {p:.2f} / {q:.2f} "
-        f"| {dt * (p + q) / 2:.1f} | | | |"
+        f"| {dt * (p + q) / 2:.1f} | | | | |"
     )
     field = None
     for label, y in [
@@ -74,12 +78,21 @@ def main() -> None:
         field = now
         after = field.fill_stats
         q = probe()["scale"]
+        edges = "" if "cached" in label else f"{exact_edges(s, flow, field):.1f}"
         print(
             f"| {label} | {dt:.1f} | {p:.2f} / {q:.2f} | {dt * (p + q) / 2:.1f} "
             f"| {after['fills'] - before['fills']} | "
-            f"{after['evaluated'] - before['evaluated']:,} | {res.outcome_counts()['ingested']} |",
+            f"{after['evaluated'] - before['evaluated']:,} | {res.outcome_counts()['ingested']} "
+            f"| {edges} |",
             flush=True,
         )
+
+
+def exact_edges(spec: ic.StudySpec, flow, field, n: int = 200) -> float:
+    """The panel edges summed exactly per point of ``n`` pieces' paths, at every step."""
+    _, b = fly_pieces(spec, 0, n, flow, paths=True, record_every=1)
+    pts = np.concatenate([b.paths[i, : b.path_length[i], 1:4] for i in range(n)])
+    return field.tiers(pts)["exact_edges_per_point"]
 
 
 if __name__ == "__main__":
