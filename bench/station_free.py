@@ -60,12 +60,13 @@ def main() -> None:
         f"| {dt * (p + q) / 2:.1f} | | | | |"
     )
     field = None
-    for label, y in [
-        ("y = 3 m, first study", 3.0),
-        ("y = 3 m, cached", 3.0),
-        ("y = 1.5 m, new station", 1.5),
-        ("y = 1.5 m, cached", 1.5),
-        ("y = 5 m, new station", 5.0),
+    # (label, station, whether the step is the station's first: its count is printed)
+    for label, y, first in [
+        ("y = 3 m, first study", 3.0, True),
+        ("y = 3 m, cached", 3.0, False),
+        ("y = 1.5 m, new station", 1.5, True),
+        ("y = 1.5 m, cached", 1.5, False),
+        ("y = 5 m, new station", 5.0, True),
     ]:
         s = spec(y)
         before = field.fill_stats if field is not None else {"fills": 0, "evaluated": 0}
@@ -78,7 +79,7 @@ def main() -> None:
         field = now
         after = field.fill_stats
         q = probe()["scale"]
-        edges = "" if "cached" in label else f"{exact_edges(s, flow, field):.1f}"
+        edges = f"{exact_edges(s, flow, field):.1f}" if first else ""
         print(
             f"| {label} | {dt:.1f} | {p:.2f} / {q:.2f} | {dt * (p + q) / 2:.1f} "
             f"| {after['fills'] - before['fills']} | "
